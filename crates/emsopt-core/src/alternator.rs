@@ -1,0 +1,465 @@
+//! The alternator: efficiency map `η(ω_alt, I)`, maximum current `I_max(ω_alt)`, pulley.
+//!
+//! A measured map can be given as tables. No public claw-pole map exists, so by default
+//! [`ClawPoleModel`] builds the tables from a documented loss model. Its output is an
+//! **assumption**, calibrated to one public figure (the EU 2017/785 baseline efficiency),
+//! and every result that uses it says so.
+//!
+//! Electrical power `P_e = U_bus·I`, mechanical `P_m = P_e / η(ω_alt, I)`, torque at the
+//! alternator shaft `T_alt = P_m / ω_alt`. At `I = 0` the alternator draws no torque (the
+//! field is off); the idle drag of its bearings is not part of the control problem.
+
+use crate::error::{Error, Result};
+use crate::table::{OutOfRange, Table1, Table2};
+use serde::{Deserialize, Serialize};
+
+/// rpm → rad/s.
+pub const RPM: f64 = std::f64::consts::PI / 30.0;
+
+/// Where the alternator tables come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AlternatorSource {
+    /// Tables read from a file the user gave.
+    Measured(String),
+    /// Tables built by the assumed loss model.
+    Assumed(ClawPoleModel),
+}
+
+/// A generating-only alternator on the engine's belt.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Alternator {
+    /// `η(ω_alt [rad/s], I [A])`, –; the current axis starts above 0.
+    pub efficiency: Table2,
+    /// `I_max(ω_alt [rad/s])`, A; zero below cut-in.
+    pub max_current: Table1,
+    /// Pulley ratio ρ = ω_alt / ω_ice, –.
+    pub pulley_ratio: f64,
+    /// Provenance of the tables.
+    pub source: AlternatorSource,
+}
+
+impl Alternator {
+    /// Builds an alternator, checking efficiencies in (0, 1], currents ≥ 0, ρ > 0.
+    pub fn new(
+        efficiency: Table2,
+        max_current: Table1,
+        pulley_ratio: f64,
+        source: AlternatorSource,
+    ) -> Result<Self> {
+        if let Some(i) = efficiency
+            .values()
+            .iter()
+            .position(|&e| !(e > 0.0 && e <= 1.0))
+        {
+            return Err(Error::Table {
+                table: efficiency.name().into(),
+                problem: format!(
+                    "value {i} is {}; efficiencies must lie in (0, 1]",
+                    efficiency.values()[i]
+                ),
+            });
+        }
+        if efficiency.y_axis().min() <= 0.0 {
+            return Err(Error::Table {
+                table: efficiency.name().into(),
+                problem: "the current axis must start above 0 A (η is undefined at zero current)"
+                    .into(),
+            });
+        }
+        if let Some(i) = max_current.values().iter().position(|&c| c < 0.0) {
+            return Err(Error::Table {
+                table: max_current.name().into(),
+                problem: format!(
+                    "value {i} is {} A; currents must be ≥ 0",
+                    max_current.values()[i]
+                ),
+            });
+        }
+        if !(pulley_ratio.is_finite() && pulley_ratio > 0.0) {
+            return Err(Error::Parameter {
+                name: "alternator.pulley_ratio".into(),
+                value: pulley_ratio,
+                problem: "must be a positive number".into(),
+            });
+        }
+        Ok(Alternator {
+            efficiency,
+            max_current,
+            pulley_ratio,
+            source,
+        })
+    }
+
+    /// Whether the tables are an assumed model rather than measured data.
+    pub fn is_assumed(&self) -> bool {
+        matches!(self.source, AlternatorSource::Assumed(_))
+    }
+
+    /// Mechanical power, W, to deliver `i` A at `u` V at shaft speed `w` rad/s.
+    pub fn mech_power(&self, w: f64, i: f64, u: f64) -> f64 {
+        if i <= 0.0 {
+            0.0
+        } else {
+            u * i / self.efficiency.eval(w, i)
+        }
+    }
+}
+
+/// Loss model of a 14 V claw-pole (Lundell) alternator with diode rectifier.
+///
+/// With `n` the shaft speed in rpm, `I` the output current, `x = min(I / I_max(n), 1)` the
+/// load fraction and `k` the calibration factor:
+///
+/// `P_loss = 2·U_d·I + k·[ R_s·I² + (P_f + P_fe·(n/6000)^1.5)·(0.2 + 0.8·x)
+///           + P_fr·(n/6000) + P_w·(n/6000)³ ]`  (W)
+///
+/// (diodes, stator copper, field and iron growing with the flux the load needs, bearing
+/// friction, windage), `η = U·I / (U·I + P_loss)` at the nominal voltage `U`.
+/// `I_max(n) = I_sat·(1 − (n_0/n)^p)` above the cut-in speed `n_0`, zero below, with `I_sat`
+/// chosen so that `I_max(6000 rpm)` is the rated current. `k` is solved so that the
+/// weighted efficiency at half the rated current over the ISO 8854 points of EU 2017/785
+/// (1800/3000/6000/10000 rpm, weights 0.25/0.40/0.25/0.10) equals `target_efficiency`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClawPoleModel {
+    /// Rated current at 6000 rpm, A (assumed).
+    pub rated_current_a: f64,
+    /// Cut-in speed, rpm (ADVISOR GC_14VCP_CUSTOM: 1300).
+    pub cut_in_speed_rpm: f64,
+    /// Highest shaft speed, rpm (assumed).
+    pub max_speed_rpm: f64,
+    /// Exponent p of the maximum-current curve (assumed).
+    pub shape_exponent: f64,
+    /// Forward drop of one rectifier diode, V; two conduct at a time (assumed).
+    pub diode_drop_v: f64,
+    /// Equivalent stator resistance seen from the DC side, Ω, before calibration (assumed).
+    pub stator_resistance_ohm: f64,
+    /// Field power at full excitation, W, before calibration (assumed).
+    pub field_power_w: f64,
+    /// Iron loss at 6000 rpm and full flux, W, before calibration (assumed).
+    pub iron_loss_w: f64,
+    /// Bearing friction at 6000 rpm, W, before calibration (assumed).
+    pub friction_loss_w: f64,
+    /// Windage at 6000 rpm, W, before calibration (assumed).
+    pub windage_loss_w: f64,
+    /// Voltage at which the map is defined, V (ISO 8854 test voltage 14.3 V).
+    pub nominal_voltage_v: f64,
+    /// Weighted efficiency the model is calibrated to (EU 2017/785 baseline 0.67).
+    pub target_efficiency: f64,
+}
+
+impl Default for ClawPoleModel {
+    fn default() -> Self {
+        ClawPoleModel {
+            rated_current_a: 150.0,
+            cut_in_speed_rpm: 1300.0,
+            max_speed_rpm: 18000.0,
+            shape_exponent: 2.5,
+            diode_drop_v: 0.85,
+            stator_resistance_ohm: 0.010,
+            field_power_w: 50.0,
+            iron_loss_w: 120.0,
+            friction_loss_w: 25.0,
+            windage_loss_w: 50.0,
+            nominal_voltage_v: 14.3,
+            target_efficiency: 0.67,
+        }
+    }
+}
+
+/// ISO 8854 test speeds (rpm) and EU 2017/785 weights.
+pub const ISO8854_POINTS: [(f64, f64); 4] = [
+    (1800.0, 0.25),
+    (3000.0, 0.40),
+    (6000.0, 0.25),
+    (10000.0, 0.10),
+];
+
+impl ClawPoleModel {
+    fn validate(&self) -> Result<()> {
+        let fields = [
+            (
+                "alternator.claw_pole.rated_current_a",
+                self.rated_current_a,
+                true,
+            ),
+            (
+                "alternator.claw_pole.cut_in_speed_rpm",
+                self.cut_in_speed_rpm,
+                true,
+            ),
+            (
+                "alternator.claw_pole.max_speed_rpm",
+                self.max_speed_rpm,
+                true,
+            ),
+            (
+                "alternator.claw_pole.shape_exponent",
+                self.shape_exponent,
+                true,
+            ),
+            (
+                "alternator.claw_pole.diode_drop_v",
+                self.diode_drop_v,
+                false,
+            ),
+            (
+                "alternator.claw_pole.stator_resistance_ohm",
+                self.stator_resistance_ohm,
+                false,
+            ),
+            (
+                "alternator.claw_pole.field_power_w",
+                self.field_power_w,
+                false,
+            ),
+            ("alternator.claw_pole.iron_loss_w", self.iron_loss_w, false),
+            (
+                "alternator.claw_pole.friction_loss_w",
+                self.friction_loss_w,
+                false,
+            ),
+            (
+                "alternator.claw_pole.windage_loss_w",
+                self.windage_loss_w,
+                false,
+            ),
+            (
+                "alternator.claw_pole.nominal_voltage_v",
+                self.nominal_voltage_v,
+                true,
+            ),
+            (
+                "alternator.claw_pole.target_efficiency",
+                self.target_efficiency,
+                true,
+            ),
+        ];
+        for (name, v, strictly) in fields {
+            if !v.is_finite() || v < 0.0 || (strictly && v == 0.0) {
+                return Err(Error::Parameter {
+                    name: name.into(),
+                    value: v,
+                    problem: if strictly {
+                        "must be positive"
+                    } else {
+                        "must be ≥ 0"
+                    }
+                    .into(),
+                });
+            }
+        }
+        if self.target_efficiency >= 1.0 {
+            return Err(Error::Parameter {
+                name: "alternator.claw_pole.target_efficiency".into(),
+                value: self.target_efficiency,
+                problem: "must be below 1".into(),
+            });
+        }
+        if self.cut_in_speed_rpm >= 1800.0 || self.max_speed_rpm <= 10000.0 {
+            return Err(Error::Parameter {
+                name: "alternator.claw_pole.cut_in_speed_rpm / max_speed_rpm".into(),
+                value: self.cut_in_speed_rpm,
+                problem: "the ISO 8854 points 1800..10000 rpm must lie between cut-in and the highest speed".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Saturation current `I_sat`, A.
+    fn saturation_current(&self) -> f64 {
+        self.rated_current_a / (1.0 - (self.cut_in_speed_rpm / 6000.0).powf(self.shape_exponent))
+    }
+
+    /// `I_max(n)`, A, at `n` rpm.
+    pub fn max_current(&self, n_rpm: f64) -> f64 {
+        if n_rpm <= self.cut_in_speed_rpm {
+            0.0
+        } else {
+            self.saturation_current()
+                * (1.0 - (self.cut_in_speed_rpm / n_rpm).powf(self.shape_exponent))
+        }
+    }
+
+    /// Loss power, W, at `n` rpm and `i` A with calibration factor `k`.
+    pub fn loss_w(&self, n_rpm: f64, i: f64, k: f64) -> f64 {
+        let imax = self.max_current(n_rpm);
+        let x = if imax > 0.0 { (i / imax).min(1.0) } else { 1.0 };
+        let r = n_rpm / 6000.0;
+        let flux = 0.2 + 0.8 * x;
+        2.0 * self.diode_drop_v * i
+            + k * (self.stator_resistance_ohm * i * i
+                + (self.field_power_w + self.iron_loss_w * r.powf(1.5)) * flux
+                + self.friction_loss_w * r
+                + self.windage_loss_w * r * r * r)
+    }
+
+    /// Efficiency at `n` rpm and `i` A (> 0) with factor `k`.
+    pub fn efficiency(&self, n_rpm: f64, i: f64, k: f64) -> f64 {
+        let p = self.nominal_voltage_v * i;
+        p / (p + self.loss_w(n_rpm, i, k))
+    }
+
+    /// Weighted efficiency over the ISO 8854 points at half rated current.
+    pub fn weighted_efficiency(&self, k: f64) -> f64 {
+        let i = 0.5 * self.rated_current_a;
+        ISO8854_POINTS
+            .iter()
+            .map(|&(n, w)| w * self.efficiency(n, i, k))
+            .sum()
+    }
+
+    /// The calibration factor `k` that meets the target weighted efficiency.
+    pub fn calibration_factor(&self) -> Result<f64> {
+        self.validate()?;
+        if self.max_current(1800.0) < 0.5 * self.rated_current_a {
+            return Err(Error::Parameter {
+                name: "alternator.claw_pole.shape_exponent".into(),
+                value: self.shape_exponent,
+                problem: format!(
+                    "the maximum current at 1800 rpm ({:.1} A) is below half the rated current, so the ISO 8854 point cannot be run; raise the exponent or lower the cut-in speed",
+                    self.max_current(1800.0)
+                ),
+            });
+        }
+        let target = self.target_efficiency;
+        if self.weighted_efficiency(0.0) < target {
+            return Err(Error::Parameter {
+                name: "alternator.claw_pole.diode_drop_v".into(),
+                value: self.diode_drop_v,
+                problem: format!(
+                    "the rectifier alone gives a weighted efficiency of {:.3}, below the target {target}",
+                    self.weighted_efficiency(0.0)
+                ),
+            });
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        while self.weighted_efficiency(hi) > target {
+            hi *= 2.0;
+            if hi > 1e6 {
+                return Err(Error::Parameter {
+                    name: "alternator.claw_pole".into(),
+                    value: hi,
+                    problem:
+                        "the loss coefficients are all zero: the target efficiency cannot be met"
+                            .into(),
+                });
+            }
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if self.weighted_efficiency(mid) > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo < 1e-13 * hi {
+                break;
+            }
+        }
+        Ok(0.5 * (lo + hi))
+    }
+
+    /// Tabulates the calibrated model: η on 500 rpm × (I_sat/40) nodes, `I_max` every
+    /// 50 rpm, both over rad/s.
+    pub fn build(&self, pulley_ratio: f64) -> Result<Alternator> {
+        let k = self.calibration_factor()?;
+        let n_max = self.max_speed_rpm;
+        let speeds_rpm: Vec<f64> = {
+            let n = (n_max / 500.0).ceil() as usize;
+            (0..=n).map(|i| i as f64 * n_max / n as f64).collect()
+        };
+        let i_top = self.saturation_current();
+        let currents: Vec<f64> = (0..=40)
+            .map(|j| 1.0 + (i_top - 1.0) * j as f64 / 40.0)
+            .collect();
+        let eta: Vec<f64> = speeds_rpm
+            .iter()
+            .flat_map(|&n| currents.iter().map(move |&i| (n, i)))
+            .map(|(n, i)| self.efficiency(n, i, k))
+            .collect();
+        let efficiency = Table2::new(
+            "alternator efficiency (assumed claw-pole model)",
+            speeds_rpm.iter().map(|n| n * RPM).collect(),
+            currents,
+            eta,
+            OutOfRange::Clamp,
+        )?;
+        let fine: Vec<f64> = {
+            let n = (n_max / 50.0).ceil() as usize;
+            (0..=n).map(|i| i as f64 * n_max / n as f64).collect()
+        };
+        let max_current = Table1::new(
+            "alternator maximum current (assumed claw-pole model)",
+            fine.iter().map(|n| n * RPM).collect(),
+            fine.iter().map(|&n| self.max_current(n)).collect(),
+            OutOfRange::Clamp,
+        )?;
+        Alternator::new(
+            efficiency,
+            max_current,
+            pulley_ratio,
+            AlternatorSource::Assumed(self.clone()),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn calibrated_to_the_eu_baseline() {
+        let m = ClawPoleModel::default();
+        let k = m.calibration_factor().unwrap();
+        assert!((m.weighted_efficiency(k) - 0.67).abs() < 1e-9);
+        // The tables reproduce the model at the ISO points (nodes at 1800? no: interpolated).
+        let alt = m.build(2.5).unwrap();
+        let i = 75.0;
+        let table: f64 = ISO8854_POINTS
+            .iter()
+            .map(|&(n, w)| w * alt.efficiency.eval(n * RPM, i))
+            .sum();
+        assert!((table - 0.67).abs() < 0.01, "{table}");
+    }
+
+    #[test]
+    fn max_current_curve() {
+        let m = ClawPoleModel::default();
+        assert_eq!(m.max_current(1300.0), 0.0);
+        assert_eq!(m.max_current(1000.0), 0.0);
+        assert!((m.max_current(6000.0) - 150.0).abs() < 1e-9);
+        let mut last = 0.0;
+        for n in (1300..18000).step_by(100) {
+            let c = m.max_current(n as f64);
+            assert!(c >= last);
+            last = c;
+        }
+        assert!(m.max_current(1800.0) >= 75.0);
+    }
+
+    #[test]
+    fn efficiency_is_physical() {
+        let alt = ClawPoleModel::default().build(2.5).unwrap();
+        for &e in alt.efficiency.values() {
+            assert!(e > 0.0 && e < 0.9, "{e}");
+        }
+        assert_eq!(alt.mech_power(300.0, 0.0, 14.0), 0.0);
+        let p = alt.mech_power(3000.0 * RPM, 60.0, 14.0);
+        assert!(p > 14.0 * 60.0 && p < 14.0 * 60.0 / 0.5);
+    }
+
+    #[test]
+    fn rejects_impossible_targets() {
+        let m = ClawPoleModel {
+            diode_drop_v: 5.0,
+            ..Default::default()
+        };
+        assert!(m.calibration_factor().is_err());
+        let m = ClawPoleModel {
+            shape_exponent: 0.3,
+            ..Default::default()
+        };
+        assert!(m.calibration_factor().is_err());
+    }
+}

@@ -1,0 +1,199 @@
+//! The lead-acid battery: open-circuit voltage and resistances versus SOC, capacity,
+//! limits (spec (1)(2)).
+//!
+//! `dSOC/dt = −I_bat / Q_bat`, `U_bat = U_oc(SOC) − R(SOC)·I_bat`, with `I_bat > 0`
+//! discharging, `R = R_dis` when discharging and `R_chg` when charging.
+
+use crate::error::{Error, Result};
+use crate::table::Table1;
+
+/// A battery.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Battery {
+    /// Name, for outputs.
+    pub name: String,
+    /// `U_oc(SOC)`, V, SOC as a fraction.
+    pub ocv: Table1,
+    /// `R_dis(SOC)`, Ω.
+    pub r_dis: Table1,
+    /// `R_chg(SOC)`, Ω.
+    pub r_chg: Table1,
+    /// Capacity Q_bat, A·s.
+    pub capacity_as: f64,
+    /// Lowest SOC allowed, fraction.
+    pub soc_min: f64,
+    /// Highest SOC allowed, fraction.
+    pub soc_max: f64,
+    /// Lowest current (strongest charge, negative), A.
+    pub current_min_a: f64,
+    /// Highest current (strongest discharge), A.
+    pub current_max_a: f64,
+}
+
+/// The battery's figures at one SOC: what every candidate control of a step shares.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BatteryAt {
+    /// U_oc, V.
+    pub u_oc: f64,
+    /// R_dis, Ω.
+    pub r_dis: f64,
+    /// R_chg, Ω.
+    pub r_chg: f64,
+}
+
+impl BatteryAt {
+    /// Resistance for current `i` (discharge > 0).
+    #[inline]
+    pub fn resistance(&self, i: f64) -> f64 {
+        if i > 0.0 {
+            self.r_dis
+        } else {
+            self.r_chg
+        }
+    }
+
+    /// Terminal voltage `U_oc − R·I`, V.
+    #[inline]
+    pub fn voltage(&self, i: f64) -> f64 {
+        self.u_oc - self.resistance(i) * i
+    }
+
+    /// Current drawn for a terminal power `p` (W, discharge > 0),
+    /// `I = (U_oc − √(U_oc² − 4·R·P)) / (2·R)`; `None` above `U_oc²/(4R)`.
+    pub fn current_for_power(&self, p: f64) -> Option<f64> {
+        let r = if p > 0.0 { self.r_dis } else { self.r_chg };
+        let disc = self.u_oc * self.u_oc - 4.0 * r * p;
+        if disc < 0.0 {
+            None
+        } else if r == 0.0 {
+            Some(p / self.u_oc)
+        } else {
+            Some((self.u_oc - disc.sqrt()) / (2.0 * r))
+        }
+    }
+}
+
+impl Battery {
+    /// Checks the tables and limits.
+    pub fn validate(&self) -> Result<()> {
+        let p = |name: &str, value: f64, problem: &str| {
+            Err(Error::Parameter {
+                name: name.into(),
+                value,
+                problem: problem.into(),
+            })
+        };
+        if !(self.capacity_as.is_finite() && self.capacity_as > 0.0) {
+            return p(
+                "battery.capacity_ah",
+                self.capacity_as / 3600.0,
+                "must be positive",
+            );
+        }
+        if !(0.0..1.0).contains(&self.soc_min)
+            || !(self.soc_min < self.soc_max && self.soc_max <= 1.0)
+        {
+            return p(
+                "battery.soc_min_pct / soc_max_pct",
+                self.soc_min * 100.0,
+                "need 0 ≤ soc_min < soc_max ≤ 100 %",
+            );
+        }
+        if !(self.current_min_a <= 0.0 && self.current_max_a >= 0.0)
+            || !self.current_min_a.is_finite()
+            || !self.current_max_a.is_finite()
+        {
+            return p(
+                "battery.current_min_a / current_max_a",
+                self.current_min_a,
+                "need current_min_a ≤ 0 ≤ current_max_a (charge is negative)",
+            );
+        }
+        for t in [&self.ocv, &self.r_dis, &self.r_chg] {
+            if let Some(i) = t.values().iter().position(|&v| v <= 0.0) {
+                return Err(Error::Table {
+                    table: t.name().into(),
+                    problem: format!("value {i} is {}; must be positive", t.values()[i]),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The figures at `soc`.
+    #[inline]
+    pub fn at(&self, soc: f64) -> BatteryAt {
+        BatteryAt {
+            u_oc: self.ocv.eval(soc),
+            r_dis: self.r_dis.eval(soc),
+            r_chg: self.r_chg.eval(soc),
+        }
+    }
+
+    /// A copy resized to `capacity_ah`, resistances scaled by old/new capacity (parallel
+    /// strings of the same cells).
+    pub fn with_capacity_ah(&self, capacity_ah: f64) -> Battery {
+        let f = self.capacity_as / (capacity_ah * 3600.0);
+        Battery {
+            r_dis: self.r_dis.scaled(f),
+            r_chg: self.r_chg.scaled(f),
+            capacity_as: capacity_ah * 3600.0,
+            ..self.clone()
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::table::OutOfRange;
+
+    pub fn toy_battery() -> Battery {
+        let soc = vec![0.0, 0.5, 1.0];
+        Battery {
+            name: "toy".into(),
+            ocv: Table1::new(
+                "ocv",
+                soc.clone(),
+                vec![11.8, 12.4, 12.9],
+                OutOfRange::Clamp,
+            )
+            .unwrap(),
+            r_dis: Table1::new(
+                "rd",
+                soc.clone(),
+                vec![0.02, 0.01, 0.012],
+                OutOfRange::Clamp,
+            )
+            .unwrap(),
+            r_chg: Table1::new("rc", soc, vec![0.015, 0.012, 0.02], OutOfRange::Clamp).unwrap(),
+            capacity_as: 70.0 * 3600.0,
+            soc_min: 0.3,
+            soc_max: 0.95,
+            current_min_a: -150.0,
+            current_max_a: 300.0,
+        }
+    }
+
+    #[test]
+    fn power_and_current_agree() {
+        let b = toy_battery().at(0.8);
+        for p in [-1500.0, -10.0, 0.0, 10.0, 2000.0] {
+            let i = b.current_for_power(p).unwrap();
+            assert!((b.voltage(i) * i - p).abs() < 1e-9, "{p}");
+        }
+        let r = b.r_dis;
+        assert!(b
+            .current_for_power(b.u_oc * b.u_oc / (4.0 * r) * 1.001)
+            .is_none());
+    }
+
+    #[test]
+    fn resize_scales_resistance() {
+        let b = toy_battery();
+        let big = b.with_capacity_ah(140.0);
+        assert!((big.at(0.5).r_dis - 0.005).abs() < 1e-15);
+        assert_eq!(big.at(0.5).u_oc, b.at(0.5).u_oc);
+        assert!(big.validate().is_ok());
+    }
+}

@@ -1,0 +1,387 @@
+//! The cycle pushed through vehicle, gearbox and clutch: everything the energy management
+//! cannot change, computed once per cycle (spec section 1).
+//!
+//! For every step this fixes the engine and alternator speeds, the torque the primary
+//! shaft needs `T_ps`, the engine's torque limits, whether fuel may be cut, the
+//! alternator's current limit and the loads, and it precomputes the fuel map cut at the
+//! engine speed and the alternator map cut at the alternator speed, so that the per-step
+//! search interpolates in one dimension only.
+
+use crate::alternator::{Alternator, RPM};
+use crate::cycle::Cycle;
+use crate::engine::Engine;
+use crate::error::{Error, Result};
+use crate::gearbox::{Gearbox, ShiftRule};
+use crate::loads::EscGenerator;
+use crate::table::Axis;
+use crate::vehicle::{wheel_steps, Vehicle};
+
+/// State of the clutch over a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Clutch {
+    /// Engine coupled to the wheels.
+    Closed,
+    /// Launch: the engine runs at idle speed and the clutch transmits the torque.
+    Slipping,
+    /// Neutral, standstill or crawling to a stop: the engine idles unloaded.
+    Open,
+}
+
+impl Clutch {
+    /// Name used in time series.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Clutch::Closed => "closed",
+            Clutch::Slipping => "slipping",
+            Clutch::Open => "open",
+        }
+    }
+}
+
+/// What the cycle fixes over one step. SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveStep {
+    /// Start time, s.
+    pub time_s: f64,
+    /// Length Δt, s.
+    pub dt_s: f64,
+    /// Mean vehicle speed, m/s.
+    pub speed_mps: f64,
+    /// Acceleration, m/s².
+    pub accel_mps2: f64,
+    /// Power at the wheels `F_w·v̄`, W (negative: to be braked).
+    pub wheel_power_w: f64,
+    /// Engaged gear, 0 = neutral.
+    pub gear: u8,
+    /// Clutch state.
+    pub clutch: Clutch,
+    /// Engine speed ω_ice, rad/s.
+    pub omega_ice: f64,
+    /// Gearbox input speed R(k)·ω_w, rad/s (differs from ω_ice when the clutch slips).
+    pub omega_in: f64,
+    /// Alternator speed ρ·ω_ice, rad/s.
+    pub omega_alt: f64,
+    /// Torque the primary shaft needs, N·m: `T_w/(R·η)` in traction, `T_w·η/R` when
+    /// braking through the gearbox, 0 with the clutch open.
+    pub t_ps: f64,
+    /// Gearbox efficiency η_gb.
+    pub eta_gb: f64,
+    /// Closed-throttle torque T_ice,min(ω), N·m (≤ 0).
+    pub t_ice_min: f64,
+    /// Full-load torque T_ice,max(ω), N·m.
+    pub t_ice_max: f64,
+    /// Whether the fuel is cut when the engine is dragged (gear in, clutch closed, speed
+    /// at or above the cut-off speed).
+    pub fuel_cut: bool,
+    /// Alternator current limit I_alt,max(ω_alt), A.
+    pub i_alt_max: f64,
+    /// Auxiliary load current, A.
+    pub i_aux: f64,
+    /// eSC current, A.
+    pub i_esc: f64,
+}
+
+/// Where the loads come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LoadProfile {
+    /// A constant current, A.
+    Constant(f64),
+    /// A current time series (time s, current A), held from each sample to the next.
+    Series(Vec<f64>, Vec<f64>),
+    /// The assumed eSC generator (only for the eSC).
+    Generator(EscGenerator),
+}
+
+impl LoadProfile {
+    fn at(&self, t: f64) -> f64 {
+        match self {
+            LoadProfile::Constant(i) => *i,
+            LoadProfile::Series(ts, is) => {
+                let j = ts.partition_point(|&x| x <= t);
+                is[j.saturating_sub(1)]
+            }
+            LoadProfile::Generator(_) => 0.0,
+        }
+    }
+}
+
+/// The components that turn a cycle into a drive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Powertrain {
+    /// Body and wheels.
+    pub vehicle: Vehicle,
+    /// Gearbox.
+    pub gearbox: Gearbox,
+    /// Shift rule for cycles without a gear column.
+    pub shift: ShiftRule,
+    /// Engine.
+    pub engine: Engine,
+    /// Alternator.
+    pub alternator: Alternator,
+}
+
+/// A cycle pushed through a powertrain, with the loads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Drive {
+    /// Cycle name.
+    pub cycle_name: String,
+    /// One entry per step.
+    pub steps: Vec<DriveStep>,
+    /// Initial and final vehicle speed, m/s (for the kinetic-energy check).
+    pub speed_ends_mps: (f64, f64),
+    /// Whether the gears came from the shift rule.
+    pub gears_from_rule: bool,
+    fuel_axis: Axis,
+    fuel_cuts: Vec<f64>,
+    eta_axis: Axis,
+    eta_cuts: Vec<f64>,
+    /// Q_lhv, J/kg.
+    pub lhv_j_per_kg: f64,
+    /// Pulley ratio ρ.
+    pub pulley_ratio: f64,
+}
+
+/// One step of a drive with its map cuts: what a controller and the plant see.
+#[derive(Clone, Copy, Debug)]
+pub struct StepView<'a> {
+    /// The step.
+    pub step: &'a DriveStep,
+    fuel_axis: &'a Axis,
+    fuel_cut: &'a [f64],
+    eta_axis: &'a Axis,
+    eta_cut: &'a [f64],
+    /// Q_lhv, J/kg.
+    pub lhv: f64,
+    /// Pulley ratio ρ.
+    pub rho: f64,
+}
+
+impl StepView<'_> {
+    /// Fuel rate at engine torque `t`, kg/s, honouring the fuel cut-off.
+    #[inline]
+    pub fn fuel_rate(&self, t: f64) -> f64 {
+        if self.step.fuel_cut && t <= 0.0 {
+            0.0
+        } else {
+            self.fuel_axis.interp(self.fuel_cut, t.max(0.0), true)
+        }
+    }
+
+    /// Alternator efficiency at current `i` > 0 A.
+    #[inline]
+    pub fn alt_efficiency(&self, i: f64) -> f64 {
+        self.eta_axis.interp(self.eta_cut, i, true)
+    }
+}
+
+impl Drive {
+    /// Builds the drive. Errors name the time where the cycle cannot be followed.
+    pub fn new(
+        pt: &Powertrain,
+        cycle: &Cycle,
+        aux: &LoadProfile,
+        esc: &LoadProfile,
+    ) -> Result<Drive> {
+        pt.vehicle.validate()?;
+        pt.gearbox.validate()?;
+        let gears = pt.gearbox.gears();
+        let gears_from_rule = cycle.gear.is_none();
+        if gears_from_rule {
+            pt.shift.validate(gears)?;
+        }
+        let e = &pt.engine;
+        let wheel = wheel_steps(&pt.vehicle, cycle);
+        let r_w = pt.vehicle.wheel_radius_m;
+        let eta = pt.gearbox.efficiency;
+        let floor = (pt.shift.min_engine_speed_rpm * RPM).max(e.idle_speed);
+        let demand = |g: u8, tw: f64| {
+            let r = pt.gearbox.overall(g);
+            if tw >= 0.0 {
+                tw / (r * eta)
+            } else {
+                tw * eta / r
+            }
+        };
+        let mut steps = Vec::with_capacity(wheel.len());
+        let mut prev_gear = 1u8;
+        for ws in &wheel {
+            let t = ws.time_s;
+            let omega_w = ws.speed_mps / r_w;
+            let tw = ws.load.total_n() * r_w;
+            let p_w = ws.power_w();
+            let moving = ws.speed_mps > 1e-9;
+            let gear = match ws.gear {
+                Some(g) => g,
+                None if !moving => 0,
+                None => {
+                    let mut g = pt.shift.by_speed(prev_gear, ws.speed_mps * 3.6);
+                    let w = |g: u8| pt.gearbox.overall(g) * omega_w;
+                    while g < gears && w(g) > e.max_speed {
+                        g += 1;
+                    }
+                    while g > 1 && w(g) < floor {
+                        g -= 1;
+                    }
+                    while g > 1
+                        && tw > 0.0
+                        && demand(g, tw) > e.max_torque.eval(w(g).max(e.idle_speed))
+                        && w(g - 1) <= e.max_speed
+                    {
+                        g -= 1;
+                    }
+                    prev_gear = g;
+                    g
+                }
+            };
+            let infeasible = |problem: String| Error::CycleInfeasible { time_s: t, problem };
+            let (clutch, omega_ice, omega_in, t_ps) = if gear == 0 {
+                if p_w > 1e-6 {
+                    return Err(infeasible(format!(
+                        "the cycle demands {:.1} kW at the wheels in neutral; give a gear for this sample",
+                        p_w / 1e3
+                    )));
+                }
+                (Clutch::Open, e.idle_speed, 0.0, 0.0)
+            } else {
+                let w_in = pt.gearbox.overall(gear) * omega_w;
+                if w_in > e.max_speed {
+                    return Err(infeasible(format!(
+                        "in gear {gear} at {:.1} km/h the engine would turn at {:.0} rpm, above its highest speed {:.0} rpm",
+                        ws.speed_mps * 3.6,
+                        w_in / RPM,
+                        e.max_speed / RPM
+                    )));
+                }
+                if w_in >= e.idle_speed {
+                    (Clutch::Closed, w_in, w_in, demand(gear, tw))
+                } else if tw > 0.0 {
+                    (Clutch::Slipping, e.idle_speed, w_in, demand(gear, tw))
+                } else {
+                    (Clutch::Open, e.idle_speed, w_in, 0.0)
+                }
+            };
+            let t_max = e.max_torque.eval(omega_ice);
+            if t_ps > t_max {
+                return Err(infeasible(format!(
+                    "the primary shaft needs {t_ps:.1} N·m in gear {gear} at {:.0} rpm ({:.1} km/h, {:+.2} m/s²) but the engine gives at most {t_max:.1} N·m; \
+                     the vehicle is too heavy or the engine too small for this cycle",
+                    omega_ice / RPM,
+                    ws.speed_mps * 3.6,
+                    ws.accel_mps2
+                )));
+            }
+            let omega_alt = pt.alternator.pulley_ratio * omega_ice;
+            steps.push(DriveStep {
+                time_s: t,
+                dt_s: ws.dt_s,
+                speed_mps: ws.speed_mps,
+                accel_mps2: ws.accel_mps2,
+                wheel_power_w: p_w,
+                gear,
+                clutch,
+                omega_ice,
+                omega_in,
+                omega_alt,
+                t_ps,
+                eta_gb: eta,
+                t_ice_min: e.min_torque.eval(omega_ice).min(0.0),
+                t_ice_max: t_max,
+                fuel_cut: clutch == Clutch::Closed && gear > 0 && omega_ice >= e.fuel_cut_speed,
+                i_alt_max: pt.alternator.max_current.eval(omega_alt),
+                i_aux: aux.at(t),
+                i_esc: 0.0,
+            });
+        }
+        match esc {
+            LoadProfile::Generator(g) => {
+                g.validate()?;
+                let currents = g.currents(
+                    steps
+                        .iter()
+                        .map(|s| (s.time_s, s.dt_s, s.t_ps / s.t_ice_max, s.omega_ice / RPM)),
+                );
+                for (s, i) in steps.iter_mut().zip(currents) {
+                    s.i_esc = i;
+                }
+            }
+            other => {
+                for s in steps.iter_mut() {
+                    s.i_esc = other.at(s.time_s);
+                }
+            }
+        }
+        for s in &steps {
+            for (name, v) in [("aux", s.i_aux), ("eSC", s.i_esc)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(Error::Parameter {
+                        name: format!("loads.{name} current at t = {} s", s.time_s),
+                        value: v,
+                        problem: "load currents must be finite and ≥ 0 A".into(),
+                    });
+                }
+            }
+        }
+        let fuel_axis = e.fuel.y_axis().clone();
+        let mut fuel_cuts = vec![0.0; steps.len() * fuel_axis.len()];
+        let eta_axis = pt.alternator.efficiency.y_axis().clone();
+        let mut eta_cuts = vec![0.0; steps.len() * eta_axis.len()];
+        for (k, s) in steps.iter().enumerate() {
+            e.fuel_cut(
+                s.omega_ice,
+                &mut fuel_cuts[k * fuel_axis.len()..(k + 1) * fuel_axis.len()],
+            );
+            pt.alternator.efficiency.cut_at_x(
+                s.omega_alt,
+                &mut eta_cuts[k * eta_axis.len()..(k + 1) * eta_axis.len()],
+            );
+        }
+        Ok(Drive {
+            cycle_name: cycle.name.clone(),
+            steps,
+            speed_ends_mps: (cycle.speed_mps[0], cycle.speed_mps[cycle.len() - 1]),
+            gears_from_rule,
+            fuel_axis,
+            fuel_cuts,
+            eta_axis,
+            eta_cuts,
+            lhv_j_per_kg: e.lhv_j_per_kg,
+            pulley_ratio: pt.alternator.pulley_ratio,
+        })
+    }
+
+    /// Number of steps.
+    pub fn len(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// True when the drive has no step.
+    pub fn is_empty(&self) -> bool {
+        self.steps.is_empty()
+    }
+
+    /// Step `k` with its map cuts.
+    #[inline]
+    pub fn view(&self, k: usize) -> StepView<'_> {
+        let nf = self.fuel_axis.len();
+        let ne = self.eta_axis.len();
+        StepView {
+            step: &self.steps[k],
+            fuel_axis: &self.fuel_axis,
+            fuel_cut: &self.fuel_cuts[k * nf..(k + 1) * nf],
+            eta_axis: &self.eta_axis,
+            eta_cut: &self.eta_cuts[k * ne..(k + 1) * ne],
+            lhv: self.lhv_j_per_kg,
+            rho: self.pulley_ratio,
+        }
+    }
+
+    /// Distance, m.
+    pub fn distance_m(&self) -> f64 {
+        self.steps.iter().map(|s| s.speed_mps * s.dt_s).sum()
+    }
+
+    /// Duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.steps.iter().map(|s| s.dt_s).sum()
+    }
+}

@@ -1,0 +1,369 @@
+//! The combustion engine: fuel-rate map, full-load and closed-throttle torque, idle and
+//! fuel cut-off.
+//!
+//! Maps measured above some lowest torque `T_1 > 0` (ADVISOR's SI95 starts at 1 bar BMEP,
+//! 15.6 N·m) are extended down to `T = 0` by a Willans line, the linear fuel-versus-torque
+//! law of spark-ignition engines at fixed speed:
+//!
+//! `ṁ(0, ω) = max( ṁ(T_1) − T_1·(ṁ(T_2) − ṁ(T_1))/(T_2 − T_1),  ṁ(T_1)·|T_ct| / (|T_ct| + T_1) )`
+//!
+//! The first term continues the map's own two lowest rows; the second is the line through
+//! `(T_ct(ω), 0)` and `(T_1, ṁ(T_1))`, i.e. zero fuel where the engine is dragged at closed
+//! throttle. Taking the larger keeps the extension positive even where the map's low rows
+//! are padding (constant BSFC, as in ADVISOR's SI41). Between the nodes the map is bilinear.
+//! Below zero torque a fuelled engine burns `ṁ(0, ω)`; with the fuel cut off it burns none.
+
+use crate::error::{Error, Result};
+use crate::table::{OutOfRange, Table1, Table2};
+
+/// Optional pollutant maps, kg/s over the same axes as the fuel map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Emissions {
+    /// Hydrocarbons.
+    pub hc: Table2,
+    /// Carbon monoxide.
+    pub co: Table2,
+    /// Nitrogen oxides.
+    pub nox: Table2,
+}
+
+/// A spark-ignition engine.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Engine {
+    /// Name, for outputs.
+    pub name: String,
+    /// `ṁ_fuel(ω_ice [rad/s], T_ice [N·m])`, kg/s; torque axis starts at 0.
+    pub fuel: Table2,
+    /// Full-load torque `T_ice,max(ω)`, N·m.
+    pub max_torque: Table1,
+    /// Closed-throttle (drag) torque `T_ice,min(ω) ≤ 0`, N·m.
+    pub min_torque: Table1,
+    /// Idle speed, rad/s.
+    pub idle_speed: f64,
+    /// Highest speed, rad/s.
+    pub max_speed: f64,
+    /// Lowest speed at which the fuel is cut when the engine is dragged in gear, rad/s.
+    pub fuel_cut_speed: f64,
+    /// Lower heating value Q_lhv, J/kg.
+    pub lhv_j_per_kg: f64,
+    /// Fuel density, kg/m³.
+    pub fuel_density_kg_m3: f64,
+    /// HC/CO/NOx maps when the data has them.
+    pub emissions: Option<Emissions>,
+}
+
+/// The raw map of an engine: a full grid in speed × torque.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineMap {
+    /// Speeds, rad/s, increasing.
+    pub speed: Vec<f64>,
+    /// Torques, N·m, increasing.
+    pub torque: Vec<f64>,
+    /// Fuel rate, kg/s, `fuel[i·nT + j]` at `(speed_i, torque_j)`.
+    pub fuel: Vec<f64>,
+    /// Optional `[hc, co, nox]`, kg/s, same layout.
+    pub emissions: Option<[Vec<f64>; 3]>,
+}
+
+/// Figures other than the map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineSpec {
+    /// Name.
+    pub name: String,
+    /// Full-load curve: speeds (rad/s) and torques (N·m).
+    pub max_torque: (Vec<f64>, Vec<f64>),
+    /// Closed-throttle curve: speeds (rad/s) and torques (N·m, ≤ 0).
+    pub min_torque: (Vec<f64>, Vec<f64>),
+    /// Idle speed, rad/s.
+    pub idle_speed: f64,
+    /// Fuel cut-off speed, rad/s.
+    pub fuel_cut_speed: f64,
+    /// Q_lhv, J/kg.
+    pub lhv_j_per_kg: f64,
+    /// Fuel density, kg/m³.
+    pub fuel_density_kg_m3: f64,
+}
+
+impl Engine {
+    /// Builds the engine, extending the map down to zero torque where it starts above it.
+    pub fn new(map: EngineMap, spec: EngineSpec) -> Result<Self> {
+        let name = spec.name.clone();
+        let max_torque = Table1::new(
+            &format!("{name} full-load torque"),
+            spec.max_torque.0,
+            spec.max_torque.1,
+            OutOfRange::Clamp,
+        )?;
+        let min_torque = Table1::new(
+            &format!("{name} closed-throttle torque"),
+            spec.min_torque.0,
+            spec.min_torque.1,
+            OutOfRange::Clamp,
+        )?;
+        if let Some(i) = min_torque.values().iter().position(|&t| t > 0.0) {
+            return Err(Error::Table {
+                table: min_torque.name().into(),
+                problem: format!(
+                    "node {i} is {} N·m; the closed-throttle torque must be ≤ 0",
+                    min_torque.values()[i]
+                ),
+            });
+        }
+        let (nw, nt) = (map.speed.len(), map.torque.len());
+        if map.fuel.len() != nw * nt {
+            return Err(Error::Table {
+                table: format!("{name} fuel map"),
+                problem: format!(
+                    "{nw} speeds × {nt} torques need {} values, found {}",
+                    nw * nt,
+                    map.fuel.len()
+                ),
+            });
+        }
+        if let Some(i) = map.fuel.iter().position(|&f| !(f >= 0.0)) {
+            return Err(Error::Table {
+                table: format!("{name} fuel map"),
+                problem: format!(
+                    "value {i} (speed {} rad/s, torque {} N·m) is {}; fuel rates must be finite and ≥ 0",
+                    map.speed.get(i / nt).copied().unwrap_or(f64::NAN),
+                    map.torque.get(i % nt).copied().unwrap_or(f64::NAN),
+                    map.fuel[i]
+                ),
+            });
+        }
+        let (torque, fuel, emissions) = if map.torque.first().is_some_and(|&t| t > 0.0) {
+            if nt < 2 {
+                return Err(Error::Table {
+                    table: format!("{name} fuel map"),
+                    problem: "needs at least two torque rows to extend it to zero torque".into(),
+                });
+            }
+            let (t1, t2) = (map.torque[0], map.torque[1]);
+            let mut torque = Vec::with_capacity(nt + 1);
+            torque.push(0.0);
+            torque.extend_from_slice(&map.torque);
+            let extend = |z: &[f64], willans_floor: bool| -> Vec<f64> {
+                let mut out = Vec::with_capacity(nw * (nt + 1));
+                for i in 0..nw {
+                    let (m1, m2) = (z[i * nt], z[i * nt + 1]);
+                    let willans = m1 - t1 * (m2 - m1) / (t2 - t1);
+                    let z0 = if willans_floor {
+                        let ct = min_torque.eval(map.speed[i]).abs();
+                        willans.max(m1 * ct / (ct + t1))
+                    } else {
+                        willans.clamp(0.0, m1)
+                    };
+                    out.push(z0.max(0.0));
+                    out.extend_from_slice(&z[i * nt..(i + 1) * nt]);
+                }
+                out
+            };
+            let fuel = extend(&map.fuel, true);
+            let emissions = map
+                .emissions
+                .as_ref()
+                .map(|[hc, co, nox]| [extend(hc, false), extend(co, false), extend(nox, false)]);
+            (torque, fuel, emissions)
+        } else {
+            (map.torque.clone(), map.fuel.clone(), map.emissions.clone())
+        };
+        let fuel_table = Table2::new(
+            &format!("{name} fuel map"),
+            map.speed.clone(),
+            torque.clone(),
+            fuel,
+            OutOfRange::Clamp,
+        )?;
+        let emissions = match emissions {
+            Some([hc, co, nox]) => {
+                let t = |what: &str, z: Vec<f64>| {
+                    Table2::new(
+                        &format!("{name} {what} map"),
+                        map.speed.clone(),
+                        torque.clone(),
+                        z,
+                        OutOfRange::Clamp,
+                    )
+                };
+                Some(Emissions {
+                    hc: t("HC", hc)?,
+                    co: t("CO", co)?,
+                    nox: t("NOx", nox)?,
+                })
+            }
+            None => None,
+        };
+        let max_speed = max_torque.axis().max().min(fuel_table.x_axis().max());
+        let engine = Engine {
+            name,
+            fuel: fuel_table,
+            max_torque,
+            min_torque,
+            idle_speed: spec.idle_speed,
+            max_speed,
+            fuel_cut_speed: spec.fuel_cut_speed,
+            lhv_j_per_kg: spec.lhv_j_per_kg,
+            fuel_density_kg_m3: spec.fuel_density_kg_m3,
+            emissions,
+        };
+        engine.validate()?;
+        Ok(engine)
+    }
+
+    fn validate(&self) -> Result<()> {
+        let check = |name: &str, v: f64, ok: bool, problem: &str| {
+            if ok && v.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::Parameter {
+                    name: name.into(),
+                    value: v,
+                    problem: problem.into(),
+                })
+            }
+        };
+        check(
+            "engine.idle_speed",
+            self.idle_speed,
+            self.idle_speed > 0.0 && self.idle_speed < self.max_speed,
+            "idle speed must be positive and below the engine's highest speed",
+        )?;
+        check(
+            "engine.fuel_cut_speed",
+            self.fuel_cut_speed,
+            self.fuel_cut_speed >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "engine.lhv",
+            self.lhv_j_per_kg,
+            self.lhv_j_per_kg > 0.0,
+            "must be positive",
+        )?;
+        check(
+            "engine.fuel_density",
+            self.fuel_density_kg_m3,
+            self.fuel_density_kg_m3 > 0.0,
+            "must be positive",
+        )
+    }
+
+    /// Fuel rate, kg/s, at speed `w` (rad/s) and torque `t` (N·m); zero when `cut` (the
+    /// fuel is cut off) and `t ≤ 0`.
+    pub fn fuel_rate(&self, w: f64, t: f64, cut: bool) -> f64 {
+        if cut && t <= 0.0 {
+            0.0
+        } else {
+            self.fuel.eval(w, t.max(0.0))
+        }
+    }
+
+    /// Fuel-rate cut of the map at speed `w`: one value per torque node of
+    /// `self.fuel.y_axis()`.
+    pub fn fuel_cut(&self, w: f64, out: &mut [f64]) {
+        self.fuel.cut_at_x(w, out);
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A small engine with a Willans-line map: ṁ = (a + b·T)·ω/ω0 above 10 N·m.
+    pub fn toy_engine() -> Engine {
+        let speed = vec![50.0, 150.0, 300.0, 600.0];
+        let torque = vec![10.0, 50.0, 100.0, 150.0];
+        let fuel = speed
+            .iter()
+            .flat_map(|&w| torque.iter().map(move |&t| (2e-5 + 1e-6 * t) * w / 100.0))
+            .collect();
+        Engine::new(
+            EngineMap {
+                speed: speed.clone(),
+                torque,
+                fuel,
+                emissions: None,
+            },
+            EngineSpec {
+                name: "toy".into(),
+                max_torque: (speed.clone(), vec![120.0, 140.0, 150.0, 140.0]),
+                min_torque: (speed, vec![-5.0, -10.0, -20.0, -40.0]),
+                idle_speed: 85.0,
+                fuel_cut_speed: 110.0,
+                lhv_j_per_kg: 42.6e6,
+                fuel_density_kg_m3: 749.0,
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn extension_follows_the_willans_line() {
+        let e = toy_engine();
+        assert_eq!(e.fuel.y_axis().nodes()[0], 0.0);
+        for w in [50.0, 150.0, 300.0] {
+            let want = 2e-5 * w / 100.0;
+            assert!((e.fuel_rate(w, 0.0, false) - want).abs() < 1e-15);
+            assert!((e.fuel_rate(w, 5.0, false) - (2e-5 + 5e-6) * w / 100.0).abs() < 1e-15);
+        }
+        assert_eq!(e.fuel_rate(150.0, -3.0, true), 0.0);
+        assert_eq!(
+            e.fuel_rate(150.0, -3.0, false),
+            e.fuel_rate(150.0, 0.0, false)
+        );
+    }
+
+    #[test]
+    fn padded_low_rows_use_the_closed_throttle_line() {
+        // Constant BSFC rows: the Willans line would pass through zero fuel at zero torque.
+        let speed = vec![100.0, 200.0];
+        let torque = vec![10.0, 20.0];
+        let fuel = vec![1e-4, 2e-4, 2e-4, 4e-4];
+        let e = Engine::new(
+            EngineMap {
+                speed: speed.clone(),
+                torque,
+                fuel,
+                emissions: None,
+            },
+            EngineSpec {
+                name: "pad".into(),
+                max_torque: (speed.clone(), vec![30.0, 30.0]),
+                min_torque: (speed, vec![-10.0, -10.0]),
+                idle_speed: 110.0,
+                fuel_cut_speed: 120.0,
+                lhv_j_per_kg: 42.6e6,
+                fuel_density_kg_m3: 749.0,
+            },
+        )
+        .unwrap();
+        assert!((e.fuel.node(0, 0) - 0.5e-4).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rejects_negative_fuel_and_positive_drag() {
+        let mk = |fuel: Vec<f64>, ct: f64| {
+            Engine::new(
+                EngineMap {
+                    speed: vec![100.0, 200.0],
+                    torque: vec![0.0, 20.0],
+                    fuel,
+                    emissions: None,
+                },
+                EngineSpec {
+                    name: "bad".into(),
+                    max_torque: (vec![100.0, 200.0], vec![30.0, 30.0]),
+                    min_torque: (vec![100.0, 200.0], vec![ct, ct]),
+                    idle_speed: 110.0,
+                    fuel_cut_speed: 120.0,
+                    lhv_j_per_kg: 42.6e6,
+                    fuel_density_kg_m3: 749.0,
+                },
+            )
+        };
+        assert!(mk(vec![1e-4, -2e-4, 2e-4, 4e-4], -1.0).is_err());
+        assert!(mk(vec![1e-4, f64::NAN, 2e-4, 4e-4], -1.0).is_err());
+        assert!(mk(vec![1e-4, 2e-4, 2e-4, 4e-4], 1.0).is_err());
+        assert!(mk(vec![1e-4, 2e-4, 2e-4, 4e-4], -1.0).is_ok());
+    }
+}

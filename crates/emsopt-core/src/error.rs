@@ -1,0 +1,55 @@
+//! The one error type of `emsopt-core`.
+//!
+//! Every variant names the quantity, the value and, where it applies, the time, so that
+//! the layer above can add the file and line it came from.
+
+use thiserror::Error;
+
+/// Errors of the model and the methods.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum Error {
+    /// A look-up table failed validation.
+    #[error("table '{table}': {problem}")]
+    Table { table: String, problem: String },
+
+    /// A look-up outside the axis of a table whose policy is `error`.
+    #[error("table '{table}': {axis} = {value} is outside [{min}, {max}]; widen the table or set its out-of-range policy to 'clamp'")]
+    OutOfRange {
+        table: String,
+        axis: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+
+    /// A drive cycle failed validation.
+    #[error("drive cycle '{cycle}': {problem}")]
+    Cycle { cycle: String, problem: String },
+
+    /// A parameter is outside its physical range.
+    #[error("parameter '{name}' = {value}: {problem}")]
+    Parameter {
+        name: String,
+        value: f64,
+        problem: String,
+    },
+
+    /// The vehicle cannot follow the cycle at some time, whatever the energy management does.
+    #[error("at t = {time_s} s the cycle cannot be followed: {problem}")]
+    CycleInfeasible { time_s: f64, problem: String },
+
+    /// A strategy found no admissible control at some time.
+    #[error("at t = {time_s} s strategy {strategy} found no admissible control: {problem}")]
+    NoAdmissibleControl {
+        time_s: f64,
+        strategy: String,
+        problem: String,
+    },
+
+    /// The shooting method failed to bracket or converge.
+    #[error("shooting: {0}")]
+    Shooting(String),
+}
+
+/// Result with the core error.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,35 @@
+//! emsopt-core: the model of a car's 14 V power net and the energy-management methods
+//! over it. No I/O; the per-step code allocates nothing.
+//!
+//! Read from the bottom up:
+//!
+//! - data: [`table`] (look-up tables), [`cycle`] (drive cycles);
+//! - components: [`vehicle`], [`gearbox`], [`engine`], [`alternator`], [`battery`],
+//!   [`loads`];
+//! - the cycle through the powertrain, computed once: [`drive`];
+//! - the electric structure of case study 1: [`single`];
+//! - the problem: [`hamiltonian`]; the methods: [`minimiser`], [`lambda_control`],
+//!   [`shooting`];
+//! - the strategies: [`strategy`] (BL1, PMP, RT1) and [`opti`] (OPTI1 by shooting);
+//! - the closed loop and its books: [`simulate`].
+
+pub mod alternator;
+pub mod battery;
+pub mod cycle;
+pub mod drive;
+pub mod engine;
+pub mod error;
+pub mod gearbox;
+pub mod hamiltonian;
+pub mod lambda_control;
+pub mod loads;
+pub mod minimiser;
+pub mod opti;
+pub mod shooting;
+pub mod simulate;
+pub mod single;
+pub mod strategy;
+pub mod table;
+pub mod vehicle;
+
+pub use error::{Error, Result};

@@ -1,0 +1,230 @@
+//! Step-wise minimisation by exhaustive search over a grid of candidate controls, with an
+//! optional golden-section refinement around the best node. Generic over the control
+//! space ([`ControlSet`]): one alternator current in case 1, (alternator, DC/DC) currents
+//! in case 2. Allocates nothing.
+
+use serde::{Deserialize, Serialize};
+
+/// A finite set of candidate controls, indexed `0..len()`.
+pub trait ControlSet {
+    /// One control.
+    type Control: Copy;
+    /// Number of candidates.
+    fn len(&self) -> usize;
+    /// True when empty.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Candidate `i`.
+    fn get(&self, i: usize) -> Self::Control;
+}
+
+/// `n ≥ 2` evenly spaced points from `lo` to `hi`, both included (one point if equal).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Linspace {
+    /// First point.
+    pub lo: f64,
+    /// Last point.
+    pub hi: f64,
+    /// Number of points.
+    pub n: usize,
+}
+
+impl Linspace {
+    /// The grid; collapses to one point when `hi ≤ lo`.
+    pub fn new(lo: f64, hi: f64, n: usize) -> Self {
+        Linspace {
+            lo,
+            hi: hi.max(lo),
+            n: if hi > lo { n.max(2) } else { 1 },
+        }
+    }
+
+    /// Spacing between points (0 for one point).
+    pub fn spacing(&self) -> f64 {
+        if self.n > 1 {
+            (self.hi - self.lo) / (self.n - 1) as f64
+        } else {
+            0.0
+        }
+    }
+}
+
+impl ControlSet for Linspace {
+    type Control = f64;
+    fn len(&self) -> usize {
+        self.n
+    }
+    #[inline]
+    fn get(&self, i: usize) -> f64 {
+        if i + 1 == self.n {
+            self.hi
+        } else {
+            self.lo + i as f64 * self.spacing()
+        }
+    }
+}
+
+/// The product of two grids, first index slowest: `(a_i, b_j)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid2 {
+    /// First control.
+    pub a: Linspace,
+    /// Second control.
+    pub b: Linspace,
+}
+
+impl ControlSet for Grid2 {
+    type Control = [f64; 2];
+    fn len(&self) -> usize {
+        self.a.n * self.b.n
+    }
+    #[inline]
+    fn get(&self, i: usize) -> [f64; 2] {
+        [self.a.get(i / self.b.n), self.b.get(i % self.b.n)]
+    }
+}
+
+/// The best candidate found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Best<C> {
+    /// The control.
+    pub control: C,
+    /// Its cost (the Hamiltonian), W.
+    pub value: f64,
+    /// Its index in the set.
+    pub index: usize,
+}
+
+/// Exhaustive search: the candidate with the lowest finite `cost`; `None` marks an
+/// inadmissible candidate. Ties keep the first (lowest index) candidate, so the result does
+/// not depend on floating-point noise in the order of evaluation.
+#[inline]
+pub fn argmin<S: ControlSet>(
+    set: &S,
+    mut cost: impl FnMut(S::Control) -> Option<f64>,
+) -> Option<Best<S::Control>> {
+    let mut best: Option<Best<S::Control>> = None;
+    for i in 0..set.len() {
+        let u = set.get(i);
+        if let Some(v) = cost(u) {
+            if best.is_none_or(|b| v < b.value) {
+                best = Some(Best {
+                    control: u,
+                    value: v,
+                    index: i,
+                });
+            }
+        }
+    }
+    best
+}
+
+/// Golden-section refinement of a 1-D minimum in `[lo, hi]` starting from `best`;
+/// returns the better of `best` and the refined point.
+pub fn refine_1d(
+    best: Best<f64>,
+    lo: f64,
+    hi: f64,
+    iterations: usize,
+    mut cost: impl FnMut(f64) -> Option<f64>,
+) -> Best<f64> {
+    const G: f64 = 0.618_033_988_749_894_9;
+    let (mut a, mut b) = (lo, hi);
+    let big = f64::MAX;
+    let mut c = b - G * (b - a);
+    let mut d = a + G * (b - a);
+    let mut fc = cost(c).unwrap_or(big);
+    let mut fd = cost(d).unwrap_or(big);
+    for _ in 0..iterations {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - G * (b - a);
+            fc = cost(c).unwrap_or(big);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + G * (b - a);
+            fd = cost(d).unwrap_or(big);
+        }
+    }
+    let (x, f) = if fc < fd { (c, fc) } else { (d, fd) };
+    if f < best.value {
+        Best {
+            control: x,
+            value: f,
+            index: best.index,
+        }
+    } else {
+        best
+    }
+}
+
+/// Grid settings of the step-wise search.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SearchGrid {
+    /// Candidate alternator currents per step, both bounds included (≥ 2).
+    pub points: usize,
+    /// Golden-section iterations around the best node (0: off).
+    pub refine_iterations: usize,
+}
+
+impl Default for SearchGrid {
+    fn default() -> Self {
+        SearchGrid {
+            points: 101,
+            refine_iterations: 0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn grid_includes_both_bounds() {
+        let g = Linspace::new(0.0, 10.0, 11);
+        assert_eq!(g.get(0), 0.0);
+        assert_eq!(g.get(10), 10.0);
+        assert_eq!(Linspace::new(3.0, 3.0, 50).len(), 1);
+        let g2 = Grid2 {
+            a: Linspace::new(0.0, 1.0, 3),
+            b: Linspace::new(0.0, 2.0, 2),
+        };
+        assert_eq!(g2.len(), 6);
+        assert_eq!(g2.get(5), [1.0, 2.0]);
+    }
+
+    #[test]
+    fn refinement_finds_the_vertex() {
+        let f = |x: f64| Some((x - 0.3).powi(2));
+        let g = Linspace::new(0.0, 1.0, 3);
+        let b = argmin(&g, f).unwrap();
+        assert_eq!(b.control, 0.5);
+        let r = refine_1d(b, 0.0, 1.0, 60, f);
+        assert!((r.control - 0.3).abs() < 1e-6);
+    }
+
+    proptest! {
+        #[test]
+        fn argmin_is_below_every_candidate(vals in prop::collection::vec(prop::option::of(-1e3f64..1e3), 1..60)) {
+            let g = Linspace::new(0.0, (vals.len() - 1) as f64, vals.len());
+            let cost = |u: f64| vals[u.round() as usize];
+            match argmin(&g, cost) {
+                Some(b) => {
+                    for v in vals.iter().flatten() {
+                        prop_assert!(b.value <= *v);
+                    }
+                    prop_assert_eq!(Some(b.value), vals[b.index]);
+                }
+                None => prop_assert!(vals.iter().all(|v| v.is_none())),
+            }
+        }
+    }
+}

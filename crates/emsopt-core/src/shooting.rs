@@ -1,0 +1,206 @@
+//! Shooting on a scalar co-state: find `x` with `r(x) = 0` for a residual that increases
+//! with `x` (ΔSOC as a function of the equivalence factor), by expanding a bracket and
+//! then the Illinois variant of regula falsi.
+//!
+//! With discrete controls `r` is a step function and may jump over zero. Then the bracket
+//! shrinks onto the jump and both sides are returned; the caller picks one.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the search.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShootingSettings {
+    /// First bracket `[lo, hi]`.
+    pub initial_bracket: [f64; 2],
+    /// Accept `|r| ≤ tolerance`.
+    pub tolerance: f64,
+    /// Most residual evaluations.
+    pub max_evaluations: usize,
+}
+
+/// One evaluated point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shot<T> {
+    /// Argument.
+    pub x: f64,
+    /// Residual.
+    pub residual: f64,
+    /// What the evaluation produced.
+    pub payload: T,
+}
+
+/// The outcome of a search.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome<T> {
+    /// `|r(x)| ≤ tolerance`.
+    Converged(Shot<T>),
+    /// `r` jumps over zero between two arguments closer than floating point resolves
+    /// (relative 1e-12): the last point below zero and the first above.
+    Jump {
+        /// Residual < 0.
+        below: Shot<T>,
+        /// Residual > 0.
+        above: Shot<T>,
+    },
+}
+
+/// Result of [`shoot`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shooting<T> {
+    /// Converged or jump.
+    pub outcome: Outcome<T>,
+    /// Residual evaluations used.
+    pub evaluations: usize,
+}
+
+/// Finds the zero of an increasing `f`. Errors if no bracket is found within
+/// `max_evaluations` or the residual is not finite.
+pub fn shoot<T>(
+    settings: &ShootingSettings,
+    mut f: impl FnMut(f64) -> Result<(f64, T)>,
+) -> Result<Shooting<T>> {
+    let tol = settings.tolerance;
+    let [mut lo, mut hi] = settings.initial_bracket;
+    if !(lo < hi) || !lo.is_finite() || !hi.is_finite() || !(tol > 0.0) {
+        return Err(Error::Shooting(format!(
+            "need a finite bracket lo < hi and a positive tolerance, got [{lo}, {hi}] and {tol}"
+        )));
+    }
+    let mut n = 0usize;
+    let mut eval = |x: f64, n: &mut usize| -> Result<Shot<T>> {
+        *n += 1;
+        let (r, payload) = f(x)?;
+        if !r.is_finite() {
+            return Err(Error::Shooting(format!("residual at x = {x} is {r}")));
+        }
+        Ok(Shot {
+            x,
+            residual: r,
+            payload,
+        })
+    };
+    let done = |s: Shot<T>, n: usize| Shooting {
+        outcome: Outcome::Converged(s),
+        evaluations: n,
+    };
+    let mut a = eval(lo, &mut n)?;
+    if a.residual.abs() <= tol {
+        return Ok(done(a, n));
+    }
+    let mut b = eval(hi, &mut n)?;
+    if b.residual.abs() <= tol {
+        return Ok(done(b, n));
+    }
+    // Expand until the residual changes sign, doubling the width each time.
+    while a.residual.signum() == b.residual.signum() {
+        if n >= settings.max_evaluations {
+            return Err(Error::Shooting(format!(
+                "no sign change of the residual in [{lo}, {hi}] after {n} evaluations (residual {:+.3e} .. {:+.3e}); \
+                 the state cannot be sustained in this range: check the component sizes or widen the initial bracket",
+                a.residual, b.residual
+            )));
+        }
+        let w = hi - lo;
+        if a.residual > 0.0 {
+            hi = lo;
+            lo -= 2.0 * w;
+            b = a;
+            a = eval(lo, &mut n)?;
+            if a.residual.abs() <= tol {
+                return Ok(done(a, n));
+            }
+        } else {
+            lo = hi;
+            hi += 2.0 * w;
+            a = b;
+            b = eval(hi, &mut n)?;
+            if b.residual.abs() <= tol {
+                return Ok(done(b, n));
+            }
+        }
+    }
+    // Illinois: regula falsi, halving the weight of an end that stays twice in a row.
+    let (mut fa, mut fb) = (a.residual, b.residual);
+    let mut side = 0i8;
+    while n < settings.max_evaluations {
+        if (b.x - a.x).abs() <= 1e-12 * a.x.abs().max(b.x.abs()).max(1e-300) {
+            return Ok(Shooting {
+                outcome: Outcome::Jump { below: a, above: b },
+                evaluations: n,
+            });
+        }
+        let mut x = (a.x * fb - b.x * fa) / (fb - fa);
+        if !(x > a.x && x < b.x) {
+            x = 0.5 * (a.x + b.x);
+        }
+        let c = eval(x, &mut n)?;
+        if c.residual.abs() <= tol {
+            return Ok(done(c, n));
+        }
+        if c.residual < 0.0 {
+            fa = c.residual;
+            a = c;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            fb = c.residual;
+            b = c;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    Err(Error::Shooting(format!(
+        "no convergence in {n} evaluations: residual {:+.3e} at x = {} and {:+.3e} at x = {}",
+        a.residual, a.x, b.residual, b.x
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(lo: f64, hi: f64) -> ShootingSettings {
+        ShootingSettings {
+            initial_bracket: [lo, hi],
+            tolerance: 1e-10,
+            max_evaluations: 200,
+        }
+    }
+
+    #[test]
+    fn finds_a_root_outside_the_first_bracket() {
+        let r = shoot(&s(0.0, 1.0), |x| Ok(((x - 7.3).powi(3) + (x - 7.3), ()))).unwrap();
+        match r.outcome {
+            Outcome::Converged(c) => assert!((c.x - 7.3).abs() < 1e-8),
+            _ => panic!(),
+        }
+        let r = shoot(&s(0.0, 1.0), |x| Ok((x + 4.0, ()))).unwrap();
+        assert!(matches!(r.outcome, Outcome::Converged(c) if (c.x + 4.0).abs() < 1e-9));
+    }
+
+    #[test]
+    fn reports_a_jump() {
+        let r = shoot(&s(0.0, 10.0), |x| Ok((if x < 3.3 { -1.0 } else { 2.0 }, x))).unwrap();
+        match r.outcome {
+            Outcome::Jump { below, above } => {
+                assert!(below.x < 3.3 && above.x >= 3.3 && above.x - below.x < 1e-9);
+                assert_eq!(below.residual, -1.0);
+            }
+            _ => panic!(),
+        }
+    }
+
+    #[test]
+    fn no_bracket_is_an_error() {
+        let mut st = s(0.0, 1.0);
+        st.max_evaluations = 10;
+        assert!(shoot(&st, |_| Ok((-1.0, ()))).is_err());
+        assert!(shoot(&s(1.0, 0.0), |x| Ok((x, ()))).is_err());
+    }
+}

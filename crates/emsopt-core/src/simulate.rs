@@ -1,0 +1,212 @@
+//! The forward simulation: at every step the strategy chooses, the plant answers, the
+//! state moves on; totals always, the per-step history when asked for.
+//!
+//! The loop allocates nothing when no history is kept (the history vector is sized once
+//! before the loop when it is).
+
+use crate::drive::DriveStep;
+use crate::error::{Error, Result};
+use crate::single::{Flows1, Single};
+use crate::strategy::{Controller1, Decision1};
+use serde::Serialize;
+
+/// Energies over a run, J, and the figures derived from them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Totals {
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Distance, m.
+    pub distance_m: f64,
+    /// Fuel mass, kg.
+    pub fuel_kg: f64,
+    /// Fuel energy `Q_lhv·m_fuel`.
+    pub fuel_j: f64,
+    /// Engine output `Σ T_ice·ω_ice·Δt` (negative parts: engine dragged).
+    pub engine_out_j: f64,
+    /// Engine output while fuelled and delivering torque.
+    pub engine_out_fuelled_j: f64,
+    /// Fuel energy burnt while delivering torque.
+    pub fuel_fuelled_j: f64,
+    /// Net wheel energy `Σ F_w·v̄·Δt` (traction minus braking demand).
+    pub wheel_j: f64,
+    /// Friction-brake energy.
+    pub brake_j: f64,
+    /// Gearbox loss.
+    pub gearbox_loss_j: f64,
+    /// Clutch slip loss.
+    pub clutch_loss_j: f64,
+    /// Alternator electrical output.
+    pub alternator_e_j: f64,
+    /// Alternator mechanical input.
+    pub alternator_m_j: f64,
+    /// Alternator electrical output while the fuel was cut (braking energy recovered).
+    pub alternator_e_cut_j: f64,
+    /// Battery ohmic loss.
+    pub battery_loss_j: f64,
+    /// Load energy at the bus.
+    pub loads_j: f64,
+    /// Change of the battery's inner (chemical) energy `Σ −U_oc·I_bat·Δt`.
+    pub battery_inner_j: f64,
+    /// Change of the supercapacitor's stored energy `½·C·(U_c(T)² − U_c(0)²)` (case 2).
+    pub supercap_j: f64,
+    /// Supercapacitor and DC/DC losses (case 2).
+    pub supercap_dcdc_loss_j: f64,
+}
+
+impl Totals {
+    /// Engine losses `E_fuel − E_engine,out`.
+    pub fn engine_loss_j(&self) -> f64 {
+        self.fuel_j - self.engine_out_j
+    }
+
+    /// `E_engine,out − (wheel + brakes + gearbox + clutch + alternator losses + battery
+    /// loss + loads + stored-energy change)`: zero when the books close.
+    pub fn balance_residual_j(&self) -> f64 {
+        self.engine_out_j
+            - (self.wheel_j
+                + self.brake_j
+                + self.gearbox_loss_j
+                + self.clutch_loss_j
+                + (self.alternator_m_j - self.alternator_e_j)
+                + self.battery_loss_j
+                + self.supercap_dcdc_loss_j
+                + self.loads_j
+                + self.battery_inner_j
+                + self.supercap_j)
+    }
+
+    /// Mean efficiency of the engine while fuelled and delivering torque.
+    pub fn engine_efficiency(&self) -> f64 {
+        if self.fuel_fuelled_j > 0.0 {
+            self.engine_out_fuelled_j / self.fuel_fuelled_j
+        } else {
+            0.3
+        }
+    }
+
+    /// Mean alternator efficiency.
+    pub fn alternator_efficiency(&self) -> f64 {
+        if self.alternator_m_j > 0.0 {
+            self.alternator_e_j / self.alternator_m_j
+        } else {
+            0.6
+        }
+    }
+
+    /// Fuel corrected for the net change of stored energy, kg:
+    /// `m_corr = m_fuel − ΔE_stored / (Q_lhv·η̄_ice·η̄_alt)`, with the run's own mean
+    /// engine and alternator efficiencies: the fuel the run would have needed (or saved)
+    /// to end with the energy it started with. `lhv` in J/kg.
+    pub fn corrected_fuel_kg(&self, lhv: f64) -> f64 {
+        let stored = self.battery_inner_j + self.supercap_j;
+        self.fuel_kg - stored / (lhv * self.engine_efficiency() * self.alternator_efficiency())
+    }
+
+    fn add_drivetrain(&mut self, s: &DriveStep, t_ice: f64, fuel_rate: f64, lhv: f64) {
+        let dt = s.dt_s;
+        let p_ice = t_ice * s.omega_ice;
+        self.duration_s += dt;
+        self.distance_m += s.speed_mps * dt;
+        self.fuel_kg += fuel_rate * dt;
+        self.fuel_j += lhv * fuel_rate * dt;
+        self.engine_out_j += p_ice * dt;
+        if fuel_rate > 0.0 && p_ice > 0.0 {
+            self.engine_out_fuelled_j += p_ice * dt;
+            self.fuel_fuelled_j += lhv * fuel_rate * dt;
+        }
+        self.wheel_j += s.wheel_power_w * dt;
+    }
+
+    fn add1(&mut self, s: &DriveStep, f: &Flows1, lhv: f64) {
+        let dt = s.dt_s;
+        self.add_drivetrain(s, f.t_ice, f.fuel_rate, lhv);
+        self.brake_j += f.p_brake * dt;
+        self.gearbox_loss_j += f.p_gb_loss * dt;
+        self.clutch_loss_j += f.p_clutch_loss * dt;
+        self.alternator_e_j += f.p_alt_e * dt;
+        self.alternator_m_j += f.p_alt_m * dt;
+        if f.fuel_rate == 0.0 {
+            self.alternator_e_cut_j += f.p_alt_e * dt;
+        }
+        self.battery_loss_j += f.p_bat_loss * dt;
+        self.loads_j += f.p_loads * dt;
+        self.battery_inner_j += -f.u_oc * f.i_bat * dt;
+    }
+}
+
+/// One recorded step of a case-1 run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record1 {
+    /// SOC at the start of the step.
+    pub soc: f64,
+    /// The strategy's decision.
+    pub decision: Decision1,
+    /// The plant's flows.
+    pub flows: Flows1,
+}
+
+/// A finished case-1 run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run1 {
+    /// Totals.
+    pub totals: Totals,
+    /// Initial SOC, fraction.
+    pub soc_start: f64,
+    /// Final SOC, fraction.
+    pub soc_end: f64,
+    /// Per-step records, when kept.
+    pub history: Option<Vec<Record1>>,
+}
+
+impl Run1 {
+    /// `SOC(T) − SOC(0)`, fraction.
+    pub fn delta_soc(&self) -> f64 {
+        self.soc_end - self.soc_start
+    }
+}
+
+/// Runs `ctrl` over the drive from `soc0`. `name` only labels errors.
+pub fn simulate1<C: Controller1 + ?Sized>(
+    net: Single,
+    ctrl: &mut C,
+    soc0: f64,
+    keep_history: bool,
+    name: &str,
+) -> Result<Run1> {
+    let lhv = net.drive.lhv_j_per_kg;
+    let mut history = keep_history.then(|| Vec::with_capacity(net.len()));
+    let mut totals = Totals::default();
+    let mut soc = soc0;
+    for k in 0..net.len() {
+        let p = net.point(k, soc);
+        let s = p.view.step;
+        let fail = |e: crate::single::Infeasible| Error::NoAdmissibleControl {
+            time_s: s.time_s,
+            strategy: name.to_string(),
+            problem: format!(
+                "{e} (SOC {:.3} %, loads {:.1} A, alternator limit {:.1} A)",
+                soc * 100.0,
+                p.i_loads,
+                s.i_alt_max
+            ),
+        };
+        let d = ctrl.decide(&p).map_err(fail)?;
+        let f = p.evaluate(d.i_alt).map_err(fail)?;
+        totals.add1(s, &f, lhv);
+        if let Some(h) = history.as_mut() {
+            h.push(Record1 {
+                soc,
+                decision: d,
+                flows: f,
+            });
+        }
+        ctrl.advance(&p, s.dt_s);
+        soc = f.soc_next;
+    }
+    Ok(Run1 {
+        totals,
+        soc_start: soc0,
+        soc_end: soc,
+        history,
+    })
+}

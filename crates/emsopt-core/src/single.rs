@@ -1,0 +1,309 @@
+//! Case study 1, the single-storage structure (spec (13)): every load on the battery bus,
+//! `I_bat = I_aux + I_eSC − I_alt`.
+//!
+//! [`Single::point`] prepares one step at the measured SOC (what all candidate controls
+//! share); [`Point1::evaluate`] gives every power flow for one alternator current, or the
+//! limit it breaks. Strategies, the minimiser and the simulation all go through it, so
+//! they all see the same plant.
+
+use crate::battery::{Battery, BatteryAt};
+use crate::drive::{Clutch, Drive, StepView};
+use std::fmt;
+
+/// A limit an operating point breaks. `Copy`, so the hot path never allocates for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Infeasible {
+    /// Alternator current outside `[0, I_alt,max]`, A.
+    AlternatorCurrent { i_a: f64, max_a: f64 },
+    /// Engine torque above full load, N·m.
+    EngineTorque { t_nm: f64, max_nm: f64 },
+    /// Battery current outside its limits, A.
+    BatteryCurrent { i_a: f64, min_a: f64, max_a: f64 },
+    /// SOC after the step outside its limits, fraction.
+    Soc { soc: f64, min: f64, max: f64 },
+    /// Supercapacitor voltage outside its limits, V.
+    SupercapVoltage { u_v: f64, min_v: f64, max_v: f64 },
+    /// A power beyond what a storage can deliver, `P > U²/(4R)`, W.
+    StoragePower { p_w: f64, max_w: f64 },
+    /// DC/DC output current outside its limits, A.
+    DcdcCurrent { i_a: f64, max_a: f64 },
+}
+
+impl fmt::Display for Infeasible {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Infeasible::AlternatorCurrent { i_a, max_a } => {
+                write!(f, "alternator current {i_a:.2} A outside [0, {max_a:.2}] A")
+            }
+            Infeasible::EngineTorque { t_nm, max_nm } => {
+                write!(
+                    f,
+                    "engine torque {t_nm:.2} N·m above full load {max_nm:.2} N·m"
+                )
+            }
+            Infeasible::BatteryCurrent { i_a, min_a, max_a } => {
+                write!(f, "battery current {i_a:.2} A outside [{min_a}, {max_a}] A")
+            }
+            Infeasible::Soc { soc, min, max } => write!(
+                f,
+                "battery SOC would reach {:.3} %, outside [{:.1}, {:.1}] %",
+                soc * 100.0,
+                min * 100.0,
+                max * 100.0
+            ),
+            Infeasible::SupercapVoltage { u_v, min_v, max_v } => {
+                write!(
+                    f,
+                    "supercapacitor voltage {u_v:.3} V outside [{min_v}, {max_v}] V"
+                )
+            }
+            Infeasible::StoragePower { p_w, max_w } => {
+                write!(
+                    f,
+                    "storage power {p_w:.0} W beyond its limit U²/(4R) = {max_w:.0} W"
+                )
+            }
+            Infeasible::DcdcCurrent { i_a, max_a } => {
+                write!(f, "DC/DC output current {i_a:.2} A outside [0, {max_a}] A")
+            }
+        }
+    }
+}
+
+/// Every flow of one step under one control. SI units; powers in W.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flows1 {
+    /// Alternator current, A.
+    pub i_alt: f64,
+    /// Battery current (discharge > 0), A.
+    pub i_bat: f64,
+    /// Battery open-circuit voltage, V.
+    pub u_oc: f64,
+    /// Bus (battery terminal) voltage, V.
+    pub u_bat: f64,
+    /// Alternator efficiency (1 when it delivers nothing).
+    pub eta_alt: f64,
+    /// Alternator electrical power `U_bat·I_alt`.
+    pub p_alt_e: f64,
+    /// Alternator mechanical power `P_alt,e/η`.
+    pub p_alt_m: f64,
+    /// Alternator torque at its shaft, N·m.
+    pub t_alt: f64,
+    /// Engine torque, N·m.
+    pub t_ice: f64,
+    /// Fuel rate, kg/s.
+    pub fuel_rate: f64,
+    /// Power into the friction brakes.
+    pub p_brake: f64,
+    /// Gearbox loss.
+    pub p_gb_loss: f64,
+    /// Clutch slip loss.
+    pub p_clutch_loss: f64,
+    /// Battery ohmic loss `R·I²`.
+    pub p_bat_loss: f64,
+    /// Load power `U_bat·I_loads`.
+    pub p_loads: f64,
+    /// SOC at the end of the step.
+    pub soc_next: f64,
+}
+
+/// The single-storage plant over a drive.
+#[derive(Clone, Copy, Debug)]
+pub struct Single<'a> {
+    /// The drive.
+    pub drive: &'a Drive,
+    /// The battery.
+    pub battery: &'a Battery,
+}
+
+/// One step prepared at a measured SOC.
+#[derive(Clone, Copy, Debug)]
+pub struct Point1<'a> {
+    /// Step index.
+    pub k: usize,
+    /// The step and its map cuts.
+    pub view: StepView<'a>,
+    /// SOC at the start of the step, fraction.
+    pub soc: f64,
+    /// Battery figures at `soc`.
+    pub bat: BatteryAt,
+    /// `I_aux + I_eSC`, A.
+    pub i_loads: f64,
+    battery: &'a Battery,
+}
+
+impl<'a> Single<'a> {
+    /// Number of steps.
+    pub fn len(&self) -> usize {
+        self.drive.len()
+    }
+
+    /// True when there is no step.
+    pub fn is_empty(&self) -> bool {
+        self.drive.is_empty()
+    }
+
+    /// Step `k` at SOC `soc`.
+    #[inline]
+    pub fn point(&self, k: usize, soc: f64) -> Point1<'a> {
+        let view = self.drive.view(k);
+        Point1 {
+            k,
+            view,
+            soc,
+            bat: self.battery.at(soc),
+            i_loads: view.step.i_aux + view.step.i_esc,
+            battery: self.battery,
+        }
+    }
+}
+
+impl Point1<'_> {
+    /// Battery capacity Q_bat, A·s.
+    #[inline]
+    pub fn capacity_as(&self) -> f64 {
+        self.battery.capacity_as
+    }
+
+    /// All flows for alternator current `i_alt`, or the first limit it breaks.
+    #[inline]
+    pub fn evaluate(&self, i_alt: f64) -> Result<Flows1, Infeasible> {
+        let s = self.view.step;
+        let b = self.battery;
+        let tol = 1e-9;
+        if !(i_alt >= -tol && i_alt <= s.i_alt_max + tol) {
+            return Err(Infeasible::AlternatorCurrent {
+                i_a: i_alt,
+                max_a: s.i_alt_max,
+            });
+        }
+        let i_alt = i_alt.clamp(0.0, s.i_alt_max);
+        let i_bat = self.i_loads - i_alt;
+        if i_bat < b.current_min_a - tol || i_bat > b.current_max_a + tol {
+            return Err(Infeasible::BatteryCurrent {
+                i_a: i_bat,
+                min_a: b.current_min_a,
+                max_a: b.current_max_a,
+            });
+        }
+        let soc_next = self.soc - i_bat * s.dt_s / b.capacity_as;
+        if soc_next < b.soc_min - tol || soc_next > b.soc_max + tol {
+            return Err(Infeasible::Soc {
+                soc: soc_next,
+                min: b.soc_min,
+                max: b.soc_max,
+            });
+        }
+        let r = self.bat.resistance(i_bat);
+        let u_bat = self.bat.u_oc - r * i_bat;
+        let p_alt_e = u_bat * i_alt;
+        let (eta_alt, p_alt_m) = if i_alt > 0.0 {
+            let eta = self.view.alt_efficiency(i_alt);
+            (eta, p_alt_e / eta)
+        } else {
+            (1.0, 0.0)
+        };
+        let t_alt = p_alt_m / s.omega_alt;
+        let (t_ice, p_brake) = shaft(s, self.view.rho * t_alt);
+        if t_ice > s.t_ice_max * (1.0 + tol) + tol {
+            return Err(Infeasible::EngineTorque {
+                t_nm: t_ice,
+                max_nm: s.t_ice_max,
+            });
+        }
+        let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, t_ice - self.view.rho * t_alt);
+        Ok(Flows1 {
+            i_alt,
+            i_bat,
+            u_oc: self.bat.u_oc,
+            u_bat,
+            eta_alt,
+            p_alt_e,
+            p_alt_m,
+            t_alt,
+            t_ice,
+            fuel_rate: self.view.fuel_rate(t_ice),
+            p_brake,
+            p_gb_loss,
+            p_clutch_loss,
+            p_bat_loss: r * i_bat * i_bat,
+            p_loads: u_bat * self.i_loads,
+            soc_next,
+        })
+    }
+
+    /// The admissible interval `[lo, hi]` of alternator currents: alternator limit, battery
+    /// current and SOC limits, and (by bisection, only when it binds) full-load torque.
+    pub fn admissible(&self) -> Result<(f64, f64), Infeasible> {
+        let s = self.view.step;
+        let b = self.battery;
+        let q_dt = b.capacity_as / s.dt_s;
+        let lo = 0f64
+            .max(self.i_loads - b.current_max_a)
+            .max(self.i_loads - (self.soc - b.soc_min) * q_dt);
+        let mut hi = s
+            .i_alt_max
+            .min(self.i_loads - b.current_min_a)
+            .min(self.i_loads + (b.soc_max - self.soc) * q_dt);
+        if lo > hi {
+            // Report the binding limit at the control closest to feasibility.
+            return Err(self.evaluate(hi.max(0.0)).err().unwrap_or(
+                Infeasible::AlternatorCurrent {
+                    i_a: lo,
+                    max_a: s.i_alt_max,
+                },
+            ));
+        }
+        if let Err(e) = self.evaluate(hi) {
+            let Infeasible::EngineTorque { .. } = e else {
+                return Err(e);
+            };
+            if let Err(e) = self.evaluate(lo) {
+                return Err(e);
+            }
+            let mut ok = lo;
+            for _ in 0..60 {
+                let mid = 0.5 * (ok + hi);
+                if self.evaluate(mid).is_ok() {
+                    ok = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            hi = ok;
+        }
+        Ok((lo, hi))
+    }
+}
+
+/// Engine torque and brake power for an alternator load `rho_t_alt = ρ·T_alt` at the
+/// engine shaft: `T_ice = max(T_ps + ρ·T_alt, T_ice,min)` when the gearbox carries braking
+/// torque (the brakes take what engine drag and alternator do not), `T_ps + ρ·T_alt`
+/// otherwise.
+#[inline]
+pub(crate) fn shaft(s: &crate::drive::DriveStep, rho_t_alt: f64) -> (f64, f64) {
+    let demand = s.t_ps + rho_t_alt;
+    match s.clutch {
+        Clutch::Closed if s.t_ps < 0.0 && demand < s.t_ice_min => {
+            // Brakes absorb (T_ice,min − demand) at the shaft, seen at the wheels.
+            let p_brake = (s.t_ice_min - demand) * s.omega_ice / s.eta_gb;
+            (s.t_ice_min, p_brake)
+        }
+        Clutch::Open => (rho_t_alt, (-s.wheel_power_w).max(0.0)),
+        _ => (demand, 0.0),
+    }
+}
+
+/// Gearbox and clutch losses, W, for the torque `t_shaft` the engine side puts on the
+/// primary shaft.
+#[inline]
+pub(crate) fn drivetrain_losses(s: &crate::drive::DriveStep, t_shaft: f64) -> (f64, f64) {
+    match s.clutch {
+        Clutch::Open => (0.0, 0.0),
+        _ if t_shaft >= 0.0 => (
+            t_shaft * s.omega_in * (1.0 - s.eta_gb),
+            t_shaft * (s.omega_ice - s.omega_in),
+        ),
+        _ => (-t_shaft * s.omega_ice * (1.0 / s.eta_gb - 1.0), 0.0),
+    }
+}

@@ -1,0 +1,56 @@
+//! The one error type of `emsopt-io`: every variant names the file, and where it
+//! applies the line, the field and the value, and says how to fix it.
+
+use thiserror::Error;
+
+/// Errors while reading inputs or writing outputs.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {action}: {source}")]
+    Io {
+        path: String,
+        action: &'static str,
+        source: std::io::Error,
+    },
+
+    /// A CSV file is malformed.
+    #[error("{path}:{line}: {problem}")]
+    Csv {
+        path: String,
+        line: u64,
+        problem: String,
+    },
+
+    /// A scenario file is malformed (TOML syntax, unknown key, wrong type).
+    #[error("{path}: {problem}")]
+    Scenario { path: String, problem: String },
+
+    /// A bundled item does not exist.
+    #[error("{field}: no bundled {kind} named '{name}'; bundled ones are: {known}. To use your own, give a path ending in {ext}")]
+    UnknownBundled {
+        field: String,
+        kind: &'static str,
+        name: String,
+        known: String,
+        ext: &'static str,
+    },
+
+    /// The model rejected what the file described.
+    #[error("{context}: {source}")]
+    Model {
+        context: String,
+        source: emsopt_core::Error,
+    },
+}
+
+/// Result with the io error.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Wraps a core error with the file or field it came from.
+    pub fn model(context: impl Into<String>) -> impl FnOnce(emsopt_core::Error) -> Error {
+        let context = context.into();
+        move |source| Error::Model { context, source }
+    }
+}

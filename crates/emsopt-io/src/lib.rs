@@ -1,0 +1,17 @@
+//! emsopt-io: everything that touches files, and the runs a scenario asks for.
+//!
+//! - [`bundled`]: the public data compiled into the program, with provenance;
+//! - [`csvio`], [`readers`]: CSV files to model objects, errors naming file and line;
+//! - [`scenario`]: the scenario TOML and its resolution into a model ([`scenario::Setup`]);
+//! - [`study`]: runs the strategies a scenario names;
+//! - [`output`]: summary JSON, time-series CSV, written atomically.
+
+pub mod bundled;
+pub mod csvio;
+pub mod error;
+pub mod output;
+pub mod readers;
+pub mod scenario;
+pub mod study;
+
+pub use error::{Error, Result};

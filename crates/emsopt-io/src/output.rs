@@ -1,0 +1,280 @@
+//! Result files: the summary (JSON) and one time series (CSV) per strategy, written
+//! atomically: to a temporary file in the same folder, then renamed, so that a reader
+//! never sees a half-written file.
+
+use crate::error::{Error, Result};
+use crate::scenario::Setup;
+use crate::study::{StrategyResult, Study};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let io = |action: &'static str, p: &Path| {
+        let p = p.display().to_string();
+        move |source| Error::Io {
+            path: p,
+            action,
+            source,
+        }
+    };
+    std::fs::write(&tmp, bytes).map_err(io("cannot write", &tmp))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io("cannot rename the temporary file into place", path)(e)
+    })
+}
+
+/// Makes sure `dir` exists and is writable, before any work starts.
+pub fn prepare_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.display().to_string(),
+        action: "cannot create the output folder",
+        source,
+    })?;
+    let probe = dir.join(format!(".emsopt-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|source| Error::Io {
+        path: dir.display().to_string(),
+        action: "the output folder is not writable",
+        source,
+    })?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// One strategy in the summary.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct StrategySummary {
+    /// Strategy name.
+    pub name: String,
+    /// Case study.
+    pub case: u8,
+    /// Fuel, g.
+    pub fuel_g: f64,
+    /// Fuel, L/100 km.
+    pub fuel_l_per_100km: f64,
+    /// Saving against the case's baseline, %.
+    pub saving_pct: Option<f64>,
+    /// SOC(T) − SOC(0), % SOC.
+    pub delta_soc_pct: f64,
+    /// Supercapacitor state change, % (case 2 only).
+    pub delta_soc_sc_pct: Option<f64>,
+    /// Fuel corrected for the net change of stored energy, g.
+    pub fuel_corrected_g: f64,
+    /// Saving of the corrected fuel against the baseline's corrected fuel, %.
+    pub corrected_saving_pct: Option<f64>,
+    /// Co-state λ1 (constant for OPTI, final estimate for RT), W.
+    pub lambda: Option<f64>,
+    /// Equivalence factor s1 matching λ1, –.
+    pub s: Option<f64>,
+    /// Shooting evaluations (OPTI).
+    pub iterations: Option<usize>,
+    /// Alternator electrical energy, kJ.
+    pub alternator_kj: f64,
+    /// Share of it produced with the fuel cut off (braking), %.
+    pub alternator_braking_share_pct: f64,
+    /// Mean alternator efficiency, %.
+    pub alternator_efficiency_pct: f64,
+    /// Relative residual of the energy balance, –.
+    pub energy_balance_residual: f64,
+    /// Solve time, ms.
+    pub solve_time_ms: f64,
+}
+
+/// The whole summary.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Cycle name.
+    pub cycle: String,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Distance, km.
+    pub distance_km: f64,
+    /// Where every part of the data comes from; parts marked ASSUMED are models, not
+    /// measurements.
+    pub provenance: Vec<String>,
+    /// How `fuel_corrected_g` is computed.
+    pub correction_method: String,
+    /// Per strategy.
+    pub strategies: Vec<StrategySummary>,
+}
+
+/// Method of the stored-energy correction, as said in every summary.
+pub const CORRECTION_METHOD: &str = "fuel_corrected_g = fuel_g − ΔE_stored / (Q_lhv · η̄_engine · η̄_alternator): \
+ΔE_stored is the change of the battery's inner energy Σ U_oc·(−I_bat)·Δt over the cycle; η̄_engine and \
+η̄_alternator are the run's own mean engine efficiency (while fuelled and delivering torque) and mean \
+alternator efficiency. It is the fuel the run would need (or save) to end with the energy it started with.";
+
+impl Summary {
+    /// Builds the summary of a study.
+    pub fn new(setup: &Setup, study: &Study) -> Summary {
+        let lhv = setup.drive.lhv_j_per_kg;
+        let density = setup.powertrain.engine.fuel_density_kg_m3;
+        let dist_km = setup.drive.distance_m() / 1000.0;
+        let baseline = |case: u8| {
+            study
+                .results
+                .iter()
+                .find(|r| r.case == case && r.name.starts_with("BL"))
+                .map(|r| (r.totals().fuel_kg, r.totals().corrected_fuel_kg(lhv)))
+        };
+        let strategies = study
+            .results
+            .iter()
+            .map(|r| {
+                let t = r.totals();
+                let fuel_g = t.fuel_kg * 1e3;
+                let corr_g = t.corrected_fuel_kg(lhv) * 1e3;
+                let base = baseline(r.case);
+                StrategySummary {
+                    name: r.name.clone(),
+                    case: r.case,
+                    fuel_g,
+                    fuel_l_per_100km: t.fuel_kg / density * 1e3 / dist_km * 100.0,
+                    saving_pct: base.map(|(b, _)| (1.0 - t.fuel_kg / b) * 100.0),
+                    delta_soc_pct: r.run.delta_soc() * 100.0,
+                    delta_soc_sc_pct: None,
+                    fuel_corrected_g: corr_g,
+                    corrected_saving_pct: base.map(|(_, b)| (1.0 - corr_g / 1e3 / b) * 100.0),
+                    lambda: r.lambda,
+                    s: r.s,
+                    iterations: r.iterations,
+                    alternator_kj: t.alternator_e_j / 1e3,
+                    alternator_braking_share_pct: if t.alternator_e_j > 0.0 {
+                        t.alternator_e_cut_j / t.alternator_e_j * 100.0
+                    } else {
+                        0.0
+                    },
+                    alternator_efficiency_pct: t.alternator_efficiency() * 100.0,
+                    energy_balance_residual: t.balance_residual_j() / t.fuel_j.max(1.0),
+                    solve_time_ms: r.solve_time_ms,
+                }
+            })
+            .collect();
+        Summary {
+            scenario: setup.scenario.name.clone(),
+            cycle: setup.cycle.name.clone(),
+            duration_s: setup.drive.duration_s(),
+            distance_km: dist_km,
+            provenance: setup.provenance.clone(),
+            correction_method: CORRECTION_METHOD.into(),
+            strategies,
+        }
+    }
+
+    /// Pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    /// The human table.
+    pub fn to_table(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{} on {}: {:.3} km in {:.0} s",
+            self.scenario, self.cycle, self.distance_km, self.duration_s
+        );
+        let _ = writeln!(
+            s,
+            "{:<7} {:>4} {:>10} {:>10} {:>9} {:>9} {:>11} {:>10} {:>8} {:>9}",
+            "strategy",
+            "case",
+            "fuel_g",
+            "l_100km",
+            "saving_%",
+            "dSOC_%",
+            "fuel_corr_g",
+            "corr_sav_%",
+            "s",
+            "time_ms"
+        );
+        let opt = |v: Option<f64>, p: usize| v.map_or("-".to_string(), |v| format!("{v:.p$}"));
+        for r in &self.strategies {
+            let _ = writeln!(
+                s,
+                "{:<7} {:>4} {:>10.3} {:>10.3} {:>9} {:>9.3} {:>11.3} {:>10} {:>8} {:>9.1}",
+                r.name,
+                r.case,
+                r.fuel_g,
+                r.fuel_l_per_100km,
+                opt(r.saving_pct, 3),
+                r.delta_soc_pct,
+                r.fuel_corrected_g,
+                opt(r.corrected_saving_pct, 3),
+                opt(r.s, 4),
+                r.solve_time_ms
+            );
+        }
+        let _ = writeln!(s, "\nCorrected fuel: {}", self.correction_method);
+        for p in self.provenance.iter().filter(|p| p.contains("ASSUMED")) {
+            let _ = writeln!(s, "Note: {p}");
+        }
+        s
+    }
+}
+
+/// The time series of one case-1 strategy as CSV.
+pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
+    let mut out = String::with_capacity(256 * setup.drive.len());
+    out.push_str(
+        "time_s,speed_kmh,accel_mps2,gear,clutch,engine_speed_rpm,primary_shaft_torque_nm,engine_torque_nm,\
+alternator_speed_rpm,alternator_current_a,alternator_max_current_a,alternator_torque_nm,alternator_efficiency,\
+battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_w,s,hamiltonian_w\n",
+    );
+    let rpm = 30.0 / std::f64::consts::PI;
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    let Some(h) = r.run.history.as_ref() else {
+        return out;
+    };
+    for (s, rec) in setup.drive.steps.iter().zip(h) {
+        let f = &rec.flows;
+        let d = &rec.decision;
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.time_s,
+            s.speed_mps * 3.6,
+            s.accel_mps2,
+            s.gear,
+            s.clutch.as_str(),
+            s.omega_ice * rpm,
+            s.t_ps,
+            f.t_ice,
+            s.omega_alt * rpm,
+            f.i_alt,
+            s.i_alt_max,
+            f.t_alt,
+            f.eta_alt,
+            f.i_bat,
+            f.u_bat,
+            rec.soc * 100.0,
+            s.i_aux,
+            s.i_esc,
+            f.fuel_rate * 1e3,
+            f.p_brake / 1e3,
+            opt(d.lambda1),
+            opt(d.s1),
+            opt(d.hamiltonian),
+        );
+    }
+    out
+}
+
+/// Writes `summary.json` and `timeseries_<NAME>.csv` per strategy into `dir`.
+pub fn write_all(dir: &Path, setup: &Setup, study: &Study, summary: &Summary) -> Result<()> {
+    for r in &study.results {
+        write_atomic(
+            &dir.join(format!("timeseries_{}.csv", r.name)),
+            timeseries_csv(setup, r).as_bytes(),
+        )?;
+    }
+    write_atomic(&dir.join("summary.json"), summary.to_json().as_bytes())
+}

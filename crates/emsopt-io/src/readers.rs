@@ -1,0 +1,391 @@
+//! From CSV files to model objects: cycles, engine maps, batteries, alternator maps,
+//! load series. Units are converted here, at the edge.
+
+use crate::csvio::CsvFile;
+use crate::error::{Error, Result};
+use emsopt_core::alternator::{Alternator, AlternatorSource, RPM};
+use emsopt_core::battery::Battery;
+use emsopt_core::cycle::{Cycle, MAX_GEAR};
+use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
+use emsopt_core::table::{OutOfRange, Table1, Table2};
+
+/// A cycle from `time_s` and `speed_kmh` (or `speed_mps`), optional `gear` (0..5) and
+/// `grade_pct`.
+pub fn cycle(csv: &CsvFile, name: &str) -> Result<Cycle> {
+    let t = csv.numbers(csv.require(&["time_s"])?)?;
+    let speed = match csv.column(&["speed_kmh"]) {
+        Some(c) => csv
+            .numbers(c)?
+            .into_iter()
+            .map(|v| v / 3.6)
+            .collect::<Vec<_>>(),
+        None => csv.numbers(csv.require(&["speed_kmh", "speed_mps"])?)?,
+    };
+    for (r, (&ti, &v)) in t.iter().zip(&speed).enumerate() {
+        if r > 0 && ti <= t[r - 1] {
+            return Err(csv.error_at(
+                r,
+                format!("time_s {ti} does not increase (previous row {}); times must be strictly increasing", t[r - 1]),
+            ));
+        }
+        if v < 0.0 {
+            return Err(csv.error_at(
+                r,
+                format!("negative speed {:.3} km/h; speeds must be ≥ 0", v * 3.6),
+            ));
+        }
+    }
+    let gear = match csv.column(&["gear"]) {
+        Some(c) => {
+            let raw = csv.numbers(c)?;
+            let mut g = Vec::with_capacity(raw.len());
+            for (r, v) in raw.into_iter().enumerate() {
+                if v.fract() != 0.0 || !(0.0..=MAX_GEAR as f64).contains(&v) {
+                    return Err(csv.error_at(
+                        r,
+                        format!("gear {v} is out of range; use 0 (neutral) to {MAX_GEAR}"),
+                    ));
+                }
+                g.push(v as u8);
+            }
+            Some(g)
+        }
+        None => None,
+    };
+    let grade = match csv.column(&["grade_pct"]) {
+        Some(c) => Some(csv.numbers(c)?.into_iter().map(|p| p / 100.0).collect()),
+        None => None,
+    };
+    Cycle::new(name, t, speed, gear, grade, MAX_GEAR).map_err(Error::model(csv.label.clone()))
+}
+
+/// Reads an engine map in long format: one row per (speed, torque) node with columns
+/// `speed_rad_s` (or `speed_rpm`), `torque_nm`, `fuel_g_per_s`, and optionally
+/// `hc_g_per_s`, `co_g_per_s`, `nox_g_per_s`; the nodes must form a full grid.
+pub fn engine_map(csv: &CsvFile) -> Result<EngineMap> {
+    let speed = match csv.column(&["speed_rad_s"]) {
+        Some(c) => csv.numbers(c)?,
+        None => csv
+            .numbers(csv.require(&["speed_rad_s", "speed_rpm"])?)?
+            .into_iter()
+            .map(|n| n * RPM)
+            .collect(),
+    };
+    let torque = csv.numbers(csv.require(&["torque_nm"])?)?;
+    let fuel: Vec<f64> = csv
+        .numbers(csv.require(&["fuel_g_per_s"])?)?
+        .into_iter()
+        .map(|g| g / 1000.0)
+        .collect();
+    let mut speeds: Vec<f64> = Vec::new();
+    let mut torques: Vec<f64> = Vec::new();
+    for (&w, &t) in speed.iter().zip(&torque) {
+        if !speeds
+            .iter()
+            .any(|&x| (x - w).abs() <= 1e-9 * w.abs().max(1.0))
+        {
+            speeds.push(w);
+        }
+        if !torques
+            .iter()
+            .any(|&x| (x - t).abs() <= 1e-9 * t.abs().max(1.0))
+        {
+            torques.push(t);
+        }
+    }
+    speeds.sort_by(f64::total_cmp);
+    torques.sort_by(f64::total_cmp);
+    let (nw, nt) = (speeds.len(), torques.len());
+    if nw * nt != csv.len() {
+        return Err(Error::Csv {
+            path: csv.label.clone(),
+            line: 1,
+            problem: format!(
+                "{} rows do not form a full grid of {nw} speeds × {nt} torques; give one row per (speed, torque) node",
+                csv.len()
+            ),
+        });
+    }
+    let index = |w: f64, t: f64| {
+        let i = speeds
+            .iter()
+            .position(|&x| (x - w).abs() <= 1e-9 * w.abs().max(1.0));
+        let j = torques
+            .iter()
+            .position(|&x| (x - t).abs() <= 1e-9 * t.abs().max(1.0));
+        i.zip(j).map(|(i, j)| i * nt + j)
+    };
+    let grid = |values: &[f64]| -> Result<Vec<f64>> {
+        let mut z = vec![f64::NAN; nw * nt];
+        for (r, ((&w, &t), &v)) in speed.iter().zip(&torque).zip(values).enumerate() {
+            let k = index(w, t).ok_or_else(|| {
+                csv.error_at(
+                    r,
+                    format!("node speed {w} rad/s, torque {t} N·m is not on the grid"),
+                )
+            })?;
+            if !z[k].is_nan() {
+                return Err(csv.error_at(
+                    r,
+                    format!("duplicate node speed {w:.3} rad/s, torque {t} N·m"),
+                ));
+            }
+            z[k] = v;
+        }
+        Ok(z)
+    };
+    let fuel = grid(&fuel)?;
+    let emissions = match (
+        csv.column(&["hc_g_per_s"]),
+        csv.column(&["co_g_per_s"]),
+        csv.column(&["nox_g_per_s"]),
+    ) {
+        (Some(h), Some(c), Some(n)) => {
+            let kg = |c: usize| -> Result<Vec<f64>> {
+                Ok(csv.numbers(c)?.into_iter().map(|g| g / 1000.0).collect())
+            };
+            Some([grid(&kg(h)?)?, grid(&kg(c)?)?, grid(&kg(n)?)?])
+        }
+        _ => None,
+    };
+    Ok(EngineMap {
+        speed: speeds,
+        torque: torques,
+        fuel,
+        emissions,
+    })
+}
+
+/// Reads full-load and closed-throttle torque: `speed_rad_s` (or `speed_rpm`),
+/// `max_torque_nm`, and a column starting `closed_throttle_torque` or `min_torque_nm`
+/// (zero drag if absent).
+pub fn torque_limits(csv: &CsvFile) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let speed = match csv.column(&["speed_rad_s"]) {
+        Some(c) => csv.numbers(c)?,
+        None => csv
+            .numbers(csv.require(&["speed_rad_s", "speed_rpm"])?)?
+            .into_iter()
+            .map(|n| n * RPM)
+            .collect(),
+    };
+    let max = csv.numbers(csv.require(&["max_torque_nm"])?)?;
+    let min = match csv
+        .column(&["min_torque_nm"])
+        .or_else(|| csv.column_starting("closed_throttle_torque"))
+    {
+        Some(c) => csv.numbers(c)?,
+        None => vec![0.0; max.len()],
+    };
+    Ok((speed, max, min))
+}
+
+/// Builds an engine from its map and limits files.
+pub fn engine(map: &CsvFile, limits: &CsvFile, spec: EngineSpecEdge) -> Result<Engine> {
+    let m = engine_map(map)?;
+    let (w, tmax, tmin) = torque_limits(limits)?;
+    Engine::new(
+        m,
+        EngineSpec {
+            name: spec.name,
+            max_torque: (w.clone(), tmax),
+            min_torque: (w, tmin),
+            idle_speed: spec.idle_speed_rpm * RPM,
+            fuel_cut_speed: spec.fuel_cut_speed_rpm * RPM,
+            lhv_j_per_kg: spec.lhv_mj_per_kg * 1e6,
+            fuel_density_kg_m3: spec.fuel_density_kg_per_l * 1000.0,
+        },
+    )
+    .map_err(Error::model(format!("{} / {}", map.label, limits.label)))
+}
+
+/// Engine figures in the units a person types.
+#[derive(Debug, Clone)]
+pub struct EngineSpecEdge {
+    /// Name.
+    pub name: String,
+    /// Idle speed, rpm.
+    pub idle_speed_rpm: f64,
+    /// Fuel cut-off speed, rpm.
+    pub fuel_cut_speed_rpm: f64,
+    /// Q_lhv, MJ/kg.
+    pub lhv_mj_per_kg: f64,
+    /// Density, kg/L.
+    pub fuel_density_kg_per_l: f64,
+}
+
+/// A battery table `soc` (fraction or `soc_pct`), `voc_v`, `r_dis_ohm`, `r_chg_ohm`.
+pub fn battery_tables(csv: &CsvFile) -> Result<(Table1, Table1, Table1)> {
+    let soc = match csv.column(&["soc"]) {
+        Some(c) => csv.numbers(c)?,
+        None => csv
+            .numbers(csv.require(&["soc", "soc_pct"])?)?
+            .into_iter()
+            .map(|p| p / 100.0)
+            .collect(),
+    };
+    let t = |cols: &[&str], what: &str| -> Result<Table1> {
+        let v = csv.numbers(csv.require(cols)?)?;
+        Table1::new(
+            &format!("{} {what}", csv.label),
+            soc.clone(),
+            v,
+            OutOfRange::Clamp,
+        )
+        .map_err(Error::model(csv.label.clone()))
+    };
+    Ok((
+        t(&["voc_v"], "open-circuit voltage")?,
+        t(&["r_dis_ohm"], "discharge resistance")?,
+        t(&["r_chg_ohm"], "charge resistance")?,
+    ))
+}
+
+/// Capacity (Ah) of a bundled battery from `battery_scalars.csv`.
+pub fn bundled_capacity_ah(scalars: &CsvFile, file: &str) -> Result<f64> {
+    let f = scalars.require(&["file_in_this_folder"])?;
+    let c = scalars.numbers(scalars.require(&["capacity_ah"])?)?;
+    (0..scalars.len())
+        .find(|&r| file.ends_with(scalars.cell(r, f)))
+        .map(|r| c[r])
+        .ok_or_else(|| Error::Csv {
+            path: scalars.label.clone(),
+            line: 1,
+            problem: format!("no row for {file}"),
+        })
+}
+
+/// A battery from its table, capacity and limits.
+pub fn battery(csv: &CsvFile, b: BatteryEdge) -> Result<Battery> {
+    let (ocv, r_dis, r_chg) = battery_tables(csv)?;
+    let bat = Battery {
+        name: b.name,
+        ocv,
+        r_dis,
+        r_chg,
+        capacity_as: b.table_capacity_ah * 3600.0,
+        soc_min: b.soc_min_pct / 100.0,
+        soc_max: b.soc_max_pct / 100.0,
+        current_min_a: b.current_min_a,
+        current_max_a: b.current_max_a,
+    };
+    let bat = match b.capacity_ah {
+        Some(q) if q.is_finite() && q > 0.0 => bat.with_capacity_ah(q),
+        Some(q) => {
+            return Err(Error::model("battery.capacity_ah")(
+                emsopt_core::Error::Parameter {
+                    name: "battery.capacity_ah".into(),
+                    value: q,
+                    problem: "must be positive".into(),
+                },
+            ))
+        }
+        None => bat,
+    };
+    bat.validate().map_err(Error::model(csv.label.clone()))?;
+    Ok(bat)
+}
+
+/// Battery figures in the units a person types.
+#[derive(Debug, Clone)]
+pub struct BatteryEdge {
+    /// Name.
+    pub name: String,
+    /// Capacity the table belongs to, Ah.
+    pub table_capacity_ah: f64,
+    /// Capacity to resize to, Ah.
+    pub capacity_ah: Option<f64>,
+    /// SOC limits, %.
+    pub soc_min_pct: f64,
+    /// SOC limits, %.
+    pub soc_max_pct: f64,
+    /// Current limits, A (charge negative).
+    pub current_min_a: f64,
+    /// Current limits, A.
+    pub current_max_a: f64,
+}
+
+/// A measured alternator: efficiency in long format (`speed_rpm`, `current_a`,
+/// `efficiency` as a fraction or `efficiency_pct`) and maximum current (`speed_rpm`,
+/// `max_current_a`).
+pub fn alternator(eta: &CsvFile, imax: &CsvFile, pulley_ratio: f64) -> Result<Alternator> {
+    let n = eta.numbers(eta.require(&["speed_rpm"])?)?;
+    let i = eta.numbers(eta.require(&["current_a"])?)?;
+    let e = match eta.column(&["efficiency"]) {
+        Some(c) => eta.numbers(c)?,
+        None => eta
+            .numbers(eta.require(&["efficiency", "efficiency_pct"])?)?
+            .into_iter()
+            .map(|p| p / 100.0)
+            .collect(),
+    };
+    let mut speeds: Vec<f64> = n.clone();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut currents: Vec<f64> = i.clone();
+    currents.sort_by(f64::total_cmp);
+    currents.dedup();
+    let nc = currents.len();
+    if speeds.len() * nc != eta.len() {
+        return Err(Error::Csv {
+            path: eta.label.clone(),
+            line: 1,
+            problem: format!(
+                "{} rows do not form a full grid of {} speeds × {nc} currents",
+                eta.len(),
+                speeds.len()
+            ),
+        });
+    }
+    let mut z = vec![f64::NAN; speeds.len() * nc];
+    for r in 0..eta.len() {
+        let a = speeds.partition_point(|&x| x < n[r]);
+        let b = currents.partition_point(|&x| x < i[r]);
+        let k = a * nc + b;
+        if !z[k].is_nan() {
+            return Err(eta.error_at(r, format!("duplicate node {} rpm, {} A", n[r], i[r])));
+        }
+        z[k] = e[r];
+    }
+    let efficiency = Table2::new(
+        &format!("{} alternator efficiency", eta.label),
+        speeds.iter().map(|s| s * RPM).collect(),
+        currents,
+        z,
+        OutOfRange::Clamp,
+    )
+    .map_err(Error::model(eta.label.clone()))?;
+    let w = imax.numbers(imax.require(&["speed_rpm"])?)?;
+    let c = imax.numbers(imax.require(&["max_current_a"])?)?;
+    let max_current = Table1::new(
+        &format!("{} alternator maximum current", imax.label),
+        w.into_iter().map(|s| s * RPM).collect(),
+        c,
+        OutOfRange::Clamp,
+    )
+    .map_err(Error::model(imax.label.clone()))?;
+    Alternator::new(
+        efficiency,
+        max_current,
+        pulley_ratio,
+        AlternatorSource::Measured(eta.label.clone()),
+    )
+    .map_err(Error::model(eta.label.clone()))
+}
+
+/// A current series `time_s`, `current_a`.
+pub fn current_series(csv: &CsvFile) -> Result<(Vec<f64>, Vec<f64>)> {
+    let t = csv.numbers(csv.require(&["time_s"])?)?;
+    let i = csv.numbers(csv.require(&["current_a"])?)?;
+    for r in 0..t.len() {
+        if r > 0 && t[r] <= t[r - 1] {
+            return Err(csv.error_at(r, format!("time_s {} does not increase", t[r])));
+        }
+        if i[r] < 0.0 {
+            return Err(csv.error_at(
+                r,
+                format!("current_a {} is negative; load currents are ≥ 0", i[r]),
+            ));
+        }
+    }
+    Ok((t, i))
+}

@@ -1,0 +1,713 @@
+//! The scenario file (TOML): every part of a study as data. Any key left out takes the
+//! default of the paper's setting on the Artemis Rural Road ([`Scenario::default`], printed
+//! in full by `emsopt scenario show`); unknown keys are errors. Parts that name data take
+//! a bundled name, or a path (relative to the scenario file) ending in `.csv`.
+
+use crate::bundled::{self, Bundled};
+use crate::csvio::CsvFile;
+use crate::error::{Error, Result};
+use crate::readers::{self, BatteryEdge, EngineSpecEdge};
+use emsopt_core::alternator::{Alternator, ClawPoleModel};
+use emsopt_core::battery::Battery;
+use emsopt_core::cycle::Cycle;
+use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
+use emsopt_core::engine::Engine;
+use emsopt_core::gearbox::{Gearbox, ShiftRule};
+use emsopt_core::lambda_control::PiGains;
+use emsopt_core::loads::EscGenerator;
+use emsopt_core::minimiser::SearchGrid;
+use emsopt_core::opti::Opti1Settings;
+use emsopt_core::shooting::ShootingSettings;
+use emsopt_core::vehicle::Vehicle;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A whole study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Name, for outputs.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// Simulation step, s (the cycle is interpolated when finer than its own).
+    pub time_step_s: f64,
+    /// The drive cycle.
+    pub cycle: CycleSection,
+    /// Body and wheels.
+    pub vehicle: Vehicle,
+    /// Gearbox and shift rule.
+    pub gearbox: GearboxSection,
+    /// Engine.
+    pub engine: EngineSection,
+    /// Alternator.
+    pub alternator: AlternatorSection,
+    /// Battery.
+    pub battery: BatterySection,
+    /// Loads.
+    pub loads: LoadsSection,
+    /// Initial states.
+    pub initial: InitialSection,
+    /// Strategies to run and their settings.
+    pub strategies: StrategiesSection,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            name: "paper_artemis_rural".into(),
+            description: "The setting of Nguyen, Lauber, Dambrine (2014) with public data: \
+                ADVISOR small car and Saturn 1.9 L engine on the Artemis Rural Road, \
+                assumed claw-pole alternator and eSC load."
+                .into(),
+            time_step_s: 1.0,
+            cycle: CycleSection::default(),
+            vehicle: Vehicle::default(),
+            gearbox: GearboxSection::default(),
+            engine: EngineSection::default(),
+            alternator: AlternatorSection::default(),
+            battery: BatterySection::default(),
+            loads: LoadsSection::default(),
+            initial: InitialSection::default(),
+            strategies: StrategiesSection::default(),
+        }
+    }
+}
+
+/// `[cycle]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CycleSection {
+    /// Bundled cycle name or CSV path (`time_s`, `speed_kmh` or `speed_mps`, optional
+    /// `gear`, `grade_pct`).
+    pub source: String,
+}
+
+impl Default for CycleSection {
+    fn default() -> Self {
+        CycleSection {
+            source: "artemis_rural_road".into(),
+        }
+    }
+}
+
+/// `[gearbox]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GearboxSection {
+    /// Gear ratios, gear 1 first.
+    pub ratios: Vec<f64>,
+    /// Final drive ratio.
+    pub final_drive: f64,
+    /// Efficiency, –.
+    pub efficiency: f64,
+    /// Shift rule for cycles without a gear column.
+    pub shift: ShiftRule,
+}
+
+impl Default for GearboxSection {
+    fn default() -> Self {
+        let g = Gearbox::default();
+        GearboxSection {
+            ratios: g.ratios,
+            final_drive: g.final_drive,
+            efficiency: g.efficiency,
+            shift: ShiftRule::default(),
+        }
+    }
+}
+
+/// `[engine]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EngineSection {
+    /// Bundled engine (SI95, SI41, SI63) or a map CSV path.
+    pub source: String,
+    /// Torque-limits CSV path; required when `source` is a path.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque_limits: Option<String>,
+    /// Idle speed, rpm (ADVISOR PTC_CONV: 800).
+    pub idle_speed_rpm: f64,
+    /// Fuel cut-off speed, rpm (assumed).
+    pub fuel_cut_speed_rpm: f64,
+    /// Lower heating value, MJ/kg (ADVISOR: 42.6).
+    pub lhv_mj_per_kg: f64,
+    /// Fuel density, kg/L (ADVISOR: 0.749).
+    pub fuel_density_kg_per_l: f64,
+}
+
+impl Default for EngineSection {
+    fn default() -> Self {
+        EngineSection {
+            source: "SI95".into(),
+            torque_limits: None,
+            idle_speed_rpm: 800.0,
+            fuel_cut_speed_rpm: 1100.0,
+            lhv_mj_per_kg: 42.6,
+            fuel_density_kg_per_l: 0.749,
+        }
+    }
+}
+
+/// `[alternator]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AlternatorSection {
+    /// Pulley ratio ω_alt/ω_ice (assumed: 2.5, so 6000 rpm at the engine is 15000 rpm).
+    pub pulley_ratio: f64,
+    /// Measured efficiency map CSV (`speed_rpm`, `current_a`, `efficiency`); with
+    /// `max_current`, replaces the claw-pole model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub efficiency_map: Option<String>,
+    /// Measured maximum-current CSV (`speed_rpm`, `max_current_a`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_current: Option<String>,
+    /// The assumed loss model, used when no map is given.
+    pub claw_pole: ClawPoleModel,
+}
+
+impl Default for AlternatorSection {
+    fn default() -> Self {
+        AlternatorSection {
+            pulley_ratio: 2.5,
+            efficiency_map: None,
+            max_current: None,
+            claw_pole: ClawPoleModel::default(),
+        }
+    }
+}
+
+/// `[battery]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BatterySection {
+    /// Bundled battery (PB25, PB28, PB65, PB85) or a CSV path (`soc`, `voc_v`, `r_dis_ohm`,
+    /// `r_chg_ohm`).
+    pub source: String,
+    /// Capacity the table belongs to, Ah; required for a CSV path.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table_capacity_ah: Option<f64>,
+    /// Capacity to resize to, Ah (resistances scale inversely). Assumed default: 70 Ah,
+    /// a common size for a car with heavy electrical loads.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub capacity_ah: Option<f64>,
+    /// Lowest SOC, %.
+    pub soc_min_pct: f64,
+    /// Highest SOC, %.
+    pub soc_max_pct: f64,
+    /// Strongest charge current (negative), A.
+    pub current_min_a: f64,
+    /// Strongest discharge current, A.
+    pub current_max_a: f64,
+}
+
+impl Default for BatterySection {
+    fn default() -> Self {
+        BatterySection {
+            source: "PB25".into(),
+            table_capacity_ah: None,
+            capacity_ah: Some(70.0),
+            soc_min_pct: 40.0,
+            soc_max_pct: 95.0,
+            current_min_a: -150.0,
+            current_max_a: 400.0,
+        }
+    }
+}
+
+/// `[loads]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoadsSection {
+    /// Auxiliary loads.
+    pub aux: AuxSection,
+    /// Electric supercharger.
+    pub esc: EscSection,
+}
+
+/// `[loads.aux]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AuxSection {
+    /// Constant current, A. Default: the EU 2017/785 real-world electrical requirement of
+    /// 750 W at 14.3 V, 52.45 A.
+    pub current_a: f64,
+    /// A current series CSV (`time_s`, `current_a`) instead of the constant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+}
+
+impl Default for AuxSection {
+    fn default() -> Self {
+        AuxSection {
+            current_a: 750.0 / 14.3,
+            file: None,
+        }
+    }
+}
+
+/// `[loads.esc]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EscSection {
+    /// `"generator"` (the assumed tip-in model), `"off"`, or a CSV path (`time_s`,
+    /// `current_a`).
+    pub source: String,
+    /// Settings of the generator.
+    pub generator: EscGenerator,
+}
+
+impl Default for EscSection {
+    fn default() -> Self {
+        EscSection {
+            source: "generator".into(),
+            generator: EscGenerator::default(),
+        }
+    }
+}
+
+/// `[initial]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialSection {
+    /// Battery SOC at the start in case study 1, % (the paper's figures: about 80 %).
+    pub soc_case1_pct: f64,
+}
+
+impl Default for InitialSection {
+    fn default() -> Self {
+        InitialSection {
+            soc_case1_pct: 80.0,
+        }
+    }
+}
+
+/// `[strategies]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StrategiesSection {
+    /// Which to run, in order: any of BL1, OPTI1, RT1.
+    pub run: Vec<String>,
+    /// Step-wise search grid of the PMP-based strategies.
+    pub grid: SearchGrid,
+    /// OPTI1 shooting.
+    pub opti1: Opti1Section,
+    /// RT1 λ-control gains (on the equivalence factor s1).
+    pub rt1: PiGains,
+}
+
+impl Default for StrategiesSection {
+    fn default() -> Self {
+        StrategiesSection {
+            run: vec!["BL1".into(), "OPTI1".into(), "RT1".into()],
+            grid: SearchGrid::default(),
+            opti1: Opti1Section::default(),
+            rt1: PiGains {
+                s0: 2.6,
+                kp: 20.0,
+                ki: 0.02,
+            },
+        }
+    }
+}
+
+/// `[strategies.opti1]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Opti1Section {
+    /// Stop when |ΔSOC| ≤ this, % SOC.
+    pub tolerance_soc_pct: f64,
+    /// First bracket on the equivalence factor s1.
+    pub initial_bracket: [f64; 2],
+    /// Most full passes of the cycle.
+    pub max_evaluations: usize,
+}
+
+impl Default for Opti1Section {
+    fn default() -> Self {
+        let d = Opti1Settings::default().shooting;
+        Opti1Section {
+            tolerance_soc_pct: d.tolerance * 100.0,
+            initial_bracket: d.initial_bracket,
+            max_evaluations: d.max_evaluations,
+        }
+    }
+}
+
+/// Names of the strategies this build knows, with their case study.
+pub const STRATEGIES: &[(&str, u8)] = &[("BL1", 1), ("OPTI1", 1), ("RT1", 1)];
+
+/// A scenario resolved into model objects.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The scenario as given, defaults filled.
+    pub scenario: Scenario,
+    /// Label of where it came from.
+    pub label: String,
+    /// The cycle, resampled to the time step.
+    pub cycle: Cycle,
+    /// Powertrain.
+    pub powertrain: Powertrain,
+    /// Battery.
+    pub battery: Battery,
+    /// The drive (cycle through powertrain, with loads).
+    pub drive: Drive,
+    /// Provenance lines for outputs.
+    pub provenance: Vec<String>,
+}
+
+impl Scenario {
+    /// Parses scenario text; `label` names it in errors.
+    pub fn parse(label: &str, text: &str) -> Result<Scenario> {
+        toml::from_str(text).map_err(|e| Error::Scenario {
+            path: label.to_string(),
+            problem: e.to_string().trim_end().to_string(),
+        })
+    }
+
+    /// Reads a scenario file.
+    pub fn read(path: &Path) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.display().to_string(),
+            action: "cannot read the scenario",
+            source,
+        })?;
+        Scenario::parse(&path.display().to_string(), &text)
+    }
+
+    /// The scenario as TOML, every key written out.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot print the scenario: {e}\n"))
+    }
+
+    /// Resolves data references (paths relative to `base`) and builds the model.
+    pub fn build(&self, label: &str, base: &Path) -> Result<Setup> {
+        let mut provenance = Vec::new();
+        let path = |p: &str| -> PathBuf { base.join(p) };
+        let is_path = |s: &str| s.ends_with(".csv") || s.contains('/') || s.contains('\\');
+
+        // Cycle.
+        let src = &self.cycle.source;
+        let raw = if is_path(src) {
+            provenance.push(format!("cycle: {src} (user file)"));
+            let csv = CsvFile::read(&path(src))?;
+            let name = Path::new(src)
+                .file_stem()
+                .map_or(src.clone(), |s| s.to_string_lossy().into_owned());
+            readers::cycle(&csv, &name)?
+        } else {
+            let b = lookup(bundled::CYCLES, src, "cycle.source", "cycle", ".csv")?;
+            provenance.push(format!("cycle: {} — public data, {}", b.name, b.provenance));
+            readers::cycle(
+                &CsvFile::parse(&format!("bundled:{}", b.file), b.text)?,
+                b.name,
+            )?
+        };
+        let cycle = if (self.time_step_s - 1.0).abs() < 1e-12
+            && raw
+                .time_s
+                .windows(2)
+                .all(|w| (w[1] - w[0] - 1.0).abs() < 1e-9)
+        {
+            raw
+        } else {
+            raw.resample(self.time_step_s)
+                .map_err(Error::model(format!("{label}: time_step_s")))?
+        };
+
+        // Engine.
+        let e = &self.engine;
+        let spec = EngineSpecEdge {
+            name: e.source.clone(),
+            idle_speed_rpm: e.idle_speed_rpm,
+            fuel_cut_speed_rpm: e.fuel_cut_speed_rpm,
+            lhv_mj_per_kg: e.lhv_mj_per_kg,
+            fuel_density_kg_per_l: e.fuel_density_kg_per_l,
+        };
+        let engine: Engine = if is_path(&e.source) {
+            let limits = e.torque_limits.as_ref().ok_or_else(|| Error::Scenario {
+                path: label.into(),
+                problem: "engine.torque_limits: a map file needs a torque-limits file (speed_rpm, max_torque_nm, min_torque_nm)".into(),
+            })?;
+            provenance.push(format!("engine: {} with {} (user files)", e.source, limits));
+            readers::engine(
+                &CsvFile::read(&path(&e.source))?,
+                &CsvFile::read(&path(limits))?,
+                spec,
+            )?
+        } else {
+            let names: Vec<Bundled> = bundled::ENGINES.iter().map(|(m, _)| *m).collect();
+            let m = lookup(&names, &e.source, "engine.source", "engine", ".csv")?;
+            let (map, lim) = bundled::ENGINES
+                .iter()
+                .find(|(x, _)| x.name == m.name)
+                .copied()
+                .ok_or_else(|| Error::Scenario {
+                    path: label.into(),
+                    problem: format!("engine.source: '{}' has no torque limits", m.name),
+                })?;
+            provenance.push(format!(
+                "engine: {} — public data, {}; torque below the map's lowest row and closed-throttle torque: documented extensions (see docs/assumptions.md)",
+                map.name, map.provenance
+            ));
+            readers::engine(
+                &CsvFile::parse(&format!("bundled:{}", map.file), map.text)?,
+                &CsvFile::parse(&format!("bundled:{}", lim.file), lim.text)?,
+                spec,
+            )?
+        };
+
+        // Alternator.
+        let a = &self.alternator;
+        let alternator: Alternator = match (&a.efficiency_map, &a.max_current) {
+            (Some(m), Some(c)) => {
+                provenance.push(format!("alternator: measured map {m} and {c} (user files)"));
+                readers::alternator(&CsvFile::read(&path(m))?, &CsvFile::read(&path(c))?, a.pulley_ratio)?
+            }
+            (None, None) => {
+                provenance.push(format!(
+                    "alternator: ASSUMED claw-pole loss model ({:.0} A rated, calibrated to the EU 2017/785 weighted efficiency {:.2}); no public map exists",
+                    a.claw_pole.rated_current_a, a.claw_pole.target_efficiency
+                ));
+                a.claw_pole
+                    .build(a.pulley_ratio)
+                    .map_err(Error::model(format!("{label}: alternator")))?
+            }
+            _ => {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: "alternator: give both efficiency_map and max_current, or neither (then the assumed claw-pole model is used)".into(),
+                })
+            }
+        };
+
+        // Battery.
+        let b = &self.battery;
+        let (csv, table_ah) = if is_path(&b.source) {
+            let ah = b.table_capacity_ah.ok_or_else(|| Error::Scenario {
+                path: label.into(),
+                problem: "battery.table_capacity_ah: a battery file needs the capacity (Ah) its table belongs to".into(),
+            })?;
+            provenance.push(format!("battery: {} (user file)", b.source));
+            (CsvFile::read(&path(&b.source))?, ah)
+        } else {
+            let m = lookup(
+                bundled::BATTERIES,
+                &b.source,
+                "battery.source",
+                "battery",
+                ".csv",
+            )?;
+            let scalars = CsvFile::parse(
+                "bundled:components/battery_scalars.csv",
+                bundled::BATTERY_SCALARS.text,
+            )?;
+            let ah = readers::bundled_capacity_ah(&scalars, m.file)?;
+            provenance.push(format!(
+                "battery: {} — public data, {}{}",
+                m.name,
+                m.provenance,
+                b.capacity_ah.map_or(String::new(), |q| format!(
+                    "; resized to {q} Ah (assumed), resistances scaled by {ah}/{q}"
+                ))
+            ));
+            (CsvFile::parse(&format!("bundled:{}", m.file), m.text)?, ah)
+        };
+        let battery = readers::battery(
+            &csv,
+            BatteryEdge {
+                name: b.source.clone(),
+                table_capacity_ah: table_ah,
+                capacity_ah: b.capacity_ah,
+                soc_min_pct: b.soc_min_pct,
+                soc_max_pct: b.soc_max_pct,
+                current_min_a: b.current_min_a,
+                current_max_a: b.current_max_a,
+            },
+        )?;
+
+        // Loads.
+        let aux = match &self.loads.aux.file {
+            Some(f) => {
+                provenance.push(format!("auxiliary load: {f} (user file)"));
+                let (t, i) = readers::current_series(&CsvFile::read(&path(f))?)?;
+                LoadProfile::Series(t, i)
+            }
+            None => {
+                let i = self.loads.aux.current_a;
+                if !(i.is_finite() && i >= 0.0) {
+                    return Err(Error::Scenario {
+                        path: label.into(),
+                        problem: format!("loads.aux.current_a = {i}: must be a current ≥ 0 A"),
+                    });
+                }
+                provenance.push(format!(
+                    "auxiliary load: constant {i:.2} A (assumed; default from the EU 2017/785 real-world requirement of 750 W at 14.3 V)"
+                ));
+                LoadProfile::Constant(i)
+            }
+        };
+        let esc = match self.loads.esc.source.as_str() {
+            "generator" => {
+                let g = &self.loads.esc.generator;
+                provenance.push(format!(
+                    "eSC load: ASSUMED tip-in generator ({:.0} W for {:.1} s above {:.0} % load below {:.0} rpm); no public eSC trace exists",
+                    g.power_w, g.duration_s, g.load_threshold * 100.0, g.max_engine_speed_rpm
+                ));
+                LoadProfile::Generator(g.clone())
+            }
+            "off" => {
+                provenance.push("eSC load: off".into());
+                LoadProfile::Constant(0.0)
+            }
+            f if is_path(f) => {
+                provenance.push(format!("eSC load: {f} (user file)"));
+                let (t, i) = readers::current_series(&CsvFile::read(&path(f))?)?;
+                LoadProfile::Series(t, i)
+            }
+            other => {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!(
+                        "loads.esc.source = '{other}': use \"generator\", \"off\" or a CSV path"
+                    ),
+                })
+            }
+        };
+
+        let gb = &self.gearbox;
+        let powertrain = Powertrain {
+            vehicle: self.vehicle.clone(),
+            gearbox: Gearbox {
+                ratios: gb.ratios.clone(),
+                final_drive: gb.final_drive,
+                efficiency: gb.efficiency,
+            },
+            shift: gb.shift.clone(),
+            engine,
+            alternator,
+        };
+        provenance.push(
+            "vehicle: ADVISOR VEH_SMCAR/WH_SMCAR figures unless overridden; gearbox: ADVISOR TX_5SPD_SI ratios, constant efficiency (assumed)".into(),
+        );
+        if cycle.gear.is_none() {
+            provenance.push(
+                "gears: ASSUMED shift rule (EU 65/2012 upshift speeds with hysteresis, engine-speed and load corrections); no public gear sequence exists".into(),
+            );
+        }
+        let drive = Drive::new(&powertrain, &cycle, &aux, &esc)
+            .map_err(Error::model(format!("{label}: cycle '{}'", cycle.name)))?;
+        for s in &self.strategies.run {
+            if !STRATEGIES.iter().any(|(n, _)| n.eq_ignore_ascii_case(s)) {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!(
+                        "strategies.run: unknown strategy '{s}'; known: {}",
+                        STRATEGIES
+                            .iter()
+                            .map(|(n, _)| *n)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            }
+        }
+        let soc0 = self.initial.soc_case1_pct / 100.0;
+        if !(soc0 >= battery.soc_min && soc0 <= battery.soc_max) {
+            return Err(Error::Scenario {
+                path: label.into(),
+                problem: format!(
+                    "initial.soc_case1_pct = {}: must lie within battery.soc_min_pct..soc_max_pct ({}..{})",
+                    self.initial.soc_case1_pct, b.soc_min_pct, b.soc_max_pct
+                ),
+            });
+        }
+        Ok(Setup {
+            scenario: self.clone(),
+            label: label.to_string(),
+            cycle,
+            powertrain,
+            battery,
+            drive,
+            provenance,
+        })
+    }
+
+    /// OPTI1 settings from the scenario.
+    pub fn opti1_settings(&self) -> Opti1Settings {
+        let o = &self.strategies.opti1;
+        Opti1Settings {
+            grid: self.strategies.grid,
+            shooting: ShootingSettings {
+                initial_bracket: o.initial_bracket,
+                tolerance: o.tolerance_soc_pct / 100.0,
+                max_evaluations: o.max_evaluations,
+            },
+        }
+    }
+}
+
+fn lookup<'a>(
+    list: &'a [Bundled],
+    name: &str,
+    field: &str,
+    kind: &'static str,
+    ext: &'static str,
+) -> Result<&'a Bundled> {
+    bundled::find(list, name).ok_or_else(|| Error::UnknownBundled {
+        field: field.into(),
+        kind,
+        name: name.into(),
+        known: bundled::names(list),
+        ext,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_round_trips_and_builds() {
+        let s = Scenario::default();
+        let text = s.to_toml();
+        let back = Scenario::parse("x", &text).unwrap();
+        assert_eq!(back, s);
+        let setup = s.build("default", Path::new(".")).unwrap();
+        assert_eq!(setup.drive.len(), 1081);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let e = Scenario::parse("s.toml", "[battery]\ncapacity_ahh = 3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("s.toml") && e.contains("capacity_ahh") && e.contains("line 2"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn partial_file_takes_defaults() {
+        let s = Scenario::parse("s.toml", "[battery]\ncapacity_ah = 90\n").unwrap();
+        assert_eq!(s.battery.capacity_ah, Some(90.0));
+        assert_eq!(s.battery.source, "PB25");
+        assert_eq!(s.engine, EngineSection::default());
+    }
+
+    #[test]
+    fn unknown_bundled_lists_known() {
+        let s = Scenario {
+            cycle: CycleSection {
+                source: "artemis_rurall".into(),
+            },
+            ..Default::default()
+        };
+        let e = s.build("s", Path::new(".")).unwrap_err().to_string();
+        assert!(
+            e.contains("artemis_rural_road") && e.contains("artemis_rurall"),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,124 @@
+//! Runs the strategies a scenario names and gathers what the outputs report.
+
+use crate::error::{Error, Result};
+use crate::scenario::Setup;
+use emsopt_core::hamiltonian::lambda_from_s;
+use emsopt_core::opti::solve_opti1;
+use emsopt_core::simulate::{simulate1, Run1, Totals};
+use emsopt_core::single::Single;
+use emsopt_core::strategy::{Bl1, Rt1};
+use std::time::Instant;
+
+/// One strategy's result.
+#[derive(Clone, Debug)]
+pub struct StrategyResult {
+    /// BL1, OPTI1, RT1.
+    pub name: String,
+    /// Case study.
+    pub case: u8,
+    /// The run, with history.
+    pub run: Run1,
+    /// Wall time of the solve, ms (the only figure that varies between runs).
+    pub solve_time_ms: f64,
+    /// Constant co-state (OPTI1) or final estimate (RT1), W.
+    pub lambda: Option<f64>,
+    /// The matching equivalence factor.
+    pub s: Option<f64>,
+    /// Shooting evaluations (OPTI1).
+    pub iterations: Option<usize>,
+    /// For OPTI1 when ΔSOC(s1) jumps over zero: the other side (s1, ΔSOC, corrected fuel kg).
+    pub other_side: Option<(f64, f64, f64)>,
+}
+
+impl StrategyResult {
+    /// Totals of the run.
+    pub fn totals(&self) -> &Totals {
+        &self.run.totals
+    }
+}
+
+/// All results of a study.
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// Per strategy, in the scenario's order.
+    pub results: Vec<StrategyResult>,
+}
+
+/// Runs every strategy of the scenario.
+pub fn run(setup: &Setup) -> Result<Study> {
+    let net = Single {
+        drive: &setup.drive,
+        battery: &setup.battery,
+    };
+    let sc = &setup.scenario;
+    let soc0 = sc.initial.soc_case1_pct / 100.0;
+    let ctx = |name: &str| format!("{}: strategy {name}", setup.label);
+    let mut results = Vec::new();
+    for name in &sc.strategies.run {
+        let t0 = Instant::now();
+        let r = match name.to_ascii_uppercase().as_str() {
+            "BL1" => {
+                let run = simulate1(net, &mut Bl1, soc0, true, "BL1")
+                    .map_err(Error::model(ctx("BL1")))?;
+                StrategyResult {
+                    name: "BL1".into(),
+                    case: 1,
+                    run,
+                    solve_time_ms: 0.0,
+                    lambda: None,
+                    s: None,
+                    iterations: None,
+                    other_side: None,
+                }
+            }
+            "OPTI1" => {
+                let o = solve_opti1(net, soc0, &sc.opti1_settings())
+                    .map_err(Error::model(ctx("OPTI1")))?;
+                StrategyResult {
+                    name: "OPTI1".into(),
+                    case: 1,
+                    run: o.run,
+                    solve_time_ms: 0.0,
+                    lambda: Some(o.lambda1),
+                    s: Some(o.s1),
+                    iterations: Some(o.iterations),
+                    other_side: o.other_side,
+                }
+            }
+            "RT1" => {
+                let u_oc = setup.battery.at(soc0).u_oc;
+                let mut c = Rt1::new(
+                    sc.strategies.rt1,
+                    soc0,
+                    u_oc,
+                    setup.battery.capacity_as,
+                    sc.strategies.grid,
+                );
+                let run =
+                    simulate1(net, &mut c, soc0, true, "RT1").map_err(Error::model(ctx("RT1")))?;
+                let s_end = c.control.estimate(run.soc_end);
+                StrategyResult {
+                    name: "RT1".into(),
+                    case: 1,
+                    run,
+                    solve_time_ms: 0.0,
+                    lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
+                    s: Some(s_end),
+                    iterations: None,
+                    other_side: None,
+                }
+            }
+            other => {
+                return Err(Error::Scenario {
+                    path: setup.label.clone(),
+                    problem: format!("strategies.run: unknown strategy '{other}'"),
+                })
+            }
+        };
+        results.push(StrategyResult {
+            solve_time_ms: t0.elapsed().as_secs_f64() * 1e3,
+            ..r
+        });
+    }
+    Ok(Study { results })
+}

@@ -1,0 +1,219 @@
+//! `emsopt`: the command-line program. Thin over `emsopt-io` and `emsopt-core`.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use emsopt_core::vehicle::{wheel_energy, Vehicle};
+use emsopt_io::bundled;
+use emsopt_io::csvio::CsvFile;
+use emsopt_io::output::{prepare_dir, write_all, Summary};
+use emsopt_io::scenario::{Scenario, Setup};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "emsopt",
+    version,
+    about = "Optimal energy management of a car's 14 V power net"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the strategies of a scenario (default: the bundled paper setting).
+    Run {
+        /// Scenario TOML file; the bundled default when omitted.
+        scenario: Option<PathBuf>,
+        /// Write summary.json and one time-series CSV per strategy here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the summary as one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Duration, distance and wheel energies of a cycle.
+    Energy {
+        /// Bundled cycle name or CSV path.
+        #[arg(long)]
+        cycle: String,
+        /// Vehicle TOML file (keys: mass_kg, drag_coefficient, frontal_area_m2,
+        /// rolling_resistance, wheel_radius_m, rotating_inertia_kgm2, air_density_kgm3,
+        /// gravity_mps2); the ADVISOR small car when omitted.
+        #[arg(long)]
+        vehicle: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Scenario files.
+    Scenario {
+        #[command(subcommand)]
+        command: ScenarioCommand,
+    },
+    /// List the bundled data.
+    List,
+}
+
+#[derive(Subcommand)]
+enum ScenarioCommand {
+    /// Print a scenario fully resolved (every default written out) as TOML.
+    Show {
+        /// Scenario TOML file; the bundled default when omitted.
+        scenario: Option<PathBuf>,
+    },
+}
+
+fn load(path: Option<&Path>) -> Result<(Scenario, String, PathBuf)> {
+    match path {
+        Some(p) => {
+            let s = Scenario::read(p)?;
+            let base = p.parent().map(Path::to_path_buf).unwrap_or_default();
+            Ok((s, p.display().to_string(), base))
+        }
+        None => Ok((
+            Scenario::default(),
+            "bundled default scenario".into(),
+            PathBuf::from("."),
+        )),
+    }
+}
+
+fn build(path: Option<&Path>) -> Result<Setup> {
+    let (s, label, base) = load(path)?;
+    Ok(s.build(&label, &base)?)
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            json,
+        } => {
+            if let Some(dir) = &out {
+                prepare_dir(dir)?;
+            }
+            let setup = build(scenario.as_deref())?;
+            let study = emsopt_io::study::run(&setup)?;
+            let summary = Summary::new(&setup, &study);
+            if let Some(dir) = &out {
+                write_all(dir, &setup, &study, &summary)?;
+            }
+            if json {
+                println!("{}", summary.to_json());
+            } else {
+                print!("{}", summary.to_table());
+                if let Some(dir) = &out {
+                    println!("Results written to {}", dir.display());
+                }
+            }
+        }
+        Command::Energy {
+            cycle,
+            vehicle,
+            json,
+        } => {
+            let v = match &vehicle {
+                Some(p) => {
+                    let text = std::fs::read_to_string(p).with_context(|| {
+                        format!("{}: cannot read the vehicle file", p.display())
+                    })?;
+                    let v: Vehicle = toml::from_str(&text).map_err(|e| {
+                        anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim_end())
+                    })?;
+                    v.validate().with_context(|| p.display().to_string())?;
+                    v
+                }
+                None => Vehicle::default(),
+            };
+            let c = if cycle.ends_with(".csv") || cycle.contains('/') {
+                let name = Path::new(&cycle)
+                    .file_stem()
+                    .map_or(cycle.clone(), |s| s.to_string_lossy().into_owned());
+                emsopt_io::readers::cycle(&CsvFile::read(Path::new(&cycle))?, &name)?
+            } else {
+                let b = bundled::find(bundled::CYCLES, &cycle).ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "--cycle: no bundled cycle named '{cycle}'; bundled ones are: {}. To use your own, give a path ending in .csv",
+                        bundled::names(bundled::CYCLES)
+                    )
+                })?;
+                emsopt_io::readers::cycle(
+                    &CsvFile::parse(&format!("bundled:{}", b.file), b.text)?,
+                    b.name,
+                )?
+            };
+            let e = wheel_energy(&v, &c);
+            if json {
+                let j = serde_json::json!({
+                    "cycle": c.name,
+                    "duration_s": e.duration_s,
+                    "distance_km": e.distance_m / 1000.0,
+                    "traction_kj": e.traction_j / 1000.0,
+                    "drag_kj": e.drag_j / 1000.0,
+                    "rolling_kj": e.rolling_j / 1000.0,
+                    "braking_kj": e.braking_j / 1000.0,
+                    "climbing_kj": e.climbing_j / 1000.0,
+                    "kinetic_change_kj": e.kinetic_change_j / 1000.0,
+                });
+                println!("{}", serde_json::to_string_pretty(&j)?);
+            } else {
+                println!(
+                    "cycle {}: {:.0} s, {:.3} km",
+                    c.name,
+                    e.duration_s,
+                    e.distance_m / 1000.0
+                );
+                println!(
+                    "  traction  {:>10.1} kJ (positive wheel energy)",
+                    e.traction_j / 1000.0
+                );
+                println!("  drag      {:>10.1} kJ", e.drag_j / 1000.0);
+                println!("  rolling   {:>10.1} kJ", e.rolling_j / 1000.0);
+                println!(
+                    "  braking   {:>10.1} kJ (to be taken at the wheels)",
+                    e.braking_j / 1000.0
+                );
+                if e.climbing_j != 0.0 {
+                    println!("  climbing  {:>10.1} kJ", e.climbing_j / 1000.0);
+                }
+            }
+        }
+        Command::Scenario {
+            command: ScenarioCommand::Show { scenario },
+        } => {
+            let (s, label, base) = load(scenario.as_deref())?;
+            s.build(&label, &base)?;
+            print!("{}", s.to_toml());
+        }
+        Command::List => {
+            println!("cycles:");
+            for b in bundled::CYCLES {
+                println!("  {:<22} {}", b.name, b.provenance);
+            }
+            println!("engines:");
+            for (b, _) in bundled::ENGINES {
+                println!("  {:<22} {}", b.name, b.provenance);
+            }
+            println!("batteries:");
+            for b in bundled::BATTERIES {
+                println!("  {:<22} {}", b.name, b.provenance);
+            }
+        }
+    }
+    Ok(())
+}
