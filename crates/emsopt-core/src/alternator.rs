@@ -5,9 +5,11 @@
 //! **assumption**, calibrated to one public figure (the EU 2017/785 baseline efficiency),
 //! and every result that uses it says so.
 //!
-//! Electrical power `P_e = U_bus·I`, mechanical `P_m = P_e / η(ω_alt, I)`, torque at the
-//! alternator shaft `T_alt = P_m / ω_alt`. At `I = 0` the alternator draws no torque (the
-//! field is off); the idle drag of its bearings is not part of the control problem.
+//! Electrical power `P_e = U_bus·I`, mechanical `P_m = P_drag(ω_alt) + P_e / η(ω_alt, I)`,
+//! torque at the alternator shaft `T_alt = P_m / ω_alt`. `P_drag` is the no-load drag
+//! (bearings, fan) that the machine draws at any current, also at zero; `η` covers the
+//! losses that come with generating (rectifier, copper, field, iron). A measured map
+//! usually includes everything in `η`: then the drag is zero unless the user gives one.
 
 use crate::error::{Error, Result};
 use crate::table::{OutOfRange, Table1, Table2};
@@ -32,6 +34,8 @@ pub struct Alternator {
     pub efficiency: Table2,
     /// `I_max(ω_alt [rad/s])`, A; zero below cut-in.
     pub max_current: Table1,
+    /// No-load drag `P_drag(ω_alt [rad/s])`, W, drawn at any current.
+    pub drag: Table1,
     /// Pulley ratio ρ = ω_alt / ω_ice, –.
     pub pulley_ratio: f64,
     /// Provenance of the tables.
@@ -39,13 +43,20 @@ pub struct Alternator {
 }
 
 impl Alternator {
-    /// Builds an alternator, checking efficiencies in (0, 1], currents ≥ 0, ρ > 0.
+    /// Builds an alternator, checking efficiencies in (0, 1], currents and drag ≥ 0, ρ > 0.
     pub fn new(
         efficiency: Table2,
         max_current: Table1,
+        drag: Table1,
         pulley_ratio: f64,
         source: AlternatorSource,
     ) -> Result<Self> {
+        if let Some(i) = drag.values().iter().position(|&p| p < 0.0) {
+            return Err(Error::Table {
+                table: drag.name().into(),
+                problem: format!("value {i} is {} W; the drag must be ≥ 0", drag.values()[i]),
+            });
+        }
         if let Some(i) = efficiency
             .values()
             .iter()
@@ -85,6 +96,7 @@ impl Alternator {
         Ok(Alternator {
             efficiency,
             max_current,
+            drag,
             pulley_ratio,
             source,
         })
@@ -97,11 +109,19 @@ impl Alternator {
 
     /// Mechanical power, W, to deliver `i` A at `u` V at shaft speed `w` rad/s.
     pub fn mech_power(&self, w: f64, i: f64, u: f64) -> f64 {
+        let drag = self.drag.eval(w);
         if i <= 0.0 {
-            0.0
+            drag
         } else {
-            u * i / self.efficiency.eval(w, i)
+            drag + u * i / self.efficiency.eval(w, i)
         }
+    }
+
+    /// No drag: a zero table over the efficiency map's speeds.
+    pub fn no_drag(efficiency: &Table2) -> Result<Table1> {
+        let x = efficiency.x_axis().nodes().to_vec();
+        let n = x.len();
+        Table1::new("alternator drag (none)", x, vec![0.0; n], OutOfRange::Clamp)
     }
 }
 
@@ -114,7 +134,10 @@ impl Alternator {
 ///           + P_fr·(n/6000) + P_w·(n/6000)³ ]`  (W)
 ///
 /// (diodes, stator copper, field and iron growing with the flux the load needs, bearing
-/// friction, windage), `η = U·I / (U·I + P_loss)` at the nominal voltage `U`.
+/// friction, windage), `η = U·I / (U·I + P_loss)` at the nominal voltage `U`. Friction and
+/// windage, `k·[P_fr·(n/6000) + P_w·(n/6000)³]`, do not depend on the current: they become
+/// the no-load drag, and the tabulated `η` covers the rest, so the total at every current
+/// is the loss above.
 /// `I_max(n) = I_sat·(1 − (n_0/n)^p)` above the cut-in speed `n_0`, zero below, with `I_sat`
 /// chosen so that `I_max(6000 rpm)` is the rated current. `k` is solved so that the
 /// weighted efficiency at half the rated current over the ISO 8854 points of EU 2017/785
@@ -294,7 +317,13 @@ impl ClawPoleModel {
                 + self.windage_loss_w * r * r * r)
     }
 
-    /// Efficiency at `n` rpm and `i` A (> 0) with factor `k`.
+    /// No-load drag (friction and windage), W, at `n` rpm with factor `k`.
+    pub fn drag_w(&self, n_rpm: f64, k: f64) -> f64 {
+        let r = n_rpm / 6000.0;
+        k * (self.friction_loss_w * r + self.windage_loss_w * r * r * r)
+    }
+
+    /// Efficiency at `n` rpm and `i` A (> 0) with factor `k`, all losses included.
     pub fn efficiency(&self, n_rpm: f64, i: f64, k: f64) -> f64 {
         let p = self.nominal_voltage_v * i;
         p / (p + self.loss_w(n_rpm, i, k))
@@ -360,8 +389,8 @@ impl ClawPoleModel {
         Ok(0.5 * (lo + hi))
     }
 
-    /// Tabulates the calibrated model: η on 500 rpm × (I_sat/40) nodes, `I_max` every
-    /// 50 rpm, both over rad/s.
+    /// Tabulates the calibrated model: η (without drag) and the drag on 500 rpm nodes, η
+    /// on I_sat/40 current nodes, `I_max` every 50 rpm, all over rad/s.
     pub fn build(&self, pulley_ratio: f64) -> Result<Alternator> {
         let k = self.calibration_factor()?;
         let n_max = self.max_speed_rpm;
@@ -376,7 +405,10 @@ impl ClawPoleModel {
         let eta: Vec<f64> = speeds_rpm
             .iter()
             .flat_map(|&n| currents.iter().map(move |&i| (n, i)))
-            .map(|(n, i)| self.efficiency(n, i, k))
+            .map(|(n, i)| {
+                let p = self.nominal_voltage_v * i;
+                p / (p + self.loss_w(n, i, k) - self.drag_w(n, k))
+            })
             .collect();
         let efficiency = Table2::new(
             "alternator efficiency (assumed claw-pole model)",
@@ -395,9 +427,16 @@ impl ClawPoleModel {
             fine.iter().map(|&n| self.max_current(n)).collect(),
             OutOfRange::Clamp,
         )?;
+        let drag = Table1::new(
+            "alternator no-load drag (assumed claw-pole model)",
+            speeds_rpm.iter().map(|n| n * RPM).collect(),
+            speeds_rpm.iter().map(|&n| self.drag_w(n, k)).collect(),
+            OutOfRange::Clamp,
+        )?;
         Alternator::new(
             efficiency,
             max_current,
+            drag,
             pulley_ratio,
             AlternatorSource::Assumed(self.clone()),
         )
@@ -413,14 +452,15 @@ mod tests {
         let m = ClawPoleModel::default();
         let k = m.calibration_factor().unwrap();
         assert!((m.weighted_efficiency(k) - 0.67).abs() < 1e-9);
-        // The tables reproduce the model at the ISO points (nodes at 1800? no: interpolated).
+        // The tables (η without drag, plus the drag) reproduce the model's total efficiency
+        // at the ISO points to interpolation accuracy.
         let alt = m.build(2.5).unwrap();
-        let i = 75.0;
+        let (i, u) = (75.0, 14.3);
         let table: f64 = ISO8854_POINTS
             .iter()
-            .map(|&(n, w)| w * alt.efficiency.eval(n * RPM, i))
+            .map(|&(n, w)| w * u * i / alt.mech_power(n * RPM, i, u))
             .sum();
-        assert!((table - 0.67).abs() < 0.01, "{table}");
+        assert!((table - 0.67).abs() < 0.005, "{table}");
     }
 
     #[test]
@@ -444,7 +484,8 @@ mod tests {
         for &e in alt.efficiency.values() {
             assert!(e > 0.0 && e < 0.9, "{e}");
         }
-        assert_eq!(alt.mech_power(300.0, 0.0, 14.0), 0.0);
+        assert_eq!(alt.mech_power(300.0, 0.0, 14.0), alt.drag.eval(300.0));
+        assert!(alt.drag.eval(300.0) > 0.0);
         let p = alt.mech_power(3000.0 * RPM, 60.0, 14.0);
         assert!(p > 14.0 * 60.0 && p < 14.0 * 60.0 / 0.5);
     }

@@ -90,19 +90,21 @@ impl Battery {
                 "must be positive",
             );
         }
-        if !(0.0..1.0).contains(&self.soc_min)
-            || !(self.soc_min < self.soc_max && self.soc_max <= 1.0)
-        {
+        let soc_ok = (0.0..1.0).contains(&self.soc_min)
+            && self.soc_min < self.soc_max
+            && self.soc_max <= 1.0;
+        if !soc_ok {
             return p(
                 "battery.soc_min_pct / soc_max_pct",
                 self.soc_min * 100.0,
                 "need 0 ≤ soc_min < soc_max ≤ 100 %",
             );
         }
-        if !(self.current_min_a <= 0.0 && self.current_max_a >= 0.0)
-            || !self.current_min_a.is_finite()
-            || !self.current_max_a.is_finite()
-        {
+        let current_ok = self.current_min_a.is_finite()
+            && self.current_max_a.is_finite()
+            && self.current_min_a <= 0.0
+            && self.current_max_a >= 0.0;
+        if !current_ok {
             return p(
                 "battery.current_min_a / current_max_a",
                 self.current_min_a,

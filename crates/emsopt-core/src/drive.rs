@@ -75,6 +75,8 @@ pub struct DriveStep {
     pub fuel_cut: bool,
     /// Alternator current limit I_alt,max(ω_alt), A.
     pub i_alt_max: f64,
+    /// Alternator no-load drag P_drag(ω_alt), W, drawn at any current.
+    pub p_alt_drag_w: f64,
     /// Auxiliary load current, A.
     pub i_aux: f64,
     /// eSC current, A.
@@ -202,6 +204,9 @@ impl Drive {
                 tw * eta / r
             }
         };
+        // Torque the alternator's no-load drag puts on the engine at engine speed `w`.
+        let rho = pt.alternator.pulley_ratio;
+        let drag_at = |w: f64| pt.alternator.drag.eval(rho * w) / w;
         let mut steps = Vec::with_capacity(wheel.len());
         let mut prev_gear = 1u8;
         for ws in &wheel {
@@ -224,7 +229,8 @@ impl Drive {
                     }
                     while g > 1
                         && tw > 0.0
-                        && demand(g, tw) > e.max_torque.eval(w(g).max(e.idle_speed))
+                        && demand(g, tw) + drag_at(w(g).max(e.idle_speed))
+                            > e.max_torque.eval(w(g).max(e.idle_speed))
                         && w(g - 1) <= e.max_speed
                     {
                         g -= 1;
@@ -261,16 +267,17 @@ impl Drive {
                 }
             };
             let t_max = e.max_torque.eval(omega_ice);
-            if t_ps > t_max {
+            let t_drag = drag_at(omega_ice);
+            if t_ps + t_drag > t_max {
                 return Err(infeasible(format!(
-                    "the primary shaft needs {t_ps:.1} N·m in gear {gear} at {:.0} rpm ({:.1} km/h, {:+.2} m/s²) but the engine gives at most {t_max:.1} N·m; \
+                    "the primary shaft needs {t_ps:.1} N·m (plus {t_drag:.1} N·m of alternator drag) in gear {gear} at {:.0} rpm ({:.1} km/h, {:+.2} m/s²) but the engine gives at most {t_max:.1} N·m; \
                      the vehicle is too heavy or the engine too small for this cycle",
                     omega_ice / RPM,
                     ws.speed_mps * 3.6,
                     ws.accel_mps2
                 )));
             }
-            let omega_alt = pt.alternator.pulley_ratio * omega_ice;
+            let omega_alt = rho * omega_ice;
             steps.push(DriveStep {
                 time_s: t,
                 dt_s: ws.dt_s,
@@ -288,6 +295,7 @@ impl Drive {
                 t_ice_max: t_max,
                 fuel_cut: clutch == Clutch::Closed && gear > 0 && omega_ice >= e.fuel_cut_speed,
                 i_alt_max: pt.alternator.max_current.eval(omega_alt),
+                p_alt_drag_w: pt.alternator.drag.eval(omega_alt),
                 i_aux: aux.at(t),
                 i_esc: 0.0,
             });

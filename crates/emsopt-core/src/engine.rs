@@ -120,7 +120,7 @@ impl Engine {
                 ),
             });
         }
-        if let Some(i) = map.fuel.iter().position(|&f| !(f >= 0.0)) {
+        if let Some(i) = map.fuel.iter().position(|&f| f.is_nan() || f < 0.0) {
             return Err(Error::Table {
                 table: format!("{name} fuel map"),
                 problem: format!(

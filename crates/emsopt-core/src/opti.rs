@@ -69,8 +69,11 @@ pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<O
     let (chosen, other) = match sh.outcome {
         Outcome::Converged(s) => (s, None),
         Outcome::Jump { below, above } => {
-            let fb = below.payload.totals.corrected_fuel_kg(lhv);
-            let fa = above.payload.totals.corrected_fuel_kg(lhv);
+            // Both sides priced at the same equivalence factor, the jump's own: the
+            // comparison PMP itself makes, J + s·ΔE.
+            let s = 0.5 * (below.x + above.x);
+            let fb = below.payload.totals.corrected_fuel_kg(s, lhv);
+            let fa = above.payload.totals.corrected_fuel_kg(s, lhv);
             if fb <= fa {
                 (below, Some((above.x, above.residual, fa)))
             } else {

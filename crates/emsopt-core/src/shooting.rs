@@ -63,7 +63,8 @@ pub fn shoot<T>(
 ) -> Result<Shooting<T>> {
     let tol = settings.tolerance;
     let [mut lo, mut hi] = settings.initial_bracket;
-    if !(lo < hi) || !lo.is_finite() || !hi.is_finite() || !(tol > 0.0) {
+    let valid = lo.is_finite() && hi.is_finite() && lo < hi && tol > 0.0;
+    if !valid {
         return Err(Error::Shooting(format!(
             "need a finite bracket lo < hi and a positive tolerance, got [{lo}, {hi}] and {tol}"
         )));

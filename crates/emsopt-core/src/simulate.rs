@@ -93,13 +93,18 @@ impl Totals {
         }
     }
 
+    /// Fuel price of stored energy along the run's own mean chain,
+    /// `1 / (η̄_ice·η̄_alt)`, –: what a joule stored costs in fuel joules when produced
+    /// at the run's average engine and alternator efficiencies.
+    pub fn chain_factor(&self) -> f64 {
+        1.0 / (self.engine_efficiency() * self.alternator_efficiency())
+    }
+
     /// Fuel corrected for the net change of stored energy, kg:
-    /// `m_corr = m_fuel − ΔE_stored / (Q_lhv·η̄_ice·η̄_alt)`, with the run's own mean
-    /// engine and alternator efficiencies: the fuel the run would have needed (or saved)
-    /// to end with the energy it started with. `lhv` in J/kg.
-    pub fn corrected_fuel_kg(&self, lhv: f64) -> f64 {
-        let stored = self.battery_inner_j + self.supercap_j;
-        self.fuel_kg - stored / (lhv * self.engine_efficiency() * self.alternator_efficiency())
+    /// `m_corr = m_fuel − s·ΔE_stored / Q_lhv`, with `s` the fuel price of a joule stored
+    /// (an equivalence factor). `lhv` in J/kg.
+    pub fn corrected_fuel_kg(&self, s: f64, lhv: f64) -> f64 {
+        self.fuel_kg - s * (self.battery_inner_j + self.supercap_j) / lhv
     }
 
     fn add_drivetrain(&mut self, s: &DriveStep, t_ice: f64, fuel_rate: f64, lhv: f64) {

@@ -85,7 +85,7 @@ pub struct Flows1 {
     pub eta_alt: f64,
     /// Alternator electrical power `U_bat·I_alt`.
     pub p_alt_e: f64,
-    /// Alternator mechanical power `P_alt,e/η`.
+    /// Alternator mechanical power `P_drag + P_alt,e/η`.
     pub p_alt_m: f64,
     /// Alternator torque at its shaft, N·m.
     pub t_alt: f64,
@@ -199,9 +199,9 @@ impl Point1<'_> {
         let p_alt_e = u_bat * i_alt;
         let (eta_alt, p_alt_m) = if i_alt > 0.0 {
             let eta = self.view.alt_efficiency(i_alt);
-            (eta, p_alt_e / eta)
+            (eta, s.p_alt_drag_w + p_alt_e / eta)
         } else {
-            (1.0, 0.0)
+            (1.0, s.p_alt_drag_w)
         };
         let t_alt = p_alt_m / s.omega_alt;
         let (t_ice, p_brake) = shaft(s, self.view.rho * t_alt);
@@ -258,9 +258,7 @@ impl Point1<'_> {
             let Infeasible::EngineTorque { .. } = e else {
                 return Err(e);
             };
-            if let Err(e) = self.evaluate(lo) {
-                return Err(e);
-            }
+            self.evaluate(lo)?;
             let mut ok = lo;
             for _ in 0..60 {
                 let mid = 0.5 * (ok + hi);

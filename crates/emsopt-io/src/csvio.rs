@@ -70,10 +70,10 @@ impl CsvFile {
     /// Reads and parses a file.
     pub fn read(path: &std::path::Path) -> Result<Self> {
         let label = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
             path: label.clone(),
             action: "cannot read",
-            source,
+            cause,
         })?;
         Self::parse(&label, &text)
     }

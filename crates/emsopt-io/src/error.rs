@@ -1,5 +1,6 @@
 //! The one error type of `emsopt-io`: every variant names the file, and where it
-//! applies the line, the field and the value, and says how to fix it.
+//! applies the line, the field and the value, and says how to fix it. The underlying
+//! error is part of the message (not a `source()`), so a chain printer shows it once.
 
 use thiserror::Error;
 
@@ -7,11 +8,11 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum Error {
     /// A file could not be read or written.
-    #[error("{path}: {action}: {source}")]
+    #[error("{path}: {action}: {cause}")]
     Io {
         path: String,
         action: &'static str,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 
     /// A CSV file is malformed.
@@ -37,10 +38,10 @@ pub enum Error {
     },
 
     /// The model rejected what the file described.
-    #[error("{context}: {source}")]
+    #[error("{context}: {cause}")]
     Model {
         context: String,
-        source: emsopt_core::Error,
+        cause: emsopt_core::Error,
     },
 }
 
@@ -51,6 +52,6 @@ impl Error {
     /// Wraps a core error with the file or field it came from.
     pub fn model(context: impl Into<String>) -> impl FnOnce(emsopt_core::Error) -> Error {
         let context = context.into();
-        move |source| Error::Model { context, source }
+        move |cause| Error::Model { context, cause }
     }
 }

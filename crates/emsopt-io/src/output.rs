@@ -17,10 +17,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
     let io = |action: &'static str, p: &Path| {
         let p = p.display().to_string();
-        move |source| Error::Io {
+        move |cause| Error::Io {
             path: p,
             action,
-            source,
+            cause,
         }
     };
     std::fs::write(&tmp, bytes).map_err(io("cannot write", &tmp))?;
@@ -32,16 +32,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Makes sure `dir` exists and is writable, before any work starts.
 pub fn prepare_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+    std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
         path: dir.display().to_string(),
         action: "cannot create the output folder",
-        source,
+        cause,
     })?;
     let probe = dir.join(format!(".emsopt-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|source| Error::Io {
+    std::fs::write(&probe, b"").map_err(|cause| Error::Io {
         path: dir.display().to_string(),
         action: "the output folder is not writable",
-        source,
+        cause,
     })?;
     let _ = std::fs::remove_file(probe);
     Ok(())
@@ -66,6 +66,8 @@ pub struct StrategySummary {
     pub delta_soc_sc_pct: Option<f64>,
     /// Fuel corrected for the net change of stored energy, g.
     pub fuel_corrected_g: f64,
+    /// Fuel price of a joule stored used for the correction (equivalence factor), –.
+    pub correction_factor: f64,
     /// Saving of the corrected fuel against the baseline's corrected fuel, %.
     pub corrected_saving_pct: Option<f64>,
     /// Co-state λ1 (constant for OPTI, final estimate for RT), W.
@@ -107,10 +109,35 @@ pub struct Summary {
 }
 
 /// Method of the stored-energy correction, as said in every summary.
-pub const CORRECTION_METHOD: &str = "fuel_corrected_g = fuel_g − ΔE_stored / (Q_lhv · η̄_engine · η̄_alternator): \
-ΔE_stored is the change of the battery's inner energy Σ U_oc·(−I_bat)·Δt over the cycle; η̄_engine and \
-η̄_alternator are the run's own mean engine efficiency (while fuelled and delivering torque) and mean \
-alternator efficiency. It is the fuel the run would need (or save) to end with the energy it started with.";
+pub const CORRECTION_METHOD: &str = "fuel_corrected_g = fuel_g − s · ΔE_stored / Q_lhv, where ΔE_stored is the \
+change of the battery's inner energy Σ U_oc·(−I_bat)·Δt over the cycle and s the fuel price of a stored \
+joule. All strategies of a case share one s: OPTI's equivalence factor when OPTI ran (the marginal price \
+of stored energy at the optimum), otherwise 1/(η̄_engine·η̄_alternator) of the baseline run (the mean \
+price along its chain).";
+
+/// The price of stored energy used for a case, and where it comes from.
+pub fn correction_price(study: &Study, case: u8) -> (f64, &'static str) {
+    let of = |prefix: &str| {
+        study
+            .results
+            .iter()
+            .find(|r| r.case == case && r.name.starts_with(prefix))
+    };
+    if let Some(s) = of("OPTI").and_then(|r| r.s) {
+        (s, "OPTI's equivalence factor")
+    } else if let Some(b) = of("BL") {
+        (
+            b.totals().chain_factor(),
+            "the baseline's mean chain 1/(η̄_engine·η̄_alternator)",
+        )
+    } else {
+        let first = study.results.iter().find(|r| r.case == case);
+        (
+            first.map_or(1.0, |r| r.totals().chain_factor()),
+            "the first strategy's mean chain 1/(η̄_engine·η̄_alternator)",
+        )
+    }
+}
 
 impl Summary {
     /// Builds the summary of a study.
@@ -118,12 +145,18 @@ impl Summary {
         let lhv = setup.drive.lhv_j_per_kg;
         let density = setup.powertrain.engine.fuel_density_kg_m3;
         let dist_km = setup.drive.distance_m() / 1000.0;
+        let price = |case: u8| correction_price(study, case);
         let baseline = |case: u8| {
             study
                 .results
                 .iter()
                 .find(|r| r.case == case && r.name.starts_with("BL"))
-                .map(|r| (r.totals().fuel_kg, r.totals().corrected_fuel_kg(lhv)))
+                .map(|r| {
+                    (
+                        r.totals().fuel_kg,
+                        r.totals().corrected_fuel_kg(price(case).0, lhv),
+                    )
+                })
         };
         let strategies = study
             .results
@@ -131,7 +164,8 @@ impl Summary {
             .map(|r| {
                 let t = r.totals();
                 let fuel_g = t.fuel_kg * 1e3;
-                let corr_g = t.corrected_fuel_kg(lhv) * 1e3;
+                let (s_corr, _) = price(r.case);
+                let corr_g = t.corrected_fuel_kg(s_corr, lhv) * 1e3;
                 let base = baseline(r.case);
                 StrategySummary {
                     name: r.name.clone(),
@@ -142,6 +176,7 @@ impl Summary {
                     delta_soc_pct: r.run.delta_soc() * 100.0,
                     delta_soc_sc_pct: None,
                     fuel_corrected_g: corr_g,
+                    correction_factor: s_corr,
                     corrected_saving_pct: base.map(|(_, b)| (1.0 - corr_g / 1e3 / b) * 100.0),
                     lambda: r.lambda,
                     s: r.s,
@@ -164,7 +199,20 @@ impl Summary {
             duration_s: setup.drive.duration_s(),
             distance_km: dist_km,
             provenance: setup.provenance.clone(),
-            correction_method: CORRECTION_METHOD.into(),
+            correction_method: {
+                let cases: Vec<u8> = study.results.iter().map(|r| r.case).collect();
+                let mut m = CORRECTION_METHOD.to_string();
+                for case in [1u8, 2] {
+                    if cases.contains(&case) {
+                        m.push_str(&format!(
+                            " Case {case}: s = {:.4}, {}.",
+                            price(case).0,
+                            price(case).1
+                        ));
+                    }
+                }
+                m
+            },
             strategies,
         }
     }

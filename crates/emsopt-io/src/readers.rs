@@ -9,6 +9,24 @@ use emsopt_core::cycle::{Cycle, MAX_GEAR};
 use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
 use emsopt_core::table::{OutOfRange, Table1, Table2};
 
+/// Checks that column `c` (already read as `v`) strictly increases, naming the line.
+fn increasing(csv: &CsvFile, c: usize, v: &[f64]) -> Result<()> {
+    for r in 1..v.len() {
+        if v[r] <= v[r - 1] {
+            return Err(csv.error_at(
+                r,
+                format!(
+                    "column '{}': {} does not increase (previous row {}); sort the rows and remove duplicates",
+                    csv.header(c),
+                    v[r],
+                    v[r - 1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A cycle from `time_s` and `speed_kmh` (or `speed_mps`), optional `gear` (0..5) and
 /// `grade_pct`.
 pub fn cycle(csv: &CsvFile, name: &str) -> Result<Cycle> {
@@ -160,13 +178,13 @@ pub fn engine_map(csv: &CsvFile) -> Result<EngineMap> {
 /// `max_torque_nm`, and a column starting `closed_throttle_torque` or `min_torque_nm`
 /// (zero drag if absent).
 pub fn torque_limits(csv: &CsvFile) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let speed = match csv.column(&["speed_rad_s"]) {
-        Some(c) => csv.numbers(c)?,
-        None => csv
-            .numbers(csv.require(&["speed_rad_s", "speed_rpm"])?)?
-            .into_iter()
-            .map(|n| n * RPM)
-            .collect(),
+    let c = csv.require(&["speed_rad_s", "speed_rpm"])?;
+    let speed = csv.numbers(c)?;
+    increasing(csv, c, &speed)?;
+    let speed = if csv.header(c).eq_ignore_ascii_case("speed_rpm") {
+        speed.into_iter().map(|n| n * RPM).collect()
+    } else {
+        speed
     };
     let max = csv.numbers(csv.require(&["max_torque_nm"])?)?;
     let min = match csv
@@ -215,13 +233,13 @@ pub struct EngineSpecEdge {
 
 /// A battery table `soc` (fraction or `soc_pct`), `voc_v`, `r_dis_ohm`, `r_chg_ohm`.
 pub fn battery_tables(csv: &CsvFile) -> Result<(Table1, Table1, Table1)> {
-    let soc = match csv.column(&["soc"]) {
-        Some(c) => csv.numbers(c)?,
-        None => csv
-            .numbers(csv.require(&["soc", "soc_pct"])?)?
-            .into_iter()
-            .map(|p| p / 100.0)
-            .collect(),
+    let c = csv.require(&["soc", "soc_pct"])?;
+    let soc = csv.numbers(c)?;
+    increasing(csv, c, &soc)?;
+    let soc = if csv.header(c).eq_ignore_ascii_case("soc_pct") {
+        soc.into_iter().map(|p| p / 100.0).collect()
+    } else {
+        soc
     };
     let t = |cols: &[&str], what: &str| -> Result<Table1> {
         let v = csv.numbers(csv.require(cols)?)?;
@@ -354,7 +372,9 @@ pub fn alternator(eta: &CsvFile, imax: &CsvFile, pulley_ratio: f64) -> Result<Al
         OutOfRange::Clamp,
     )
     .map_err(Error::model(eta.label.clone()))?;
-    let w = imax.numbers(imax.require(&["speed_rpm"])?)?;
+    let wc = imax.require(&["speed_rpm"])?;
+    let w = imax.numbers(wc)?;
+    increasing(imax, wc, &w)?;
     let c = imax.numbers(imax.require(&["max_current_a"])?)?;
     let max_current = Table1::new(
         &format!("{} alternator maximum current", imax.label),
@@ -363,9 +383,11 @@ pub fn alternator(eta: &CsvFile, imax: &CsvFile, pulley_ratio: f64) -> Result<Al
         OutOfRange::Clamp,
     )
     .map_err(Error::model(imax.label.clone()))?;
+    let drag = Alternator::no_drag(&efficiency).map_err(Error::model(eta.label.clone()))?;
     Alternator::new(
         efficiency,
         max_current,
+        drag,
         pulley_ratio,
         AlternatorSource::Measured(eta.label.clone()),
     )
@@ -374,18 +396,15 @@ pub fn alternator(eta: &CsvFile, imax: &CsvFile, pulley_ratio: f64) -> Result<Al
 
 /// A current series `time_s`, `current_a`.
 pub fn current_series(csv: &CsvFile) -> Result<(Vec<f64>, Vec<f64>)> {
-    let t = csv.numbers(csv.require(&["time_s"])?)?;
+    let tc = csv.require(&["time_s"])?;
+    let t = csv.numbers(tc)?;
+    increasing(csv, tc, &t)?;
     let i = csv.numbers(csv.require(&["current_a"])?)?;
-    for r in 0..t.len() {
-        if r > 0 && t[r] <= t[r - 1] {
-            return Err(csv.error_at(r, format!("time_s {} does not increase", t[r])));
-        }
-        if i[r] < 0.0 {
-            return Err(csv.error_at(
-                r,
-                format!("current_a {} is negative; load currents are ≥ 0", i[r]),
-            ));
-        }
+    if let Some(r) = i.iter().position(|&x| x < 0.0) {
+        return Err(csv.error_at(
+            r,
+            format!("current_a {} is negative; load currents are ≥ 0", i[r]),
+        ));
     }
     Ok((t, i))
 }

@@ -302,10 +302,12 @@ impl Default for StrategiesSection {
             run: vec!["BL1".into(), "OPTI1".into(), "RT1".into()],
             grid: SearchGrid::default(),
             opti1: Opti1Section::default(),
+            // Tuned on WLTC 3b, NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis
+            // Rural Road: `cargo run --release -p emsopt-io --example tune_rt1`.
             rt1: PiGains {
-                s0: 2.6,
-                kp: 20.0,
-                ki: 0.02,
+                s0: 3.0,
+                kp: 40.0,
+                ki: 0.03,
             },
         }
     }
@@ -367,10 +369,10 @@ impl Scenario {
 
     /// Reads a scenario file.
     pub fn read(path: &Path) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
             path: path.display().to_string(),
             action: "cannot read the scenario",
-            source,
+            cause,
         })?;
         Scenario::parse(&path.display().to_string(), &text)
     }
@@ -675,6 +677,15 @@ mod tests {
         assert_eq!(back, s);
         let setup = s.build("default", Path::new(".")).unwrap();
         assert_eq!(setup.drive.len(), 1081);
+    }
+
+    #[test]
+    fn the_shipped_scenario_file_is_the_default() {
+        let text = include_str!("../../../scenarios/paper_artemis_rural.toml");
+        assert_eq!(
+            Scenario::parse("paper_artemis_rural.toml", text).unwrap(),
+            Scenario::default()
+        );
     }
 
     #[test]

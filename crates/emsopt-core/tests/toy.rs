@@ -1,0 +1,272 @@
+//! Tiny synthetic problems with flat battery tables, where the optimum can be found by
+//! enumerating every control sequence.
+
+use emsopt_core::alternator::ClawPoleModel;
+use emsopt_core::battery::Battery;
+use emsopt_core::cycle::{Cycle, MAX_GEAR};
+use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
+use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
+use emsopt_core::gearbox::{Gearbox, ShiftRule};
+use emsopt_core::hamiltonian::lambda_from_s;
+use emsopt_core::minimiser::{Linspace, SearchGrid};
+use emsopt_core::opti::{pmp_for, solve_opti1, Opti1Settings};
+use emsopt_core::shooting::ShootingSettings;
+use emsopt_core::simulate::simulate1;
+use emsopt_core::single::Single;
+use emsopt_core::strategy::{Bl1, Controller1, Decision1};
+use emsopt_core::table::{OutOfRange, Table1};
+use emsopt_core::vehicle::Vehicle;
+
+/// A convex fuel map (BSFC rising at low load), so that moving load has a real price.
+pub fn engine() -> Engine {
+    let speed: Vec<f64> = vec![50.0, 100.0, 200.0, 300.0, 450.0, 650.0];
+    let torque: Vec<f64> = (0..=8).map(|j| 20.0 * j as f64).collect();
+    let fuel = speed
+        .iter()
+        .flat_map(|&w| {
+            torque.iter().map(move |&t| {
+                (1.2e-4 + 2.3e-7 * t * w / 100.0 + 4e-10 * t * t * w / 100.0) * w / 100.0
+            })
+        })
+        .collect();
+    Engine::new(
+        EngineMap {
+            speed: speed.clone(),
+            torque,
+            fuel,
+            emissions: None,
+        },
+        EngineSpec {
+            name: "toy".into(),
+            max_torque: (
+                speed.clone(),
+                vec![110.0, 130.0, 150.0, 155.0, 150.0, 140.0],
+            ),
+            min_torque: (speed, vec![-6.0, -10.0, -18.0, -28.0, -40.0, -55.0]),
+            idle_speed: 85.0,
+            fuel_cut_speed: 115.0,
+            lhv_j_per_kg: 42.6e6,
+            fuel_density_kg_m3: 749.0,
+        },
+    )
+    .unwrap()
+}
+
+pub fn battery(capacity_ah: f64) -> Battery {
+    let soc = vec![0.0, 1.0];
+    Battery {
+        name: "flat".into(),
+        ocv: Table1::new("ocv", soc.clone(), vec![12.6, 12.6], OutOfRange::Clamp).unwrap(),
+        r_dis: Table1::new("rd", soc.clone(), vec![0.01, 0.01], OutOfRange::Clamp).unwrap(),
+        r_chg: Table1::new("rc", soc, vec![0.012, 0.012], OutOfRange::Clamp).unwrap(),
+        capacity_as: capacity_ah * 3600.0,
+        soc_min: 0.05,
+        soc_max: 0.99,
+        current_min_a: -500.0,
+        current_max_a: 500.0,
+    }
+}
+
+pub fn powertrain() -> Powertrain {
+    Powertrain {
+        vehicle: Vehicle::advisor_small_car(),
+        gearbox: Gearbox::saturn_5speed(),
+        shift: ShiftRule::eu_65_2012(),
+        engine: engine(),
+        alternator: ClawPoleModel::default().build(2.5).unwrap(),
+    }
+}
+
+/// A cycle with traction, cruising, braking and a stop (km/h per second).
+pub fn drive(speeds_kmh: &[f64]) -> Drive {
+    let t: Vec<f64> = (0..speeds_kmh.len()).map(|i| i as f64).collect();
+    let v: Vec<f64> = speeds_kmh.iter().map(|s| s / 3.6).collect();
+    let c = Cycle::new("toy", t, v, None, None, MAX_GEAR).unwrap();
+    Drive::new(
+        &powertrain(),
+        &c,
+        &LoadProfile::Constant(40.0),
+        &LoadProfile::Constant(0.0),
+    )
+    .unwrap()
+}
+
+/// Plays back a fixed sequence of grid indices.
+struct Replay<'a> {
+    idx: &'a [usize],
+    points: usize,
+}
+
+impl Controller1 for Replay<'_> {
+    fn decide(
+        &mut self,
+        p: &emsopt_core::single::Point1,
+    ) -> Result<Decision1, emsopt_core::single::Infeasible> {
+        let (lo, hi) = p.admissible()?;
+        let g = Linspace::new(lo, hi, self.points);
+        let i = self.idx[p.k].min(g.n - 1);
+        Ok(Decision1 {
+            i_alt: emsopt_core::minimiser::ControlSet::get(&g, i),
+            ..Default::default()
+        })
+    }
+}
+
+#[test]
+fn pmp_equals_brute_force_on_a_tiny_problem() {
+    // 7 steps, 4 candidate currents each: 4^7 = 16384 sequences.
+    let d = drive(&[30.0, 40.0, 48.0, 50.0, 44.0, 32.0, 20.0, 12.0]);
+    let b = battery(0.5); // a small battery, so ΔSOC is visible, its limits far away
+    let net = Single {
+        drive: &d,
+        battery: &b,
+    };
+    let points = 4;
+    let grid = SearchGrid {
+        points,
+        refine_iterations: 0,
+    };
+    let soc0 = 0.5;
+    let n = d.len();
+    let mut fuel_soc = Vec::new();
+    let mut idx = vec![0usize; n];
+    loop {
+        let mut c = Replay { idx: &idx, points };
+        if let Ok(r) = simulate1(net, &mut c, soc0, false, "replay") {
+            fuel_soc.push((r.totals.fuel_kg, r.delta_soc()));
+        }
+        let mut k = 0;
+        while k < n {
+            idx[k] += 1;
+            if idx[k] < points {
+                break;
+            }
+            idx[k] = 0;
+            k += 1;
+        }
+        if k == n {
+            break;
+        }
+    }
+    assert_eq!(fuel_soc.len(), points.pow(n as u32));
+    // For several co-states: PMP's sequence is the cheapest of all sequences that charge
+    // at least as much as it does (Everett's theorem: exact for separable costs).
+    let mut distinct = 0;
+    let mut last = f64::NAN;
+    for s in (0..16).map(|j| j as f64 * 0.125) {
+        let mut c = pmp_for(&net, soc0, s, grid);
+        let r = simulate1(net, &mut c, soc0, false, "PMP").unwrap();
+        let best = fuel_soc
+            .iter()
+            .filter(|(_, ds)| *ds >= r.delta_soc() - 1e-15)
+            .map(|(f, _)| *f)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (r.totals.fuel_kg - best).abs() <= 1e-12 * best,
+            "s = {s}: PMP {} kg vs brute force {} kg",
+            r.totals.fuel_kg,
+            best
+        );
+        if r.delta_soc() != last {
+            distinct += 1;
+            last = r.delta_soc();
+        }
+    }
+    assert!(
+        distinct >= 3,
+        "the co-states tried should give different trajectories"
+    );
+}
+
+#[test]
+fn opti1_is_charge_sustaining_and_beats_the_baseline() {
+    let speeds: Vec<f64> = (0..200)
+        .map(|i| {
+            let x = (i % 50) as f64;
+            if x < 20.0 {
+                x * 3.0
+            } else if x < 35.0 {
+                60.0
+            } else {
+                (60.0 - (x - 35.0) * 4.0).max(0.0)
+            }
+        })
+        .collect();
+    let d = drive(&speeds);
+    let b = battery(2.0);
+    let net = Single {
+        drive: &d,
+        battery: &b,
+    };
+    let st = Opti1Settings {
+        grid: SearchGrid::default(),
+        shooting: ShootingSettings {
+            initial_bracket: [2.0, 4.0],
+            tolerance: 1e-5,
+            max_evaluations: 100,
+        },
+    };
+    let o = solve_opti1(net, 0.6, &st).unwrap();
+    let bl = simulate1(net, &mut Bl1, 0.6, false, "BL1").unwrap();
+    assert!(o.run.delta_soc().abs() <= 1e-5 || o.other_side.is_some());
+    let lhv = d.lhv_j_per_kg;
+    let price = o.s1;
+    assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));
+    // λ1 and s1 agree with (45).
+    assert!((o.lambda1 - lambda_from_s(o.s1, 12.6, b.capacity_as)).abs() < 1e-6 * o.lambda1.abs());
+}
+
+#[test]
+fn hamiltonian_minimum_is_below_every_candidate() {
+    use emsopt_core::hamiltonian::{hamiltonian1, minimise1};
+    use emsopt_core::minimiser::ControlSet;
+    let d = drive(&[0.0, 10.0, 25.0, 40.0, 50.0, 50.0, 35.0, 20.0, 5.0, 0.0, 0.0]);
+    let b = battery(60.0);
+    let net = Single {
+        drive: &d,
+        battery: &b,
+    };
+    for k in 0..d.len() {
+        let p = net.point(k, 0.7);
+        let (lo, hi) = p.admissible().unwrap();
+        for s in [0.0, 2.0, 3.0, 8.0] {
+            let lambda = lambda_from_s(s, 12.6, b.capacity_as);
+            let h = |i: f64| {
+                p.evaluate(i)
+                    .ok()
+                    .map(|f| hamiltonian1(&f, lambda, d.lhv_j_per_kg, b.capacity_as))
+            };
+            let plain = minimise1(
+                &p,
+                lambda,
+                &SearchGrid {
+                    points: 51,
+                    refine_iterations: 0,
+                },
+            )
+            .unwrap();
+            let g = Linspace::new(lo, hi, 51);
+            for j in 0..g.len() {
+                if let Some(v) = h(g.get(j)) {
+                    assert!(
+                        plain.value <= v,
+                        "step {k}, s {s}: {} > candidate {j}: {v}",
+                        plain.value
+                    );
+                }
+            }
+            assert_eq!(h(plain.control), Some(plain.value));
+            let refined = minimise1(
+                &p,
+                lambda,
+                &SearchGrid {
+                    points: 51,
+                    refine_iterations: 30,
+                },
+            )
+            .unwrap();
+            assert!(refined.value <= plain.value);
+            assert!(refined.control >= lo && refined.control <= hi);
+        }
+    }
+}

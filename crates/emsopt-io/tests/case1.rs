@@ -1,0 +1,217 @@
+//! Case study 1 on the bundled default scenario: books that close, limits that hold,
+//! ΔSOC(s1) monotone, RT1 causal, OPTI1 charge sustaining and below BL1.
+
+use emsopt_core::drive::Drive;
+use emsopt_core::opti::{pmp_for, solve_opti1};
+use emsopt_core::simulate::{simulate1, Run1};
+use emsopt_core::single::Single;
+use emsopt_core::strategy::{Bl1, Rt1};
+use emsopt_core::vehicle::wheel_energy;
+use emsopt_io::scenario::{Scenario, Setup};
+use std::path::Path;
+
+fn setup() -> Setup {
+    Scenario::default()
+        .build("default", Path::new("."))
+        .unwrap()
+}
+
+fn check_books(s: &Setup, r: &Run1) {
+    let t = &r.totals;
+    // 1. The chain from engine shaft to loads and storage closes.
+    assert!(
+        t.balance_residual_j().abs() < 1e-9 * t.fuel_j,
+        "residual {} J",
+        t.balance_residual_j()
+    );
+    // 2. The wheel energy the plant accounted for equals the cycle's own, from vehicle
+    //    dynamics alone: ΔKE + drag + rolling + climbing.
+    let e = wheel_energy(&s.powertrain.vehicle, &s.cycle);
+    let want = e.kinetic_change_j + e.drag_j + e.rolling_j + e.climbing_j;
+    assert!(
+        (t.wheel_j - want).abs() < 1e-6 * e.traction_j,
+        "{} vs {}",
+        t.wheel_j,
+        want
+    );
+    // 3. The stored-energy change equals Q·∫U_oc dSOC along the recorded SOC path.
+    let h = r.history.as_ref().unwrap();
+    let q = s.battery.capacity_as;
+    let mut stored = 0.0;
+    for (k, rec) in h.iter().enumerate() {
+        let next = h.get(k + 1).map_or(r.soc_end, |n| n.soc);
+        stored += s.battery.at(rec.soc).u_oc * q * (next - rec.soc);
+    }
+    assert!((t.battery_inner_j - stored).abs() < 1e-6 * t.battery_inner_j.abs().max(1.0));
+    // 4. Fuel energy = useful + every loss + stored.
+    let parts = t.wheel_j
+        + t.brake_j
+        + t.gearbox_loss_j
+        + t.clutch_loss_j
+        + t.engine_loss_j()
+        + (t.alternator_m_j - t.alternator_e_j)
+        + t.battery_loss_j
+        + t.loads_j
+        + t.battery_inner_j;
+    assert!((t.fuel_j - parts).abs() < 1e-9 * t.fuel_j);
+    assert!(
+        t.brake_j >= 0.0
+            && t.gearbox_loss_j >= 0.0
+            && t.clutch_loss_j >= 0.0
+            && t.battery_loss_j >= 0.0
+    );
+    assert!(t.alternator_m_j >= t.alternator_e_j);
+}
+
+fn check_limits(s: &Setup, r: &Run1) {
+    let b = &s.battery;
+    for (st, rec) in s.drive.steps.iter().zip(r.history.as_ref().unwrap()) {
+        let f = &rec.flows;
+        assert!(
+            f.i_alt >= 0.0 && f.i_alt <= st.i_alt_max + 1e-9,
+            "t {}: I_alt {}",
+            st.time_s,
+            f.i_alt
+        );
+        assert!(
+            f.t_ice <= st.t_ice_max + 1e-6,
+            "t {}: T_ice {} > {}",
+            st.time_s,
+            f.t_ice,
+            st.t_ice_max
+        );
+        assert!(f.t_ice >= st.t_ice_min - 1e-9);
+        assert!(f.i_bat >= b.current_min_a - 1e-9 && f.i_bat <= b.current_max_a + 1e-9);
+        assert!(rec.soc >= b.soc_min && rec.soc <= b.soc_max);
+        assert!(f.fuel_rate >= 0.0 && f.fuel_rate.is_finite());
+        assert!(f.p_brake >= -1e-9);
+    }
+}
+
+#[test]
+fn bl1_books_close_and_limits_hold() {
+    let s = setup();
+    let net = Single {
+        drive: &s.drive,
+        battery: &s.battery,
+    };
+    let r = simulate1(net, &mut Bl1, 0.8, true, "BL1").unwrap();
+    check_books(&s, &r);
+    check_limits(&s, &r);
+    // BL1 takes from the battery only what the alternator cannot give.
+    for (st, rec) in s.drive.steps.iter().zip(r.history.as_ref().unwrap()) {
+        let loads = st.i_aux + st.i_esc;
+        assert!((rec.flows.i_alt - loads.min(st.i_alt_max)).abs() < 1e-9 || rec.flows.i_bat > 0.0);
+        assert!(rec.flows.i_bat >= -1e-9);
+    }
+}
+
+#[test]
+fn opti1_and_rt1_books_close_limits_hold_and_shape_matches() {
+    let s = setup();
+    let net = Single {
+        drive: &s.drive,
+        battery: &s.battery,
+    };
+    let soc0 = s.scenario.initial.soc_case1_pct / 100.0;
+    let o = solve_opti1(net, soc0, &s.scenario.opti1_settings()).unwrap();
+    check_books(&s, &o.run);
+    check_limits(&s, &o.run);
+    assert!(
+        o.run.delta_soc().abs() <= 1e-4,
+        "ΔSOC {}",
+        o.run.delta_soc()
+    );
+    let bl = simulate1(net, &mut Bl1, soc0, false, "BL1").unwrap();
+    let lhv = s.drive.lhv_j_per_kg;
+    let price = o.s1;
+    assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));
+    // The alternator works mostly while the fuel is cut (braking).
+    let t = &o.run.totals;
+    let share_bl = bl.totals.alternator_e_cut_j / bl.totals.alternator_e_j;
+    assert!(t.alternator_e_cut_j / t.alternator_e_j > share_bl + 0.1);
+
+    let u = s.battery.at(soc0).u_oc;
+    let mut c = Rt1::new(
+        s.scenario.strategies.rt1,
+        soc0,
+        u,
+        s.battery.capacity_as,
+        s.scenario.strategies.grid,
+    );
+    let rt = simulate1(net, &mut c, soc0, true, "RT1").unwrap();
+    check_books(&s, &rt);
+    check_limits(&s, &rt);
+}
+
+#[test]
+fn delta_soc_increases_with_the_equivalence_factor() {
+    let s = setup();
+    let net = Single {
+        drive: &s.drive,
+        battery: &s.battery,
+    };
+    let mut last = f64::NEG_INFINITY;
+    for j in 0..=24 {
+        let s1 = 1.0 + 0.25 * j as f64;
+        let mut c = pmp_for(&net, 0.8, s1, s.scenario.strategies.grid);
+        let r = simulate1(net, &mut c, 0.8, false, "PMP").unwrap();
+        assert!(
+            r.delta_soc() >= last - 1e-12,
+            "s1 {s1}: {} < {last}",
+            r.delta_soc()
+        );
+        last = r.delta_soc();
+    }
+}
+
+#[test]
+fn rt1_is_causal() {
+    let s = setup();
+    let soc0 = 0.8;
+    let u = s.battery.at(soc0).u_oc;
+    let run = |drive: &Drive| {
+        let net = Single {
+            drive,
+            battery: &s.battery,
+        };
+        let mut c = Rt1::new(
+            s.scenario.strategies.rt1,
+            soc0,
+            u,
+            s.battery.capacity_as,
+            s.scenario.strategies.grid,
+        );
+        simulate1(net, &mut c, soc0, true, "RT1")
+            .unwrap()
+            .history
+            .unwrap()
+    };
+    let base = run(&s.drive);
+    // Change the cycle from sample m on: slower, so every later step differs.
+    let m = 600;
+    let mut cycle = s.cycle.clone();
+    for v in cycle.speed_mps[m..].iter_mut() {
+        *v *= 0.7;
+    }
+    let sc = &s.scenario;
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let aux = emsopt_core::drive::LoadProfile::Constant(sc.loads.aux.current_a);
+    let changed = Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
+    let other = run(&changed);
+    // Step k spans samples k and k+1: steps before m−1 see only unchanged samples.
+    for k in 0..m - 1 {
+        assert_eq!(base[k].decision, other[k].decision, "step {k}");
+    }
+    assert!((m..base.len()).any(|k| base[k].decision != other[k].decision));
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let a = emsopt_io::study::run(&setup()).unwrap();
+    let b = emsopt_io::study::run(&setup()).unwrap();
+    for (x, y) in a.results.iter().zip(&b.results) {
+        assert_eq!(x.run, y.run);
+        assert_eq!(x.lambda, y.lambda);
+    }
+}

@@ -1,0 +1,265 @@
+//! The `emsopt` program driven as a user would: the default run, and every kind of bad
+//! input giving a clear error (file, line or field, value), a non-zero exit and no panic.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn emsopt(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_emsopt"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the emsopt binary runs")
+}
+
+fn write(dir: &Path, name: &str, text: &str) {
+    std::fs::write(dir.join(name), text).unwrap();
+}
+
+/// Runs, expects failure, returns stderr; checks there is no panic.
+fn fails(args: &[&str], dir: &Path) -> String {
+    let out = emsopt(args, dir);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "expected failure for {args:?}; stdout {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(!err.contains("panicked"), "panic for {args:?}: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    err
+}
+
+fn must_contain(err: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(err.contains(p), "'{p}' missing from: {err}");
+    }
+}
+
+const GOOD_CYCLE: &str = "time_s,speed_kmh\n0,0\n1,5\n2,10\n3,10\n4,0\n";
+
+#[test]
+fn default_run_prints_table_1_and_writes_outputs() {
+    let d = tempfile::tempdir().unwrap();
+    let out = emsopt(&["run", "--json", "--out", "res"], d.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["cycle"], "artemis_rural_road");
+    let names: Vec<&str> = j["strategies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["BL1", "OPTI1", "RT1"]);
+    for s in j["strategies"].as_array().unwrap() {
+        for k in [
+            "fuel_g",
+            "delta_soc_pct",
+            "fuel_corrected_g",
+            "solve_time_ms",
+        ] {
+            assert!(s[k].as_f64().unwrap().is_finite(), "{k}");
+        }
+        assert_eq!(s["case"], 1);
+        assert!(s["delta_soc_sc_pct"].is_null());
+    }
+    let opti = &j["strategies"][1];
+    assert!(opti["iterations"].as_u64().unwrap() > 0);
+    assert!(opti["lambda"].as_f64().unwrap() < 0.0);
+    assert!(d.path().join("res/summary.json").exists());
+    let ts = std::fs::read_to_string(d.path().join("res/timeseries_OPTI1.csv")).unwrap();
+    let header = ts.lines().next().unwrap();
+    for col in [
+        "time_s",
+        "speed_kmh",
+        "gear",
+        "engine_speed_rpm",
+        "engine_torque_nm",
+        "alternator_current_a",
+        "alternator_torque_nm",
+        "battery_current_a",
+        "battery_voltage_v",
+        "soc_pct",
+        "lambda_w",
+        "s",
+        "fuel_rate_gps",
+        "hamiltonian_w",
+    ] {
+        assert!(header.split(',').any(|h| h == col), "{col}");
+    }
+    assert_eq!(ts.lines().count(), 1082);
+    // No temporary file is left behind.
+    for e in std::fs::read_dir(d.path().join("res")).unwrap() {
+        assert!(!e.unwrap().file_name().to_string_lossy().contains(".tmp"));
+    }
+}
+
+#[test]
+fn energy_of_a_bundled_cycle() {
+    let d = tempfile::tempdir().unwrap();
+    let out = emsopt(
+        &["energy", "--cycle", "artemis_rural_road", "--json"],
+        d.path(),
+    );
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["duration_s"], 1081.0);
+    assert!((j["distance_km"].as_f64().unwrap() - 17.272).abs() < 0.001);
+    for k in ["traction_kj", "drag_kj", "rolling_kj", "braking_kj"] {
+        assert!(j[k].as_f64().unwrap() > 0.0);
+    }
+    write(
+        d.path(),
+        "v.toml",
+        "mass_kg = 1500\ndrag_coefficient = 0.3\n",
+    );
+    let out = emsopt(
+        &[
+            "energy",
+            "--cycle",
+            "artemis_rural_road",
+            "--vehicle",
+            "v.toml",
+            "--json",
+        ],
+        d.path(),
+    );
+    let k: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(k["rolling_kj"].as_f64().unwrap() > j["rolling_kj"].as_f64().unwrap());
+}
+
+#[test]
+fn scenario_show_prints_a_scenario_that_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let out = emsopt(&["scenario", "show"], d.path());
+    assert!(out.status.success());
+    write(d.path(), "s.toml", &String::from_utf8_lossy(&out.stdout));
+    let again = emsopt(&["scenario", "show", "s.toml"], d.path());
+    assert_eq!(out.stdout, again.stdout);
+}
+
+#[test]
+fn missing_column() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "c.csv", "time_s,velocity\n0,0\n1,1\n");
+    let e = fails(&["energy", "--cycle", "c.csv"], d.path());
+    must_contain(
+        &e,
+        &[
+            "c.csv:1",
+            "missing column 'speed_kmh' or 'speed_mps'",
+            "velocity",
+        ],
+    );
+}
+
+#[test]
+fn non_numeric_cell() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "c.csv", "time_s,speed_kmh\n0,0\n1,fast\n");
+    let e = fails(&["energy", "--cycle", "c.csv"], d.path());
+    must_contain(&e, &["c.csv:3", "speed_kmh", "'fast'"]);
+}
+
+#[test]
+fn decreasing_time() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "c.csv", "time_s,speed_kmh\n0,0\n2,1\n1,2\n");
+    let e = fails(&["energy", "--cycle", "c.csv"], d.path());
+    must_contain(&e, &["c.csv:4", "time_s 1 does not increase"]);
+}
+
+#[test]
+fn negative_speed() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "c.csv", "time_s,speed_kmh\n0,0\n1,-3\n");
+    let e = fails(&["energy", "--cycle", "c.csv"], d.path());
+    must_contain(&e, &["c.csv:3", "negative speed -3"]);
+}
+
+#[test]
+fn gear_out_of_range() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "c.csv",
+        "time_s,speed_kmh,gear\n0,0,0\n1,5,1\n2,9,7\n",
+    );
+    let e = fails(&["energy", "--cycle", "c.csv"], d.path());
+    must_contain(&e, &["c.csv:4", "gear 7 is out of range"]);
+}
+
+#[test]
+fn nan_in_a_map() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "c.csv", GOOD_CYCLE);
+    write(
+        d.path(),
+        "map.csv",
+        "speed_rpm,torque_nm,fuel_g_per_s\n1000,0,0.1\n1000,100,1.0\n6000,0,0.5\n6000,100,NaN\n",
+    );
+    write(
+        d.path(),
+        "lim.csv",
+        "speed_rpm,max_torque_nm,min_torque_nm\n1000,100,-10\n6000,100,-40\n",
+    );
+    write(d.path(), "s.toml", "[cycle]\nsource = \"c.csv\"\n[engine]\nsource = \"map.csv\"\ntorque_limits = \"lim.csv\"\n");
+    let e = fails(&["run", "s.toml"], d.path());
+    must_contain(&e, &["map.csv:5", "fuel_g_per_s", "'NaN'"]);
+}
+
+#[test]
+fn non_increasing_axis() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "bat.csv",
+        "soc,voc_V,r_dis_ohm,r_chg_ohm\n0,11.8,0.02,0.02\n0.5,12.4,0.01,0.01\n0.5,12.8,0.01,0.01\n",
+    );
+    write(
+        d.path(),
+        "s.toml",
+        "[battery]\nsource = \"bat.csv\"\ntable_capacity_ah = 60\n",
+    );
+    let e = fails(&["run", "s.toml"], d.path());
+    must_contain(&e, &["bat.csv:4", "column 'soc': 0.5 does not increase"]);
+}
+
+#[test]
+fn unknown_scenario_key() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "s.toml",
+        "name = \"x\"\n[battery]\ncapacity_ahh = 70\n",
+    );
+    let e = fails(&["run", "s.toml"], d.path());
+    must_contain(&e, &["s.toml", "line 3", "capacity_ahh", "capacity_ah"]);
+}
+
+#[test]
+fn cycle_the_engine_cannot_follow() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "c.csv",
+        "time_s,speed_kmh\n0,0\n1,40\n2,80\n3,80\n",
+    );
+    write(d.path(), "s.toml", "[cycle]\nsource = \"c.csv\"\n");
+    let e = fails(&["run", "s.toml"], d.path());
+    must_contain(&e, &["cycle 'c'", "t = 0 s", "N·m", "engine gives at most"]);
+}
+
+#[test]
+fn unknown_bundled_name_and_missing_file() {
+    let d = tempfile::tempdir().unwrap();
+    let e = fails(&["energy", "--cycle", "artemis"], d.path());
+    must_contain(&e, &["artemis_rural_road", "'artemis'"]);
+    let e = fails(&["run", "nope.toml"], d.path());
+    must_contain(&e, &["nope.toml", "cannot read"]);
+}
