@@ -12,7 +12,14 @@ use crate::single::{Flows1, Infeasible, Point1};
 /// `H = Q_lhv·ṁ_fuel − λ1·I_bat/Q_bat`, W.
 #[inline]
 pub fn hamiltonian1(flows: &Flows1, lambda1: f64, lhv: f64, capacity_as: f64) -> f64 {
-    lhv * flows.fuel_rate - lambda1 * flows.i_bat / capacity_as
+    h1(flows.fuel_rate, flows.i_bat, lambda1 / capacity_as, lhv)
+}
+
+/// `H` from the fuel rate, battery current and `λ1/Q_bat`: the arithmetic shared by
+/// [`hamiltonian1`] and the search, so both give the same bits.
+#[inline(always)]
+fn h1(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
+    lhv * fuel_rate - lambda_per_q * i_bat
 }
 
 /// `λ1` for an equivalence factor `s1` at open-circuit voltage `u_oc`: `λ1 = −s1·U_oc·Q`.
@@ -27,6 +34,14 @@ pub fn s_from_lambda(lambda1: f64, u_oc: f64, capacity_as: f64) -> f64 {
     -lambda1 / (u_oc * capacity_as)
 }
 
+/// `H` at current `i` inside the admissible interval, `None` above full load. Always
+/// inlined so that each search loop gets its own straight-line copy.
+#[inline(always)]
+fn h_at(p: &Point1, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
+    p.fuel_and_battery(i)
+        .map(|(m, ib)| h1(m, ib, lambda_per_q, lhv))
+}
+
 /// The alternator current minimising `H` at one step: exhaustive search over `grid.points`
 /// currents spanning the admissible interval (both bounds included), then optional
 /// golden-section refinement within one grid spacing of the best node.
@@ -35,13 +50,10 @@ pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64
     let (lo, hi) = p.admissible()?;
     let set = Linspace::new(lo, hi, grid.points);
     let lhv = p.view.lhv;
-    let q = p.capacity_as();
-    let cost = |i: f64| {
-        p.evaluate(i)
-            .ok()
-            .map(|f| hamiltonian1(&f, lambda1, lhv, q))
-    };
-    let best = match argmin(&set, cost) {
+    let lq = lambda1 / p.capacity_as();
+    // Two closure literals, not one shared closure: each call site gets its own type, so
+    // the compiler inlines the evaluation into the search loop.
+    let best = match argmin(&set, |i| h_at(p, i, lq, lhv)) {
         Some(b) => b,
         // `admissible` guarantees `lo` is feasible; reaching here means a limit is met only
         // at isolated points. Report the lower bound's verdict.
@@ -61,6 +73,6 @@ pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64
         (best.control - du).max(lo),
         (best.control + du).min(hi),
         grid.refine_iterations,
-        cost,
+        |i| h_at(p, i, lq, lhv),
     ))
 }

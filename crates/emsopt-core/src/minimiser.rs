@@ -28,25 +28,29 @@ pub struct Linspace {
     pub hi: f64,
     /// Number of points.
     pub n: usize,
+    step: f64,
 }
 
 impl Linspace {
     /// The grid; collapses to one point when `hi ≤ lo`.
     pub fn new(lo: f64, hi: f64, n: usize) -> Self {
+        let n = if hi > lo { n.max(2) } else { 1 };
+        let hi = hi.max(lo);
         Linspace {
             lo,
-            hi: hi.max(lo),
-            n: if hi > lo { n.max(2) } else { 1 },
+            hi,
+            n,
+            step: if n > 1 {
+                (hi - lo) / (n - 1) as f64
+            } else {
+                0.0
+            },
         }
     }
 
     /// Spacing between points (0 for one point).
     pub fn spacing(&self) -> f64 {
-        if self.n > 1 {
-            (self.hi - self.lo) / (self.n - 1) as f64
-        } else {
-            0.0
-        }
+        self.step
     }
 }
 
@@ -60,7 +64,7 @@ impl ControlSet for Linspace {
         if i + 1 == self.n {
             self.hi
         } else {
-            self.lo + i as f64 * self.spacing()
+            self.lo + i as f64 * self.step
         }
     }
 }
@@ -99,25 +103,25 @@ pub struct Best<C> {
 /// Exhaustive search: the candidate with the lowest finite `cost`; `None` marks an
 /// inadmissible candidate. Ties keep the first (lowest index) candidate, so the result does
 /// not depend on floating-point noise in the order of evaluation.
-#[inline]
+#[inline(always)]
 pub fn argmin<S: ControlSet>(
     set: &S,
     mut cost: impl FnMut(S::Control) -> Option<f64>,
 ) -> Option<Best<S::Control>> {
-    let mut best: Option<Best<S::Control>> = None;
+    // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
+    let mut best_v = f64::INFINITY;
+    let mut best_i = usize::MAX;
     for i in 0..set.len() {
-        let u = set.get(i);
-        if let Some(v) = cost(u) {
-            if best.is_none_or(|b| v < b.value) {
-                best = Some(Best {
-                    control: u,
-                    value: v,
-                    index: i,
-                });
-            }
-        }
+        let v = cost(set.get(i)).unwrap_or(f64::INFINITY);
+        let better = v < best_v;
+        best_v = if better { v } else { best_v };
+        best_i = if better { i } else { best_i };
     }
-    best
+    (best_i != usize::MAX).then(|| Best {
+        control: set.get(best_i),
+        value: best_v,
+        index: best_i,
+    })
 }
 
 /// Golden-section refinement of a 1-D minimum in `[lo, hi]` starting from `best`;

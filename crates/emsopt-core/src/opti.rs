@@ -60,9 +60,10 @@ pub fn pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> Pmp1 {
 
 /// Solves OPTI1 from `soc0`.
 pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<Opti1> {
+    // Every pass keeps its history, so the chosen one needs no extra pass.
     let sh = shoot(&settings.shooting, |s1| {
         let mut c = pmp_for(&net, soc0, s1, settings.grid);
-        let r = simulate1(net, &mut c, soc0, false, "OPTI1")?;
+        let r = simulate1(net, &mut c, soc0, true, "OPTI1")?;
         Ok((r.delta_soc(), r))
     })?;
     let lhv = net.drive.lhv_j_per_kg;
@@ -81,10 +82,9 @@ pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<O
             }
         }
     };
-    let mut c = pmp_for(&net, soc0, chosen.x, settings.grid);
-    let run = simulate1(net, &mut c, soc0, true, "OPTI1")?;
+    let c = pmp_for(&net, soc0, chosen.x, settings.grid);
     Ok(Opti1 {
-        run,
+        run: chosen.payload,
         lambda1: c.lambda1,
         s1: chosen.x,
         iterations: sh.evaluations,

@@ -59,7 +59,7 @@ pub struct Shooting<T> {
 /// `max_evaluations` or the residual is not finite.
 pub fn shoot<T>(
     settings: &ShootingSettings,
-    mut f: impl FnMut(f64) -> Result<(f64, T)>,
+    f: impl Fn(f64) -> Result<(f64, T)>,
 ) -> Result<Shooting<T>> {
     let tol = settings.tolerance;
     let [mut lo, mut hi] = settings.initial_bracket;
@@ -69,9 +69,7 @@ pub fn shoot<T>(
             "need a finite bracket lo < hi and a positive tolerance, got [{lo}, {hi}] and {tol}"
         )));
     }
-    let mut n = 0usize;
-    let mut eval = |x: f64, n: &mut usize| -> Result<Shot<T>> {
-        *n += 1;
+    let eval = |x: f64| -> Result<Shot<T>> {
         let (r, payload) = f(x)?;
         if !r.is_finite() {
             return Err(Error::Shooting(format!("residual at x = {x} is {r}")));
@@ -86,13 +84,21 @@ pub fn shoot<T>(
         outcome: Outcome::Converged(s),
         evaluations: n,
     };
-    let mut a = eval(lo, &mut n)?;
-    if a.residual.abs() <= tol {
-        return Ok(done(a, n));
-    }
-    let mut b = eval(hi, &mut n)?;
-    if b.residual.abs() <= tol {
-        return Ok(done(b, n));
+    // The better of two shots when both meet the tolerance: smaller |r|, then smaller x.
+    let pick = |a: Shot<T>, b: Shot<T>| {
+        if b.residual.abs() < a.residual.abs() {
+            b
+        } else {
+            a
+        }
+    };
+    let (mut a, mut b) = (eval(lo)?, eval(hi)?);
+    let mut n = 2usize;
+    match (a.residual.abs() <= tol, b.residual.abs() <= tol) {
+        (true, true) => return Ok(done(pick(a, b), n)),
+        (true, false) => return Ok(done(a, n)),
+        (false, true) => return Ok(done(b, n)),
+        _ => {}
     }
     // Expand until the residual changes sign, doubling the width each time.
     while a.residual.signum() == b.residual.signum() {
@@ -104,11 +110,12 @@ pub fn shoot<T>(
             )));
         }
         let w = hi - lo;
+        n += 1;
         if a.residual > 0.0 {
             hi = lo;
             lo -= 2.0 * w;
             b = a;
-            a = eval(lo, &mut n)?;
+            a = eval(lo)?;
             if a.residual.abs() <= tol {
                 return Ok(done(a, n));
             }
@@ -116,7 +123,7 @@ pub fn shoot<T>(
             lo = hi;
             hi += 2.0 * w;
             a = b;
-            b = eval(hi, &mut n)?;
+            b = eval(hi)?;
             if b.residual.abs() <= tol {
                 return Ok(done(b, n));
             }
@@ -136,7 +143,8 @@ pub fn shoot<T>(
         if !(x > a.x && x < b.x) {
             x = 0.5 * (a.x + b.x);
         }
-        let c = eval(x, &mut n)?;
+        let c = eval(x)?;
+        n += 1;
         if c.residual.abs() <= tol {
             return Ok(done(c, n));
         }

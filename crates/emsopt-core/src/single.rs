@@ -130,6 +130,22 @@ pub struct Point1<'a> {
     /// `I_aux + I_eSC`, A.
     pub i_loads: f64,
     battery: &'a Battery,
+    inv_omega_alt: f64,
+    dt_over_q: f64,
+}
+
+/// The chain from alternator current to engine torque at one step.
+#[derive(Clone, Copy, Debug)]
+struct Chain {
+    i_bat: f64,
+    r: f64,
+    u_bat: f64,
+    eta: f64,
+    p_alt_e: f64,
+    p_alt_m: f64,
+    t_alt: f64,
+    t_ice: f64,
+    p_brake: f64,
 }
 
 impl<'a> Single<'a> {
@@ -154,6 +170,8 @@ impl<'a> Single<'a> {
             bat: self.battery.at(soc),
             i_loads: view.step.i_aux + view.step.i_esc,
             battery: self.battery,
+            inv_omega_alt: 1.0 / view.step.omega_alt,
+            dt_over_q: view.step.dt_s / self.battery.capacity_as,
         }
     }
 }
@@ -163,6 +181,58 @@ impl Point1<'_> {
     #[inline]
     pub fn capacity_as(&self) -> f64 {
         self.battery.capacity_as
+    }
+
+    /// The electrical-to-mechanical chain for alternator current `i_alt` (assumed within
+    /// `[0, I_alt,max]`): battery current and voltage, alternator powers and torque, engine
+    /// torque and brake power. The one place this physics is written; both
+    /// [`Point1::evaluate`] and [`Point1::fuel_and_battery`] use it.
+    #[inline(always)]
+    fn chain(&self, i_alt: f64) -> Chain {
+        let s = self.view.step;
+        let i_bat = self.i_loads - i_alt;
+        let r = self.bat.resistance(i_bat);
+        let u_bat = self.bat.u_oc - r * i_bat;
+        let p_alt_e = u_bat * i_alt;
+        let (eta, p_alt_m) = if i_alt > 0.0 {
+            let eta = self.view.alt_efficiency(i_alt);
+            (eta, s.p_alt_drag_w + p_alt_e / eta)
+        } else {
+            (1.0, s.p_alt_drag_w)
+        };
+        let t_alt = p_alt_m * self.inv_omega_alt;
+        let (t_ice, p_brake) = shaft(s, self.view.rho * t_alt);
+        Chain {
+            i_bat,
+            r,
+            u_bat,
+            eta,
+            p_alt_e,
+            p_alt_m,
+            t_alt,
+            t_ice,
+            p_brake,
+        }
+    }
+
+    #[inline(always)]
+    fn over_full_load(&self, t_ice: f64) -> bool {
+        let tol = 1e-9;
+        let max = self.view.step.t_ice_max;
+        t_ice > max * (1.0 + tol) + tol
+    }
+
+    /// Fuel rate (kg/s) and battery current (A) for a current inside the interval of
+    /// [`Point1::admissible`]; `None` above full load. The minimiser's fast path: the
+    /// same physics as [`Point1::evaluate`] without the bookkeeping.
+    #[inline(always)]
+    pub fn fuel_and_battery(&self, i_alt: f64) -> Option<(f64, f64)> {
+        let c = self.chain(i_alt);
+        if self.over_full_load(c.t_ice) {
+            None
+        } else {
+            Some((self.view.fuel_rate(c.t_ice), c.i_bat))
+        }
     }
 
     /// All flows for alternator current `i_alt`, or the first limit it breaks.
@@ -186,7 +256,7 @@ impl Point1<'_> {
                 max_a: b.current_max_a,
             });
         }
-        let soc_next = self.soc - i_bat * s.dt_s / b.capacity_as;
+        let soc_next = self.soc - i_bat * self.dt_over_q;
         if soc_next < b.soc_min - tol || soc_next > b.soc_max + tol {
             return Err(Infeasible::Soc {
                 soc: soc_next,
@@ -194,40 +264,30 @@ impl Point1<'_> {
                 max: b.soc_max,
             });
         }
-        let r = self.bat.resistance(i_bat);
-        let u_bat = self.bat.u_oc - r * i_bat;
-        let p_alt_e = u_bat * i_alt;
-        let (eta_alt, p_alt_m) = if i_alt > 0.0 {
-            let eta = self.view.alt_efficiency(i_alt);
-            (eta, s.p_alt_drag_w + p_alt_e / eta)
-        } else {
-            (1.0, s.p_alt_drag_w)
-        };
-        let t_alt = p_alt_m / s.omega_alt;
-        let (t_ice, p_brake) = shaft(s, self.view.rho * t_alt);
-        if t_ice > s.t_ice_max * (1.0 + tol) + tol {
+        let c = self.chain(i_alt);
+        if self.over_full_load(c.t_ice) {
             return Err(Infeasible::EngineTorque {
-                t_nm: t_ice,
+                t_nm: c.t_ice,
                 max_nm: s.t_ice_max,
             });
         }
-        let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, t_ice - self.view.rho * t_alt);
+        let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, c.t_ice - self.view.rho * c.t_alt);
         Ok(Flows1 {
             i_alt,
             i_bat,
             u_oc: self.bat.u_oc,
-            u_bat,
-            eta_alt,
-            p_alt_e,
-            p_alt_m,
-            t_alt,
-            t_ice,
-            fuel_rate: self.view.fuel_rate(t_ice),
-            p_brake,
+            u_bat: c.u_bat,
+            eta_alt: c.eta,
+            p_alt_e: c.p_alt_e,
+            p_alt_m: c.p_alt_m,
+            t_alt: c.t_alt,
+            t_ice: c.t_ice,
+            fuel_rate: self.view.fuel_rate(c.t_ice),
+            p_brake: c.p_brake,
             p_gb_loss,
             p_clutch_loss,
-            p_bat_loss: r * i_bat * i_bat,
-            p_loads: u_bat * self.i_loads,
+            p_bat_loss: c.r * i_bat * i_bat,
+            p_loads: c.u_bat * self.i_loads,
             soc_next,
         })
     }

@@ -98,7 +98,7 @@ impl Axis {
     /// Segment index `i` (0 ≤ i ≤ n−2) and fraction `t` so that
     /// `x = (1−t)·x_i + t·x_{i+1}`. With `clamp`, `x` is first held inside the axis and
     /// `t ∈ [0, 1]`; otherwise `t` may lie outside `[0, 1]` (linear extrapolation).
-    #[inline]
+    #[inline(always)]
     pub fn locate(&self, x: f64, clamp: bool) -> (usize, f64) {
         let n = self.nodes.len();
         let x = if clamp {
@@ -106,22 +106,27 @@ impl Axis {
         } else {
             x
         };
-        let i = match self.uniform {
+        match self.uniform {
             Some((x0, inv_dx)) => {
+                // Even spacing: the fraction follows from the index without a division.
                 let f = (x - x0) * inv_dx;
-                // `as usize` saturates at 0 for negative values and NaN.
-                (f as usize).min(n - 2)
+                // `as i32` saturates and maps NaN to 0; one conversion instruction, where
+                // `as usize` needs two.
+                let i = ((f as i32).max(0) as usize).min(n - 2);
+                (i, f - i as f64)
             }
-            None => self.nodes[1..n - 1]
-                .partition_point(|&node| node <= x)
-                .min(n - 2),
-        };
-        let (a, b) = (self.nodes[i], self.nodes[i + 1]);
-        (i, (x - a) / (b - a))
+            None => {
+                let i = self.nodes[1..n - 1]
+                    .partition_point(|&node| node <= x)
+                    .min(n - 2);
+                let (a, b) = (self.nodes[i], self.nodes[i + 1]);
+                (i, (x - a) / (b - a))
+            }
+        }
     }
 
     /// Linear interpolation of `values` (one per node) at `x`.
-    #[inline]
+    #[inline(always)]
     pub fn interp(&self, values: &[f64], x: f64, clamp: bool) -> f64 {
         debug_assert_eq!(values.len(), self.nodes.len());
         let (i, t) = self.locate(x, clamp);

@@ -1,0 +1,72 @@
+//! Case study 1 on the bundled default scenario (Artemis Rural Road, 1081 steps):
+//! one step's minimisation, one PMP pass, the OPTI1 solve, the RT1 run.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use emsopt_core::hamiltonian::{lambda_from_s, minimise1};
+use emsopt_core::minimiser::SearchGrid;
+use emsopt_core::opti::{pmp_for, solve_opti1};
+use emsopt_core::simulate::simulate1;
+use emsopt_core::single::Single;
+use emsopt_core::strategy::{Bl1, Rt1};
+use emsopt_io::scenario::Scenario;
+use std::path::Path;
+
+fn benches(c: &mut Criterion) {
+    let setup = Scenario::default()
+        .build("default", Path::new("."))
+        .expect("default builds");
+    let sc = &setup.scenario;
+    let net = Single {
+        drive: &setup.drive,
+        battery: &setup.battery,
+    };
+    let soc0 = sc.initial.soc_case1_pct / 100.0;
+    let grid = SearchGrid {
+        points: 100,
+        refine_iterations: 0,
+    };
+    let u = setup.battery.at(soc0).u_oc;
+    let lambda = lambda_from_s(3.34, u, setup.battery.capacity_as);
+
+    // A step in traction with the alternator free to move (t = 300 s).
+    let k = setup
+        .drive
+        .steps
+        .iter()
+        .position(|s| s.time_s >= 300.0)
+        .unwrap_or(0);
+    c.bench_function("minimise1: one step, 100 candidates", |b| {
+        b.iter(|| {
+            let p = net.point(black_box(k), black_box(soc0));
+            minimise1(&p, black_box(lambda), &grid)
+        })
+    });
+    c.bench_function("BL1 run (1081 steps)", |b| {
+        b.iter(|| simulate1(net, &mut Bl1, soc0, false, "BL1"))
+    });
+    c.bench_function("PMP pass (1081 steps, 101 candidates)", |b| {
+        b.iter(|| {
+            let mut ctl = pmp_for(&net, soc0, black_box(3.34), sc.strategies.grid);
+            simulate1(net, &mut ctl, soc0, false, "PMP")
+        })
+    });
+    c.bench_function("RT1 run (1081 steps, 101 candidates)", |b| {
+        b.iter(|| {
+            let mut ctl = Rt1::new(
+                sc.strategies.rt1,
+                soc0,
+                u,
+                setup.battery.capacity_as,
+                sc.strategies.grid,
+            );
+            simulate1(net, &mut ctl, soc0, false, "RT1")
+        })
+    });
+    let settings = sc.opti1_settings();
+    c.bench_function("OPTI1 solve (shooting, every pass with history)", |b| {
+        b.iter(|| solve_opti1(net, soc0, &settings))
+    });
+}
+
+criterion_group!(case1, benches);
+criterion_main!(case1);
