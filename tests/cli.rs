@@ -55,7 +55,7 @@ fn default_run_prints_table_1_and_writes_outputs() {
         .iter()
         .map(|s| s["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["BL1", "OPTI1", "RT1"]);
+    assert_eq!(names, ["BL1", "OPTI1", "RT1", "BL2", "RT2"]);
     for s in j["strategies"].as_array().unwrap() {
         for k in [
             "fuel_g",
@@ -65,9 +65,23 @@ fn default_run_prints_table_1_and_writes_outputs() {
         ] {
             assert!(s[k].as_f64().unwrap().is_finite(), "{k}");
         }
-        assert_eq!(s["case"], 1);
-        assert!(s["delta_soc_sc_pct"].is_null());
+        let case2 = s["name"].as_str().unwrap().ends_with('2');
+        assert_eq!(s["case"], if case2 { 2 } else { 1 });
+        assert_eq!(s["delta_soc_sc_pct"].is_null(), !case2);
+        assert_eq!(s["time_at_supercap_limits_s"].is_null(), !case2);
     }
+    let ts2 = std::fs::read_to_string(d.path().join("res/timeseries_RT2.csv")).unwrap();
+    let h2 = ts2.lines().next().unwrap();
+    for col in [
+        "dcdc_current_a",
+        "supercap_voltage_v",
+        "soc_sc_pct",
+        "lambda2_j_per_v",
+    ] {
+        assert!(h2.split(',').any(|h| h == col), "{col}");
+    }
+    let ncol = h2.split(',').count();
+    assert!(ts2.lines().skip(1).all(|l| l.split(',').count() == ncol));
     let opti = &j["strategies"][1];
     assert!(opti["iterations"].as_u64().unwrap() > 0);
     assert!(opti["lambda"].as_f64().unwrap() < 0.0);

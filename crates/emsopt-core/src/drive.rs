@@ -169,6 +169,17 @@ impl StepView<'_> {
         }
     }
 
+    /// d(fuel rate)/d(engine torque) at torque `t`, kg/(s·N·m): zero where the fuel is cut
+    /// or the torque is below zero (the zero-torque rate holds).
+    #[inline]
+    pub fn fuel_slope(&self, t: f64) -> f64 {
+        if t <= 0.0 {
+            0.0
+        } else {
+            self.fuel_axis.slope(self.fuel_cut, t, true)
+        }
+    }
+
     /// Alternator efficiency at current `i` > 0 A.
     #[inline]
     pub fn alt_efficiency(&self, i: f64) -> f64 {

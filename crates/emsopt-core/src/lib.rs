@@ -7,16 +7,19 @@
 //! - components: [`vehicle`], [`gearbox`], [`engine`], [`alternator`], [`battery`],
 //!   [`loads`];
 //! - the cycle through the powertrain, computed once: [`drive`];
-//! - the electric structure of case study 1: [`single`];
+//! - the electric structures: [`single`] (case study 1), [`dual`] with [`supercap`]
+//!   (case study 2);
 //! - the problem: [`hamiltonian`]; the methods: [`minimiser`], [`lambda_control`],
 //!   [`shooting`];
-//! - the strategies: [`strategy`] (BL1, PMP, RT1) and [`opti`] (OPTI1 by shooting);
+//! - the strategies: [`strategy`] (BL1, PMP, RT1), [`strategy2`] (BL2, PMP2, RT2) and
+//!   [`opti`] (OPTI1 and OPTI2 by shooting);
 //! - the closed loop and its books: [`simulate`].
 
 pub mod alternator;
 pub mod battery;
 pub mod cycle;
 pub mod drive;
+pub mod dual;
 pub mod engine;
 pub mod error;
 pub mod gearbox;
@@ -29,6 +32,8 @@ pub mod shooting;
 pub mod simulate;
 pub mod single;
 pub mod strategy;
+pub mod strategy2;
+pub mod supercap;
 pub mod table;
 pub mod vehicle;
 

@@ -5,9 +5,11 @@
 //! before the loop when it is).
 
 use crate::drive::DriveStep;
+use crate::dual::{Dual, Flows2};
 use crate::error::{Error, Result};
 use crate::single::{Flows1, Single};
 use crate::strategy::{Controller1, Decision1};
+use crate::strategy2::{Controller2, Decision2};
 use serde::Serialize;
 
 /// Energies over a run, J, and the figures derived from them.
@@ -139,6 +141,26 @@ impl Totals {
     }
 }
 
+impl Totals {
+    fn add2(&mut self, s: &DriveStep, f: &Flows2, lhv: f64) {
+        let dt = s.dt_s;
+        self.add_drivetrain(s, f.t_ice, f.fuel_rate, lhv);
+        self.brake_j += f.p_brake * dt;
+        self.gearbox_loss_j += f.p_gb_loss * dt;
+        self.clutch_loss_j += f.p_clutch_loss * dt;
+        self.alternator_e_j += f.p_alt_e * dt;
+        self.alternator_m_j += f.p_alt_m * dt;
+        if f.fuel_rate == 0.0 {
+            self.alternator_e_cut_j += f.p_alt_e * dt;
+        }
+        self.battery_loss_j += f.p_bat_loss * dt;
+        self.loads_j += f.p_loads * dt;
+        self.battery_inner_j += -f.u_oc * f.i_bat * dt;
+        self.supercap_j += -f.u_c * f.i_sc * dt;
+        self.supercap_dcdc_loss_j += (f.p_sc_loss + f.p_dc_in - f.p_dc_out) * dt;
+    }
+}
+
 /// One recorded step of a case-1 run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Record1 {
@@ -212,6 +234,111 @@ pub fn simulate1<C: Controller1 + ?Sized>(
         totals,
         soc_start: soc0,
         soc_end: soc,
+        history,
+    })
+}
+
+/// One recorded step of a case-2 run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record2 {
+    /// SOC at the start of the step.
+    pub soc: f64,
+    /// U_c at the start of the step, V.
+    pub u_c: f64,
+    /// The strategy's decision.
+    pub decision: Decision2,
+    /// The plant's flows.
+    pub flows: Flows2,
+}
+
+/// A finished case-2 run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run2 {
+    /// Totals (with the supercapacitor terms).
+    pub totals: Totals,
+    /// Initial SOC, fraction.
+    pub soc_start: f64,
+    /// Final SOC, fraction.
+    pub soc_end: f64,
+    /// Initial U_c, V.
+    pub u_c_start: f64,
+    /// Final U_c, V.
+    pub u_c_end: f64,
+    /// Time with U_c at or outside the operating band's limits (within 1 mV), s.
+    pub time_at_limits_s: f64,
+    /// Per-step records, when kept.
+    pub history: Option<Vec<Record2>>,
+}
+
+impl Run2 {
+    /// `SOC(T) − SOC(0)`, fraction.
+    pub fn delta_soc(&self) -> f64 {
+        self.soc_end - self.soc_start
+    }
+
+    /// `U_c(T) − U_c(0)`, V.
+    pub fn delta_u_c(&self) -> f64 {
+        self.u_c_end - self.u_c_start
+    }
+}
+
+/// Runs a case-2 strategy from `soc0` and `u_c0`. `name` only labels errors.
+pub fn simulate2<C: Controller2 + ?Sized>(
+    net: Dual,
+    ctrl: &mut C,
+    soc0: f64,
+    u_c0: f64,
+    keep_history: bool,
+    name: &str,
+) -> Result<Run2> {
+    let lhv = net.drive.lhv_j_per_kg;
+    let mut history = keep_history.then(|| Vec::with_capacity(net.len()));
+    let mut totals = Totals::default();
+    let (mut soc, mut u_c) = (soc0, u_c0);
+    let mut at_limits = 0.0;
+    let sc = net.supercap;
+    for k in 0..net.len() {
+        let p = net.point(k, soc, u_c);
+        let s = p.view.step;
+        let fail = |e: crate::single::Infeasible| {
+            Error::NoAdmissibleControl {
+            time_s: s.time_s,
+            strategy: name.to_string(),
+            problem: format!(
+                "{e} (SOC {:.3} %, U_c {:.3} V, eSC {:.1} A, aux {:.1} A, alternator limit {:.1} A)",
+                soc * 100.0,
+                u_c,
+                s.i_esc,
+                s.i_aux,
+                s.i_alt_max
+            ),
+        }
+        };
+        let d = ctrl.decide(&p).map_err(fail)?;
+        let f = p.evaluate([d.i_alt, d.i_dc]).map_err(fail)?;
+        totals.add2(s, &f, lhv);
+        if u_c <= sc.voltage_min_v + 1e-3 || u_c >= sc.voltage_max_v - 1e-3 {
+            at_limits += s.dt_s;
+        }
+        if let Some(h) = history.as_mut() {
+            h.push(Record2 {
+                soc,
+                u_c,
+                decision: d,
+                flows: f,
+            });
+        }
+        ctrl.advance(&p, &f, s.dt_s);
+        soc = f.soc_next;
+        u_c = f.u_c_next;
+    }
+    Ok(Run2 {
+        totals,
+        soc_start: soc0,
+        soc_end: soc,
+        u_c_start: u_c0,
+        u_c_end: u_c,
+        time_at_limits_s: at_limits,
         history,
     })
 }

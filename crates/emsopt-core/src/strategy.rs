@@ -14,7 +14,7 @@ use crate::single::{Infeasible, Point1};
 pub struct Decision1 {
     /// Alternator current, A.
     pub i_alt: f64,
-    /// Co-state λ1 used, W, when the strategy has one.
+    /// Co-state λ1 used, J, when the strategy has one.
     pub lambda1: Option<f64>,
     /// Equivalence factor s1 used, –.
     pub s1: Option<f64>,
@@ -47,7 +47,7 @@ impl Controller1 for Bl1 {
 /// PMP with a constant co-state: minimises H at every step.
 #[derive(Clone, Copy, Debug)]
 pub struct Pmp1 {
-    /// λ1, W.
+    /// λ1, J.
     pub lambda1: f64,
     /// s1 reported alongside (λ1 over U_oc(SOC0)·Q).
     pub s1: f64,

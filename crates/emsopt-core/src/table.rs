@@ -133,6 +133,17 @@ impl Axis {
         values[i] + t * (values[i + 1] - values[i])
     }
 
+    /// Slope d(values)/dx of the segment holding `x` (zero outside the axis when
+    /// clamping).
+    #[inline(always)]
+    pub fn slope(&self, values: &[f64], x: f64, clamp: bool) -> f64 {
+        if clamp && (x < self.nodes[0] || x > self.nodes[self.nodes.len() - 1]) {
+            return 0.0;
+        }
+        let (i, _) = self.locate(x, clamp);
+        (values[i + 1] - values[i]) / (self.nodes[i + 1] - self.nodes[i])
+    }
+
     fn check(&self, table: &str, axis: &'static str, x: f64) -> Result<()> {
         if x.is_finite() && x >= self.min() && x <= self.max() {
             Ok(())

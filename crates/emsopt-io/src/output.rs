@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::scenario::Setup;
-use crate::study::{StrategyResult, Study};
+use crate::study::{Run, StrategyResult, Study};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -62,8 +62,13 @@ pub struct StrategySummary {
     pub saving_pct: Option<f64>,
     /// SOC(T) − SOC(0), % SOC.
     pub delta_soc_pct: f64,
-    /// Supercapacitor state change, % (case 2 only).
+    /// Change of the supercapacitor state `SOC_sc = (U_c² − U_min²)/(U_max² − U_min²)`,
+    /// % (case 2 only).
     pub delta_soc_sc_pct: Option<f64>,
+    /// U_c(T) − U_c(0), V (case 2 only).
+    pub delta_u_c_v: Option<f64>,
+    /// Time with U_c at the operating band's limits (within 1 mV), s (case 2 only).
+    pub time_at_supercap_limits_s: Option<f64>,
     /// Fuel corrected for the net change of stored energy, g.
     pub fuel_corrected_g: f64,
     /// Fuel price of a joule stored used for the correction (equivalence factor), –.
@@ -111,9 +116,10 @@ pub struct Summary {
 /// Method of the stored-energy correction, as said in every summary.
 pub const CORRECTION_METHOD: &str = "fuel_corrected_g = fuel_g − s · ΔE_stored / Q_lhv, where ΔE_stored is the \
 change of the battery's inner energy Σ U_oc·(−I_bat)·Δt over the cycle and s the fuel price of a stored \
-joule. All strategies of a case share one s: OPTI's equivalence factor when OPTI ran (the marginal price \
-of stored energy at the optimum), otherwise 1/(η̄_engine·η̄_alternator) of the baseline run (the mean \
-price along its chain).";
+joule (battery inner energy and, in case 2, the supercapacitor's ½·C·U_c² change, summed as \
+Σ U_c·(−I_sc)·Δt). All strategies of a case share one s: that case's OPTI equivalence factor when it ran \
+(the marginal price of stored energy at the optimum), else the other case's, else 1/(η̄_engine·η̄_alternator) \
+of the baseline run (the mean price along its chain).";
 
 /// The price of stored energy used for a case, and where it comes from.
 pub fn correction_price(study: &Study, case: u8) -> (f64, &'static str) {
@@ -123,8 +129,18 @@ pub fn correction_price(study: &Study, case: u8) -> (f64, &'static str) {
             .iter()
             .find(|r| r.case == case && r.name.starts_with(prefix))
     };
+    let any_opti = study
+        .results
+        .iter()
+        .find(|r| r.name.starts_with("OPTI"))
+        .and_then(|r| r.s.map(|s| (s, r.case)));
     if let Some(s) = of("OPTI").and_then(|r| r.s) {
         (s, "OPTI's equivalence factor")
+    } else if let Some((s, _)) = any_opti {
+        (
+            s,
+            "the other case's OPTI equivalence factor (same engine and cycle)",
+        )
     } else if let Some(b) = of("BL") {
         (
             b.totals().chain_factor(),
@@ -146,6 +162,7 @@ impl Summary {
         let density = setup.powertrain.engine.fuel_density_kg_m3;
         let dist_km = setup.drive.distance_m() / 1000.0;
         let price = |case: u8| correction_price(study, case);
+        let sc = &setup.scenario.supercap;
         let baseline = |case: u8| {
             study
                 .results
@@ -174,7 +191,18 @@ impl Summary {
                     fuel_l_per_100km: t.fuel_kg / density * 1e3 / dist_km * 100.0,
                     saving_pct: base.map(|(b, _)| (1.0 - t.fuel_kg / b) * 100.0),
                     delta_soc_pct: r.run.delta_soc() * 100.0,
-                    delta_soc_sc_pct: None,
+                    delta_soc_sc_pct: match &r.run {
+                        Run::Two(x) => Some((sc.soc(x.u_c_end) - sc.soc(x.u_c_start)) * 100.0),
+                        Run::One(_) => None,
+                    },
+                    delta_u_c_v: match &r.run {
+                        Run::Two(x) => Some(x.delta_u_c()),
+                        Run::One(_) => None,
+                    },
+                    time_at_supercap_limits_s: match &r.run {
+                        Run::Two(x) => Some(x.time_at_limits_s),
+                        Run::One(_) => None,
+                    },
                     fuel_corrected_g: corr_g,
                     correction_factor: s_corr,
                     corrected_saving_pct: base.map(|(_, b)| (1.0 - corr_g / 1e3 / b) * 100.0),
@@ -269,23 +297,38 @@ impl Summary {
     }
 }
 
-/// The time series of one case-1 strategy as CSV.
-pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
-    let mut out = String::with_capacity(256 * setup.drive.len());
-    out.push_str(
-        "time_s,speed_kmh,accel_mps2,gear,clutch,engine_speed_rpm,primary_shaft_torque_nm,engine_torque_nm,\
+/// Columns shared by both case studies.
+const COMMON_COLUMNS: &str = "time_s,speed_kmh,accel_mps2,gear,clutch,engine_speed_rpm,primary_shaft_torque_nm,engine_torque_nm,\
 alternator_speed_rpm,alternator_current_a,alternator_max_current_a,alternator_torque_nm,alternator_efficiency,\
-battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_w,s,hamiltonian_w\n",
-    );
+battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_w,s,hamiltonian_w";
+
+/// The time series of one strategy as CSV; case 2 adds the DC/DC and supercapacitor
+/// columns.
+pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
+    let mut out = String::with_capacity(320 * setup.drive.len());
+    out.push_str(COMMON_COLUMNS);
+    if let Run::Two(_) = r.run {
+        out.push_str(",dcdc_current_a,dcdc_input_power_w,supercap_voltage_v,supercap_current_a,soc_sc_pct,lambda2_j_per_v,s2");
+    }
+    out.push('\n');
     let rpm = 30.0 / std::f64::consts::PI;
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-    let Some(h) = r.run.history.as_ref() else {
-        return out;
-    };
-    for (s, rec) in setup.drive.steps.iter().zip(h) {
-        let f = &rec.flows;
-        let d = &rec.decision;
-        let _ = writeln!(
+    #[allow(clippy::too_many_arguments)]
+    let common = |out: &mut String,
+                  s: &emsopt_core::drive::DriveStep,
+                  soc: f64,
+                  t_ice: f64,
+                  i_alt: f64,
+                  t_alt: f64,
+                  eta: f64,
+                  i_bat: f64,
+                  u_bat: f64,
+                  fuel: f64,
+                  brake: f64,
+                  lambda: Option<f64>,
+                  sv: Option<f64>,
+                  h: Option<f64>| {
+        let _ = write!(
             out,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.time_s,
@@ -295,23 +338,80 @@ battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rat
             s.clutch.as_str(),
             s.omega_ice * rpm,
             s.t_ps,
-            f.t_ice,
+            t_ice,
             s.omega_alt * rpm,
-            f.i_alt,
+            i_alt,
             s.i_alt_max,
-            f.t_alt,
-            f.eta_alt,
-            f.i_bat,
-            f.u_bat,
-            rec.soc * 100.0,
+            t_alt,
+            eta,
+            i_bat,
+            u_bat,
+            soc * 100.0,
             s.i_aux,
             s.i_esc,
-            f.fuel_rate * 1e3,
-            f.p_brake / 1e3,
-            opt(d.lambda1),
-            opt(d.s1),
-            opt(d.hamiltonian),
+            fuel * 1e3,
+            brake / 1e3,
+            opt(lambda),
+            opt(sv),
+            opt(h),
         );
+    };
+    match &r.run {
+        Run::One(run) => {
+            for (s, rec) in setup.drive.steps.iter().zip(run.history.iter().flatten()) {
+                let (f, d) = (&rec.flows, &rec.decision);
+                common(
+                    &mut out,
+                    s,
+                    rec.soc,
+                    f.t_ice,
+                    f.i_alt,
+                    f.t_alt,
+                    f.eta_alt,
+                    f.i_bat,
+                    f.u_bat,
+                    f.fuel_rate,
+                    f.p_brake,
+                    d.lambda1,
+                    d.s1,
+                    d.hamiltonian,
+                );
+                out.push('\n');
+            }
+        }
+        Run::Two(run) => {
+            let sc = &setup.scenario.supercap;
+            for (s, rec) in setup.drive.steps.iter().zip(run.history.iter().flatten()) {
+                let (f, d) = (&rec.flows, &rec.decision);
+                common(
+                    &mut out,
+                    s,
+                    rec.soc,
+                    f.t_ice,
+                    f.i_alt,
+                    f.t_alt,
+                    f.eta_alt,
+                    f.i_bat,
+                    f.u_bat,
+                    f.fuel_rate,
+                    f.p_brake,
+                    d.lambda1,
+                    d.s1,
+                    d.hamiltonian,
+                );
+                let _ = writeln!(
+                    out,
+                    ",{},{},{},{},{},{},{}",
+                    f.i_dc_out,
+                    f.p_dc_in,
+                    rec.u_c,
+                    f.i_sc,
+                    sc.soc(rec.u_c) * 100.0,
+                    opt(d.lambda2),
+                    opt(d.s2)
+                );
+            }
+        }
     }
     out
 }

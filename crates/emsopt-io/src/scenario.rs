@@ -13,11 +13,14 @@ use emsopt_core::cycle::Cycle;
 use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
 use emsopt_core::engine::Engine;
 use emsopt_core::gearbox::{Gearbox, ShiftRule};
+use emsopt_core::hamiltonian::SearchGrid2;
 use emsopt_core::lambda_control::PiGains;
 use emsopt_core::loads::EscGenerator;
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::opti::Opti1Settings;
 use emsopt_core::shooting::ShootingSettings;
+use emsopt_core::strategy2::{Bl2Settings, Rt2Gains};
+use emsopt_core::supercap::{Dcdc, Supercap};
 use emsopt_core::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -46,6 +49,10 @@ pub struct Scenario {
     pub battery: BatterySection,
     /// Loads.
     pub loads: LoadsSection,
+    /// Supercapacitor (case study 2).
+    pub supercap: Supercap,
+    /// DC/DC converter (case study 2).
+    pub dcdc: Dcdc,
     /// Initial states.
     pub initial: InitialSection,
     /// Strategies to run and their settings.
@@ -68,6 +75,8 @@ impl Default for Scenario {
             alternator: AlternatorSection::default(),
             battery: BatterySection::default(),
             loads: LoadsSection::default(),
+            supercap: Supercap::default(),
+            dcdc: Dcdc::default(),
             initial: InitialSection::default(),
             strategies: StrategiesSection::default(),
         }
@@ -272,12 +281,18 @@ impl Default for EscSection {
 pub struct InitialSection {
     /// Battery SOC at the start in case study 1, % (the paper's figures: about 80 %).
     pub soc_case1_pct: f64,
+    /// Battery SOC at the start in case study 2, % (the paper's figures: about 90 %).
+    pub soc_case2_pct: f64,
+    /// Supercapacitor voltage at the start in case study 2, V (assumed).
+    pub supercap_voltage_v: f64,
 }
 
 impl Default for InitialSection {
     fn default() -> Self {
         InitialSection {
             soc_case1_pct: 80.0,
+            soc_case2_pct: 90.0,
+            supercap_voltage_v: 15.0,
         }
     }
 }
@@ -286,7 +301,7 @@ impl Default for InitialSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StrategiesSection {
-    /// Which to run, in order: any of BL1, OPTI1, RT1.
+    /// Which to run, in order: any of BL1, OPTI1, RT1 (case 1), BL2, RT2 (case 2).
     pub run: Vec<String>,
     /// Step-wise search grid of the PMP-based strategies.
     pub grid: SearchGrid,
@@ -294,12 +309,24 @@ pub struct StrategiesSection {
     pub opti1: Opti1Section,
     /// RT1 λ-control gains (on the equivalence factor s1).
     pub rt1: PiGains,
+    /// BL2 hysteresis rule.
+    pub bl2: Bl2Settings,
+    /// 2-D search grid of the case-2 PMP strategies.
+    pub grid2: SearchGrid2,
+    /// RT2 gains: the battery loop on s1 and the supercapacitor loop on s2.
+    pub rt2: Rt2Gains,
 }
 
 impl Default for StrategiesSection {
     fn default() -> Self {
         StrategiesSection {
-            run: vec!["BL1".into(), "OPTI1".into(), "RT1".into()],
+            run: vec![
+                "BL1".into(),
+                "OPTI1".into(),
+                "RT1".into(),
+                "BL2".into(),
+                "RT2".into(),
+            ],
             grid: SearchGrid::default(),
             opti1: Opti1Section::default(),
             // Tuned on WLTC 3b, NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis
@@ -309,6 +336,9 @@ impl Default for StrategiesSection {
                 kp: 40.0,
                 ki: 0.03,
             },
+            bl2: Bl2Settings::default(),
+            grid2: SearchGrid2::default(),
+            rt2: Rt2Gains::default(),
         }
     }
 }
@@ -337,7 +367,8 @@ impl Default for Opti1Section {
 }
 
 /// Names of the strategies this build knows, with their case study.
-pub const STRATEGIES: &[(&str, u8)] = &[("BL1", 1), ("OPTI1", 1), ("RT1", 1)];
+pub const STRATEGIES: &[(&str, u8)] =
+    &[("BL1", 1), ("OPTI1", 1), ("RT1", 1), ("BL2", 2), ("RT2", 2)];
 
 /// A scenario resolved into model objects.
 #[derive(Clone, Debug)]
@@ -614,15 +645,55 @@ impl Scenario {
                 });
             }
         }
-        let soc0 = self.initial.soc_case1_pct / 100.0;
-        if !(soc0 >= battery.soc_min && soc0 <= battery.soc_max) {
+        for (key, pct) in [
+            ("soc_case1_pct", self.initial.soc_case1_pct),
+            ("soc_case2_pct", self.initial.soc_case2_pct),
+        ] {
+            let soc0 = pct / 100.0;
+            if !(soc0 >= battery.soc_min && soc0 <= battery.soc_max) {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!(
+                        "initial.{key} = {pct}: must lie within battery.soc_min_pct..soc_max_pct ({}..{})",
+                        b.soc_min_pct, b.soc_max_pct
+                    ),
+                });
+            }
+        }
+        self.supercap
+            .validate()
+            .map_err(Error::model(label.to_string()))?;
+        self.dcdc
+            .validate()
+            .map_err(Error::model(label.to_string()))?;
+        let u0 = self.initial.supercap_voltage_v;
+        if !(u0 >= self.supercap.hard_min_v && u0 <= self.supercap.hard_max_v) {
             return Err(Error::Scenario {
                 path: label.into(),
                 problem: format!(
-                    "initial.soc_case1_pct = {}: must lie within battery.soc_min_pct..soc_max_pct ({}..{})",
-                    self.initial.soc_case1_pct, b.soc_min_pct, b.soc_max_pct
+                    "initial.supercap_voltage_v = {u0}: must lie within supercap.hard_min_v..hard_max_v ({}..{})",
+                    self.supercap.hard_min_v, self.supercap.hard_max_v
                 ),
             });
+        }
+        if self
+            .strategies
+            .run
+            .iter()
+            .any(|s| s.eq_ignore_ascii_case("BL2") || s.eq_ignore_ascii_case("RT2"))
+        {
+            provenance.push(format!(
+                "case 2: supercapacitor {:.0} F, {:.1} mΩ (Maxwell BMOD0500 P016 datasheet), operating band {}–{} V and hard limits {}–{} V (assumed); DC/DC η {} (CO2MPAS default), conduction {} Ω (assumed), {} A max (ADVISOR)",
+                self.supercap.capacitance_f,
+                self.supercap.resistance_ohm * 1e3,
+                self.supercap.voltage_min_v,
+                self.supercap.voltage_max_v,
+                self.supercap.hard_min_v,
+                self.supercap.hard_max_v,
+                self.dcdc.efficiency,
+                self.dcdc.conduction_resistance_ohm,
+                self.dcdc.current_max_a
+            ));
         }
         Ok(Setup {
             scenario: self.clone(),

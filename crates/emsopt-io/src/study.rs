@@ -2,11 +2,40 @@
 
 use crate::error::{Error, Result};
 use crate::scenario::Setup;
+use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::opti::solve_opti1;
-use emsopt_core::simulate::{simulate1, Run1, Totals};
+use emsopt_core::simulate::{simulate1, simulate2, Run1, Run2, Totals};
 use emsopt_core::single::Single;
 use emsopt_core::strategy::{Bl1, Rt1};
+use emsopt_core::strategy2::{Bl2, Rt2};
+
+/// A run of either case study.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Run {
+    /// Case study 1.
+    One(Run1),
+    /// Case study 2.
+    Two(Run2),
+}
+
+impl Run {
+    /// Totals.
+    pub fn totals(&self) -> &Totals {
+        match self {
+            Run::One(r) => &r.totals,
+            Run::Two(r) => &r.totals,
+        }
+    }
+
+    /// `SOC(T) − SOC(0)`, fraction.
+    pub fn delta_soc(&self) -> f64 {
+        match self {
+            Run::One(r) => r.delta_soc(),
+            Run::Two(r) => r.delta_soc(),
+        }
+    }
+}
 use std::time::Instant;
 
 /// One strategy's result.
@@ -17,7 +46,7 @@ pub struct StrategyResult {
     /// Case study.
     pub case: u8,
     /// The run, with history.
-    pub run: Run1,
+    pub run: Run,
     /// Wall time of the solve, ms (the only figure that varies between runs).
     pub solve_time_ms: f64,
     /// Constant co-state (OPTI1) or final estimate (RT1), W.
@@ -33,7 +62,7 @@ pub struct StrategyResult {
 impl StrategyResult {
     /// Totals of the run.
     pub fn totals(&self) -> &Totals {
-        &self.run.totals
+        self.run.totals()
     }
 }
 
@@ -52,6 +81,14 @@ pub fn run(setup: &Setup) -> Result<Study> {
     };
     let sc = &setup.scenario;
     let soc0 = sc.initial.soc_case1_pct / 100.0;
+    let dual = Dual {
+        drive: &setup.drive,
+        battery: &setup.battery,
+        supercap: &sc.supercap,
+        dcdc: &sc.dcdc,
+    };
+    let soc2 = sc.initial.soc_case2_pct / 100.0;
+    let u_c0 = sc.initial.supercap_voltage_v;
     let ctx = |name: &str| format!("{}: strategy {name}", setup.label);
     let mut results = Vec::new();
     for name in &sc.strategies.run {
@@ -63,7 +100,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
                 StrategyResult {
                     name: "BL1".into(),
                     case: 1,
-                    run,
+                    run: Run::One(run),
                     solve_time_ms: 0.0,
                     lambda: None,
                     s: None,
@@ -77,7 +114,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
                 StrategyResult {
                     name: "OPTI1".into(),
                     case: 1,
-                    run: o.run,
+                    run: Run::One(o.run),
                     solve_time_ms: 0.0,
                     lambda: Some(o.lambda1),
                     s: Some(o.s1),
@@ -100,10 +137,54 @@ pub fn run(setup: &Setup) -> Result<Study> {
                 StrategyResult {
                     name: "RT1".into(),
                     case: 1,
-                    run,
+                    run: Run::One(run),
                     solve_time_ms: 0.0,
                     lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
                     s: Some(s_end),
+                    iterations: None,
+                    other_side: None,
+                }
+            }
+            "BL2" => {
+                let run = simulate2(
+                    dual,
+                    &mut Bl2::new(sc.strategies.bl2),
+                    soc2,
+                    u_c0,
+                    true,
+                    "BL2",
+                )
+                .map_err(Error::model(ctx("BL2")))?;
+                StrategyResult {
+                    name: "BL2".into(),
+                    case: 2,
+                    run: Run::Two(run),
+                    solve_time_ms: 0.0,
+                    lambda: None,
+                    s: None,
+                    iterations: None,
+                    other_side: None,
+                }
+            }
+            "RT2" => {
+                let mut c = Rt2::new(
+                    sc.strategies.rt2,
+                    &dual,
+                    soc2,
+                    u_c0,
+                    0.0,
+                    sc.strategies.grid2,
+                );
+                let run = simulate2(dual, &mut c, soc2, u_c0, true, "RT2")
+                    .map_err(Error::model(ctx("RT2")))?;
+                let s_end = c.battery.estimate(run.soc_end);
+                StrategyResult {
+                    name: "RT2".into(),
+                    case: 2,
+                    lambda: Some(-s_end * c.scale1),
+                    s: Some(s_end),
+                    run: Run::Two(run),
+                    solve_time_ms: 0.0,
                     iterations: None,
                     other_side: None,
                 }

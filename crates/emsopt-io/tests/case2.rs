@@ -1,0 +1,184 @@
+//! Case study 2 on the bundled default scenario: the dual-storage books close, limits hold,
+//! the co-state dynamics match a finite difference, RT2 is causal.
+
+use emsopt_core::dual::Dual;
+use emsopt_core::hamiltonian::{hamiltonian2, Costates2};
+use emsopt_core::simulate::{simulate2, Run2};
+use emsopt_core::strategy2::{Bl2, Rt2};
+use emsopt_io::scenario::{Scenario, Setup};
+use std::path::Path;
+
+fn setup() -> Setup {
+    Scenario::default()
+        .build("default", Path::new("."))
+        .unwrap()
+}
+
+fn net(s: &Setup) -> Dual<'_> {
+    Dual {
+        drive: &s.drive,
+        battery: &s.battery,
+        supercap: &s.scenario.supercap,
+        dcdc: &s.scenario.dcdc,
+    }
+}
+
+fn check(s: &Setup, r: &Run2) {
+    let t = &r.totals;
+    assert!(
+        t.balance_residual_j().abs() < 1e-9 * t.fuel_j,
+        "residual {}",
+        t.balance_residual_j()
+    );
+    // Supercapacitor energy: the left sums plus the Euler term Σ ½(I_sc·Δt)²/C equal the
+    // change of ½·C·U_c² exactly.
+    let sc = &s.scenario.supercap;
+    let h = r.history.as_ref().unwrap();
+    let euler: f64 = h
+        .iter()
+        .zip(&s.drive.steps)
+        .map(|(rec, st)| 0.5 * (rec.flows.i_sc * st.dt_s).powi(2) / sc.capacitance_f)
+        .sum();
+    let exact = sc.energy_j(r.u_c_end) - sc.energy_j(r.u_c_start);
+    assert!(
+        (t.supercap_j + euler - exact).abs() < 1e-6 * exact.abs().max(1.0),
+        "{} + {} vs {}",
+        t.supercap_j,
+        euler,
+        exact
+    );
+    assert!(t.supercap_dcdc_loss_j > 0.0);
+    let dc = &s.scenario.dcdc;
+    for (rec, st) in h.iter().zip(&s.drive.steps) {
+        let f = &rec.flows;
+        assert!(
+            rec.u_c >= sc.hard_min_v - 1e-9 && rec.u_c <= sc.hard_max_v + 1e-9,
+            "t {}: U_c {}",
+            st.time_s,
+            rec.u_c
+        );
+        assert!(f.i_dc_out >= 0.0 && f.i_dc_out <= dc.current_max_a + 1e-9);
+        assert!(f.i_alt >= 0.0 && f.i_alt <= st.i_alt_max + 1e-9);
+        assert!(f.t_ice <= st.t_ice_max + 1e-6);
+        assert!((f.i_sc - (st.i_esc - f.i_dc_out)).abs() < 1e-12);
+        assert!(
+            (f.i_bat - (st.i_aux + f.i_dc_in - f.i_alt)).abs() < 1e-9,
+            "t {}",
+            st.time_s
+        );
+        assert!(f.p_dc_out <= f.p_dc_in + 1e-12);
+    }
+}
+
+#[test]
+fn bl2_and_rt2_books_close_and_limits_hold() {
+    let s = setup();
+    let n = net(&s);
+    let sc = &s.scenario;
+    let (soc0, u0) = (
+        sc.initial.soc_case2_pct / 100.0,
+        sc.initial.supercap_voltage_v,
+    );
+    let bl = simulate2(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, true, "BL2").unwrap();
+    check(&s, &bl);
+    let mut c = Rt2::new(sc.strategies.rt2, &n, soc0, u0, 0.0, sc.strategies.grid2);
+    let rt = simulate2(n, &mut c, soc0, u0, true, "RT2").unwrap();
+    check(&s, &rt);
+    // The shape of the paper's Table 2: RT2 below BL2 and charge sustaining on both stores.
+    assert!(rt.totals.fuel_kg < bl.totals.fuel_kg);
+    assert!(rt.delta_soc().abs() < 0.005);
+    assert!(rt.delta_u_c().abs() < 0.2, "{}", rt.delta_u_c());
+}
+
+#[test]
+fn co_state_dynamics_match_a_finite_difference() {
+    let s = setup();
+    let n = net(&s);
+    let sc = &s.scenario.supercap;
+    let lhv = s.drive.lhv_j_per_kg;
+    let c = Costates2 {
+        lambda1: -3.3 * 12.7 * s.battery.capacity_as,
+        lambda2: -3.5 * 15.0 * sc.capacitance_f,
+        lambda_d: 2e4,
+    };
+    let mut checked = 0;
+    for k in (0..s.drive.len()).step_by(7) {
+        for u_c in [13.2, 14.8, 16.3] {
+            for u in [[0.0, 0.0], [40.0, 20.0], [90.0, 55.0]] {
+                let p = n.point(k, 0.9, u_c);
+                let Ok(f) = p.evaluate(u) else { continue };
+                let h = |uc: f64| {
+                    let q = n.point(k, 0.9, uc);
+                    q.evaluate(u).ok().map(|g| {
+                        hamiltonian2(
+                            &g,
+                            &c,
+                            lhv,
+                            s.battery.capacity_as,
+                            sc.capacitance_f,
+                            sc.penalty(uc),
+                        )
+                    })
+                };
+                let d = 1e-5;
+                let (Some(hp), Some(hm)) = (h(u_c + d), h(u_c - d)) else {
+                    continue;
+                };
+                let fd = (hp - hm) / (2.0 * d);
+                let an = p.dh_du_c(&f, c.lambda1, c.lambda_d);
+                // Kinks of the fuel map or the brake clamp between u_c ± d are skipped.
+                let (hp2, hm2) = (
+                    h(u_c + 2.0 * d).unwrap_or(hp),
+                    h(u_c - 2.0 * d).unwrap_or(hm),
+                );
+                let fd2 = (hp2 - hm2) / (4.0 * d);
+                if (fd - fd2).abs() > 1e-3 * fd.abs().max(1.0) {
+                    continue;
+                }
+                assert!(
+                    (fd - an).abs() <= 1e-4 * fd.abs().max(1.0),
+                    "step {k}, U_c {u_c}, u {u:?}: fd {fd} vs analytic {an}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 200, "only {checked} points checked");
+}
+
+#[test]
+fn rt2_is_causal() {
+    let s = setup();
+    let sc = &s.scenario;
+    let (soc0, u0) = (
+        sc.initial.soc_case2_pct / 100.0,
+        sc.initial.supercap_voltage_v,
+    );
+    let run = |drive: &emsopt_core::drive::Drive| {
+        let n = Dual {
+            drive,
+            battery: &s.battery,
+            supercap: &sc.supercap,
+            dcdc: &sc.dcdc,
+        };
+        let mut c = Rt2::new(sc.strategies.rt2, &n, soc0, u0, 0.0, sc.strategies.grid2);
+        simulate2(n, &mut c, soc0, u0, true, "RT2")
+            .unwrap()
+            .history
+            .unwrap()
+    };
+    let base = run(&s.drive);
+    let m = 500;
+    let mut cycle = s.cycle.clone();
+    for v in cycle.speed_mps[m..].iter_mut() {
+        *v *= 0.8;
+    }
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let aux = emsopt_core::drive::LoadProfile::Constant(sc.loads.aux.current_a);
+    let changed = emsopt_core::drive::Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
+    let other = run(&changed);
+    for k in 0..m - 1 {
+        assert_eq!(base[k].decision, other[k].decision, "step {k}");
+    }
+    assert!((m..base.len()).any(|k| base[k].decision != other[k].decision));
+}
