@@ -260,13 +260,14 @@ impl Summary {
         );
         let _ = writeln!(
             s,
-            "{:<7} {:>4} {:>10} {:>10} {:>9} {:>9} {:>11} {:>10} {:>8} {:>9}",
+            "{:<7} {:>4} {:>10} {:>10} {:>9} {:>9} {:>10} {:>11} {:>10} {:>8} {:>9}",
             "strategy",
             "case",
             "fuel_g",
             "l_100km",
             "saving_%",
             "dSOC_%",
+            "dSOCsc_%",
             "fuel_corr_g",
             "corr_sav_%",
             "s",
@@ -276,13 +277,14 @@ impl Summary {
         for r in &self.strategies {
             let _ = writeln!(
                 s,
-                "{:<7} {:>4} {:>10.3} {:>10.3} {:>9} {:>9.3} {:>11.3} {:>10} {:>8} {:>9.1}",
+                "{:<7} {:>4} {:>10.3} {:>10.3} {:>9} {:>9.3} {:>10} {:>11.3} {:>10} {:>8} {:>9.1}",
                 r.name,
                 r.case,
                 r.fuel_g,
                 r.fuel_l_per_100km,
                 opt(r.saving_pct, 3),
                 r.delta_soc_pct,
+                opt(r.delta_soc_sc_pct, 3),
                 r.fuel_corrected_g,
                 opt(r.corrected_saving_pct, 3),
                 opt(r.s, 4),
