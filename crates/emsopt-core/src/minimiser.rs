@@ -108,11 +108,20 @@ pub fn argmin<S: ControlSet>(
     set: &S,
     mut cost: impl FnMut(S::Control) -> Option<f64>,
 ) -> Option<Best<S::Control>> {
+    argmin_indexed(set, |_, u| cost(u))
+}
+
+/// [`argmin`] with the candidate's index passed to `cost` too (for per-candidate tables).
+#[inline(always)]
+pub fn argmin_indexed<S: ControlSet>(
+    set: &S,
+    mut cost: impl FnMut(usize, S::Control) -> Option<f64>,
+) -> Option<Best<S::Control>> {
     // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
     let mut best_v = f64::INFINITY;
     let mut best_i = usize::MAX;
     for i in 0..set.len() {
-        let v = cost(set.get(i)).unwrap_or(f64::INFINITY);
+        let v = cost(i, set.get(i)).unwrap_or(f64::INFINITY);
         let better = v < best_v;
         best_v = if better { v } else { best_v };
         best_i = if better { i } else { best_i };

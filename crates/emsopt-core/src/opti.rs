@@ -6,7 +6,7 @@ use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::SearchGrid;
 use crate::shooting::{shoot, Outcome, ShootingSettings};
 use crate::simulate::{simulate1, Run1};
-use crate::single::Single;
+use crate::single::{SearchCache1, Single};
 use crate::strategy::Pmp1;
 use serde::{Deserialize, Serialize};
 
@@ -58,8 +58,15 @@ pub fn pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> Pmp1 {
     }
 }
 
-/// Solves OPTI1 from `soc0`.
+/// Solves OPTI1 from `soc0`. Builds a [`SearchCache1`] for its passes unless `net` has one.
 pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<Opti1> {
+    let own;
+    let net = if net.has_cache(settings.grid.points) {
+        net
+    } else {
+        own = SearchCache1::new(net.drive, settings.grid.points);
+        net.with_cache(&own)
+    };
     // Every pass keeps its history, so the chosen one needs no extra pass.
     let sh = shoot(&settings.shooting, |s1| {
         let mut c = pmp_for(&net, soc0, s1, settings.grid);

@@ -107,13 +107,57 @@ pub struct Flows1 {
     pub soc_next: f64,
 }
 
-/// The single-storage plant over a drive.
+/// The single-storage plant over a drive, optionally with a [`SearchCache1`].
 #[derive(Clone, Copy, Debug)]
 pub struct Single<'a> {
     /// The drive.
     pub drive: &'a Drive,
     /// The battery.
     pub battery: &'a Battery,
+    cache: Option<&'a SearchCache1>,
+}
+
+/// What the step-wise search can know before the run: for every step and every candidate
+/// `I_j` of an `n`-point grid over `[0, I_alt,max]`, the factor
+/// `a_j = ρ·I_j / (η(ω_alt, I_j)·ω_alt)` that turns the bus voltage into engine torque,
+/// `T_ice = T_ps + ρ·P_drag/ω_alt + a_j·U_bat`. It depends on the drive only, not on the
+/// battery or the SOC, so one cache serves every pass of a shooting and every battery
+/// size of a sweep on the same drive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchCache1 {
+    points: usize,
+    a: Vec<f64>,
+}
+
+impl SearchCache1 {
+    /// Builds the cache of `points` candidates per step.
+    pub fn new(drive: &Drive, points: usize) -> Self {
+        let n = points.max(2);
+        let mut a = Vec::with_capacity(n * drive.len());
+        for k in 0..drive.len() {
+            let v = drive.view(k);
+            let s = v.step;
+            let set = crate::minimiser::Linspace::new(0.0, s.i_alt_max, n);
+            for j in 0..n {
+                let i = if set.n == 1 {
+                    0.0
+                } else {
+                    crate::minimiser::ControlSet::get(&set, j)
+                };
+                a.push(if i > 0.0 {
+                    v.rho * i / (v.alt_efficiency(i) * s.omega_alt)
+                } else {
+                    0.0
+                });
+            }
+        }
+        SearchCache1 { points: n, a }
+    }
+
+    /// Candidates per step.
+    pub fn points(&self) -> usize {
+        self.points
+    }
 }
 
 /// One step prepared at a measured SOC.
@@ -132,6 +176,7 @@ pub struct Point1<'a> {
     battery: &'a Battery,
     inv_omega_alt: f64,
     dt_over_q: f64,
+    cache: Option<(usize, &'a [f64])>,
 }
 
 /// The chain from alternator current to engine torque at one step.
@@ -149,6 +194,28 @@ struct Chain {
 }
 
 impl<'a> Single<'a> {
+    /// The plant without a search cache.
+    pub fn new(drive: &'a Drive, battery: &'a Battery) -> Self {
+        Single {
+            drive,
+            battery,
+            cache: None,
+        }
+    }
+
+    /// The same plant using `cache` (built for this drive) in the step-wise search.
+    pub fn with_cache(self, cache: &'a SearchCache1) -> Self {
+        Single {
+            cache: (cache.a.len() == cache.points * self.drive.len()).then_some(cache),
+            ..self
+        }
+    }
+
+    /// Whether the plant carries a search cache of `points` candidates.
+    pub fn has_cache(&self, points: usize) -> bool {
+        self.cache.is_some_and(|c| c.points == points.max(2))
+    }
+
     /// Number of steps.
     pub fn len(&self) -> usize {
         self.drive.len()
@@ -172,6 +239,9 @@ impl<'a> Single<'a> {
             battery: self.battery,
             inv_omega_alt: 1.0 / view.step.omega_alt,
             dt_over_q: view.step.dt_s / self.battery.capacity_as,
+            cache: self
+                .cache
+                .map(|c| (c.points, &c.a[k * c.points..(k + 1) * c.points])),
         }
     }
 }
@@ -212,6 +282,33 @@ impl Point1<'_> {
             t_alt,
             t_ice,
             p_brake,
+        }
+    }
+
+    /// The cached torque factors of this step when the cache has `points` candidates and
+    /// the admissible interval is the whole `[0, I_alt,max]`.
+    #[inline]
+    pub fn cached_factors(&self, points: usize, lo: f64, hi: f64) -> Option<&[f64]> {
+        match self.cache {
+            Some((n, a)) if n == points && lo == 0.0 && hi == self.view.step.i_alt_max => Some(a),
+            _ => None,
+        }
+    }
+
+    /// Fuel rate and battery current for candidate `i_alt` with its cached factor `a`
+    /// (see [`SearchCache1`]): the same chain as [`Point1::fuel_and_battery`], with the
+    /// alternator's efficiency looked up before the run.
+    #[inline(always)]
+    pub fn fuel_and_battery_cached(&self, i_alt: f64, a: f64) -> Option<(f64, f64)> {
+        let s = self.view.step;
+        let i_bat = self.i_loads - i_alt;
+        let u_bat = self.bat.u_oc - self.bat.resistance(i_bat) * i_bat;
+        let drag = self.view.rho * s.p_alt_drag_w * self.inv_omega_alt;
+        let (t_ice, _) = shaft(s, drag + a * u_bat);
+        if self.over_full_load(t_ice) {
+            None
+        } else {
+            Some((self.view.fuel_rate(t_ice), i_bat))
         }
     }
 

@@ -117,10 +117,7 @@ fn pmp_equals_brute_force_on_a_tiny_problem() {
     // 7 steps, 4 candidate currents each: 4^7 = 16384 sequences.
     let d = drive(&[30.0, 40.0, 48.0, 50.0, 44.0, 32.0, 20.0, 12.0]);
     let b = battery(0.5); // a small battery, so ΔSOC is visible, its limits far away
-    let net = Single {
-        drive: &d,
-        battery: &b,
-    };
+    let net = Single::new(&d, &b);
     let points = 4;
     let grid = SearchGrid {
         points,
@@ -194,10 +191,7 @@ fn opti1_is_charge_sustaining_and_beats_the_baseline() {
         .collect();
     let d = drive(&speeds);
     let b = battery(2.0);
-    let net = Single {
-        drive: &d,
-        battery: &b,
-    };
+    let net = Single::new(&d, &b);
     let st = Opti1Settings {
         grid: SearchGrid::default(),
         shooting: ShootingSettings {
@@ -222,10 +216,7 @@ fn hamiltonian_minimum_is_below_every_candidate() {
     use emsopt_core::minimiser::ControlSet;
     let d = drive(&[0.0, 10.0, 25.0, 40.0, 50.0, 50.0, 35.0, 20.0, 5.0, 0.0, 0.0]);
     let b = battery(60.0);
-    let net = Single {
-        drive: &d,
-        battery: &b,
-    };
+    let net = Single::new(&d, &b);
     for k in 0..d.len() {
         let p = net.point(k, 0.7);
         let (lo, hi) = p.admissible().unwrap();

@@ -6,7 +6,7 @@ use emsopt_core::hamiltonian::{lambda_from_s, minimise1};
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::opti::{pmp_for, solve_opti1};
 use emsopt_core::simulate::simulate1;
-use emsopt_core::single::Single;
+use emsopt_core::single::{SearchCache1, Single};
 use emsopt_core::strategy::{Bl1, Rt1};
 use emsopt_io::scenario::Scenario;
 use std::path::Path;
@@ -16,10 +16,9 @@ fn benches(c: &mut Criterion) {
         .build("default", Path::new("."))
         .expect("default builds");
     let sc = &setup.scenario;
-    let net = Single {
-        drive: &setup.drive,
-        battery: &setup.battery,
-    };
+    let plain = Single::new(&setup.drive, &setup.battery);
+    let cache = SearchCache1::new(&setup.drive, sc.strategies.grid.points);
+    let net = plain.with_cache(&cache);
     let soc0 = sc.initial.soc_case1_pct / 100.0;
     let grid = SearchGrid {
         points: 100,
@@ -35,9 +34,17 @@ fn benches(c: &mut Criterion) {
         .iter()
         .position(|s| s.time_s >= 300.0)
         .unwrap_or(0);
-    c.bench_function("minimise1: one step, 100 candidates", |b| {
+    c.bench_function("minimise1: one step, 100 candidates, no cache", |b| {
         b.iter(|| {
-            let p = net.point(black_box(k), black_box(soc0));
+            let p = plain.point(black_box(k), black_box(soc0));
+            minimise1(&p, black_box(lambda), &grid)
+        })
+    });
+    let cache100 = SearchCache1::new(&setup.drive, grid.points);
+    let net100 = plain.with_cache(&cache100);
+    c.bench_function("minimise1: one step, 100 candidates, cached", |b| {
+        b.iter(|| {
+            let p = net100.point(black_box(k), black_box(soc0));
             minimise1(&p, black_box(lambda), &grid)
         })
     });
@@ -62,9 +69,38 @@ fn benches(c: &mut Criterion) {
             simulate1(net, &mut ctl, soc0, false, "RT1")
         })
     });
+    c.bench_function("RT1 run, cold: search cache built in", |b| {
+        b.iter(|| {
+            let cache = SearchCache1::new(&setup.drive, sc.strategies.grid.points);
+            let net = plain.with_cache(&cache);
+            let mut ctl = Rt1::new(
+                sc.strategies.rt1,
+                soc0,
+                u,
+                setup.battery.capacity_as,
+                sc.strategies.grid,
+            );
+            simulate1(net, &mut ctl, soc0, false, "RT1")
+        })
+    });
+    c.bench_function("RT1 run, no search cache", |b| {
+        b.iter(|| {
+            let mut ctl = Rt1::new(
+                sc.strategies.rt1,
+                soc0,
+                u,
+                setup.battery.capacity_as,
+                sc.strategies.grid,
+            );
+            simulate1(plain, &mut ctl, soc0, false, "RT1")
+        })
+    });
     let settings = sc.opti1_settings();
     c.bench_function("OPTI1 solve (shooting, every pass with history)", |b| {
         b.iter(|| solve_opti1(net, soc0, &settings))
+    });
+    c.bench_function("OPTI1 solve, cold: search cache built in", |b| {
+        b.iter(|| solve_opti1(plain, soc0, &settings))
     });
 }
 

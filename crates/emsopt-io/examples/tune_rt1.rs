@@ -36,10 +36,7 @@ fn main() {
     let opti: Vec<(f64, f64)> = setups
         .iter()
         .map(|s| {
-            let net = Single {
-                drive: &s.drive,
-                battery: &s.battery,
-            };
+            let net = Single::new(&s.drive, &s.battery);
             let o = solve_opti1(net, soc0, &base.opti1_settings()).expect("OPTI1 solves");
             println!(
                 "{:<14} OPTI1 s1 = {:.4}, ΔSOC = {:+.4} %",
@@ -60,10 +57,7 @@ fn main() {
                 let g = PiGains { s0, kp, ki };
                 let (mut gap, mut dsoc) = (0.0, 0.0);
                 for (s, &(price, o)) in setups.iter().zip(&opti) {
-                    let net = Single {
-                        drive: &s.drive,
-                        battery: &s.battery,
-                    };
+                    let net = Single::new(&s.drive, &s.battery);
                     let u = s.battery.at(soc0).u_oc;
                     let mut c = Rt1::new(g, soc0, u, s.battery.capacity_as, base.strategies.grid);
                     let r = simulate1(net, &mut c, soc0, false, "RT1").expect("RT1 runs");

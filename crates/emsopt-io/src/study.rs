@@ -6,7 +6,7 @@ use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::opti::solve_opti1;
 use emsopt_core::simulate::{simulate1, simulate2, Run1, Run2, Totals};
-use emsopt_core::single::Single;
+use emsopt_core::single::{SearchCache1, Single};
 use emsopt_core::strategy::{Bl1, Rt1};
 use emsopt_core::strategy2::{Bl2, Rt2};
 
@@ -75,10 +75,8 @@ pub struct Study {
 
 /// Runs every strategy of the scenario.
 pub fn run(setup: &Setup) -> Result<Study> {
-    let net = Single {
-        drive: &setup.drive,
-        battery: &setup.battery,
-    };
+    let cache = SearchCache1::new(&setup.drive, setup.scenario.strategies.grid.points);
+    let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
     let sc = &setup.scenario;
     let soc0 = sc.initial.soc_case1_pct / 100.0;
     let dual = Dual {

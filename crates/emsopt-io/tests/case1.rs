@@ -91,10 +91,7 @@ fn check_limits(s: &Setup, r: &Run1) {
 #[test]
 fn bl1_books_close_and_limits_hold() {
     let s = setup();
-    let net = Single {
-        drive: &s.drive,
-        battery: &s.battery,
-    };
+    let net = Single::new(&s.drive, &s.battery);
     let r = simulate1(net, &mut Bl1, 0.8, true, "BL1").unwrap();
     check_books(&s, &r);
     check_limits(&s, &r);
@@ -109,10 +106,7 @@ fn bl1_books_close_and_limits_hold() {
 #[test]
 fn opti1_and_rt1_books_close_limits_hold_and_shape_matches() {
     let s = setup();
-    let net = Single {
-        drive: &s.drive,
-        battery: &s.battery,
-    };
+    let net = Single::new(&s.drive, &s.battery);
     let soc0 = s.scenario.initial.soc_case1_pct / 100.0;
     let o = solve_opti1(net, soc0, &s.scenario.opti1_settings()).unwrap();
     check_books(&s, &o.run);
@@ -147,10 +141,7 @@ fn opti1_and_rt1_books_close_limits_hold_and_shape_matches() {
 #[test]
 fn delta_soc_increases_with_the_equivalence_factor() {
     let s = setup();
-    let net = Single {
-        drive: &s.drive,
-        battery: &s.battery,
-    };
+    let net = Single::new(&s.drive, &s.battery);
     let mut last = f64::NEG_INFINITY;
     for j in 0..=24 {
         let s1 = 1.0 + 0.25 * j as f64;
@@ -171,10 +162,7 @@ fn rt1_is_causal() {
     let soc0 = 0.8;
     let u = s.battery.at(soc0).u_oc;
     let run = |drive: &Drive| {
-        let net = Single {
-            drive,
-            battery: &s.battery,
-        };
+        let net = Single::new(drive, &s.battery);
         let mut c = Rt1::new(
             s.scenario.strategies.rt1,
             soc0,
@@ -213,5 +201,40 @@ fn runs_are_deterministic() {
     for (x, y) in a.results.iter().zip(&b.results) {
         assert_eq!(x.run, y.run);
         assert_eq!(x.lambda, y.lambda);
+    }
+}
+
+#[test]
+fn the_search_cache_changes_nothing() {
+    let s = setup();
+    let grid = s.scenario.strategies.grid;
+    let cache = emsopt_core::single::SearchCache1::new(&s.drive, grid.points);
+    let plain = Single::new(&s.drive, &s.battery);
+    let cached = plain.with_cache(&cache);
+    assert!(cached.has_cache(grid.points) && !plain.has_cache(grid.points));
+    for s1 in [2.5, 3.34, 4.0] {
+        let run = |net: Single| {
+            let mut c = pmp_for(&net, 0.8, s1, grid);
+            simulate1(net, &mut c, 0.8, true, "PMP").unwrap()
+        };
+        let (a, b) = (run(plain), run(cached));
+        let (ha, hb) = (a.history.unwrap(), b.history.unwrap());
+        let mut same = 0;
+        for (x, y) in ha.iter().zip(&hb) {
+            // The cached chain associates the products differently: H agrees to rounding,
+            // and the chosen current is the same wherever H is not tied to rounding.
+            let (u, v) = (
+                x.decision.hamiltonian.unwrap(),
+                y.decision.hamiltonian.unwrap(),
+            );
+            assert!((u - v).abs() <= 1e-9 * u.abs().max(1.0), "{u} vs {v}");
+            same += usize::from(x.decision.i_alt == y.decision.i_alt);
+        }
+        assert!(
+            same as f64 >= 0.999 * ha.len() as f64,
+            "{same} of {}",
+            ha.len()
+        );
+        assert!((a.totals.fuel_kg - b.totals.fuel_kg).abs() <= 1e-6 * a.totals.fuel_kg);
     }
 }
