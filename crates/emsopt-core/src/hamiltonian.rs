@@ -127,7 +127,8 @@ fn h2(fuel: f64, i_bat: f64, i_sc: f64, l1q: f64, l2c: f64, pen: f64, lhv: f64) 
     lhv * fuel - l1q * i_bat - l2c * i_sc + pen
 }
 
-/// Grid of the 2-D search.
+/// Grid of the 2-D search. The default 31 × 16 (5 A × 4 A steps on the default components)
+/// gives RT2's fuel within 0.01 % of a 61 × 31 grid on the default scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SearchGrid2 {
@@ -140,8 +141,8 @@ pub struct SearchGrid2 {
 impl Default for SearchGrid2 {
     fn default() -> Self {
         SearchGrid2 {
-            alt_points: 41,
-            dc_points: 21,
+            alt_points: 31,
+            dc_points: 16,
         }
     }
 }

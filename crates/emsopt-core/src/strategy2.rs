@@ -197,8 +197,9 @@ pub struct Rt2Gains {
 }
 
 impl Default for Rt2Gains {
-    /// Battery loop as RT1's defaults; supercapacitor loop with s0 near the battery's price
-    /// over the DC/DC efficiency and low gains (not yet tuned on training cycles).
+    /// Battery loop as RT1's defaults; supercapacitor loop tuned on WLTC 3b, NEDC, UDDS,
+    /// HWFET and Artemis Urban, never on the Artemis Rural Road
+    /// (`cargo run --release -p emsopt-io --example tune_rt2`).
     fn default() -> Self {
         Rt2Gains {
             battery: PiGains {
@@ -207,9 +208,9 @@ impl Default for Rt2Gains {
                 ki: 0.03,
             },
             supercap: PiGains {
-                s0: 3.4,
-                kp: 5.0,
-                ki: 0.01,
+                s0: 2.0,
+                kp: 80.0,
+                ki: 0.005,
             },
         }
     }

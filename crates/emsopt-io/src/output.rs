@@ -79,8 +79,11 @@ pub struct StrategySummary {
     pub lambda: Option<f64>,
     /// Equivalence factor s1 matching λ1, –.
     pub s: Option<f64>,
-    /// Shooting evaluations (OPTI).
+    /// Shooting evaluations (OPTI): full passes of the cycle.
     pub iterations: Option<usize>,
+    /// Whether the OPTI shooting met its tolerances (false: the closest run found, or one
+    /// side of a jump of the residual, is reported).
+    pub converged: Option<bool>,
     /// Alternator electrical energy, kJ.
     pub alternator_kj: f64,
     /// Share of it produced with the fuel cut off (braking), %.
@@ -209,6 +212,7 @@ impl Summary {
                     lambda: r.lambda,
                     s: r.s,
                     iterations: r.iterations,
+                    converged: r.converged,
                     alternator_kj: t.alternator_e_j / 1e3,
                     alternator_braking_share_pct: if t.alternator_e_j > 0.0 {
                         t.alternator_e_cut_j / t.alternator_e_j * 100.0
@@ -289,6 +293,20 @@ impl Summary {
                 opt(r.corrected_saving_pct, 3),
                 opt(r.s, 4),
                 r.solve_time_ms
+            );
+        }
+        for r in self
+            .strategies
+            .iter()
+            .filter(|r| r.converged == Some(false))
+        {
+            let _ = writeln!(
+                s,
+                "\nWarning: {} did not converge (ΔSOC {:+.3} %{}); see docs/model.md.",
+                r.name,
+                r.delta_soc_pct,
+                r.delta_u_c_v
+                    .map_or(String::new(), |d| format!(", ΔU_c {d:+.3} V"))
             );
         }
         let _ = writeln!(s, "\nCorrected fuel: {}", self.correction_method);

@@ -301,7 +301,7 @@ impl Default for InitialSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StrategiesSection {
-    /// Which to run, in order: any of BL1, OPTI1, RT1 (case 1), BL2, RT2 (case 2).
+    /// Which to run, in order: any of BL1, OPTI1, RT1 (case 1), BL2, OPTI2, RT2 (case 2).
     pub run: Vec<String>,
     /// Step-wise search grid of the PMP-based strategies.
     pub grid: SearchGrid,
@@ -315,6 +315,42 @@ pub struct StrategiesSection {
     pub grid2: SearchGrid2,
     /// RT2 gains: the battery loop on s1 and the supercapacitor loop on s2.
     pub rt2: Rt2Gains,
+    /// OPTI2 nested shooting (not in the default run: it does not converge yet).
+    pub opti2: Opti2Section,
+}
+
+/// `[strategies.opti2]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Opti2Section {
+    /// Penalty weight λd of Θ(U_c), W/V².
+    pub lambda_d: f64,
+    /// Inner shooting: stop when |ΔSOC| ≤ this, % SOC.
+    pub tolerance_soc_pct: f64,
+    /// Outer shooting: stop when |ΔU_c| ≤ this, V.
+    pub tolerance_u_c_v: f64,
+    /// First bracket on s1.
+    pub bracket_s1: [f64; 2],
+    /// First bracket on s2(0).
+    pub bracket_s2: [f64; 2],
+    /// Most passes of the inner shooting per outer trial.
+    pub max_inner_evaluations: usize,
+    /// Most outer trials.
+    pub max_outer_evaluations: usize,
+}
+
+impl Default for Opti2Section {
+    fn default() -> Self {
+        Opti2Section {
+            lambda_d: 0.0,
+            tolerance_soc_pct: 0.01,
+            tolerance_u_c_v: 0.01,
+            bracket_s1: [2.0, 4.0],
+            bracket_s2: [2.0, 4.0],
+            max_inner_evaluations: 60,
+            max_outer_evaluations: 60,
+        }
+    }
 }
 
 impl Default for StrategiesSection {
@@ -339,6 +375,7 @@ impl Default for StrategiesSection {
             bl2: Bl2Settings::default(),
             grid2: SearchGrid2::default(),
             rt2: Rt2Gains::default(),
+            opti2: Opti2Section::default(),
         }
     }
 }
@@ -367,8 +404,14 @@ impl Default for Opti1Section {
 }
 
 /// Names of the strategies this build knows, with their case study.
-pub const STRATEGIES: &[(&str, u8)] =
-    &[("BL1", 1), ("OPTI1", 1), ("RT1", 1), ("BL2", 2), ("RT2", 2)];
+pub const STRATEGIES: &[(&str, u8)] = &[
+    ("BL1", 1),
+    ("OPTI1", 1),
+    ("RT1", 1),
+    ("BL2", 2),
+    ("OPTI2", 2),
+    ("RT2", 2),
+];
 
 /// A scenario resolved into model objects.
 #[derive(Clone, Debug)]
@@ -704,6 +747,25 @@ impl Scenario {
             drive,
             provenance,
         })
+    }
+
+    /// OPTI2 settings from the scenario.
+    pub fn opti2_settings(&self) -> emsopt_core::opti::Opti2Settings {
+        let o = &self.strategies.opti2;
+        emsopt_core::opti::Opti2Settings {
+            grid: self.strategies.grid2,
+            lambda_d: o.lambda_d,
+            battery: ShootingSettings {
+                initial_bracket: o.bracket_s1,
+                tolerance: o.tolerance_soc_pct / 100.0,
+                max_evaluations: o.max_inner_evaluations,
+            },
+            supercap: ShootingSettings {
+                initial_bracket: o.bracket_s2,
+                tolerance: o.tolerance_u_c_v,
+                max_evaluations: o.max_outer_evaluations,
+            },
+        }
     }
 
     /// OPTI1 settings from the scenario.

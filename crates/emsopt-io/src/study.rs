@@ -57,6 +57,8 @@ pub struct StrategyResult {
     pub iterations: Option<usize>,
     /// For OPTI1 when ΔSOC(s1) jumps over zero: the other side (s1, ΔSOC, corrected fuel kg).
     pub other_side: Option<(f64, f64, f64)>,
+    /// For OPTI2: whether both tolerances were met.
+    pub converged: Option<bool>,
 }
 
 impl StrategyResult {
@@ -104,6 +106,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     s: None,
                     iterations: None,
                     other_side: None,
+                    converged: None,
                 }
             }
             "OPTI1" => {
@@ -118,6 +121,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     s: Some(o.s1),
                     iterations: Some(o.iterations),
                     other_side: o.other_side,
+                    converged: Some(o.other_side.is_none()),
                 }
             }
             "RT1" => {
@@ -141,6 +145,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     s: Some(s_end),
                     iterations: None,
                     other_side: None,
+                    converged: None,
                 }
             }
             "BL2" => {
@@ -162,6 +167,22 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     s: None,
                     iterations: None,
                     other_side: None,
+                    converged: None,
+                }
+            }
+            "OPTI2" => {
+                let o = emsopt_core::opti::solve_opti2(dual, soc2, u_c0, &sc.opti2_settings())
+                    .map_err(Error::model(ctx("OPTI2")))?;
+                StrategyResult {
+                    name: "OPTI2".into(),
+                    case: 2,
+                    run: Run::Two(o.run),
+                    solve_time_ms: 0.0,
+                    lambda: Some(o.lambda1),
+                    s: Some(o.s.0),
+                    iterations: Some(o.iterations),
+                    other_side: None,
+                    converged: Some(o.converged),
                 }
             }
             "RT2" => {
@@ -185,6 +206,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     solve_time_ms: 0.0,
                     iterations: None,
                     other_side: None,
+                    converged: None,
                 }
             }
             other => {

@@ -1,0 +1,71 @@
+//! Case study 2 on the bundled default scenario: one 2-D minimisation, BL2, RT2.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use emsopt_core::dual::Dual;
+use emsopt_core::hamiltonian::{minimise2, Costates2};
+use emsopt_core::simulate::simulate2;
+use emsopt_core::strategy2::{Bl2, Rt2};
+use emsopt_io::scenario::Scenario;
+use std::path::Path;
+
+fn benches(c: &mut Criterion) {
+    let setup = Scenario::default()
+        .build("default", Path::new("."))
+        .expect("default builds");
+    let sc = &setup.scenario;
+    let net = Dual {
+        drive: &setup.drive,
+        battery: &setup.battery,
+        supercap: &sc.supercap,
+        dcdc: &sc.dcdc,
+    };
+    let (soc0, u0) = (
+        sc.initial.soc_case2_pct / 100.0,
+        sc.initial.supercap_voltage_v,
+    );
+    let k = setup
+        .drive
+        .steps
+        .iter()
+        .position(|s| s.time_s >= 300.0)
+        .unwrap_or(0);
+    let costates = Costates2 {
+        lambda1: -3.3 * 12.8 * setup.battery.capacity_as,
+        lambda2: -3.4 * u0 * sc.supercap.capacitance_f,
+        lambda_d: 0.0,
+    };
+    let g = sc.strategies.grid2;
+    c.bench_function(
+        &format!(
+            "minimise2: one step, {} x {} candidates",
+            g.alt_points, g.dc_points
+        ),
+        |b| {
+            b.iter(|| {
+                let p = net.point(black_box(k), black_box(soc0), black_box(u0));
+                minimise2(&p, &costates, &g)
+            })
+        },
+    );
+    c.bench_function("BL2 run (1081 steps)", |b| {
+        b.iter(|| {
+            simulate2(
+                net,
+                &mut Bl2::new(sc.strategies.bl2),
+                soc0,
+                u0,
+                false,
+                "BL2",
+            )
+        })
+    });
+    c.bench_function("RT2 run (1081 steps)", |b| {
+        b.iter(|| {
+            let mut ctl = Rt2::new(sc.strategies.rt2, &net, soc0, u0, 0.0, g);
+            simulate2(net, &mut ctl, soc0, u0, false, "RT2")
+        })
+    });
+}
+
+criterion_group!(case2, benches);
+criterion_main!(case2);

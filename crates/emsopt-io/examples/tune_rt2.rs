@@ -1,0 +1,95 @@
+//! How the default gains of RT2's supercapacitor loop were chosen: a grid search on cycles
+//! other than the Artemis Rural Road the default scenario evaluates. The battery loop keeps
+//! RT1's gains.
+//!
+//! Objective per gain set: mean over the training cycles of the fuel corrected for both
+//! stores' energy change (priced at OPTI1's equivalence factor on that cycle), plus the
+//! mean |ΔSOC_sc| (% of the band) as a charge-sustaining penalty.
+//!
+//! Run: `cargo run --release -p emsopt-io --example tune_rt2`
+
+use emsopt_core::dual::Dual;
+use emsopt_core::lambda_control::PiGains;
+use emsopt_core::opti::solve_opti1;
+use emsopt_core::simulate::simulate2;
+use emsopt_core::single::Single;
+use emsopt_core::strategy2::{Rt2, Rt2Gains};
+use emsopt_io::scenario::{CycleSection, Scenario};
+use std::path::Path;
+
+const TRAINING: &[&str] = &["wltc_class3b", "nedc", "udds", "hwfet", "artemis_urban"];
+
+fn main() {
+    let base = Scenario::default();
+    let (soc1, soc2, u0) = (
+        base.initial.soc_case1_pct / 100.0,
+        base.initial.soc_case2_pct / 100.0,
+        base.initial.supercap_voltage_v,
+    );
+    let setups: Vec<_> = TRAINING
+        .iter()
+        .map(|c| {
+            let s = Scenario {
+                cycle: CycleSection {
+                    source: (*c).into(),
+                },
+                ..base.clone()
+            };
+            s.build(c, Path::new("."))
+                .expect("training scenario builds")
+        })
+        .collect();
+    let prices: Vec<f64> = setups
+        .iter()
+        .map(|s| {
+            let net = Single::new(&s.drive, &s.battery);
+            solve_opti1(net, soc1, &base.opti1_settings())
+                .expect("OPTI1 solves")
+                .s1
+        })
+        .collect();
+    let mut best: Option<(f64, PiGains, f64, f64)> = None;
+    for s0 in [2.0, 2.4, 2.8, 3.2, 3.6] {
+        for kp in [5.0, 20.0, 80.0, 160.0, 320.0] {
+            for ki in [0.0, 0.005, 0.02] {
+                let gains = Rt2Gains {
+                    battery: base.strategies.rt2.battery,
+                    supercap: PiGains { s0, kp, ki },
+                };
+                let (mut fuel, mut dsc, mut ok) = (0.0, 0.0, true);
+                for (s, &price) in setups.iter().zip(&prices) {
+                    let net = Dual {
+                        drive: &s.drive,
+                        battery: &s.battery,
+                        supercap: &base.supercap,
+                        dcdc: &base.dcdc,
+                    };
+                    let mut c = Rt2::new(gains, &net, soc2, u0, 0.0, base.strategies.grid2);
+                    match simulate2(net, &mut c, soc2, u0, false, "RT2") {
+                        Ok(r) => {
+                            fuel += r.totals.corrected_fuel_kg(price, s.drive.lhv_j_per_kg) * 1e3;
+                            dsc += (base.supercap.soc(r.u_c_end) - base.supercap.soc(u0)).abs()
+                                * 100.0;
+                        }
+                        Err(_) => ok = false,
+                    }
+                }
+                if !ok {
+                    continue;
+                }
+                let n = setups.len() as f64;
+                let score = fuel / n + dsc / n;
+                if best.is_none_or(|b| score < b.0) {
+                    best = Some((score, PiGains { s0, kp, ki }, fuel / n, dsc / n));
+                }
+            }
+        }
+    }
+    match best {
+        Some((score, g, fuel, dsc)) => println!(
+            "best supercapacitor loop: s0 = {}, kp = {}, ki = {}: mean corrected fuel {fuel:.3} g, mean |ΔSOC_sc| {dsc:.3} %, score {score:.3}",
+            g.s0, g.kp, g.ki
+        ),
+        None => println!("no gain set ran on every training cycle"),
+    }
+}
