@@ -6,7 +6,7 @@ use emsopt_core::vehicle::{wheel_energy, Vehicle};
 use emsopt_io::bundled;
 use emsopt_io::csvio::CsvFile;
 use emsopt_io::output::{prepare_dir, write_all, Summary};
-use emsopt_io::scenario::{Scenario, Setup};
+use emsopt_io::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -33,6 +33,14 @@ enum Command {
         /// Print the summary as one JSON object instead of a table.
         #[arg(long)]
         json: bool,
+        /// Also run DP1, the global optimum of case study 1, and give every strategy's
+        /// gap to it.
+        #[arg(long)]
+        with_dp: bool,
+        /// Also rerun DP1 at a quarter, half and the full SOC grid and show the fuel
+        /// converging.
+        #[arg(long)]
+        dp_convergence: bool,
     },
     /// Duration, distance and wheel energies of a cycle.
     Energy {
@@ -81,11 +89,6 @@ fn load(path: Option<&Path>) -> Result<(Scenario, String, PathBuf)> {
     }
 }
 
-fn build(path: Option<&Path>) -> Result<Setup> {
-    let (s, label, base) = load(path)?;
-    Ok(s.build(&label, &base)?)
-}
-
 fn main() -> ExitCode {
     match real_main() {
         Ok(()) => ExitCode::SUCCESS,
@@ -103,13 +106,29 @@ fn real_main() -> Result<()> {
             scenario,
             out,
             json,
+            with_dp,
+            dp_convergence,
         } => {
             if let Some(dir) = &out {
                 prepare_dir(dir)?;
             }
-            let setup = build(scenario.as_deref())?;
+            let (mut sc, label, base) = load(scenario.as_deref())?;
+            if with_dp
+                && !sc
+                    .strategies
+                    .run
+                    .iter()
+                    .any(|s| s.eq_ignore_ascii_case("DP1"))
+            {
+                sc.strategies.run.push("DP1".into());
+            }
+            let setup = sc.build(&label, &base)?;
             let study = emsopt_io::study::run(&setup)?;
-            let summary = Summary::new(&setup, &study);
+            let mut summary = Summary::new(&setup, &study);
+            if dp_convergence {
+                let price = emsopt_io::output::correction_price(&study, 1).0;
+                summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
+            }
             if let Some(dir) = &out {
                 write_all(dir, &setup, &study, &summary)?;
             }

@@ -13,11 +13,13 @@
 //!   [`shooting`];
 //! - the strategies: [`strategy`] (BL1, PMP, RT1), [`strategy2`] (BL2, PMP2, RT2) and
 //!   [`opti`] (OPTI1 and OPTI2 by shooting);
+//! - the global reference: [`dp`] (DP1, backward dynamic programming);
 //! - the closed loop and its books: [`simulate`].
 
 pub mod alternator;
 pub mod battery;
 pub mod cycle;
+pub mod dp;
 pub mod drive;
 pub mod dual;
 pub mod engine;

@@ -261,3 +261,66 @@ fn hamiltonian_minimum_is_below_every_candidate() {
         }
     }
 }
+
+#[test]
+fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
+    use emsopt_core::dp::{solve_dp1, DpSettings};
+    let d = drive(&[30.0, 40.0, 48.0, 50.0, 44.0, 32.0, 20.0, 12.0]);
+    let b = battery(0.5);
+    let net = Single::new(&d, &b);
+    let points = 4;
+    let soc0 = 0.5;
+    let st = DpSettings {
+        soc_points: 8001,
+        band_pct: 45.0,
+        control_points: points,
+        s_max: 3.0,
+        end_tolerance_pct: 2.0,
+    };
+    // The same terminal cost DP uses: κ·ΔSOC², κ = s_max·U_oc·Q/(Q_lhv·2·δ).
+    let kappa =
+        st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+    let n = d.len();
+    let mut best = f64::INFINITY;
+    let mut idx = vec![0usize; n];
+    loop {
+        let mut c = Replay { idx: &idx, points };
+        let r = simulate1(net, &mut c, soc0, false, "replay").unwrap();
+        best = best.min(r.totals.fuel_kg + kappa * r.delta_soc().powi(2));
+        let mut k = 0;
+        while k < n {
+            idx[k] += 1;
+            if idx[k] < points {
+                break;
+            }
+            idx[k] = 0;
+            k += 1;
+        }
+        if k == n {
+            break;
+        }
+    }
+    let dp = solve_dp1(net, soc0, &st);
+    let r = simulate1(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
+    let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
+    assert!(
+        total >= best - 1e-12 * best,
+        "DP {total} below the brute-force optimum {best}"
+    );
+    assert!(
+        total <= best * (1.0 + 1e-6),
+        "DP {total} vs brute force {best}"
+    );
+    assert!(
+        (dp.cost_at_start(soc0) - best).abs() <= 1e-4 * best,
+        "{} vs {best}",
+        dp.cost_at_start(soc0)
+    );
+    // One thread or many: the same bits.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let dp1 = one.install(|| solve_dp1(net, soc0, &st));
+    assert_eq!(dp1, dp);
+}

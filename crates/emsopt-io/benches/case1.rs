@@ -95,6 +95,17 @@ fn benches(c: &mut Criterion) {
             simulate1(plain, &mut ctl, soc0, false, "RT1")
         })
     });
+    let dp = sc.strategies.dp;
+    let mut group = c.benchmark_group("DP1");
+    group.sample_size(10);
+    group.bench_function(
+        format!(
+            "solve, {} SOC x {} controls x 1081 steps",
+            dp.soc_points, dp.control_points
+        ),
+        |b| b.iter(|| emsopt_core::dp::solve_dp1(net, soc0, &dp)),
+    );
+    group.finish();
     let settings = sc.opti1_settings();
     c.bench_function("OPTI1 solve (shooting, every pass with history)", |b| {
         b.iter(|| solve_opti1(net, soc0, &settings))

@@ -84,6 +84,9 @@ pub struct StrategySummary {
     /// Whether the OPTI shooting met its tolerances (false: the closest run found, or one
     /// side of a jump of the residual, is reported).
     pub converged: Option<bool>,
+    /// Corrected fuel above DP's corrected fuel (the global optimum of the same case), %,
+    /// when DP ran.
+    pub gap_to_dp_pct: Option<f64>,
     /// Alternator electrical energy, kJ.
     pub alternator_kj: f64,
     /// Share of it produced with the fuel cut off (braking), %.
@@ -112,6 +115,9 @@ pub struct Summary {
     pub provenance: Vec<String>,
     /// How `fuel_corrected_g` is computed.
     pub correction_method: String,
+    /// DP1 at three SOC grid resolutions, when asked for (`--dp-convergence`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dp_convergence: Option<Vec<crate::study::DpPoint>>,
     /// Per strategy.
     pub strategies: Vec<StrategySummary>,
 }
@@ -166,6 +172,13 @@ impl Summary {
         let dist_km = setup.drive.distance_m() / 1000.0;
         let price = |case: u8| correction_price(study, case);
         let sc = &setup.scenario.supercap;
+        let dp = |case: u8| {
+            study
+                .results
+                .iter()
+                .find(|r| r.case == case && r.name.starts_with("DP"))
+                .map(|r| r.totals().corrected_fuel_kg(price(case).0, lhv) * 1e3)
+        };
         let baseline = |case: u8| {
             study
                 .results
@@ -213,6 +226,7 @@ impl Summary {
                     s: r.s,
                     iterations: r.iterations,
                     converged: r.converged,
+                    gap_to_dp_pct: dp(r.case).map(|d| (corr_g / d - 1.0) * 100.0),
                     alternator_kj: t.alternator_e_j / 1e3,
                     alternator_braking_share_pct: if t.alternator_e_j > 0.0 {
                         t.alternator_e_cut_j / t.alternator_e_j * 100.0
@@ -231,6 +245,7 @@ impl Summary {
             duration_s: setup.drive.duration_s(),
             distance_km: dist_km,
             provenance: setup.provenance.clone(),
+            dp_convergence: None,
             correction_method: {
                 let cases: Vec<u8> = study.results.iter().map(|r| r.case).collect();
                 let mut m = CORRECTION_METHOD.to_string();
@@ -294,6 +309,27 @@ impl Summary {
                 opt(r.s, 4),
                 r.solve_time_ms
             );
+        }
+        if self.strategies.iter().any(|r| r.gap_to_dp_pct.is_some()) {
+            let _ = writeln!(
+                s,
+                "\nCorrected fuel above DP (the global optimum of the same case):"
+            );
+            for r in self.strategies.iter().filter(|r| !r.name.starts_with("DP")) {
+                if let Some(g) = r.gap_to_dp_pct {
+                    let _ = writeln!(s, "  {:<7} {:+.4} %", r.name, g);
+                }
+            }
+        }
+        if let Some(c) = &self.dp_convergence {
+            let _ = writeln!(s, "\nDP1 grid convergence (corrected fuel):");
+            for p in c {
+                let _ = writeln!(
+                    s,
+                    "  {:>6} SOC points: {:.4} g (raw {:.4} g, ΔSOC {:+.4} %), {:.0} ms",
+                    p.soc_points, p.fuel_corrected_g, p.fuel_g, p.delta_soc_pct, p.solve_time_ms
+                );
+            }
         }
         for r in self
             .strategies

@@ -301,7 +301,7 @@ impl Default for InitialSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StrategiesSection {
-    /// Which to run, in order: any of BL1, OPTI1, RT1 (case 1), BL2, OPTI2, RT2 (case 2).
+    /// Which to run, in order: any of BL1, OPTI1, RT1, DP1 (case 1), BL2, OPTI2, RT2 (case 2).
     pub run: Vec<String>,
     /// Step-wise search grid of the PMP-based strategies.
     pub grid: SearchGrid,
@@ -317,6 +317,8 @@ pub struct StrategiesSection {
     pub rt2: Rt2Gains,
     /// OPTI2 nested shooting (not in the default run: it does not converge yet).
     pub opti2: Opti2Section,
+    /// DP1 grids (`DP1` in `run`, or `emsopt run --with-dp`).
+    pub dp: emsopt_core::dp::DpSettings,
 }
 
 /// `[strategies.opti2]`.
@@ -376,6 +378,7 @@ impl Default for StrategiesSection {
             grid2: SearchGrid2::default(),
             rt2: Rt2Gains::default(),
             opti2: Opti2Section::default(),
+            dp: emsopt_core::dp::DpSettings::default(),
         }
     }
 }
@@ -408,6 +411,7 @@ pub const STRATEGIES: &[(&str, u8)] = &[
     ("BL1", 1),
     ("OPTI1", 1),
     ("RT1", 1),
+    ("DP1", 1),
     ("BL2", 2),
     ("OPTI2", 2),
     ("RT2", 2),

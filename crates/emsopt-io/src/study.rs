@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::scenario::Setup;
+use emsopt_core::dp::{solve_dp1, DpSettings};
 use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::opti::solve_opti1;
@@ -75,6 +76,59 @@ pub struct Study {
     pub results: Vec<StrategyResult>,
 }
 
+/// DP1 at one SOC grid resolution.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct DpPoint {
+    /// SOC grid points.
+    pub soc_points: usize,
+    /// Fuel, g.
+    pub fuel_g: f64,
+    /// SOC(T) − SOC(0), %.
+    pub delta_soc_pct: f64,
+    /// Fuel corrected for ΔSOC at `price`, g.
+    pub fuel_corrected_g: f64,
+    /// Solve time, ms.
+    pub solve_time_ms: f64,
+}
+
+/// DP1 at a quarter, half and the full SOC grid of the scenario; `price` is the fuel
+/// price of stored energy used to correct for the small ΔSOC.
+pub fn dp_convergence(setup: &Setup, price: f64) -> Result<Vec<DpPoint>> {
+    let sc = &setup.scenario;
+    let st = sc.strategies.dp;
+    let cache = SearchCache1::new(&setup.drive, st.control_points);
+    let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
+    let soc0 = sc.initial.soc_case1_pct / 100.0;
+    let full = st.soc_points.max(9);
+    [(full - 1) / 4 + 1, (full - 1) / 2 + 1, full]
+        .into_iter()
+        .map(|n| {
+            let t0 = Instant::now();
+            let dp = solve_dp1(
+                net,
+                soc0,
+                &DpSettings {
+                    soc_points: n,
+                    ..st
+                },
+            );
+            let solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let run = simulate1(net, &mut dp.policy(), soc0, false, "DP1")
+                .map_err(Error::model(format!("{}: DP1", setup.label)))?;
+            Ok(DpPoint {
+                soc_points: n,
+                fuel_g: run.totals.fuel_kg * 1e3,
+                delta_soc_pct: run.delta_soc() * 100.0,
+                fuel_corrected_g: run
+                    .totals
+                    .corrected_fuel_kg(price, setup.drive.lhv_j_per_kg)
+                    * 1e3,
+                solve_time_ms,
+            })
+        })
+        .collect()
+}
+
 /// Runs every strategy of the scenario.
 pub fn run(setup: &Setup) -> Result<Study> {
     let cache = SearchCache1::new(&setup.drive, setup.scenario.strategies.grid.points);
@@ -143,6 +197,30 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     solve_time_ms: 0.0,
                     lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
                     s: Some(s_end),
+                    iterations: None,
+                    other_side: None,
+                    converged: None,
+                }
+            }
+            "DP1" => {
+                let st = sc.strategies.dp;
+                let own;
+                let dnet = if st.control_points == sc.strategies.grid.points {
+                    net
+                } else {
+                    own = SearchCache1::new(&setup.drive, st.control_points);
+                    Single::new(&setup.drive, &setup.battery).with_cache(&own)
+                };
+                let dp = solve_dp1(dnet, soc0, &st);
+                let run = simulate1(dnet, &mut dp.policy(), soc0, true, "DP1")
+                    .map_err(Error::model(ctx("DP1")))?;
+                StrategyResult {
+                    name: "DP1".into(),
+                    case: 1,
+                    run: Run::One(run),
+                    solve_time_ms: 0.0,
+                    lambda: None,
+                    s: None,
                     iterations: None,
                     other_side: None,
                     converged: None,

@@ -238,3 +238,32 @@ fn the_search_cache_changes_nothing() {
         assert!((a.totals.fuel_kg - b.totals.fuel_kg).abs() <= 1e-6 * a.totals.fuel_kg);
     }
 }
+
+#[test]
+fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
+    use emsopt_core::dp::{solve_dp1, DpSettings};
+    let s = setup();
+    let net = Single::new(&s.drive, &s.battery);
+    let soc0 = 0.8;
+    let o = solve_opti1(net, soc0, &s.scenario.opti1_settings()).unwrap();
+    let lhv = s.drive.lhv_j_per_kg;
+    let price = o.s1;
+    let opti = o.run.totals.corrected_fuel_kg(price, lhv);
+    let st = DpSettings {
+        soc_points: 201,
+        ..Default::default()
+    };
+    let coarse = solve_dp1(net, soc0, &st);
+    let r = simulate1(net, &mut coarse.policy(), soc0, true, "DP1").unwrap();
+    check_books(&s, &r);
+    check_limits(&s, &r);
+    let dp = r.totals.corrected_fuel_kg(price, lhv);
+    // The grid error of a 201-point grid is below 0.01 % (docs/model.md: 251 points are
+    // within 0.0005 % of 1001).
+    assert!(dp <= opti * (1.0 + 1e-4), "DP1 {dp} kg vs OPTI1 {opti} kg");
+    assert!(
+        opti <= dp * (1.0 + 5e-3),
+        "OPTI1 should be within 0.5 % of DP1: {opti} vs {dp}"
+    );
+    assert!(r.delta_soc().abs() < 1e-4);
+}
