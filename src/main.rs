@@ -33,8 +33,8 @@ enum Command {
         /// Print the summary as one JSON object instead of a table.
         #[arg(long)]
         json: bool,
-        /// Also run DP1, the global optimum of case study 1, and give every strategy's
-        /// gap to it.
+        /// Also run DP1 (and DP2 when a case-2 strategy runs), the global optima, and give
+        /// every strategy's gap to its case's DP.
         #[arg(long)]
         with_dp: bool,
         /// Also rerun DP1 at a quarter, half and the full SOC grid and show the fuel
@@ -113,14 +113,17 @@ fn real_main() -> Result<()> {
                 prepare_dir(dir)?;
             }
             let (mut sc, label, base) = load(scenario.as_deref())?;
-            if with_dp
-                && !sc
-                    .strategies
-                    .run
-                    .iter()
-                    .any(|s| s.eq_ignore_ascii_case("DP1"))
-            {
-                sc.strategies.run.push("DP1".into());
+            if with_dp {
+                let has = |sc: &Scenario, n: &str| {
+                    sc.strategies.run.iter().any(|s| s.eq_ignore_ascii_case(n))
+                };
+                let case2 = sc.strategies.run.iter().any(|s| s.ends_with('2'));
+                if !has(&sc, "DP1") {
+                    sc.strategies.run.push("DP1".into());
+                }
+                if case2 && !has(&sc, "DP2") {
+                    sc.strategies.run.push("DP2".into());
+                }
             }
             let setup = sc.build(&label, &base)?;
             let study = emsopt_io::study::run(&setup)?;

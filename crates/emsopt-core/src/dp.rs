@@ -172,3 +172,194 @@ impl Controller1 for DpPolicy<'_> {
         }
     }
 }
+
+/// Settings of DP2 (case study 2: states SOC × U_c, controls I_alt × I_DC,o).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Dp2Settings {
+    /// SOC grid points (≥ 3).
+    pub soc_points: usize,
+    /// Half-width of the SOC band around SOC(0), % SOC.
+    pub band_pct: f64,
+    /// U_c grid points over the supercapacitor's hard limits (≥ 3).
+    pub u_c_points: usize,
+    /// Alternator currents per step.
+    pub alt_points: usize,
+    /// DC/DC output currents per step.
+    pub dc_points: usize,
+    /// Largest equivalence factor the terminal cost is stiff against.
+    pub s_max: f64,
+    /// Largest end-point shift of SOC that factor may cause, % SOC.
+    pub end_tolerance_pct: f64,
+    /// Largest end-point shift of U_c it may cause, V.
+    pub end_tolerance_v: f64,
+}
+
+impl Default for Dp2Settings {
+    fn default() -> Self {
+        Dp2Settings {
+            soc_points: 41,
+            band_pct: 1.5,
+            u_c_points: 41,
+            alt_points: 21,
+            dc_points: 11,
+            s_max: 5.0,
+            end_tolerance_pct: 0.005,
+            end_tolerance_v: 0.01,
+        }
+    }
+}
+
+/// The cost-to-go tables of a solved DP2.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dp2 {
+    soc: Linspace,
+    u_c: Linspace,
+    /// `J_k` for k = 0..=N, each `n_soc × n_uc`, SOC index slowest.
+    cost: Vec<f64>,
+    settings: Dp2Settings,
+}
+
+/// Bilinear `J(x, y)`; outside the grid, the nearest edge value plus the infeasible cost.
+#[inline]
+fn interp2(gx: &Linspace, gy: &Linspace, j: &[f64], x: f64, y: f64) -> f64 {
+    let (nx, ny) = (gx.len(), gy.len());
+    let fx = (x - gx.lo) / gx.spacing();
+    let fy = (y - gy.lo) / gy.spacing();
+    let inside =
+        fx >= -1e-9 && fx <= (nx - 1) as f64 + 1e-9 && fy >= -1e-9 && fy <= (ny - 1) as f64 + 1e-9;
+    let i = ((fx as i64).max(0) as usize).min(nx - 2);
+    let k = ((fy as i64).max(0) as usize).min(ny - 2);
+    let (t, u) = (
+        (fx - i as f64).clamp(0.0, 1.0),
+        (fy - k as f64).clamp(0.0, 1.0),
+    );
+    let a = j[i * ny + k] + u * (j[i * ny + k + 1] - j[i * ny + k]);
+    let b = j[(i + 1) * ny + k] + u * (j[(i + 1) * ny + k + 1] - j[(i + 1) * ny + k]);
+    let v = a + t * (b - a);
+    if inside {
+        v
+    } else {
+        v + INFEASIBLE_KG
+    }
+}
+
+/// The control pair minimising stage fuel plus cost-to-go at one step, with its value.
+fn best_control2(
+    p: &crate::dual::Point2,
+    gs: &Linspace,
+    gu: &Linspace,
+    next: &[f64],
+    st: &Dp2Settings,
+) -> Option<([f64; 2], f64)> {
+    let (dlo, dhi) = p.dc_range().ok()?;
+    let s = p.view.step;
+    let alt = Linspace::new(0.0, s.i_alt_max, st.alt_points);
+    let dc = Linspace::new(dlo, dhi, st.dc_points);
+    let dt = s.dt_s;
+    let q = p.plant().battery.capacity_as;
+    let mut best: Option<([f64; 2], f64)> = None;
+    for jd in 0..dc.len() {
+        let side = p.sc_side(dc.get(jd));
+        for ja in 0..alt.len() {
+            let ia = alt.get(ja);
+            let eta = if ia > 0.0 {
+                p.view.alt_efficiency(ia)
+            } else {
+                1.0
+            };
+            let Some((m, ib)) = p.fuel_and_battery(ia, eta, &side) else {
+                continue;
+            };
+            let v = m * dt + interp2(gs, gu, next, p.soc - ib * dt / q, side.u_c_next);
+            if best.is_none_or(|(_, b)| v < b) {
+                best = Some(([ia, side.i_dc], v));
+            }
+        }
+    }
+    best
+}
+
+/// Solves DP2 backwards from the terminal cost around `(soc0, u_c0)`.
+pub fn solve_dp2(net: crate::dual::Dual, soc0: f64, u_c0: f64, st: &Dp2Settings) -> Dp2 {
+    let b = net.battery;
+    let sc = net.supercap;
+    let band = st.band_pct / 100.0;
+    let gs = Linspace::new(
+        (soc0 - band).max(b.soc_min),
+        (soc0 + band).min(b.soc_max),
+        st.soc_points.max(3),
+    );
+    let gu = Linspace::new(sc.hard_min_v, sc.hard_max_v, st.u_c_points.max(3));
+    let (ns, nu) = (gs.len(), gu.len());
+    let per = ns * nu;
+    let steps = net.len();
+    let lhv = net.drive.lhv_j_per_kg;
+    let price_soc = -lambda_from_s(st.s_max, b.at(soc0).u_oc, b.capacity_as) / lhv;
+    let price_u = st.s_max * sc.capacitance_f * u_c0 / lhv; // kg per V
+    let k1 = price_soc / (2.0 * st.end_tolerance_pct / 100.0);
+    let k2 = price_u / (2.0 * st.end_tolerance_v);
+    let mut cost = vec![0.0; (steps + 1) * per];
+    for (idx, c) in cost[steps * per..].iter_mut().enumerate() {
+        let (ds, du) = (gs.get(idx / nu) - soc0, gu.get(idx % nu) - u_c0);
+        *c = k1 * ds * ds + k2 * du * du;
+    }
+    for k in (0..steps).rev() {
+        let (head, tail) = cost.split_at_mut((k + 1) * per);
+        let next = &tail[..per];
+        head[k * per..]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(idx, c)| {
+                let p = net.point(k, gs.get(idx / nu), gu.get(idx % nu));
+                *c = best_control2(&p, &gs, &gu, next, st).map_or(INFEASIBLE_KG, |(_, v)| v);
+            });
+    }
+    Dp2 {
+        soc: gs,
+        u_c: gu,
+        cost,
+        settings: *st,
+    }
+}
+
+impl Dp2 {
+    /// Optimal cost-to-go from `(soc, u_c)` at step 0, kg.
+    pub fn cost_at_start(&self, soc: f64, u_c: f64) -> f64 {
+        let per = self.soc.len() * self.u_c.len();
+        interp2(&self.soc, &self.u_c, &self.cost[..per], soc, u_c)
+    }
+
+    /// The policy that follows the tables.
+    pub fn policy(&self) -> Dp2Policy<'_> {
+        Dp2Policy { dp: self }
+    }
+}
+
+/// The forward pass of DP2 as a controller.
+#[derive(Clone, Copy, Debug)]
+pub struct Dp2Policy<'a> {
+    dp: &'a Dp2,
+}
+
+impl crate::strategy2::Controller2 for Dp2Policy<'_> {
+    fn decide(
+        &mut self,
+        p: &crate::dual::Point2,
+    ) -> Result<crate::strategy2::Decision2, Infeasible> {
+        let per = self.dp.soc.len() * self.dp.u_c.len();
+        let next = &self.dp.cost[(p.k + 1) * per..(p.k + 2) * per];
+        match best_control2(p, &self.dp.soc, &self.dp.u_c, next, &self.dp.settings) {
+            Some((u, _)) => Ok(crate::strategy2::Decision2 {
+                i_alt: u[0],
+                i_dc: u[1],
+                ..Default::default()
+            }),
+            None => Err(p.dc_range().err().unwrap_or(Infeasible::Soc {
+                soc: p.soc,
+                min: self.dp.soc.lo,
+                max: self.dp.soc.hi,
+            })),
+        }
+    }
+}

@@ -324,3 +324,117 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
     let dp1 = one.install(|| solve_dp1(net, soc0, &st));
     assert_eq!(dp1, dp);
 }
+
+/// Plays back a fixed sequence of (alternator, DC/DC) grid indices.
+struct Replay2<'a> {
+    idx: &'a [(usize, usize)],
+    points: (usize, usize),
+}
+
+impl emsopt_core::strategy2::Controller2 for Replay2<'_> {
+    fn decide(
+        &mut self,
+        p: &emsopt_core::dual::Point2,
+    ) -> Result<emsopt_core::strategy2::Decision2, emsopt_core::single::Infeasible> {
+        use emsopt_core::minimiser::ControlSet;
+        let (lo, hi) = p.dc_range()?;
+        let alt = Linspace::new(0.0, p.view.step.i_alt_max, self.points.0);
+        let dc = Linspace::new(lo, hi, self.points.1);
+        let (a, d) = self.idx[p.k];
+        Ok(emsopt_core::strategy2::Decision2 {
+            i_alt: alt.get(a.min(alt.n - 1)),
+            i_dc: dc.get(d.min(dc.n - 1)),
+            ..Default::default()
+        })
+    }
+}
+
+#[test]
+fn dp2_equals_brute_force_on_a_tiny_problem() {
+    use emsopt_core::dp::{solve_dp2, Dp2Settings};
+    use emsopt_core::dual::Dual;
+    use emsopt_core::simulate::simulate2;
+    use emsopt_core::supercap::{Dcdc, Supercap};
+    let t: Vec<f64> = (0..6).map(|i| i as f64).collect();
+    let v: Vec<f64> = [30.0, 42.0, 50.0, 46.0, 34.0, 22.0]
+        .iter()
+        .map(|s| s / 3.6)
+        .collect();
+    let c = Cycle::new("toy", t, v, None, None, MAX_GEAR).unwrap();
+    let d = Drive::new(
+        &powertrain(),
+        &c,
+        &LoadProfile::Constant(40.0),
+        &LoadProfile::Constant(30.0),
+    )
+    .unwrap();
+    let b = battery(0.5);
+    let sc = Supercap {
+        capacitance_f: 20.0,
+        ..Supercap::default()
+    };
+    let dc = Dcdc::default();
+    let net = Dual {
+        drive: &d,
+        battery: &b,
+        supercap: &sc,
+        dcdc: &dc,
+    };
+    let (soc0, u0) = (0.5, 14.8);
+    let st = Dp2Settings {
+        soc_points: 301,
+        band_pct: 45.0,
+        u_c_points: 301,
+        alt_points: 3,
+        dc_points: 3,
+        s_max: 3.0,
+        end_tolerance_pct: 2.0,
+        end_tolerance_v: 0.5,
+    };
+    let lhv = d.lhv_j_per_kg;
+    let k1 = st.s_max * 12.6 * b.capacity_as / lhv / (2.0 * st.end_tolerance_pct / 100.0);
+    let k2 = st.s_max * sc.capacitance_f * u0 / lhv / (2.0 * st.end_tolerance_v);
+    let n = d.len();
+    let mut best = f64::INFINITY;
+    let mut idx = vec![(0usize, 0usize); n];
+    let mut count = 0;
+    loop {
+        let mut ctl = Replay2 {
+            idx: &idx,
+            points: (3, 3),
+        };
+        if let Ok(r) = simulate2(net, &mut ctl, soc0, u0, false, "replay") {
+            best = best
+                .min(r.totals.fuel_kg + k1 * r.delta_soc().powi(2) + k2 * r.delta_u_c().powi(2));
+            count += 1;
+        }
+        let mut k = 0;
+        while k < n {
+            idx[k].1 += 1;
+            if idx[k].1 == 3 {
+                idx[k].1 = 0;
+                idx[k].0 += 1;
+            }
+            if idx[k].0 < 3 {
+                break;
+            }
+            idx[k] = (0, 0);
+            k += 1;
+        }
+        if k == n {
+            break;
+        }
+    }
+    assert_eq!(count, 9usize.pow(n as u32));
+    let dp = solve_dp2(net, soc0, u0, &st);
+    let r = simulate2(net, &mut dp.policy(), soc0, u0, false, "DP2").unwrap();
+    let total = r.totals.fuel_kg + k1 * r.delta_soc().powi(2) + k2 * r.delta_u_c().powi(2);
+    assert!(
+        total >= best * (1.0 - 1e-12),
+        "DP2 {total} below the brute-force optimum {best}"
+    );
+    assert!(
+        total <= best * (1.0 + 1e-5),
+        "DP2 {total} vs brute force {best}"
+    );
+}

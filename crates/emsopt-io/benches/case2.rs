@@ -59,6 +59,17 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
+    let dp = sc.strategies.dp2;
+    let mut group = c.benchmark_group("DP2");
+    group.sample_size(10);
+    group.bench_function(
+        format!(
+            "solve, {} x {} states, {} x {} controls, 1081 steps",
+            dp.soc_points, dp.u_c_points, dp.alt_points, dp.dc_points
+        ),
+        |b| b.iter(|| emsopt_core::dp::solve_dp2(net, soc0, u0, &dp)),
+    );
+    group.finish();
     c.bench_function("RT2 run (1081 steps)", |b| {
         b.iter(|| {
             let mut ctl = Rt2::new(sc.strategies.rt2, &net, soc0, u0, 0.0, g);

@@ -301,7 +301,8 @@ impl Default for InitialSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StrategiesSection {
-    /// Which to run, in order: any of BL1, OPTI1, RT1, DP1 (case 1), BL2, OPTI2, RT2 (case 2).
+    /// Which to run, in order: any of BL1, OPTI1, RT1, DP1 (case 1), BL2, OPTI2, RT2, DP2
+    /// (case 2).
     pub run: Vec<String>,
     /// Step-wise search grid of the PMP-based strategies.
     pub grid: SearchGrid,
@@ -319,6 +320,8 @@ pub struct StrategiesSection {
     pub opti2: Opti2Section,
     /// DP1 grids (`DP1` in `run`, or `emsopt run --with-dp`).
     pub dp: emsopt_core::dp::DpSettings,
+    /// DP2 grids (`DP2` in `run`, or `--with-dp` when a case-2 strategy runs).
+    pub dp2: emsopt_core::dp::Dp2Settings,
 }
 
 /// `[strategies.opti2]`.
@@ -379,6 +382,7 @@ impl Default for StrategiesSection {
             rt2: Rt2Gains::default(),
             opti2: Opti2Section::default(),
             dp: emsopt_core::dp::DpSettings::default(),
+            dp2: emsopt_core::dp::Dp2Settings::default(),
         }
     }
 }
@@ -415,6 +419,7 @@ pub const STRATEGIES: &[(&str, u8)] = &[
     ("BL2", 2),
     ("OPTI2", 2),
     ("RT2", 2),
+    ("DP2", 2),
 ];
 
 /// A scenario resolved into model objects.

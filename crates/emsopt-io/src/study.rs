@@ -226,6 +226,22 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     converged: None,
                 }
             }
+            "DP2" => {
+                let dp = emsopt_core::dp::solve_dp2(dual, soc2, u_c0, &sc.strategies.dp2);
+                let run = simulate2(dual, &mut dp.policy(), soc2, u_c0, true, "DP2")
+                    .map_err(Error::model(ctx("DP2")))?;
+                StrategyResult {
+                    name: "DP2".into(),
+                    case: 2,
+                    run: Run::Two(run),
+                    solve_time_ms: 0.0,
+                    lambda: None,
+                    s: None,
+                    iterations: None,
+                    other_side: None,
+                    converged: None,
+                }
+            }
             "BL2" => {
                 let run = simulate2(
                     dual,

@@ -182,3 +182,35 @@ fn rt2_is_causal() {
     }
     assert!((m..base.len()).any(|k| base[k].decision != other[k].decision));
 }
+
+#[test]
+fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
+    use emsopt_core::dp::{solve_dp2, Dp2Settings};
+    let s = setup();
+    let n = net(&s);
+    let sc = &s.scenario;
+    let (soc0, u0) = (
+        sc.initial.soc_case2_pct / 100.0,
+        sc.initial.supercap_voltage_v,
+    );
+    // A coarse grid keeps the debug-build test short; its grid error is a few tenths of a
+    // percent (docs/model.md), so the bound on RT2 is loose.
+    let st = Dp2Settings {
+        soc_points: 11,
+        u_c_points: 15,
+        alt_points: 11,
+        dc_points: 6,
+        ..Default::default()
+    };
+    let dp = solve_dp2(n, soc0, u0, &st);
+    let r = simulate2(n, &mut dp.policy(), soc0, u0, true, "DP2").unwrap();
+    check(&s, &r);
+    let mut c = Rt2::new(sc.strategies.rt2, &n, soc0, u0, 0.0, sc.strategies.grid2);
+    let rt = simulate2(n, &mut c, soc0, u0, false, "RT2").unwrap();
+    let lhv = s.drive.lhv_j_per_kg;
+    let (a, b) = (
+        r.totals.corrected_fuel_kg(3.34, lhv),
+        rt.totals.corrected_fuel_kg(3.34, lhv),
+    );
+    assert!(a <= b * 1.01, "DP2 {a} vs RT2 {b}");
+}
