@@ -132,15 +132,19 @@ of the baseline run (the mean price along its chain).";
 
 /// The price of stored energy used for a case, and where it comes from.
 pub fn correction_price(study: &Study, case: u8) -> (f64, &'static str) {
+    // Only a converged optimum's equivalence factor is a price.
+    let usable = |r: &&StrategyResult| !r.name.starts_with("OPTI") || r.converged != Some(false);
     let of = |prefix: &str| {
         study
             .results
             .iter()
+            .filter(usable)
             .find(|r| r.case == case && r.name.starts_with(prefix))
     };
     let any_opti = study
         .results
         .iter()
+        .filter(usable)
         .find(|r| r.name.starts_with("OPTI"))
         .and_then(|r| r.s.map(|s| (s, r.case)));
     if let Some(s) = of("OPTI").and_then(|r| r.s) {
