@@ -56,6 +56,27 @@ impl Default for DpSettings {
     }
 }
 
+fn positive(name: &str, v: f64) -> crate::Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::Parameter {
+            name: name.into(),
+            value: v,
+            problem: "must be a positive number".into(),
+        })
+    }
+}
+
+impl DpSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> crate::Result<()> {
+        positive("strategies.dp.band_pct", self.band_pct)?;
+        positive("strategies.dp.s_max", self.s_max)?;
+        positive("strategies.dp.end_tolerance_pct", self.end_tolerance_pct)
+    }
+}
+
 /// The cost-to-go tables of a solved DP1.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dp1 {
@@ -69,7 +90,8 @@ pub struct Dp1 {
 /// Solves DP1 backwards from the terminal cost around `soc0`.
 pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> Dp1 {
     let b = net.battery;
-    let band = st.band_pct / 100.0;
+    // Settings are validated at the edge; the floor only keeps a bad value from dividing by 0.
+    let band = (st.band_pct / 100.0).max(1e-6);
     let grid = Linspace::new(
         (soc0 - band).max(b.soc_min),
         (soc0 + band).min(b.soc_max),
@@ -79,7 +101,7 @@ pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> Dp1 {
     let steps = net.len();
     let u_oc = b.at(soc0).u_oc;
     let price = -lambda_from_s(st.s_max, u_oc, b.capacity_as) / net.drive.lhv_j_per_kg; // kg per unit SOC
-    let kappa = price / (2.0 * st.end_tolerance_pct / 100.0);
+    let kappa = price / (2.0 * (st.end_tolerance_pct / 100.0).max(1e-12));
     let mut cost = vec![0.0; (steps + 1) * n];
     for (i, c) in cost[steps * n..].iter_mut().enumerate() {
         let d = grid.get(i) - soc0;
@@ -160,6 +182,12 @@ impl Controller1 for DpPolicy<'_> {
         let n = self.dp.points;
         let next = &self.dp.cost[(p.k + 1) * n..(p.k + 2) * n];
         match best_control(p, &self.dp.grid, next, self.dp.controls) {
+            // Every control leaves the state grid or breaks a limit: say so, never follow it.
+            Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
+                soc: p.soc,
+                min: self.dp.grid.lo,
+                max: self.dp.grid.hi,
+            }),
             Some((i, _)) => Ok(Decision1 {
                 i_alt: i,
                 ..Default::default()
@@ -207,6 +235,16 @@ impl Default for Dp2Settings {
             end_tolerance_pct: 0.005,
             end_tolerance_v: 0.01,
         }
+    }
+}
+
+impl Dp2Settings {
+    /// Checks the settings.
+    pub fn validate(&self) -> crate::Result<()> {
+        positive("strategies.dp2.band_pct", self.band_pct)?;
+        positive("strategies.dp2.s_max", self.s_max)?;
+        positive("strategies.dp2.end_tolerance_pct", self.end_tolerance_pct)?;
+        positive("strategies.dp2.end_tolerance_v", self.end_tolerance_v)
     }
 }
 
@@ -284,7 +322,7 @@ fn best_control2(
 pub fn solve_dp2(net: crate::dual::Dual, soc0: f64, u_c0: f64, st: &Dp2Settings) -> Dp2 {
     let b = net.battery;
     let sc = net.supercap;
-    let band = st.band_pct / 100.0;
+    let band = (st.band_pct / 100.0).max(1e-6);
     let gs = Linspace::new(
         (soc0 - band).max(b.soc_min),
         (soc0 + band).min(b.soc_max),
@@ -297,8 +335,8 @@ pub fn solve_dp2(net: crate::dual::Dual, soc0: f64, u_c0: f64, st: &Dp2Settings)
     let lhv = net.drive.lhv_j_per_kg;
     let price_soc = -lambda_from_s(st.s_max, b.at(soc0).u_oc, b.capacity_as) / lhv;
     let price_u = st.s_max * sc.capacitance_f * u_c0 / lhv; // kg per V
-    let k1 = price_soc / (2.0 * st.end_tolerance_pct / 100.0);
-    let k2 = price_u / (2.0 * st.end_tolerance_v);
+    let k1 = price_soc / (2.0 * (st.end_tolerance_pct / 100.0).max(1e-12));
+    let k2 = price_u / (2.0 * st.end_tolerance_v.max(1e-12));
     let mut cost = vec![0.0; (steps + 1) * per];
     for (idx, c) in cost[steps * per..].iter_mut().enumerate() {
         let (ds, du) = (gs.get(idx / nu) - soc0, gu.get(idx % nu) - u_c0);
@@ -350,6 +388,11 @@ impl crate::strategy2::Controller2 for Dp2Policy<'_> {
         let per = self.dp.soc.len() * self.dp.u_c.len();
         let next = &self.dp.cost[(p.k + 1) * per..(p.k + 2) * per];
         match best_control2(p, &self.dp.soc, &self.dp.u_c, next, &self.dp.settings) {
+            Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
+                soc: p.soc,
+                min: self.dp.soc.lo,
+                max: self.dp.soc.hi,
+            }),
             Some((u, _)) => Ok(crate::strategy2::Decision2 {
                 i_alt: u[0],
                 i_dc: u[1],

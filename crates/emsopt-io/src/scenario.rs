@@ -715,6 +715,12 @@ impl Scenario {
         self.supercap
             .validate()
             .map_err(Error::model(label.to_string()))?;
+        for check in [
+            self.strategies.dp.validate(),
+            self.strategies.dp2.validate(),
+        ] {
+            check.map_err(Error::model(label.to_string()))?;
+        }
         self.dcdc
             .validate()
             .map_err(Error::model(label.to_string()))?;
