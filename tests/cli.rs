@@ -41,6 +41,7 @@ const GOOD_CYCLE: &str = "time_s,speed_kmh\n0,0\n1,5\n2,10\n3,10\n4,0\n";
 #[test]
 fn default_run_prints_table_1_and_writes_outputs() {
     let d = tempfile::tempdir().unwrap();
+    std::fs::create_dir(d.path().join("res")).unwrap();
     let out = emsopt(&["run", "--json", "--out", "res"], d.path());
     assert!(
         out.status.success(),
@@ -302,4 +303,111 @@ fn opti2_reports_that_it_did_not_converge_and_is_not_used_as_a_price() {
     // Case 2's stored energy is priced at OPTI1's factor, not at the unconverged OPTI2's.
     assert_eq!(opti2["correction_factor"], opti1["s"]);
     assert_eq!(st[1]["correction_factor"], opti1["s"]);
+}
+
+#[test]
+fn output_folder_problems_are_reported_before_any_work() {
+    let d = tempfile::tempdir().unwrap();
+    let e = fails(&["run", "--out", "missing"], d.path());
+    must_contain(&e, &["missing", "does not exist"]);
+    write(d.path(), "file.txt", "x");
+    let e = fails(&["run", "--out", "file.txt"], d.path());
+    must_contain(&e, &["file.txt", "not a folder"]);
+    assert!(!d.path().join("missing").exists());
+}
+
+#[test]
+fn runs_are_deterministic_across_runs_and_thread_counts() {
+    // Everything but the timing fields (named *_ms) is the same bit for bit, and so are the
+    // time series; with DP1, whose state sweep runs on the thread pool.
+    let d = tempfile::tempdir().unwrap();
+    let strip = |v: &mut serde_json::Value| {
+        fn walk(v: &mut serde_json::Value) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    m.retain(|k, _| !k.ends_with("_ms"));
+                    m.values_mut().for_each(walk);
+                }
+                serde_json::Value::Array(a) => a.iter_mut().for_each(walk),
+                _ => {}
+            }
+        }
+        walk(v);
+    };
+    write(d.path(), "s.toml", "[strategies]\nrun = [\"BL1\", \"OPTI1\", \"RT1\", \"DP1\", \"BL2\", \"RT2\"]\n[strategies.dp]\nsoc_points = 201\n");
+    let mut outs = Vec::new();
+    for (i, threads) in ["1", "2", "2"].iter().enumerate() {
+        let dir = format!("o{i}");
+        std::fs::create_dir(d.path().join(&dir)).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_emsopt"))
+            .args(["run", "s.toml", "--json", "--out", &dir])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(d.path())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        // serde_json writes a non-finite f64 as null: every fuel figure must be a number.
+        let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for st in j["strategies"].as_array().unwrap() {
+            for k in [
+                "fuel_g",
+                "fuel_corrected_g",
+                "delta_soc_pct",
+                "energy_balance_residual",
+            ] {
+                assert!(
+                    st[k].as_f64().is_some_and(f64::is_finite),
+                    "{k} of {}",
+                    st["name"]
+                );
+            }
+        }
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        strip(&mut v);
+        outs.push((v, dir));
+    }
+    for (v, dir) in &outs[1..] {
+        assert_eq!(*v, outs[0].0);
+        for name in ["BL1", "OPTI1", "RT1", "DP1", "BL2", "RT2"] {
+            let f = format!("timeseries_{name}.csv");
+            let a = std::fs::read(d.path().join(&outs[0].1).join(&f)).unwrap();
+            let b = std::fs::read(d.path().join(dir).join(&f)).unwrap();
+            assert!(a == b, "{f} differs");
+            let text = String::from_utf8_lossy(&a);
+            let bad = text.lines().skip(1).flat_map(|l| l.split(',')).any(|c| {
+                c.parse::<f64>().is_ok_and(|v| !v.is_finite()) || c.eq_ignore_ascii_case("nan")
+            });
+            assert!(!bad, "{f} has a non-finite cell");
+        }
+    }
+}
+
+#[test]
+fn an_interrupted_run_leaves_no_summary() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::create_dir(d.path().join("out")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_emsopt"))
+        .args(["run", "--with-dp", "--out", "out"])
+        .current_dir(d.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    let _ = child.wait();
+    // Killed while DP was still running: nothing was written, least of all a partial summary.
+    assert!(!d.path().join("out/summary.json").exists());
+    for e in std::fs::read_dir(d.path().join("out")).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(
+            !name.ends_with(".json") && !name.ends_with(".csv"),
+            "{name}"
+        );
+    }
 }

@@ -5,6 +5,9 @@ use crate::error::{Error, Result};
 /// Highest gear number a cycle may name (0 is neutral).
 pub const MAX_GEAR: u8 = 5;
 
+/// Most samples a resampled cycle may have (ten days at 0.1 s).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 /// A validated drive cycle, SI units: time in s, speed in m/s, grade as a fraction
 /// (rise over run, 0.05 = 5 %).
 #[derive(Clone, Debug, PartialEq)]
@@ -118,7 +121,17 @@ impl Cycle {
         }
         let t0 = self.time_s[0];
         let span = self.duration_s();
-        let steps = (span / dt + 1e-9).floor() as usize;
+        let ratio = span / dt;
+        if ratio.is_nan() || ratio > MAX_SAMPLES as f64 {
+            return Err(Error::Parameter {
+                name: "time_step_s".into(),
+                value: dt,
+                problem: format!(
+                    "the {span} s cycle would need {ratio:.3e} samples, more than {MAX_SAMPLES}; choose a coarser time step"
+                ),
+            });
+        }
+        let steps = (ratio + 1e-9).floor() as usize;
         let mut times: Vec<f64> = (0..=steps).map(|i| t0 + i as f64 * dt).collect();
         if span - steps as f64 * dt > 1e-9 * span.max(1.0) {
             times.push(t0 + span);
@@ -188,5 +201,9 @@ mod tests {
         assert_eq!(*r.time_s.last().unwrap(), 3.0);
         assert_eq!(*r.speed_mps.last().unwrap(), 2.0);
         assert!(cy.resample(0.0).is_err());
+        let e = cy.resample(1e-12).unwrap_err().to_string();
+        assert!(e.contains("coarser time step"), "{e}");
+        let long = c(vec![0.0, 1e300], vec![0.0, 0.0]).unwrap();
+        assert!(long.resample(1.0).is_err());
     }
 }

@@ -438,3 +438,28 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
         "DP2 {total} vs brute force {best}"
     );
 }
+
+mod dp_property {
+    use super::*;
+    use emsopt_core::dp::{solve_dp1, DpSettings};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, .. ProptestConfig::default() })]
+        #[test]
+        fn dp_is_no_worse_than_any_random_feasible_policy(idx in prop::collection::vec(0usize..4, 7)) {
+            let d = drive(&[30.0, 40.0, 48.0, 50.0, 44.0, 32.0, 20.0, 12.0]);
+            let b = battery(0.5);
+            let net = Single::new(&d, &b);
+            let st = DpSettings { soc_points: 4001, band_pct: 45.0, control_points: 4, s_max: 3.0, end_tolerance_pct: 2.0 };
+            let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+            let dp = solve_dp1(net, 0.5, &st);
+            let r = simulate1(net, &mut dp.policy(), 0.5, false, "DP1").unwrap();
+            let dp_total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
+            let mut c = Replay { idx: &idx, points: 4 };
+            let q = simulate1(net, &mut c, 0.5, false, "random").unwrap();
+            let total = q.totals.fuel_kg + kappa * q.delta_soc().powi(2);
+            prop_assert!(dp_total <= total * (1.0 + 1e-9), "DP {dp_total} vs policy {total}");
+        }
+    }
+}

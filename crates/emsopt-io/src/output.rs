@@ -30,19 +30,31 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// Makes sure `dir` exists and is writable, before any work starts.
+/// Checks that `dir` exists, is a folder and is writable, before any work starts.
 pub fn prepare_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
-        path: dir.display().to_string(),
-        action: "cannot create the output folder",
+    let label = dir.display().to_string();
+    let fail = |action: &'static str, cause: std::io::Error| Error::Io {
+        path: label.clone(),
+        action,
         cause,
-    })?;
+    };
+    match std::fs::metadata(dir) {
+        Err(e) => {
+            return Err(fail(
+                "the output folder does not exist (create it first, e.g. mkdir -p)",
+                e,
+            ))
+        }
+        Ok(m) if !m.is_dir() => {
+            return Err(fail(
+                "the output path is not a folder",
+                std::io::Error::other("a file is in the way"),
+            ))
+        }
+        Ok(_) => {}
+    }
     let probe = dir.join(format!(".emsopt-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|cause| Error::Io {
-        path: dir.display().to_string(),
-        action: "the output folder is not writable",
-        cause,
-    })?;
+    std::fs::write(&probe, b"").map_err(|e| fail("the output folder is not writable", e))?;
     let _ = std::fs::remove_file(probe);
     Ok(())
 }
