@@ -280,32 +280,6 @@ fn unknown_bundled_name_and_missing_file() {
 }
 
 #[test]
-fn opti2_reports_that_it_did_not_converge_and_is_not_used_as_a_price() {
-    let d = tempfile::tempdir().unwrap();
-    write(
-        d.path(),
-        "s.toml",
-        "[strategies]\nrun = [\"OPTI1\", \"BL2\", \"OPTI2\"]\n",
-    );
-    let out = emsopt(&["run", "s.toml", "--json"], d.path());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let st = j["strategies"].as_array().unwrap();
-    let (opti1, opti2) = (&st[0], &st[2]);
-    assert_eq!(opti1["converged"], true);
-    assert_eq!(opti2["converged"], false);
-    assert!(opti2["iterations"].as_u64().unwrap() > 0);
-    assert!(opti2["delta_u_c_v"].as_f64().unwrap().is_finite());
-    // Case 2's stored energy is priced at OPTI1's factor, not at the unconverged OPTI2's.
-    assert_eq!(opti2["correction_factor"], opti1["s"]);
-    assert_eq!(st[1]["correction_factor"], opti1["s"]);
-}
-
-#[test]
 fn output_folder_problems_are_reported_before_any_work() {
     let d = tempfile::tempdir().unwrap();
     let e = fails(&["run", "--out", "missing"], d.path());

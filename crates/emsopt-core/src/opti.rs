@@ -4,7 +4,7 @@
 use crate::error::Result;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::SearchGrid;
-use crate::shooting::{shoot, Outcome, ShootingSettings};
+use crate::shooting::{shoot, shoot_safeguarded, Outcome, ShootingSettings};
 use crate::simulate::{simulate1, Run1};
 use crate::single::{SearchCache1, Single};
 use crate::strategy::Pmp1;
@@ -128,6 +128,8 @@ pub struct Opti2 {
     pub iterations: usize,
     /// Whether both tolerances were met (else the closest run found is reported).
     pub converged: bool,
+    /// First step of each piece with its own λ2 (0 first).
+    pub segments: Vec<usize>,
 }
 
 /// The PMP2 controller for `(s1, s2(0))`.
@@ -150,67 +152,205 @@ pub fn pmp2_for(
     }
 }
 
-/// Solves OPTI2 by nested shooting: for each trial `s2(0)`, the `s1` that makes ΔSOC = 0;
-/// over `s2(0)`, the one that makes ΔU_c = 0. Both residuals grow with their factor.
+/// PMP2 whose λ2 restarts at given steps. Between restarts λ2 follows its dynamics (44);
+/// a restart is the jump of the co-state where a state constraint starts to bind.
+#[derive(Clone, Debug)]
+pub struct Pmp2Segments {
+    /// The controller.
+    pub pmp: crate::strategy2::Pmp2,
+    /// `(first step, λ2 there)`, by increasing step.
+    pub starts: Vec<(usize, f64)>,
+    next: usize,
+}
+
+impl Pmp2Segments {
+    /// A controller following `starts` (sorted by step).
+    pub fn new(pmp: crate::strategy2::Pmp2, starts: Vec<(usize, f64)>) -> Self {
+        Pmp2Segments {
+            pmp,
+            starts,
+            next: 0,
+        }
+    }
+}
+
+impl crate::strategy2::Controller2 for Pmp2Segments {
+    fn decide(
+        &mut self,
+        p: &crate::dual::Point2,
+    ) -> std::result::Result<crate::strategy2::Decision2, crate::single::Infeasible> {
+        while self.next < self.starts.len() && self.starts[self.next].0 <= p.k {
+            self.pmp.costates.lambda2 = self.starts[self.next].1;
+            self.next += 1;
+        }
+        self.pmp.decide(p)
+    }
+
+    fn advance(&mut self, p: &crate::dual::Point2, f: &crate::dual::Flows2, dt: f64) {
+        self.pmp.advance(p, f, dt);
+    }
+}
+
+/// What one trial of a segment gave: the run, or the step where the supercapacitor ran dry.
+enum Trial {
+    Ran(Box<crate::simulate::Run2>),
+    Dry(usize),
+}
+
+/// Most nested splits of the cycle into constrained segments.
+const MAX_SPLITS: usize = 40;
+
+struct Segments<'a> {
+    net: crate::dual::Dual<'a>,
+    st: &'a Opti2Settings,
+    lambda1: f64,
+    passes: std::cell::Cell<usize>,
+}
+
+impl Segments<'_> {
+    fn controller(&self, starts: Vec<(usize, f64)>) -> Pmp2Segments {
+        let pmp = crate::strategy2::Pmp2 {
+            costates: crate::hamiltonian::Costates2 {
+                lambda1: self.lambda1,
+                lambda2: starts.first().map_or(0.0, |s| s.1),
+                lambda_d: self.st.lambda_d,
+            },
+            s: (0.0, 0.0),
+            grid: self.st.grid,
+        };
+        Pmp2Segments::new(pmp, starts)
+    }
+
+    fn trial(
+        &self,
+        plan: Vec<(usize, f64)>,
+        range: std::ops::Range<usize>,
+        soc: f64,
+        u_c: f64,
+    ) -> Result<Trial> {
+        self.passes.set(self.passes.get() + 1);
+        let mut c = self.controller(plan);
+        match crate::simulate::simulate2_range(self.net, &mut c, range, soc, u_c, false, "OPTI2") {
+            Ok(r) => Ok(Trial::Ran(Box::new(r))),
+            Err(crate::Error::NoAdmissibleControl { time_s, .. }) => {
+                let k = self
+                    .net
+                    .drive
+                    .steps
+                    .iter()
+                    .position(|s| s.time_s >= time_s - 1e-9)
+                    .unwrap_or(0);
+                Ok(Trial::Dry(k))
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    /// λ2 plan over `a..b` from `(soc, u_a)` reaching `target` at `b`; whether every piece
+    /// converged.
+    fn solve(
+        &self,
+        a: usize,
+        b: usize,
+        soc: f64,
+        u_a: f64,
+        target: f64,
+        depth: usize,
+    ) -> Result<(Vec<(usize, f64)>, bool)> {
+        let c_sc = self.net.supercap.capacitance_f;
+        let lam = |s2: f64| -s2 * u_a * c_sc;
+        let dry = self.net.supercap.hard_min_v - target - 1.0;
+        let sh = match shoot_safeguarded(&self.st.supercap, 0.5, |s2| {
+            match self.trial(vec![(a, lam(s2))], a..b, soc, u_a)? {
+                Trial::Ran(r) => Ok((r.u_c_end - target, Some(r))),
+                Trial::Dry(k) => Ok((dry - 1e-9 * (b - k) as f64, None)),
+            }
+        }) {
+            Ok(sh) => sh,
+            // No bracket or no convergence on this piece: keep the last price, not converged.
+            Err(crate::Error::Shooting(_)) => {
+                return Ok((vec![(a, lam(self.st.supercap.initial_bracket[1]))], false))
+            }
+            Err(e) => return Err(e),
+        };
+        let (below, above) = match sh.outcome {
+            Outcome::Converged(s) => return Ok((vec![(a, lam(s.x))], true)),
+            Outcome::Jump { below, above } => (below, above),
+        };
+        // The residual jumps: below, the supercapacitor runs dry at step k; above, it
+        // survives and overshoots. The hard limit binds at k: split there.
+        let k = match self.trial(vec![(a, lam(below.x))], a..b, soc, u_a)? {
+            Trial::Dry(k) if depth < MAX_SPLITS && k > a && k < b => k,
+            _ => return Ok((vec![(a, lam(above.x))], false)),
+        };
+        let s = self.net.drive.steps[k];
+        let sc = self.net.supercap;
+        let need = sc.hard_min_v
+            + ((s.i_esc - self.net.dcdc.current_max_a).max(0.0) * s.dt_s / c_sc)
+            + 0.02;
+        let (first, ok1) = self.solve(a, k, soc, u_a, need, depth + 1)?;
+        let (soc_k, u_k) = match self.trial(first.clone(), a..k, soc, u_a)? {
+            Trial::Ran(r) => (r.soc_end, r.u_c_end),
+            Trial::Dry(_) => return Ok((vec![(a, lam(above.x))], false)),
+        };
+        let (second, ok2) = self.solve(k, b, soc_k, u_k, target, depth + 1)?;
+        Ok((
+            [first, second].concat(),
+            ok1 && ok2 && above.payload.is_some(),
+        ))
+    }
+}
+
+/// Solves OPTI2: shooting on s1 (ΔSOC = 0) around a λ2 plan for each trial s1. The plan
+/// shoots λ2(0) so that ΔU_c = 0; where ΔU_c(λ2(0)) jumps because the supercapacitor would
+/// run dry at some step k (a state constraint binding), the cycle is split at k, with
+/// U_c(k) just above what the eSC burst there needs, and each piece gets its own λ2 — the
+/// co-state jump PMP prescribes where a state constraint becomes active.
 pub fn solve_opti2(
     net: crate::dual::Dual,
     soc0: f64,
     u_c0: f64,
     st: &Opti2Settings,
 ) -> Result<Opti2> {
-    use crate::simulate::simulate2;
-    use std::cell::Cell;
-    let passes = Cell::new(0usize);
-    let inner = |s2: f64| -> Result<(f64, crate::simulate::Run2, bool)> {
-        let sh = shoot(&st.battery, |s1| {
-            passes.set(passes.get() + 1);
-            let mut c = pmp2_for(&net, soc0, u_c0, (s1, s2), st);
-            let r = simulate2(net, &mut c, soc0, u_c0, true, "OPTI2")?;
-            Ok((r.delta_soc(), r))
-        })?;
-        Ok(match sh.outcome {
-            Outcome::Converged(s) => (s.x, s.payload, true),
-            Outcome::Jump { below, above } => {
-                let pick = if below.residual.abs() <= above.residual.abs() {
-                    below
-                } else {
-                    above
-                };
-                (pick.x, pick.payload, false)
-            }
-        })
-    };
-    // A trial s2(0) that lets the supercapacitor run dry (no admissible control at some
-    // step) counts as the lowest possible ΔU_c: raise s2(0).
-    let depleted = net.supercap.hard_min_v - u_c0 - 1.0;
-    let outer = shoot(&st.supercap, |s2| match inner(s2) {
-        Ok((s1, run, ok)) => Ok((run.delta_u_c(), Some((s1, run, ok)))),
-        Err(crate::Error::NoAdmissibleControl { .. }) => Ok((depleted, None)),
-        Err(e) => Err(e),
+    let u_oc = net.battery.at(soc0).u_oc;
+    let passes = std::cell::Cell::new(0usize);
+    let n = net.len();
+    let outer = shoot_safeguarded(&st.battery, 0.5, |s1| {
+        let seg = Segments {
+            net,
+            st,
+            lambda1: lambda_from_s(s1, u_oc, net.battery.capacity_as),
+            passes: std::cell::Cell::new(0),
+        };
+        let (plan, ok) = seg.solve(0, n, soc0, u_c0, u_c0, 0)?;
+        let mut c = seg.controller(plan.clone());
+        let run = crate::simulate::simulate2(net, &mut c, soc0, u_c0, true, "OPTI2")?;
+        passes.set(passes.get() + seg.passes.get() + 1);
+        Ok((run.delta_soc(), (plan, run, ok)))
     })?;
-    let (shot, converged) = match outer.outcome {
+    let (shot, conv) = match outer.outcome {
         Outcome::Converged(s) => (s, true),
         Outcome::Jump { below, above } => {
-            if below.payload.is_some() && below.residual.abs() <= above.residual.abs() {
+            if below.residual.abs() <= above.residual.abs() {
                 (below, false)
             } else {
                 (above, false)
             }
         }
     };
-    let s2 = shot.x;
-    let (s1, run, inner_ok) = shot.payload.ok_or_else(|| {
-        crate::Error::Shooting(format!(
-            "OPTI2: every s2(0) tried near {s2:.4} lets the supercapacitor run dry; the DC/DC or the supercapacitor is too small for the eSC load"
-        ))
-    })?;
-    let c = pmp2_for(&net, soc0, u_c0, (s1, s2), st);
+    let (plan, run, _pieces_ok) = shot.payload;
+    // Converged means what the user asked for: both end states within their tolerances.
+    let converged = (conv || run.delta_soc().abs() <= st.battery.tolerance)
+        && run.delta_soc().abs() <= st.battery.tolerance
+        && run.delta_u_c().abs() <= st.supercap.tolerance;
+    let lambda2_0 = plan.first().map_or(0.0, |p| p.1);
     Ok(Opti2 {
-        run,
-        lambda1: c.costates.lambda1,
-        lambda2_0: c.costates.lambda2,
-        s: (s1, s2),
+        lambda1: lambda_from_s(shot.x, u_oc, net.battery.capacity_as),
+        lambda2_0,
+        s: (shot.x, -lambda2_0 / (u_c0 * net.supercap.capacitance_f)),
         iterations: passes.get(),
-        converged: converged && inner_ok,
+        converged,
+        run,
+        segments: plan.iter().map(|p| p.0).collect(),
     })
 }

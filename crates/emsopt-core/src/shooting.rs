@@ -61,6 +61,16 @@ pub fn shoot<T>(
     settings: &ShootingSettings,
     f: impl Fn(f64) -> Result<(f64, T)>,
 ) -> Result<Shooting<T>> {
+    shoot_safeguarded(settings, 1.0, f)
+}
+
+/// [`shoot`] with a bisection step whenever one step shrank the bracket to more than
+/// `ratio` of its width (`ratio` = 1: never), for residuals that jump.
+pub fn shoot_safeguarded<T>(
+    settings: &ShootingSettings,
+    ratio: f64,
+    f: impl Fn(f64) -> Result<(f64, T)>,
+) -> Result<Shooting<T>> {
     let tol = settings.tolerance;
     let [mut lo, mut hi] = settings.initial_bracket;
     let valid = lo.is_finite() && hi.is_finite() && lo < hi && tol > 0.0;
@@ -129,17 +139,25 @@ pub fn shoot<T>(
             }
         }
     }
-    // Illinois: regula falsi, halving the weight of an end that stays twice in a row.
+    // Illinois: regula falsi, halving the weight of an end that stays twice in a row;
+    // optionally safeguarded by bisection (a residual that jumps, as discrete controls make
+    // it, stalls regula falsi).
     let (mut fa, mut fb) = (a.residual, b.residual);
     let mut side = 0i8;
+    let mut bisect = false;
     while n < settings.max_evaluations {
-        if (b.x - a.x).abs() <= 1e-12 * a.x.abs().max(b.x.abs()).max(1e-300) {
+        let width = (b.x - a.x).abs();
+        if width <= 1e-12 * a.x.abs().max(b.x.abs()).max(1e-300) {
             return Ok(Shooting {
                 outcome: Outcome::Jump { below: a, above: b },
                 evaluations: n,
             });
         }
-        let mut x = (a.x * fb - b.x * fa) / (fb - fa);
+        let mut x = if bisect {
+            0.5 * (a.x + b.x)
+        } else {
+            (a.x * fb - b.x * fa) / (fb - fa)
+        };
         if !(x > a.x && x < b.x) {
             x = 0.5 * (a.x + b.x);
         }
@@ -163,6 +181,7 @@ pub fn shoot<T>(
             }
             side = 1;
         }
+        bisect = (b.x - a.x).abs() > ratio * width;
     }
     Err(Error::Shooting(format!(
         "no convergence in {n} evaluations: residual {:+.3e} at x = {} and {:+.3e} at x = {}",

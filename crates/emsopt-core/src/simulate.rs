@@ -291,13 +291,26 @@ pub fn simulate2<C: Controller2 + ?Sized>(
     keep_history: bool,
     name: &str,
 ) -> Result<Run2> {
+    simulate2_range(net, ctrl, 0..net.len(), soc0, u_c0, keep_history, name)
+}
+
+/// [`simulate2`] over the steps `range` only, starting there from `soc0` and `u_c0`.
+pub fn simulate2_range<C: Controller2 + ?Sized>(
+    net: Dual,
+    ctrl: &mut C,
+    range: std::ops::Range<usize>,
+    soc0: f64,
+    u_c0: f64,
+    keep_history: bool,
+    name: &str,
+) -> Result<Run2> {
     let lhv = net.drive.lhv_j_per_kg;
-    let mut history = keep_history.then(|| Vec::with_capacity(net.len()));
+    let mut history = keep_history.then(|| Vec::with_capacity(range.len()));
     let mut totals = Totals::default();
     let (mut soc, mut u_c) = (soc0, u_c0);
     let mut at_limits = 0.0;
     let sc = net.supercap;
-    for k in 0..net.len() {
+    for k in range.start..range.end.min(net.len()) {
         let p = net.point(k, soc, u_c);
         let s = p.view.step;
         let fail = |e: crate::single::Infeasible| {

@@ -498,3 +498,58 @@ pub fn write_all(dir: &Path, setup: &Setup, study: &Study, summary: &Summary) ->
     }
     write_atomic(&dir.join("summary.json"), summary.to_json().as_bytes())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+    use crate::study::{Run, StrategyResult};
+    use emsopt_core::simulate::simulate1;
+    use emsopt_core::single::Single;
+    use emsopt_core::strategy::Bl1;
+
+    #[test]
+    fn only_a_converged_optimum_prices_stored_energy() {
+        let setup = Scenario::default()
+            .build("d", std::path::Path::new("."))
+            .unwrap();
+        let net = Single::new(&setup.drive, &setup.battery);
+        let run = simulate1(net, &mut Bl1, 0.8, false, "BL1").unwrap();
+        let r = |name: &str, case: u8, s: Option<f64>, converged: Option<bool>| StrategyResult {
+            name: name.into(),
+            case,
+            run: Run::One(run.clone()),
+            solve_time_ms: 0.0,
+            lambda: None,
+            s,
+            iterations: None,
+            other_side: None,
+            converged,
+        };
+        let study = Study {
+            results: vec![
+                r("OPTI1", 1, Some(3.3), Some(true)),
+                r("BL2", 2, None, None),
+                r("OPTI2", 2, Some(9.9), Some(false)),
+            ],
+        };
+        assert_eq!(correction_price(&study, 1).0, 3.3);
+        assert_eq!(
+            correction_price(&study, 2).0,
+            3.3,
+            "the unconverged OPTI2 must not price case 2"
+        );
+        let study = Study {
+            results: vec![
+                r("BL2", 2, None, None),
+                r("OPTI2", 2, Some(3.5), Some(true)),
+            ],
+        };
+        assert_eq!(correction_price(&study, 2).0, 3.5);
+        let study = Study {
+            results: vec![r("BL1", 1, None, None)],
+        };
+        let (s, why) = correction_price(&study, 1);
+        assert!(s > 1.0 && why.contains("baseline"));
+    }
+}

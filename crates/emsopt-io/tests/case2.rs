@@ -214,3 +214,45 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
     );
     assert!(a <= b * 1.01, "DP2 {a} vs RT2 {b}");
 }
+
+#[test]
+fn opti2_converges_on_a_short_cycle_and_beats_the_baseline() {
+    use emsopt_core::opti::solve_opti2;
+    let s = setup();
+    let sc = &s.scenario;
+    // The first 240 s of the Artemis Rural Road, with its first eSC bursts.
+    let mut cycle = s.cycle.clone();
+    cycle.time_s.truncate(241);
+    cycle.speed_mps.truncate(241);
+    let aux = emsopt_core::drive::LoadProfile::Constant(sc.loads.aux.current_a);
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let drive = emsopt_core::drive::Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
+    assert!(drive.steps.iter().any(|st| st.i_esc > 0.0));
+    let n = Dual {
+        drive: &drive,
+        battery: &s.battery,
+        supercap: &sc.supercap,
+        dcdc: &sc.dcdc,
+    };
+    let (soc0, u0) = (
+        sc.initial.soc_case2_pct / 100.0,
+        sc.initial.supercap_voltage_v,
+    );
+    let st = sc.opti2_settings();
+    let o = solve_opti2(n, soc0, u0, &st).unwrap();
+    assert!(
+        o.converged,
+        "ΔSOC {} ΔU_c {}",
+        o.run.delta_soc(),
+        o.run.delta_u_c()
+    );
+    assert!(
+        o.run.delta_soc().abs() <= st.battery.tolerance
+            && o.run.delta_u_c().abs() <= st.supercap.tolerance
+    );
+    let bl = simulate2(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, false, "BL2").unwrap();
+    let lhv = drive.lhv_j_per_kg;
+    let price = o.s.0;
+    assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));
+    assert!(o.run.totals.balance_residual_j().abs() < 1e-9 * o.run.totals.fuel_j);
+}
