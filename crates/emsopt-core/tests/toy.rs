@@ -463,3 +463,35 @@ mod dp_property {
         }
     }
 }
+
+mod monotone_property {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+        /// ΔSOC(s1) never decreases: a higher price of stored charge never charges less.
+        #[test]
+        fn delta_soc_is_monotone_in_the_equivalence_factor(a in 0.0f64..8.0, b in 0.0f64..8.0, seed in 0u64..1000) {
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            // A random trip of 30 s built from the seed.
+            let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let mut v = vec![0.0f64];
+            for _ in 0..30 {
+                x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+                let acc = ((x % 3000) as f64 / 1000.0) - 1.5;
+                let last = *v.last().unwrap();
+                v.push((last + acc * 3.6).clamp(0.0, 90.0));
+            }
+            let d = drive(&v);
+            let b = battery(2.0);
+            let net = Single::new(&d, &b);
+            let grid = SearchGrid::default();
+            let run = |s: f64| {
+                let mut c = pmp_for(&net, 0.6, s, grid);
+                simulate1(net, &mut c, 0.6, false, "PMP").unwrap().delta_soc()
+            };
+            prop_assert!(run(lo) <= run(hi) + 1e-12, "ΔSOC({lo}) > ΔSOC({hi})");
+        }
+    }
+}
