@@ -70,6 +70,29 @@ pub struct Flows2 {
     pub u_c_next: f64,
 }
 
+impl Flows2 {
+    /// The part shared with case study 1 (loads include the eSC at the supercapacitor).
+    pub fn bus(&self) -> crate::single::BusFlows {
+        crate::single::BusFlows {
+            i_alt: self.i_alt,
+            i_bat: self.i_bat,
+            u_oc: self.u_oc,
+            u_bat: self.u_bat,
+            eta_alt: self.eta_alt,
+            p_alt_e: self.p_alt_e,
+            p_alt_m: self.p_alt_m,
+            t_alt: self.t_alt,
+            t_ice: self.t_ice,
+            fuel_rate: self.fuel_rate,
+            p_brake: self.p_brake,
+            p_gb_loss: self.p_gb_loss,
+            p_clutch_loss: self.p_clutch_loss,
+            p_bat_loss: self.p_bat_loss,
+            p_loads: self.p_loads,
+        }
+    }
+}
+
 /// The dual-storage plant over a drive.
 #[derive(Clone, Copy, Debug)]
 pub struct Dual<'a> {

@@ -124,7 +124,7 @@ impl Totals {
         self.wheel_j += s.wheel_power_w * dt;
     }
 
-    fn add1(&mut self, s: &DriveStep, f: &Flows1, lhv: f64) {
+    fn add_bus(&mut self, s: &DriveStep, f: &crate::single::BusFlows, lhv: f64) {
         let dt = s.dt_s;
         self.add_drivetrain(s, f.t_ice, f.fuel_rate, lhv);
         self.brake_j += f.p_brake * dt;
@@ -139,23 +139,14 @@ impl Totals {
         self.loads_j += f.p_loads * dt;
         self.battery_inner_j += -f.u_oc * f.i_bat * dt;
     }
-}
 
-impl Totals {
+    fn add1(&mut self, s: &DriveStep, f: &Flows1, lhv: f64) {
+        self.add_bus(s, &f.bus(), lhv);
+    }
+
     fn add2(&mut self, s: &DriveStep, f: &Flows2, lhv: f64) {
         let dt = s.dt_s;
-        self.add_drivetrain(s, f.t_ice, f.fuel_rate, lhv);
-        self.brake_j += f.p_brake * dt;
-        self.gearbox_loss_j += f.p_gb_loss * dt;
-        self.clutch_loss_j += f.p_clutch_loss * dt;
-        self.alternator_e_j += f.p_alt_e * dt;
-        self.alternator_m_j += f.p_alt_m * dt;
-        if f.fuel_rate == 0.0 {
-            self.alternator_e_cut_j += f.p_alt_e * dt;
-        }
-        self.battery_loss_j += f.p_bat_loss * dt;
-        self.loads_j += f.p_loads * dt;
-        self.battery_inner_j += -f.u_oc * f.i_bat * dt;
+        self.add_bus(s, &f.bus(), lhv);
         self.supercap_j += -f.u_c * f.i_sc * dt;
         self.supercap_dcdc_loss_j += (f.p_sc_loss + f.p_dc_in - f.p_dc_out) * dt;
     }

@@ -107,6 +107,65 @@ pub struct Flows1 {
     pub soc_next: f64,
 }
 
+/// The flows both electric structures share: drivetrain, alternator and battery bus.
+/// Built by [`Flows1::bus`] and [`crate::dual::Flows2::bus`] for the books and the outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BusFlows {
+    /// Alternator current, A.
+    pub i_alt: f64,
+    /// Battery current (discharge > 0), A.
+    pub i_bat: f64,
+    /// Battery open-circuit voltage, V.
+    pub u_oc: f64,
+    /// Bus voltage, V.
+    pub u_bat: f64,
+    /// Alternator efficiency.
+    pub eta_alt: f64,
+    /// Alternator electrical power, W.
+    pub p_alt_e: f64,
+    /// Alternator mechanical power, W.
+    pub p_alt_m: f64,
+    /// Alternator torque, N·m.
+    pub t_alt: f64,
+    /// Engine torque, N·m.
+    pub t_ice: f64,
+    /// Fuel rate, kg/s.
+    pub fuel_rate: f64,
+    /// Brake power, W.
+    pub p_brake: f64,
+    /// Gearbox loss, W.
+    pub p_gb_loss: f64,
+    /// Clutch loss, W.
+    pub p_clutch_loss: f64,
+    /// Battery ohmic loss, W.
+    pub p_bat_loss: f64,
+    /// Load power, W.
+    pub p_loads: f64,
+}
+
+impl Flows1 {
+    /// The shared part.
+    pub fn bus(&self) -> BusFlows {
+        BusFlows {
+            i_alt: self.i_alt,
+            i_bat: self.i_bat,
+            u_oc: self.u_oc,
+            u_bat: self.u_bat,
+            eta_alt: self.eta_alt,
+            p_alt_e: self.p_alt_e,
+            p_alt_m: self.p_alt_m,
+            t_alt: self.t_alt,
+            t_ice: self.t_ice,
+            fuel_rate: self.fuel_rate,
+            p_brake: self.p_brake,
+            p_gb_loss: self.p_gb_loss,
+            p_clutch_loss: self.p_clutch_loss,
+            p_bat_loss: self.p_bat_loss,
+            p_loads: self.p_loads,
+        }
+    }
+}
+
 /// The single-storage plant over a drive, optionally with a [`SearchCache1`].
 #[derive(Clone, Copy, Debug)]
 pub struct Single<'a> {
