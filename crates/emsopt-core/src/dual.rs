@@ -15,11 +15,13 @@ use crate::drive::{Drive, StepView};
 use crate::single::{drivetrain_losses, shaft, Infeasible};
 use crate::supercap::{Dcdc, Supercap};
 
-/// Every flow of one step under one control pair. SI units; powers in W.
+/// Every flow of one step under one control pair: the shared bus flows (through `Deref`;
+/// loads include the eSC at the supercapacitor) and the DC/DC and supercapacitor side.
+/// SI units; powers in W.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Flows2 {
-    /// Alternator current, A.
-    pub i_alt: f64,
+    /// Drivetrain, alternator and battery-bus flows.
+    pub bus: crate::single::BusFlows,
     /// DC/DC output current, A.
     pub i_dc_out: f64,
     /// DC/DC input current at the battery bus, A.
@@ -28,68 +30,31 @@ pub struct Flows2 {
     pub p_dc_in: f64,
     /// DC/DC output power, W.
     pub p_dc_out: f64,
-    /// Battery current (discharge > 0), A.
-    pub i_bat: f64,
-    /// Battery open-circuit voltage, V.
-    pub u_oc: f64,
-    /// Bus (battery terminal) voltage, V.
-    pub u_bat: f64,
     /// Supercapacitor current (discharge > 0), A.
     pub i_sc: f64,
     /// Supercapacitor voltage U_c at the start of the step, V.
     pub u_c: f64,
     /// Supercapacitor terminal voltage, V.
     pub u_sc: f64,
-    /// Alternator efficiency (1 when it delivers nothing).
-    pub eta_alt: f64,
-    /// Alternator electrical power.
-    pub p_alt_e: f64,
-    /// Alternator mechanical power (with its drag).
-    pub p_alt_m: f64,
-    /// Alternator torque, N·m.
-    pub t_alt: f64,
-    /// Engine torque, N·m.
-    pub t_ice: f64,
-    /// Fuel rate, kg/s.
-    pub fuel_rate: f64,
-    /// Friction-brake power.
-    pub p_brake: f64,
-    /// Gearbox loss.
-    pub p_gb_loss: f64,
-    /// Clutch loss.
-    pub p_clutch_loss: f64,
-    /// Battery ohmic loss.
-    pub p_bat_loss: f64,
     /// Supercapacitor ohmic loss.
     pub p_sc_loss: f64,
-    /// Load power: auxiliaries at the battery bus plus the eSC at the supercapacitor.
-    pub p_loads: f64,
     /// SOC at the end of the step.
     pub soc_next: f64,
     /// U_c at the end of the step, V.
     pub u_c_next: f64,
 }
 
+impl std::ops::Deref for Flows2 {
+    type Target = crate::single::BusFlows;
+    fn deref(&self) -> &crate::single::BusFlows {
+        &self.bus
+    }
+}
+
 impl Flows2 {
-    /// The part shared with case study 1 (loads include the eSC at the supercapacitor).
+    /// The part shared with case study 1.
     pub fn bus(&self) -> crate::single::BusFlows {
-        crate::single::BusFlows {
-            i_alt: self.i_alt,
-            i_bat: self.i_bat,
-            u_oc: self.u_oc,
-            u_bat: self.u_bat,
-            eta_alt: self.eta_alt,
-            p_alt_e: self.p_alt_e,
-            p_alt_m: self.p_alt_m,
-            t_alt: self.t_alt,
-            t_ice: self.t_ice,
-            fuel_rate: self.fuel_rate,
-            p_brake: self.p_brake,
-            p_gb_loss: self.p_gb_loss,
-            p_clutch_loss: self.p_clutch_loss,
-            p_bat_loss: self.p_bat_loss,
-            p_loads: self.p_loads,
-        }
+        self.bus
     }
 }
 
@@ -405,29 +370,31 @@ impl Point2<'_> {
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, bs.t_ice - self.view.rho * bs.t_alt);
         let p_dc_out = side.u_sc * side.i_dc;
         Ok(Flows2 {
-            i_alt: i_alt_c,
+            bus: crate::single::BusFlows {
+                i_alt: i_alt_c,
+                i_bat: bs.i_bat,
+                u_oc: self.bat.u_oc,
+                u_bat: bs.u_bat,
+                eta_alt: bs.eta,
+                p_alt_e: bs.p_alt_e,
+                p_alt_m: bs.p_alt_m,
+                t_alt: bs.t_alt,
+                t_ice: bs.t_ice,
+                fuel_rate: self.view.fuel_rate(bs.t_ice),
+                p_brake: bs.p_brake,
+                p_gb_loss,
+                p_clutch_loss,
+                p_bat_loss: bs.r * bs.i_bat * bs.i_bat,
+                p_loads: bs.u_bat * s.i_aux + side.u_sc * s.i_esc,
+            },
             i_dc_out: side.i_dc,
             i_dc_in: side.p_dc_in / bs.u_bat,
             p_dc_in: side.p_dc_in,
             p_dc_out,
-            i_bat: bs.i_bat,
-            u_oc: self.bat.u_oc,
-            u_bat: bs.u_bat,
             i_sc: side.i_sc,
             u_c: self.u_c,
             u_sc: side.u_sc,
-            eta_alt: bs.eta,
-            p_alt_e: bs.p_alt_e,
-            p_alt_m: bs.p_alt_m,
-            t_alt: bs.t_alt,
-            t_ice: bs.t_ice,
-            fuel_rate: self.view.fuel_rate(bs.t_ice),
-            p_brake: bs.p_brake,
-            p_gb_loss,
-            p_clutch_loss,
-            p_bat_loss: bs.r * bs.i_bat * bs.i_bat,
             p_sc_loss: sc.resistance_ohm * side.i_sc * side.i_sc,
-            p_loads: bs.u_bat * s.i_aux + side.u_sc * s.i_esc,
             soc_next,
             u_c_next: side.u_c_next,
         })

@@ -70,41 +70,21 @@ impl fmt::Display for Infeasible {
     }
 }
 
-/// Every flow of one step under one control. SI units; powers in W.
+/// Every flow of one step under one control: the shared [`BusFlows`] (reached through
+/// `Deref`, so `flows.t_ice` reads as before) and the SOC after the step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Flows1 {
-    /// Alternator current, A.
-    pub i_alt: f64,
-    /// Battery current (discharge > 0), A.
-    pub i_bat: f64,
-    /// Battery open-circuit voltage, V.
-    pub u_oc: f64,
-    /// Bus (battery terminal) voltage, V.
-    pub u_bat: f64,
-    /// Alternator efficiency (1 when it delivers nothing).
-    pub eta_alt: f64,
-    /// Alternator electrical power `U_bat·I_alt`.
-    pub p_alt_e: f64,
-    /// Alternator mechanical power `P_drag + P_alt,e/η`.
-    pub p_alt_m: f64,
-    /// Alternator torque at its shaft, N·m.
-    pub t_alt: f64,
-    /// Engine torque, N·m.
-    pub t_ice: f64,
-    /// Fuel rate, kg/s.
-    pub fuel_rate: f64,
-    /// Power into the friction brakes.
-    pub p_brake: f64,
-    /// Gearbox loss.
-    pub p_gb_loss: f64,
-    /// Clutch slip loss.
-    pub p_clutch_loss: f64,
-    /// Battery ohmic loss `R·I²`.
-    pub p_bat_loss: f64,
-    /// Load power `U_bat·I_loads`.
-    pub p_loads: f64,
+    /// Drivetrain, alternator and battery-bus flows.
+    pub bus: BusFlows,
     /// SOC at the end of the step.
     pub soc_next: f64,
+}
+
+impl std::ops::Deref for Flows1 {
+    type Target = BusFlows;
+    fn deref(&self) -> &BusFlows {
+        &self.bus
+    }
 }
 
 /// The flows both electric structures share: drivetrain, alternator and battery bus.
@@ -146,23 +126,7 @@ pub struct BusFlows {
 impl Flows1 {
     /// The shared part.
     pub fn bus(&self) -> BusFlows {
-        BusFlows {
-            i_alt: self.i_alt,
-            i_bat: self.i_bat,
-            u_oc: self.u_oc,
-            u_bat: self.u_bat,
-            eta_alt: self.eta_alt,
-            p_alt_e: self.p_alt_e,
-            p_alt_m: self.p_alt_m,
-            t_alt: self.t_alt,
-            t_ice: self.t_ice,
-            fuel_rate: self.fuel_rate,
-            p_brake: self.p_brake,
-            p_gb_loss: self.p_gb_loss,
-            p_clutch_loss: self.p_clutch_loss,
-            p_bat_loss: self.p_bat_loss,
-            p_loads: self.p_loads,
-        }
+        self.bus
     }
 }
 
@@ -429,21 +393,23 @@ impl Point1<'_> {
         }
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, c.t_ice - self.view.rho * c.t_alt);
         Ok(Flows1 {
-            i_alt,
-            i_bat,
-            u_oc: self.bat.u_oc,
-            u_bat: c.u_bat,
-            eta_alt: c.eta,
-            p_alt_e: c.p_alt_e,
-            p_alt_m: c.p_alt_m,
-            t_alt: c.t_alt,
-            t_ice: c.t_ice,
-            fuel_rate: self.view.fuel_rate(c.t_ice),
-            p_brake: c.p_brake,
-            p_gb_loss,
-            p_clutch_loss,
-            p_bat_loss: c.r * i_bat * i_bat,
-            p_loads: c.u_bat * self.i_loads,
+            bus: BusFlows {
+                i_alt,
+                i_bat,
+                u_oc: self.bat.u_oc,
+                u_bat: c.u_bat,
+                eta_alt: c.eta,
+                p_alt_e: c.p_alt_e,
+                p_alt_m: c.p_alt_m,
+                t_alt: c.t_alt,
+                t_ice: c.t_ice,
+                fuel_rate: self.view.fuel_rate(c.t_ice),
+                p_brake: c.p_brake,
+                p_gb_loss,
+                p_clutch_loss,
+                p_bat_loss: c.r * i_bat * i_bat,
+                p_loads: c.u_bat * self.i_loads,
+            },
             soc_next,
         })
     }
