@@ -260,7 +260,8 @@ impl Segments<'_> {
         let c_sc = self.net.supercap.capacitance_f;
         let lam = |s2: f64| -s2 * u_a * c_sc;
         let dry = self.net.supercap.hard_min_v - target - 1.0;
-        let sh = match shoot_safeguarded(&self.st.supercap, 0.5, |s2| {
+        // A jump located to 1e-6 is enough to find where the supercapacitor runs dry.
+        let sh = match shoot_safeguarded(&self.st.supercap, 0.5, 1e-6, |s2| {
             match self.trial(vec![(a, lam(s2))], a..b, soc, u_a)? {
                 Trial::Ran(r) => Ok((r.u_c_end - target, Some(r))),
                 Trial::Dry(k) => Ok((dry - 1e-9 * (b - k) as f64, None)),
@@ -315,7 +316,7 @@ pub fn solve_opti2(
     let u_oc = net.battery.at(soc0).u_oc;
     let passes = std::cell::Cell::new(0usize);
     let n = net.len();
-    let outer = shoot_safeguarded(&st.battery, 0.5, |s1| {
+    let outer = shoot_safeguarded(&st.battery, 0.5, 1e-12, |s1| {
         let seg = Segments {
             net,
             st,

@@ -61,14 +61,16 @@ pub fn shoot<T>(
     settings: &ShootingSettings,
     f: impl Fn(f64) -> Result<(f64, T)>,
 ) -> Result<Shooting<T>> {
-    shoot_safeguarded(settings, 1.0, f)
+    shoot_safeguarded(settings, 1.0, 1e-12, f)
 }
 
 /// [`shoot`] with a bisection step whenever one step shrank the bracket to more than
-/// `ratio` of its width (`ratio` = 1: never), for residuals that jump.
+/// `ratio` of its width (`ratio` = 1: never), for residuals that jump, and a jump
+/// reported once the bracket is narrower than `jump_width` relative to its ends.
 pub fn shoot_safeguarded<T>(
     settings: &ShootingSettings,
     ratio: f64,
+    jump_width: f64,
     f: impl Fn(f64) -> Result<(f64, T)>,
 ) -> Result<Shooting<T>> {
     let tol = settings.tolerance;
@@ -147,7 +149,7 @@ pub fn shoot_safeguarded<T>(
     let mut bisect = false;
     while n < settings.max_evaluations {
         let width = (b.x - a.x).abs();
-        if width <= 1e-12 * a.x.abs().max(b.x.abs()).max(1e-300) {
+        if width <= jump_width * a.x.abs().max(b.x.abs()).max(1e-300) {
             return Ok(Shooting {
                 outcome: Outcome::Jump { below: a, above: b },
                 evaluations: n,
