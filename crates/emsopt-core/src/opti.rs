@@ -203,6 +203,7 @@ const MAX_SPLITS: usize = 40;
 struct Segments<'a> {
     net: crate::dual::Dual<'a>,
     st: &'a Opti2Settings,
+    s1: f64,
     lambda1: f64,
     passes: std::cell::Cell<usize>,
 }
@@ -215,7 +216,7 @@ impl Segments<'_> {
                 lambda2: starts.first().map_or(0.0, |s| s.1),
                 lambda_d: self.st.lambda_d,
             },
-            s: (0.0, 0.0),
+            s: (self.s1, 0.0),
             grid: self.st.grid,
         };
         Pmp2Segments::new(pmp, starts)
@@ -320,6 +321,7 @@ pub fn solve_opti2(
         let seg = Segments {
             net,
             st,
+            s1,
             lambda1: lambda_from_s(s1, u_oc, net.battery.capacity_as),
             passes: std::cell::Cell::new(0),
         };
