@@ -218,8 +218,9 @@ fn real_main() -> Result<()> {
         Command::Scenario {
             command: ScenarioCommand::Show { scenario },
         } => {
-            let (s, label, base) = load(scenario.as_deref())?;
+            let (mut s, label, base) = load(scenario.as_deref())?;
             s.build(&label, &base)?;
+            s.resolve_vehicle(&base)?;
             print!("{}", s.to_toml());
         }
         Command::List => {

@@ -385,3 +385,41 @@ fn an_interrupted_run_leaves_no_summary() {
         );
     }
 }
+
+#[test]
+fn the_vehicle_can_come_from_a_file() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "car.toml",
+        "mass_kg = 1400.0\ndrag_coefficient = 0.30\n",
+    );
+    write(
+        d.path(),
+        "s.toml",
+        "vehicle_file = \"car.toml\"\n[strategies]\nrun = [\"BL1\"]\n",
+    );
+    let out = emsopt(&["scenario", "show", "s.toml"], d.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        shown.contains("mass_kg = 1400.0") && shown.contains("drag_coefficient = 0.3"),
+        "{shown}"
+    );
+    assert!(!shown.contains("vehicle_file"));
+    let heavy = emsopt(&["run", "s.toml", "--json"], d.path());
+    let base = emsopt(&["run", "--json"], d.path());
+    let f = |o: &Output| {
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["strategies"][0]["fuel_g"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(f(&heavy) > f(&base));
+    write(d.path(), "bad.toml", "vehicle_file = \"nope.toml\"\n");
+    let e = fails(&["run", "bad.toml"], d.path());
+    must_contain(&e, &["nope.toml", "vehicle_file"]);
+}

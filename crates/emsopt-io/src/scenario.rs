@@ -39,6 +39,10 @@ pub struct Scenario {
     pub cycle: CycleSection,
     /// Body and wheels.
     pub vehicle: Vehicle,
+    /// A vehicle TOML file (the keys of `[vehicle]`, path relative to the scenario) read in
+    /// place of the `[vehicle]` table; `emsopt scenario show` prints its values inline.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vehicle_file: Option<String>,
     /// Gearbox and shift rule.
     pub gearbox: GearboxSection,
     /// Engine.
@@ -70,6 +74,7 @@ impl Default for Scenario {
             time_step_s: 1.0,
             cycle: CycleSection::default(),
             vehicle: Vehicle::default(),
+            vehicle_file: None,
             gearbox: GearboxSection::default(),
             engine: EngineSection::default(),
             alternator: AlternatorSection::default(),
@@ -465,8 +470,32 @@ impl Scenario {
         toml::to_string(self).unwrap_or_else(|e| format!("# cannot print the scenario: {e}\n"))
     }
 
+    /// Reads `vehicle_file` (relative to `base`) into `vehicle` and clears it.
+    pub fn resolve_vehicle(&mut self, base: &Path) -> Result<()> {
+        let Some(f) = self.vehicle_file.take() else {
+            return Ok(());
+        };
+        let path = base.join(&f);
+        let text = std::fs::read_to_string(&path).map_err(|cause| Error::Io {
+            path: path.display().to_string(),
+            action: "cannot read the vehicle file (vehicle_file)",
+            cause,
+        })?;
+        self.vehicle = toml::from_str(&text).map_err(|e| Error::Scenario {
+            path: path.display().to_string(),
+            problem: e.to_string().trim_end().to_string(),
+        })?;
+        Ok(())
+    }
+
     /// Resolves data references (paths relative to `base`) and builds the model.
     pub fn build(&self, label: &str, base: &Path) -> Result<Setup> {
+        let mut this = self.clone();
+        this.resolve_vehicle(base)?;
+        let vehicle = this.vehicle.clone();
+        vehicle
+            .validate()
+            .map_err(Error::model(format!("{label}: vehicle")))?;
         let mut provenance = Vec::new();
         let path = |p: &str| -> PathBuf { base.join(p) };
         let is_path = |s: &str| s.ends_with(".csv") || s.contains('/') || s.contains('\\');
@@ -662,7 +691,7 @@ impl Scenario {
 
         let gb = &self.gearbox;
         let powertrain = Powertrain {
-            vehicle: self.vehicle.clone(),
+            vehicle,
             gearbox: Gearbox {
                 ratios: gb.ratios.clone(),
                 final_drive: gb.final_drive,
@@ -673,7 +702,7 @@ impl Scenario {
             alternator,
         };
         provenance.push(
-            "vehicle: ADVISOR VEH_SMCAR/WH_SMCAR figures unless overridden; gearbox: ADVISOR TX_5SPD_SI ratios, constant efficiency (assumed)".into(),
+            "vehicle: ADVISOR VEH_SMCAR/WH_SMCAR figures unless overridden (or a vehicle_file); gearbox: ADVISOR TX_5SPD_SI ratios, constant efficiency (assumed)".into(),
         );
         if cycle.gear.is_none() {
             provenance.push(
@@ -754,7 +783,7 @@ impl Scenario {
             ));
         }
         Ok(Setup {
-            scenario: self.clone(),
+            scenario: this,
             label: label.to_string(),
             cycle,
             powertrain,
