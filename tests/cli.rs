@@ -56,7 +56,8 @@ fn default_run_prints_table_1_and_writes_outputs() {
         .iter()
         .map(|s| s["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["BL1", "OPTI1", "RT1", "BL2", "RT2"]);
+    assert_eq!(names, ["BL1", "OPTI1", "RT1", "BL2", "OPTI2", "RT2"]);
+    assert_eq!(j["strategies"][4]["converged"], true);
     for s in j["strategies"].as_array().unwrap() {
         for k in [
             "fuel_g",

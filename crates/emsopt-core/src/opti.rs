@@ -197,6 +197,9 @@ enum Trial {
     Dry(usize),
 }
 
+/// A λ2 plan: `(first step, λ2 there)` per piece, and whether every piece converged.
+type Plan = (Vec<(usize, f64)>, bool);
+
 /// Most nested splits of the cycle into constrained segments.
 const MAX_SPLITS: usize = 40;
 
@@ -247,6 +250,42 @@ impl Segments<'_> {
         }
     }
 
+    /// The voltage U_c must have at step `k` for the eSC burst there: the hard minimum plus
+    /// what the DC/DC cannot supply during the step, plus 20 mV.
+    fn need(&self, k: usize) -> f64 {
+        let s = self.net.drive.steps[k];
+        self.net.supercap.hard_min_v
+            + ((s.i_esc - self.net.dcdc.current_max_a).max(0.0) * s.dt_s
+                / self.net.supercap.capacitance_f)
+            + 0.02
+    }
+
+    /// A plan over the whole cycle using known split steps (from a nearby s1): each piece
+    /// is solved on its own (and split further if it must be); `None` if a piece runs dry.
+    fn solve_with(&self, splits: &[usize], soc0: f64, u_c0: f64) -> Result<Option<Plan>> {
+        let n = self.net.len();
+        let mut bounds: Vec<usize> = splits.iter().copied().filter(|&k| k > 0 && k < n).collect();
+        bounds.push(n);
+        let (mut a, mut soc, mut u) = (0usize, soc0, u_c0);
+        let mut plan = Vec::new();
+        let mut all_ok = true;
+        for &b in &bounds {
+            let target = if b == n { u_c0 } else { self.need(b) };
+            let (piece, ok) = self.solve(a, b, soc, u, target, 0)?;
+            match self.trial(piece.clone(), a..b, soc, u)? {
+                Trial::Ran(r) => {
+                    soc = r.soc_end;
+                    u = r.u_c_end;
+                }
+                Trial::Dry(_) => return Ok(None),
+            }
+            plan.extend(piece);
+            all_ok &= ok;
+            a = b;
+        }
+        Ok(Some((plan, all_ok)))
+    }
+
     /// λ2 plan over `a..b` from `(soc, u_a)` reaching `target` at `b`; whether every piece
     /// converged.
     fn solve(
@@ -257,7 +296,7 @@ impl Segments<'_> {
         u_a: f64,
         target: f64,
         depth: usize,
-    ) -> Result<(Vec<(usize, f64)>, bool)> {
+    ) -> Result<Plan> {
         let c_sc = self.net.supercap.capacitance_f;
         let lam = |s2: f64| -s2 * u_a * c_sc;
         let dry = self.net.supercap.hard_min_v - target - 1.0;
@@ -285,11 +324,7 @@ impl Segments<'_> {
             Trial::Dry(k) if depth < MAX_SPLITS && k > a && k < b => k,
             _ => return Ok((vec![(a, lam(above.x))], false)),
         };
-        let s = self.net.drive.steps[k];
-        let sc = self.net.supercap;
-        let need = sc.hard_min_v
-            + ((s.i_esc - self.net.dcdc.current_max_a).max(0.0) * s.dt_s / c_sc)
-            + 0.02;
+        let need = self.need(k);
         let (first, ok1) = self.solve(a, k, soc, u_a, need, depth + 1)?;
         let (soc_k, u_k) = match self.trial(first.clone(), a..k, soc, u_a)? {
             Trial::Ran(r) => (r.soc_end, r.u_c_end),
@@ -317,6 +352,8 @@ pub fn solve_opti2(
     let u_oc = net.battery.at(soc0).u_oc;
     let passes = std::cell::Cell::new(0usize);
     let n = net.len();
+    // The split steps barely move with s1: each trial starts from the last one's splits.
+    let splits: std::cell::RefCell<Vec<usize>> = std::cell::RefCell::new(Vec::new());
     let outer = shoot_safeguarded(&st.battery, 0.5, 1e-12, |s1| {
         let seg = Segments {
             net,
@@ -325,7 +362,17 @@ pub fn solve_opti2(
             lambda1: lambda_from_s(s1, u_oc, net.battery.capacity_as),
             passes: std::cell::Cell::new(0),
         };
-        let (plan, ok) = seg.solve(0, n, soc0, u_c0, u_c0, 0)?;
+        let known = splits.borrow().clone();
+        let warm = if known.is_empty() {
+            None
+        } else {
+            seg.solve_with(&known, soc0, u_c0)?
+        };
+        let (plan, ok) = match warm {
+            Some(p) => p,
+            None => seg.solve(0, n, soc0, u_c0, u_c0, 0)?,
+        };
+        *splits.borrow_mut() = plan.iter().map(|p| p.0).collect();
         let mut c = seg.controller(plan.clone());
         let run = crate::simulate::simulate2(net, &mut c, soc0, u_c0, true, "OPTI2")?;
         passes.set(passes.get() + seg.passes.get() + 1);

@@ -321,7 +321,7 @@ pub struct StrategiesSection {
     pub grid2: SearchGrid2,
     /// RT2 gains: the battery loop on s1 and the supercapacitor loop on s2.
     pub rt2: Rt2Gains,
-    /// OPTI2 shooting (not in the default run: it takes about 10 s on the default scenario).
+    /// OPTI2 shooting (about 2.6 s on the default scenario).
     pub opti2: Opti2Section,
     /// DP1 grids (`DP1` in `run`, or `emsopt run --with-dp`).
     pub dp: emsopt_core::dp::DpSettings,
@@ -371,6 +371,7 @@ impl Default for StrategiesSection {
                 "OPTI1".into(),
                 "RT1".into(),
                 "BL2".into(),
+                "OPTI2".into(),
                 "RT2".into(),
             ],
             grid: SearchGrid::default(),
