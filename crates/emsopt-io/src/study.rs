@@ -63,6 +63,21 @@ pub struct StrategyResult {
 }
 
 impl StrategyResult {
+    /// A result with no co-state, iterations or convergence flag.
+    pub fn new(name: &str, case: u8, run: Run) -> Self {
+        StrategyResult {
+            name: name.into(),
+            case,
+            run,
+            solve_time_ms: 0.0,
+            lambda: None,
+            s: None,
+            iterations: None,
+            other_side: None,
+            converged: None,
+        }
+    }
+
     /// Totals of the run.
     pub fn totals(&self) -> &Totals {
         self.run.totals()
@@ -151,31 +166,18 @@ pub fn run(setup: &Setup) -> Result<Study> {
             "BL1" => {
                 let run = simulate1(net, &mut Bl1, soc0, true, "BL1")
                     .map_err(Error::model(ctx("BL1")))?;
-                StrategyResult {
-                    name: "BL1".into(),
-                    case: 1,
-                    run: Run::One(run),
-                    solve_time_ms: 0.0,
-                    lambda: None,
-                    s: None,
-                    iterations: None,
-                    other_side: None,
-                    converged: None,
-                }
+                StrategyResult::new("BL1", 1, Run::One(run))
             }
             "OPTI1" => {
                 let o = solve_opti1(net, soc0, &sc.opti1_settings())
                     .map_err(Error::model(ctx("OPTI1")))?;
                 StrategyResult {
-                    name: "OPTI1".into(),
-                    case: 1,
-                    run: Run::One(o.run),
-                    solve_time_ms: 0.0,
                     lambda: Some(o.lambda1),
                     s: Some(o.s1),
                     iterations: Some(o.iterations),
                     other_side: o.other_side,
                     converged: Some(o.other_side.is_none()),
+                    ..StrategyResult::new("OPTI1", 1, Run::One(o.run))
                 }
             }
             "RT1" => {
@@ -191,15 +193,9 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     simulate1(net, &mut c, soc0, true, "RT1").map_err(Error::model(ctx("RT1")))?;
                 let s_end = c.control.estimate(run.soc_end);
                 StrategyResult {
-                    name: "RT1".into(),
-                    case: 1,
-                    run: Run::One(run),
-                    solve_time_ms: 0.0,
                     lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
                     s: Some(s_end),
-                    iterations: None,
-                    other_side: None,
-                    converged: None,
+                    ..StrategyResult::new("RT1", 1, Run::One(run))
                 }
             }
             "DP1" => {
@@ -214,33 +210,13 @@ pub fn run(setup: &Setup) -> Result<Study> {
                 let dp = solve_dp1(dnet, soc0, &st);
                 let run = simulate1(dnet, &mut dp.policy(), soc0, true, "DP1")
                     .map_err(Error::model(ctx("DP1")))?;
-                StrategyResult {
-                    name: "DP1".into(),
-                    case: 1,
-                    run: Run::One(run),
-                    solve_time_ms: 0.0,
-                    lambda: None,
-                    s: None,
-                    iterations: None,
-                    other_side: None,
-                    converged: None,
-                }
+                StrategyResult::new("DP1", 1, Run::One(run))
             }
             "DP2" => {
                 let dp = emsopt_core::dp::solve_dp2(dual, soc2, u_c0, &sc.strategies.dp2);
                 let run = simulate2(dual, &mut dp.policy(), soc2, u_c0, true, "DP2")
                     .map_err(Error::model(ctx("DP2")))?;
-                StrategyResult {
-                    name: "DP2".into(),
-                    case: 2,
-                    run: Run::Two(run),
-                    solve_time_ms: 0.0,
-                    lambda: None,
-                    s: None,
-                    iterations: None,
-                    other_side: None,
-                    converged: None,
-                }
+                StrategyResult::new("DP2", 2, Run::Two(run))
             }
             "BL2" => {
                 let run = simulate2(
@@ -252,31 +228,17 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     "BL2",
                 )
                 .map_err(Error::model(ctx("BL2")))?;
-                StrategyResult {
-                    name: "BL2".into(),
-                    case: 2,
-                    run: Run::Two(run),
-                    solve_time_ms: 0.0,
-                    lambda: None,
-                    s: None,
-                    iterations: None,
-                    other_side: None,
-                    converged: None,
-                }
+                StrategyResult::new("BL2", 2, Run::Two(run))
             }
             "OPTI2" => {
                 let o = emsopt_core::opti::solve_opti2(dual, soc2, u_c0, &sc.opti2_settings())
                     .map_err(Error::model(ctx("OPTI2")))?;
                 StrategyResult {
-                    name: "OPTI2".into(),
-                    case: 2,
-                    run: Run::Two(o.run),
-                    solve_time_ms: 0.0,
                     lambda: Some(o.lambda1),
                     s: Some(o.s.0),
                     iterations: Some(o.iterations),
-                    other_side: None,
                     converged: Some(o.converged),
+                    ..StrategyResult::new("OPTI2", 2, Run::Two(o.run))
                 }
             }
             "RT2" => {
@@ -292,15 +254,9 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     .map_err(Error::model(ctx("RT2")))?;
                 let s_end = c.battery.estimate(run.soc_end);
                 StrategyResult {
-                    name: "RT2".into(),
-                    case: 2,
                     lambda: Some(-s_end * c.scale1),
                     s: Some(s_end),
-                    run: Run::Two(run),
-                    solve_time_ms: 0.0,
-                    iterations: None,
-                    other_side: None,
-                    converged: None,
+                    ..StrategyResult::new("RT2", 2, Run::Two(run))
                 }
             }
             other => {
