@@ -296,16 +296,17 @@ fn best_control2(
     let dc = Linspace::new(dlo, dhi, st.dc_points);
     let dt = s.dt_s;
     let q = p.plant().battery.capacity_as;
+    // The alternator's efficiency depends on its current only: once per step, not per pair.
+    let mut etas = [1.0; crate::hamiltonian::MAX_AXIS_POINTS];
+    let na = alt.len().min(etas.len());
+    for (ja, e) in etas.iter_mut().enumerate().take(na) {
+        *e = p.view.alt_efficiency_or_one(alt.get(ja));
+    }
     let mut best: Option<([f64; 2], f64)> = None;
     for jd in 0..dc.len() {
         let side = p.sc_side(dc.get(jd));
-        for ja in 0..alt.len() {
+        for (ja, &eta) in etas.iter().enumerate().take(na) {
             let ia = alt.get(ja);
-            let eta = if ia > 0.0 {
-                p.view.alt_efficiency(ia)
-            } else {
-                1.0
-            };
             let Some((m, ib)) = p.fuel_and_battery(ia, eta, &side) else {
                 continue;
             };

@@ -185,6 +185,16 @@ impl StepView<'_> {
     pub fn alt_efficiency(&self, i: f64) -> f64 {
         self.eta_axis.interp(self.eta_cut, i, true)
     }
+
+    /// Alternator efficiency at `i`, or 1 at `i ≤ 0` (nothing generated, no loss but drag).
+    #[inline(always)]
+    pub fn alt_efficiency_or_one(&self, i: f64) -> f64 {
+        if i > 0.0 {
+            self.alt_efficiency(i)
+        } else {
+            1.0
+        }
+    }
 }
 
 impl Drive {

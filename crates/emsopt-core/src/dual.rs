@@ -12,7 +12,7 @@
 
 use crate::battery::{Battery, BatteryAt};
 use crate::drive::{Drive, StepView};
-use crate::single::{drivetrain_losses, shaft, Infeasible};
+use crate::single::{alternator_to_engine, drivetrain_losses, Infeasible};
 use crate::supercap::{Dcdc, Supercap};
 
 /// Every flow of one step under one control pair: the shared bus flows (through `Deref`;
@@ -179,12 +179,7 @@ impl Point2<'_> {
     /// `None` when the battery cannot deliver that power.
     #[inline(always)]
     pub fn bat_side(&self, i_alt: f64, p_dc_in: f64) -> Option<BatSide> {
-        let eta = if i_alt > 0.0 {
-            self.view.alt_efficiency(i_alt)
-        } else {
-            1.0
-        };
-        self.bat_side_with(i_alt, eta, p_dc_in)
+        self.bat_side_with(i_alt, self.view.alt_efficiency_or_one(i_alt), p_dc_in)
     }
 
     /// [`Point2::bat_side`] with the alternator efficiency at `i_alt` already looked up
@@ -208,24 +203,17 @@ impl Point2<'_> {
             (solve(b.r_chg)?, b.r_chg)
         };
         let u_bat = b.u_oc - r * i_bat;
-        let p_alt_e = u_bat * i_alt;
-        let p_alt_m = if i_alt > 0.0 {
-            s.p_alt_drag_w + p_alt_e / eta
-        } else {
-            s.p_alt_drag_w
-        };
-        let t_alt = p_alt_m * self.inv_omega_alt;
-        let (t_ice, p_brake) = shaft(s, self.view.rho * t_alt);
+        let a = alternator_to_engine(&self.view, self.inv_omega_alt, i_alt, eta, u_bat);
         Some(BatSide {
             i_bat,
             r,
             u_bat,
             eta,
-            p_alt_e,
-            p_alt_m,
-            t_alt,
-            t_ice,
-            p_brake,
+            p_alt_e: a.p_alt_e,
+            p_alt_m: a.p_alt_m,
+            t_alt: a.t_alt,
+            t_ice: a.t_ice,
+            p_brake: a.p_brake,
         })
     }
 

@@ -180,11 +180,7 @@ pub fn minimise2(
     let mut best = (usize::MAX, 0usize);
     for i in 0..alt.len() {
         let ia = alt.get(i);
-        let eta = if ia > 0.0 {
-            p.view.alt_efficiency(ia)
-        } else {
-            1.0
-        };
+        let eta = p.view.alt_efficiency_or_one(ia);
         for (j, side) in sides.iter().enumerate().take(dc.len()) {
             let v = p
                 .fuel_and_battery(ia, eta, side)

@@ -282,29 +282,21 @@ impl Point1<'_> {
     /// [`Point1::evaluate`] and [`Point1::fuel_and_battery`] use it.
     #[inline(always)]
     fn chain(&self, i_alt: f64) -> Chain {
-        let s = self.view.step;
         let i_bat = self.i_loads - i_alt;
         let r = self.bat.resistance(i_bat);
         let u_bat = self.bat.u_oc - r * i_bat;
-        let p_alt_e = u_bat * i_alt;
-        let (eta, p_alt_m) = if i_alt > 0.0 {
-            let eta = self.view.alt_efficiency(i_alt);
-            (eta, s.p_alt_drag_w + p_alt_e / eta)
-        } else {
-            (1.0, s.p_alt_drag_w)
-        };
-        let t_alt = p_alt_m * self.inv_omega_alt;
-        let (t_ice, p_brake) = shaft(s, self.view.rho * t_alt);
+        let eta = self.view.alt_efficiency_or_one(i_alt);
+        let a = alternator_to_engine(&self.view, self.inv_omega_alt, i_alt, eta, u_bat);
         Chain {
             i_bat,
             r,
             u_bat,
             eta,
-            p_alt_e,
-            p_alt_m,
-            t_alt,
-            t_ice,
-            p_brake,
+            p_alt_e: a.p_alt_e,
+            p_alt_m: a.p_alt_m,
+            t_alt: a.t_alt,
+            t_ice: a.t_ice,
+            p_brake: a.p_brake,
         }
     }
 
@@ -453,6 +445,45 @@ impl Point1<'_> {
             hi = ok;
         }
         Ok((lo, hi))
+    }
+}
+
+/// The alternator side of a step, from its current to the engine torque.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct AltToEngine {
+    pub p_alt_e: f64,
+    pub p_alt_m: f64,
+    pub t_alt: f64,
+    pub t_ice: f64,
+    pub p_brake: f64,
+}
+
+/// `P_e = U_bus·I`, `P_m = P_drag + P_e/η` (drag only at `I = 0`), `T_alt = P_m/ω_alt`, then
+/// the engine torque and brake power from [`shaft`]: the one place both electric structures
+/// turn an alternator current into engine torque.
+#[inline(always)]
+pub(crate) fn alternator_to_engine(
+    view: &StepView,
+    inv_omega_alt: f64,
+    i_alt: f64,
+    eta: f64,
+    u_bus: f64,
+) -> AltToEngine {
+    let s = view.step;
+    let p_alt_e = u_bus * i_alt;
+    let p_alt_m = if i_alt > 0.0 {
+        s.p_alt_drag_w + p_alt_e / eta
+    } else {
+        s.p_alt_drag_w
+    };
+    let t_alt = p_alt_m * inv_omega_alt;
+    let (t_ice, p_brake) = shaft(s, view.rho * t_alt);
+    AltToEngine {
+        p_alt_e,
+        p_alt_m,
+        t_alt,
+        t_ice,
+        p_brake,
     }
 }
 
