@@ -107,10 +107,25 @@ pub struct Opti2Settings {
     pub grid: crate::hamiltonian::SearchGrid2,
     /// Penalty weight λd, W/V² (fixed).
     pub lambda_d: f64,
-    /// Inner shooting on s1 for ΔSOC; tolerance on SOC as a fraction.
+    /// Outer shooting on s1 for ΔSOC; tolerance on SOC as a fraction.
     pub battery: ShootingSettings,
-    /// Outer shooting on s2(0) for ΔU_c; tolerance in V.
+    /// Inner shooting on each piece's s2 for U_c at its end; tolerance in V.
     pub supercap: ShootingSettings,
+    /// When > 0: the s1 search starts in `s1 ± this` around case study 1's optimum on the
+    /// same drive and battery (a cheap relaxation: the eSC drawn from the battery), instead
+    /// of `battery.initial_bracket`, which stays the fallback if that solve fails.
+    pub s1_warm_half_width: f64,
+}
+
+/// Case study 1's s1 on the drive and battery of `net`, as a first guess for OPTI2.
+fn case1_guess(net: crate::dual::Dual, soc0: f64, st: &Opti2Settings) -> Option<f64> {
+    let settings = Opti1Settings {
+        grid: SearchGrid::default(),
+        shooting: st.battery,
+    };
+    solve_opti1(Single::new(net.drive, net.battery), soc0, &settings)
+        .ok()
+        .map(|o| o.s1)
 }
 
 /// The OPTI2 solution.
@@ -191,23 +206,35 @@ impl crate::strategy2::Controller2 for Pmp2Segments {
     }
 }
 
-/// What one trial of a segment gave: the run, or the step where the supercapacitor ran dry.
+/// What one trial of a segment gave: the end state `(SOC, U_c)`, or the step where the
+/// supercapacitor ran dry.
+#[derive(Clone, Copy, Debug)]
 enum Trial {
-    Ran(Box<crate::simulate::Run2>),
+    Ran(f64, f64),
     Dry(usize),
 }
 
-/// A λ2 plan: `(first step, λ2 there)` per piece, and whether every piece converged.
-type Plan = (Vec<(usize, f64)>, bool);
+/// A λ2 plan over a stretch of the cycle: `(first step, λ2 there)` per piece, whether every
+/// piece converged, and the state it ends in (`None`: it runs dry).
+struct Plan {
+    starts: Vec<(usize, f64)>,
+    converged: bool,
+    end: Option<(f64, f64)>,
+}
 
 /// Most nested splits of the cycle into constrained segments.
 const MAX_SPLITS: usize = 40;
+
+/// Half-width of the s2 bracket around a piece's price from the previous s1 trial.
+const WARM_HALF_WIDTH: f64 = 0.002;
 
 struct Segments<'a> {
     net: crate::dual::Dual<'a>,
     st: &'a Opti2Settings,
     s1: f64,
     lambda1: f64,
+    /// `(first step, s2 there)` per piece, from the previous s1 trial.
+    hint: &'a [(usize, f64)],
     passes: std::cell::Cell<usize>,
 }
 
@@ -235,7 +262,7 @@ impl Segments<'_> {
         self.passes.set(self.passes.get() + 1);
         let mut c = self.controller(plan);
         match crate::simulate::simulate2_range(self.net, &mut c, range, soc, u_c, false, "OPTI2") {
-            Ok(r) => Ok(Trial::Ran(Box::new(r))),
+            Ok(r) => Ok(Trial::Ran(r.soc_end, r.u_c_end)),
             Err(crate::Error::NoAdmissibleControl { time_s, .. }) => {
                 let k = self
                     .net
@@ -248,6 +275,24 @@ impl Segments<'_> {
             }
             Err(e) => Err(e),
         }
+    }
+
+    /// The end state of `plan` over `range`, reusing `known` when the search already ran it.
+    fn end_of(
+        &self,
+        known: Option<(f64, f64)>,
+        plan: &[(usize, f64)],
+        range: std::ops::Range<usize>,
+        soc: f64,
+        u_c: f64,
+    ) -> Result<Option<(f64, f64)>> {
+        if known.is_some() {
+            return Ok(known);
+        }
+        Ok(match self.trial(plan.to_vec(), range, soc, u_c)? {
+            Trial::Ran(s, u) => Some((s, u)),
+            Trial::Dry(_) => None,
+        })
     }
 
     /// The voltage U_c must have at step `k` for the eSC burst there: the hard minimum plus
@@ -266,28 +311,38 @@ impl Segments<'_> {
         let n = self.net.len();
         let mut bounds: Vec<usize> = splits.iter().copied().filter(|&k| k > 0 && k < n).collect();
         bounds.push(n);
-        let (mut a, mut soc, mut u) = (0usize, soc0, u_c0);
-        let mut plan = Vec::new();
+        let (mut a, mut state) = (0usize, (soc0, u_c0));
+        let mut starts = Vec::new();
         let mut all_ok = true;
         for &b in &bounds {
             let target = if b == n { u_c0 } else { self.need(b) };
-            let (piece, ok) = self.solve(a, b, soc, u, target, 0)?;
-            match self.trial(piece.clone(), a..b, soc, u)? {
-                Trial::Ran(r) => {
-                    soc = r.soc_end;
-                    u = r.u_c_end;
-                }
-                Trial::Dry(_) => return Ok(None),
+            let piece = self.solve(a, b, state.0, state.1, target, 0)?;
+            match self.end_of(piece.end, &piece.starts, a..b, state.0, state.1)? {
+                Some(e) => state = e,
+                None => return Ok(None),
             }
-            plan.extend(piece);
-            all_ok &= ok;
+            starts.extend(piece.starts);
+            all_ok &= piece.converged;
             a = b;
         }
-        Ok(Some((plan, all_ok)))
+        Ok(Some(Plan {
+            starts,
+            converged: all_ok,
+            end: Some(state),
+        }))
     }
 
-    /// λ2 plan over `a..b` from `(soc, u_a)` reaching `target` at `b`; whether every piece
-    /// converged.
+    /// The first s2 bracket for the piece starting at `a`: around the previous trial's
+    /// price for it, else the configured one.
+    fn bracket(&self, a: usize) -> ShootingSettings {
+        let mut st = self.st.supercap;
+        if let Some(&(_, s2)) = self.hint.iter().find(|h| h.0 == a) {
+            st.initial_bracket = [s2 - WARM_HALF_WIDTH, s2 + WARM_HALF_WIDTH];
+        }
+        st
+    }
+
+    /// λ2 plan over `a..b` from `(soc, u_a)` reaching `target` at `b`.
     fn solve(
         &self,
         a: usize,
@@ -300,41 +355,58 @@ impl Segments<'_> {
         let c_sc = self.net.supercap.capacitance_f;
         let lam = |s2: f64| -s2 * u_a * c_sc;
         let dry = self.net.supercap.hard_min_v - target - 1.0;
-        // A jump located to 1e-6 is enough to find where the supercapacitor runs dry.
-        let sh = match shoot_safeguarded(&self.st.supercap, 0.5, 1e-6, |s2| {
-            match self.trial(vec![(a, lam(s2))], a..b, soc, u_a)? {
-                Trial::Ran(r) => Ok((r.u_c_end - target, Some(r))),
-                Trial::Dry(k) => Ok((dry - 1e-9 * (b - k) as f64, None)),
-            }
+        let fallback = |s2: f64| Plan {
+            starts: vec![(a, lam(s2))],
+            converged: false,
+            end: None,
+        };
+        // A jump located to 1e-4 (relative) is enough to find where the supercapacitor runs dry.
+        let sh = match shoot_safeguarded(&self.bracket(a), 0.5, 1e-4, |s2| {
+            let t = self.trial(vec![(a, lam(s2))], a..b, soc, u_a)?;
+            Ok(match t {
+                Trial::Ran(_, u) => (u - target, t),
+                Trial::Dry(k) => (dry - 1e-9 * (b - k) as f64, t),
+            })
         }) {
             Ok(sh) => sh,
             // No bracket or no convergence on this piece: keep the last price, not converged.
             Err(crate::Error::Shooting(_)) => {
-                return Ok((vec![(a, lam(self.st.supercap.initial_bracket[1]))], false))
+                return Ok(fallback(self.st.supercap.initial_bracket[1]))
             }
             Err(e) => return Err(e),
         };
         let (below, above) = match sh.outcome {
-            Outcome::Converged(s) => return Ok((vec![(a, lam(s.x))], true)),
+            Outcome::Converged(s) => {
+                let end = match s.payload {
+                    Trial::Ran(soc_b, u_b) => Some((soc_b, u_b)),
+                    Trial::Dry(_) => None,
+                };
+                return Ok(Plan {
+                    starts: vec![(a, lam(s.x))],
+                    converged: true,
+                    end,
+                });
+            }
             Outcome::Jump { below, above } => (below, above),
         };
         // The residual jumps: below, the supercapacitor runs dry at step k; above, it
         // survives and overshoots. The hard limit binds at k: split there.
-        let k = match self.trial(vec![(a, lam(below.x))], a..b, soc, u_a)? {
+        let k = match below.payload {
             Trial::Dry(k) if depth < MAX_SPLITS && k > a && k < b => k,
-            _ => return Ok((vec![(a, lam(above.x))], false)),
+            _ => return Ok(fallback(above.x)),
         };
-        let need = self.need(k);
-        let (first, ok1) = self.solve(a, k, soc, u_a, need, depth + 1)?;
-        let (soc_k, u_k) = match self.trial(first.clone(), a..k, soc, u_a)? {
-            Trial::Ran(r) => (r.soc_end, r.u_c_end),
-            Trial::Dry(_) => return Ok((vec![(a, lam(above.x))], false)),
+        let first = self.solve(a, k, soc, u_a, self.need(k), depth + 1)?;
+        let Some((soc_k, u_k)) = self.end_of(first.end, &first.starts, a..k, soc, u_a)? else {
+            return Ok(fallback(above.x));
         };
-        let (second, ok2) = self.solve(k, b, soc_k, u_k, target, depth + 1)?;
-        Ok((
-            [first, second].concat(),
-            ok1 && ok2 && above.payload.is_some(),
-        ))
+        let second = self.solve(k, b, soc_k, u_k, target, depth + 1)?;
+        Ok(Plan {
+            starts: [first.starts, second.starts].concat(),
+            converged: first.converged
+                && second.converged
+                && matches!(above.payload, Trial::Ran(..)),
+            end: second.end,
+        })
     }
 }
 
@@ -352,31 +424,49 @@ pub fn solve_opti2(
     let u_oc = net.battery.at(soc0).u_oc;
     let passes = std::cell::Cell::new(0usize);
     let n = net.len();
-    // The split steps barely move with s1: each trial starts from the last one's splits.
-    let splits: std::cell::RefCell<Vec<usize>> = std::cell::RefCell::new(Vec::new());
-    let outer = shoot_safeguarded(&st.battery, 0.5, 1e-12, |s1| {
+    let c_sc = net.supercap.capacitance_f;
+    // The split steps and their prices barely move with s1: each trial starts from the
+    // previous one's plan, as `(first step, s2 there)`.
+    let hint: std::cell::RefCell<Vec<(usize, f64)>> = std::cell::RefCell::new(Vec::new());
+    let mut outer_settings = st.battery;
+    if st.s1_warm_half_width > 0.0 {
+        if let Some(g) = case1_guess(net, soc0, st) {
+            outer_settings.initial_bracket = [g - st.s1_warm_half_width, g + st.s1_warm_half_width];
+        }
+    }
+    let outer = shoot_safeguarded(&outer_settings, 0.5, 1e-12, |s1| {
+        let known = hint.borrow().clone();
         let seg = Segments {
             net,
             st,
             s1,
             lambda1: lambda_from_s(s1, u_oc, net.battery.capacity_as),
+            hint: &known,
             passes: std::cell::Cell::new(0),
         };
-        let known = splits.borrow().clone();
-        let warm = if known.is_empty() {
+        let splits: Vec<usize> = known.iter().map(|h| h.0).collect();
+        let warm = if splits.is_empty() {
             None
         } else {
-            seg.solve_with(&known, soc0, u_c0)?
+            seg.solve_with(&splits, soc0, u_c0)?
         };
-        let (plan, ok) = match warm {
+        let plan = match warm {
             Some(p) => p,
             None => seg.solve(0, n, soc0, u_c0, u_c0, 0)?,
         };
-        *splits.borrow_mut() = plan.iter().map(|p| p.0).collect();
-        let mut c = seg.controller(plan.clone());
+        let mut c = seg.controller(plan.starts.clone());
         let run = crate::simulate::simulate2(net, &mut c, soc0, u_c0, true, "OPTI2")?;
+        let history = run.history.as_deref().unwrap_or(&[]);
+        *hint.borrow_mut() = plan
+            .starts
+            .iter()
+            .map(|&(k, lam2)| {
+                let u_k = history.get(k).map_or(u_c0, |r| r.u_c);
+                (k, -lam2 / (u_k * c_sc))
+            })
+            .collect();
         passes.set(passes.get() + seg.passes.get() + 1);
-        Ok((run.delta_soc(), (plan, run, ok)))
+        Ok((run.delta_soc(), (plan.starts, run, plan.converged)))
     })?;
     let (shot, conv) = match outer.outcome {
         Outcome::Converged(s) => (s, true),

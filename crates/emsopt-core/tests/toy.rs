@@ -495,3 +495,136 @@ mod monotone_property {
         }
     }
 }
+
+/// Every 3 × 3-control sequence of the tiny dual-storage problem: `(fuel kg, ΔSOC, ΔU_c V)`.
+fn dual_outcomes(net: emsopt_core::dual::Dual, soc0: f64, u0: f64) -> Vec<(f64, f64, f64)> {
+    use emsopt_core::simulate::simulate2;
+    let n = net.len();
+    let mut out = Vec::new();
+    let mut idx = vec![(0usize, 0usize); n];
+    loop {
+        let mut ctl = Replay2 {
+            idx: &idx,
+            points: (3, 3),
+        };
+        if let Ok(r) = simulate2(net, &mut ctl, soc0, u0, false, "replay") {
+            out.push((r.totals.fuel_kg, r.delta_soc(), r.delta_u_c()));
+        }
+        let mut k = 0;
+        while k < n {
+            idx[k].1 += 1;
+            if idx[k].1 == 3 {
+                idx[k].1 = 0;
+                idx[k].0 += 1;
+            }
+            if idx[k].0 < 3 {
+                break;
+            }
+            idx[k] = (0, 0);
+            k += 1;
+        }
+        if k == n {
+            return out;
+        }
+    }
+}
+
+/// The cheapest sequence ending at least as charged as `(ds, du)` in both storages.
+fn cheapest_dominating(all: &[(f64, f64, f64)], ds: f64, du: f64) -> f64 {
+    all.iter()
+        .filter(|o| o.1 >= ds - 1e-15 && o.2 >= du - 1e-12)
+        .map(|o| o.0)
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn opti2_is_pareto_optimal_on_a_tiny_problem() {
+    use emsopt_core::dual::Dual;
+    use emsopt_core::hamiltonian::SearchGrid2;
+    use emsopt_core::opti::{pmp2_for, solve_opti2, Opti2Settings};
+    use emsopt_core::simulate::simulate2;
+    use emsopt_core::supercap::{Dcdc, Supercap};
+    let t: Vec<f64> = (0..6).map(|i| i as f64).collect();
+    let v: Vec<f64> = [30.0, 42.0, 50.0, 46.0, 34.0, 22.0]
+        .iter()
+        .map(|s| s / 3.6)
+        .collect();
+    let c = Cycle::new("toy", t, v, None, None, MAX_GEAR).unwrap();
+    let d = Drive::new(
+        &powertrain(),
+        &c,
+        &LoadProfile::Constant(40.0),
+        &LoadProfile::Constant(30.0),
+    )
+    .unwrap();
+    let b = battery(0.5);
+    let sc = Supercap {
+        capacitance_f: 200.0,
+        ..Supercap::default()
+    };
+    let dc = Dcdc::default();
+    let net = Dual {
+        drive: &d,
+        battery: &b,
+        supercap: &sc,
+        dcdc: &dc,
+    };
+    let (soc0, u0) = (0.5, 14.8);
+    let all = dual_outcomes(net, soc0, u0);
+    assert_eq!(all.len(), 9usize.pow(d.len() as u32));
+    let grid = SearchGrid2 {
+        alt_points: 3,
+        dc_points: 3,
+    };
+    let st = Opti2Settings {
+        grid,
+        lambda_d: 0.0,
+        battery: ShootingSettings {
+            initial_bracket: [0.0, 6.0],
+            tolerance: 1e-4,
+            max_evaluations: 80,
+        },
+        supercap: ShootingSettings {
+            initial_bracket: [0.0, 6.0],
+            tolerance: 0.01,
+            max_evaluations: 80,
+        },
+        s1_warm_half_width: 0.0,
+    };
+    // PMP with λ2 following its dynamics is a necessary condition only; where no voltage
+    // limit binds (200 F: 0.15 V a step) its runs lie on the brute-force Pareto front of
+    // (fuel, ΔSOC, ΔU_c): no sequence ends with both storages at least as full for less
+    // fuel. (With 20 F the limits bind and runs come within 0.05 % of the front: the
+    // state-constraint multiplier is missing there, which OPTI2's splits supply.)
+    let mut distinct = std::collections::BTreeSet::new();
+    for s1 in [0.0, 1.0, 2.0, 3.0, 4.0, 6.0] {
+        for s2 in [0.0, 2.0, 3.0, 4.0, 6.0] {
+            let mut ctl = pmp2_for(&net, soc0, u0, (s1, s2), &st);
+            let r = simulate2(net, &mut ctl, soc0, u0, false, "PMP2").unwrap();
+            let best = cheapest_dominating(&all, r.delta_soc(), r.delta_u_c());
+            assert_eq!(
+                r.time_at_limits_s, 0.0,
+                "the premise: no voltage limit binds"
+            );
+            assert!(
+                r.totals.fuel_kg <= best * (1.0 + 1e-12),
+                "s = ({s1}, {s2}): PMP2 {} kg, a sequence ending no emptier burns {best} kg",
+                r.totals.fuel_kg
+            );
+            distinct.insert((r.delta_soc().to_bits(), r.delta_u_c().to_bits()));
+        }
+    }
+    assert!(
+        distinct.len() >= 4,
+        "the co-states should give different runs"
+    );
+    let o = solve_opti2(net, soc0, u0, &st).unwrap();
+    let best = cheapest_dominating(&all, o.run.delta_soc(), o.run.delta_u_c());
+    assert!(
+        o.run.totals.fuel_kg <= best * (1.0 + 1e-12),
+        "OPTI2 {} kg (ΔSOC {}, ΔU_c {}), brute force {best} kg",
+        o.run.totals.fuel_kg,
+        o.run.delta_soc(),
+        o.run.delta_u_c()
+    );
+}

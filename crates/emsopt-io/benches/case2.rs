@@ -1,4 +1,4 @@
-//! Case study 2 on the bundled default scenario: one 2-D minimisation, BL2, RT2.
+//! Case study 2 on the bundled default scenario: one 2-D minimisation, BL2, DP2, OPTI2, RT2.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use emsopt_core::dual::Dual;
@@ -69,6 +69,13 @@ fn benches(c: &mut Criterion) {
         ),
         |b| b.iter(|| emsopt_core::dp::solve_dp2(net, soc0, u0, &dp)),
     );
+    group.finish();
+    let st = sc.opti2_settings();
+    let mut group = c.benchmark_group("OPTI2");
+    group.sample_size(10);
+    group.bench_function("solve (1081 steps, both end states converged)", |b| {
+        b.iter(|| emsopt_core::opti::solve_opti2(net, soc0, u0, &st))
+    });
     group.finish();
     c.bench_function("RT2 run (1081 steps)", |b| {
         b.iter(|| {

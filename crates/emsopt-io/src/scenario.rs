@@ -335,18 +335,20 @@ pub struct StrategiesSection {
 pub struct Opti2Section {
     /// Penalty weight λd of Θ(U_c), W/V².
     pub lambda_d: f64,
-    /// Inner shooting: stop when |ΔSOC| ≤ this, % SOC.
+    /// Shooting on s1: stop when |ΔSOC| ≤ this, % SOC.
     pub tolerance_soc_pct: f64,
-    /// Outer shooting: stop when |ΔU_c| ≤ this, V.
+    /// Shooting on each piece's s2: stop when U_c at its end is within this, V.
     pub tolerance_u_c_v: f64,
-    /// First bracket on s1.
+    /// First bracket on s1 (used when the warm start is off or fails).
     pub bracket_s1: [f64; 2],
-    /// First bracket on s2(0).
+    /// First bracket on s2 for a piece not seen in the previous s1 trial.
     pub bracket_s2: [f64; 2],
-    /// Most passes of the inner shooting per outer trial.
-    pub max_inner_evaluations: usize,
-    /// Most outer trials.
-    pub max_outer_evaluations: usize,
+    /// Start the s1 search at case study 1's optimum ± this (0: off, use bracket_s1).
+    pub s1_warm_half_width: f64,
+    /// Most s1 trials.
+    pub max_s1_evaluations: usize,
+    /// Most passes of one piece's s2 shooting.
+    pub max_s2_evaluations: usize,
 }
 
 impl Default for Opti2Section {
@@ -357,8 +359,9 @@ impl Default for Opti2Section {
             tolerance_u_c_v: 0.01,
             bracket_s1: [2.0, 4.0],
             bracket_s2: [2.0, 4.0],
-            max_inner_evaluations: 60,
-            max_outer_evaluations: 60,
+            s1_warm_half_width: 0.01,
+            max_s1_evaluations: 60,
+            max_s2_evaluations: 60,
         }
     }
 }
@@ -803,13 +806,14 @@ impl Scenario {
             battery: ShootingSettings {
                 initial_bracket: o.bracket_s1,
                 tolerance: o.tolerance_soc_pct / 100.0,
-                max_evaluations: o.max_inner_evaluations,
+                max_evaluations: o.max_s1_evaluations,
             },
             supercap: ShootingSettings {
                 initial_bracket: o.bracket_s2,
                 tolerance: o.tolerance_u_c_v,
-                max_evaluations: o.max_outer_evaluations,
+                max_evaluations: o.max_s2_evaluations,
             },
+            s1_warm_half_width: o.s1_warm_half_width,
         }
     }
 
