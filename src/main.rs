@@ -17,8 +17,70 @@ use std::process::ExitCode;
     about = "Optimal energy management of a car's 14 V power net"
 )]
 struct Cli {
+    /// Show no progress bars (they are shown only when stderr is a terminal anyway).
+    #[arg(long, short, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
+}
+
+/// Progress bars on stderr for the long solves, when stderr is a terminal.
+struct Bars {
+    on: bool,
+    bar: std::sync::Mutex<Option<indicatif::ProgressBar>>,
+}
+
+impl Bars {
+    fn new(quiet: bool) -> Self {
+        use std::io::IsTerminal;
+        Bars {
+            on: !quiet && std::io::stderr().is_terminal(),
+            bar: std::sync::Mutex::new(None),
+        }
+    }
+}
+
+impl emsopt_core::progress::Progress for Bars {
+    fn start(&self, what: &str, total: u64) {
+        if !self.on {
+            return;
+        }
+        let (bar, template) = if total > 0 {
+            (
+                indicatif::ProgressBar::new(total),
+                "{msg:32} [{bar:40}] {pos}/{len} {elapsed_precise}",
+            )
+        } else {
+            (
+                indicatif::ProgressBar::new_spinner(),
+                "{spinner} {msg:32} {pos} {elapsed_precise}",
+            )
+        };
+        if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(what.to_string());
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        if let Ok(mut b) = self.bar.lock() {
+            *b = Some(bar);
+        }
+    }
+
+    fn advance(&self, n: u64) {
+        if let Ok(b) = self.bar.lock() {
+            if let Some(b) = b.as_ref() {
+                b.inc(n);
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Ok(mut b) = self.bar.lock() {
+            if let Some(b) = b.take() {
+                b.finish_and_clear();
+            }
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -41,6 +103,13 @@ enum Command {
         /// converging.
         #[arg(long)]
         dp_convergence: bool,
+        /// With --out: the alternator-torque zoom window, START:END in s (default: 120 s
+        /// from 10 s before the first eSC burst).
+        #[arg(long, value_parser = parse_window)]
+        zoom: Option<(f64, f64)>,
+        /// With --out: write no figures and no report.html.
+        #[arg(long)]
+        no_report: bool,
     },
     /// Duration, distance and wheel energies of a cycle.
     Energy {
@@ -61,6 +130,23 @@ enum Command {
         #[command(subcommand)]
         command: ScenarioCommand,
     },
+    /// Plot columns of time-series CSVs (as `run --out` writes them): one panel per
+    /// column, one curve per file.
+    Plot {
+        /// Time-series CSV files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// A column to plot (repeat for more panels).
+        #[arg(long = "y", required = true)]
+        y: Vec<String>,
+        /// The x column.
+        #[arg(long, default_value = "time_s")]
+        x: String,
+        /// Output file, .svg or .png; default: beside the first file, named after it and
+        /// the columns, .svg.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the bundled data.
     List,
 }
@@ -72,6 +158,21 @@ enum ScenarioCommand {
         /// Scenario TOML file; the bundled default when omitted.
         scenario: Option<PathBuf>,
     },
+}
+
+/// `START:END` in seconds.
+fn parse_window(s: &str) -> std::result::Result<(f64, f64), String> {
+    let bad = || format!("'{s}': expected START:END in seconds with START < END, e.g. 200:320");
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let (a, b): (f64, f64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if a.is_finite() && b.is_finite() && a < b {
+        Ok((a, b))
+    } else {
+        Err(bad())
+    }
 }
 
 fn load(path: Option<&Path>) -> Result<(Scenario, String, PathBuf)> {
@@ -101,6 +202,7 @@ fn main() -> ExitCode {
 
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
+    let bars = Bars::new(cli.quiet);
     match cli.command {
         Command::Run {
             scenario,
@@ -108,6 +210,8 @@ fn real_main() -> Result<()> {
             json,
             with_dp,
             dp_convergence,
+            zoom,
+            no_report,
         } => {
             if let Some(dir) = &out {
                 prepare_dir(dir)?;
@@ -126,14 +230,19 @@ fn real_main() -> Result<()> {
                 }
             }
             let setup = sc.build(&label, &base)?;
-            let study = emsopt_io::study::run(&setup)?;
+            let study = emsopt_io::study::run_with(&setup, &bars)?;
             let mut summary = Summary::new(&setup, &study);
             if dp_convergence {
                 let price = emsopt_io::output::correction_price(&study, 1).0;
                 summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
             }
             if let Some(dir) = &out {
-                write_all(dir, &setup, &study, &summary)?;
+                let series = write_all(dir, &setup, &study, &summary)?;
+                if !no_report {
+                    let mut resolved = sc.clone();
+                    resolved.resolve_vehicle(&base)?;
+                    emsopt_report::write_report(dir, &summary, &resolved.to_toml(), &series, zoom)?;
+                }
             }
             if json {
                 println!("{}", summary.to_json());
@@ -222,6 +331,29 @@ fn real_main() -> Result<()> {
             s.build(&label, &base)?;
             s.resolve_vehicle(&base)?;
             print!("{}", s.to_toml());
+        }
+        Command::Plot { files, y, x, out } => {
+            let cols = files
+                .iter()
+                .map(|f| emsopt_report::columns::Columns::read(f))
+                .collect::<Result<Vec<_>, _>>()?;
+            let fig = emsopt_report::figures::quick_plot(&cols, &x, &y)?;
+            let out = out.unwrap_or_else(|| {
+                let stem = files[0]
+                    .file_stem()
+                    .map_or("plot".into(), |s| s.to_string_lossy().into_owned());
+                files[0].with_file_name(format!("{stem}_{}.svg", y.join("_")))
+            });
+            let bytes = match out.extension().and_then(|e| e.to_str()) {
+                Some(e) if e.eq_ignore_ascii_case("svg") => fig.to_svg()?.into_bytes(),
+                Some(e) if e.eq_ignore_ascii_case("png") => fig.to_png()?,
+                _ => anyhow::bail!(
+                    "--out {}: the file name must end in .svg or .png",
+                    out.display()
+                ),
+            };
+            emsopt_io::output::write_atomic(&out, &bytes)?;
+            println!("{}", out.display());
         }
         Command::List => {
             println!("cycles:");

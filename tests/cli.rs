@@ -109,6 +109,16 @@ fn default_run_prints_table_1_and_writes_outputs() {
         assert!(header.split(',').any(|h| h == col), "{col}");
     }
     assert_eq!(ts.lines().count(), 1082);
+    // The figures and the report.
+    for f in [
+        "report.html",
+        "soc.svg",
+        "soc.png",
+        "fuel.svg",
+        "voltages.png",
+    ] {
+        assert!(d.path().join("res").join(f).exists(), "{f}");
+    }
     // No temporary file is left behind.
     for e in std::fs::read_dir(d.path().join("res")).unwrap() {
         assert!(!e.unwrap().file_name().to_string_lossy().contains(".tmp"));
@@ -348,6 +358,11 @@ fn runs_are_deterministic_across_runs_and_thread_counts() {
     }
     for (v, dir) in &outs[1..] {
         assert_eq!(*v, outs[0].0);
+        for f in ["soc.svg", "costate.svg", "fuel.svg", "soc.png"] {
+            let a = std::fs::read(d.path().join(&outs[0].1).join(f)).unwrap();
+            let b = std::fs::read(d.path().join(dir).join(f)).unwrap();
+            assert!(a == b, "{f} differs");
+        }
         for name in ["BL1", "OPTI1", "RT1", "DP1", "BL2", "RT2"] {
             let f = format!("timeseries_{name}.csv");
             let a = std::fs::read(d.path().join(&outs[0].1).join(&f)).unwrap();
@@ -423,4 +438,60 @@ fn the_vehicle_can_come_from_a_file() {
     write(d.path(), "bad.toml", "vehicle_file = \"nope.toml\"\n");
     let e = fails(&["run", "bad.toml"], d.path());
     must_contain(&e, &["nope.toml", "vehicle_file"]);
+}
+
+#[test]
+fn plot_draws_columns_of_time_series_files() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "timeseries_RT1.csv",
+        "time_s,soc_pct,alternator_current_a\n0,80,10\n1,80.2,50\n2,80.1,0\n",
+    );
+    write(
+        d.path(),
+        "timeseries_BL1.csv",
+        "time_s,soc_pct,alternator_current_a\n0,80,40\n1,79.9,40\n2,79.8,41\n",
+    );
+    let out = emsopt(
+        &[
+            "plot",
+            "timeseries_RT1.csv",
+            "timeseries_BL1.csv",
+            "--y",
+            "soc_pct",
+            "--y",
+            "alternator_current_a",
+            "--out",
+            "p.png",
+        ],
+        d.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = std::fs::read(d.path().join("p.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let out = emsopt(&["plot", "timeseries_RT1.csv", "--y", "soc_pct"], d.path());
+    assert!(out.status.success());
+    let svg = std::fs::read_to_string(d.path().join("timeseries_RT1_soc_pct.svg")).unwrap();
+    assert!(svg.contains("soc [%]"));
+    let e = fails(&["plot", "timeseries_RT1.csv", "--y", "speed"], d.path());
+    must_contain(&e, &["timeseries_RT1.csv", "no column `speed`", "soc_pct"]);
+    let e = fails(
+        &[
+            "plot",
+            "timeseries_RT1.csv",
+            "--y",
+            "soc_pct",
+            "--out",
+            "p.pdf",
+        ],
+        d.path(),
+    );
+    must_contain(&e, &["p.pdf", ".svg or .png"]);
+    let e = fails(&["plot", "missing.csv", "--y", "soc_pct"], d.path());
+    must_contain(&e, &["missing.csv", "cannot read"]);
 }

@@ -89,6 +89,16 @@ pub struct Dp1 {
 
 /// Solves DP1 backwards from the terminal cost around `soc0`.
 pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> Dp1 {
+    solve_dp1_with(net, soc0, st, &crate::progress::Silent)
+}
+
+/// [`solve_dp1`], telling `progress` of every step of the backward pass.
+pub fn solve_dp1_with(
+    net: Single,
+    soc0: f64,
+    st: &DpSettings,
+    progress: &dyn crate::progress::Progress,
+) -> Dp1 {
     let b = net.battery;
     // Settings are validated at the edge; the floor only keeps a bad value from dividing by 0.
     let band = (st.band_pct / 100.0).max(1e-6);
@@ -107,6 +117,7 @@ pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> Dp1 {
         let d = grid.get(i) - soc0;
         *c = kappa * d * d;
     }
+    progress.start("DP1 backward pass (steps)", steps as u64);
     for k in (0..steps).rev() {
         let (head, tail) = cost.split_at_mut((k + 1) * n);
         let next = &tail[..n];
@@ -114,7 +125,9 @@ pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> Dp1 {
             let p = net.point(k, grid.get(i));
             *c = best_control(&p, &grid, next, st.control_points).map_or(INFEASIBLE_KG, |(_, v)| v);
         });
+        progress.advance(1);
     }
+    progress.finish();
     Dp1 {
         grid,
         cost,
@@ -321,6 +334,17 @@ fn best_control2(
 
 /// Solves DP2 backwards from the terminal cost around `(soc0, u_c0)`.
 pub fn solve_dp2(net: crate::dual::Dual, soc0: f64, u_c0: f64, st: &Dp2Settings) -> Dp2 {
+    solve_dp2_with(net, soc0, u_c0, st, &crate::progress::Silent)
+}
+
+/// [`solve_dp2`], telling `progress` of every step of the backward pass.
+pub fn solve_dp2_with(
+    net: crate::dual::Dual,
+    soc0: f64,
+    u_c0: f64,
+    st: &Dp2Settings,
+    progress: &dyn crate::progress::Progress,
+) -> Dp2 {
     let b = net.battery;
     let sc = net.supercap;
     let band = (st.band_pct / 100.0).max(1e-6);
@@ -343,6 +367,7 @@ pub fn solve_dp2(net: crate::dual::Dual, soc0: f64, u_c0: f64, st: &Dp2Settings)
         let (ds, du) = (gs.get(idx / nu) - soc0, gu.get(idx % nu) - u_c0);
         *c = k1 * ds * ds + k2 * du * du;
     }
+    progress.start("DP2 backward pass (steps)", steps as u64);
     for k in (0..steps).rev() {
         let (head, tail) = cost.split_at_mut((k + 1) * per);
         let next = &tail[..per];
@@ -353,7 +378,9 @@ pub fn solve_dp2(net: crate::dual::Dual, soc0: f64, u_c0: f64, st: &Dp2Settings)
                 let p = net.point(k, gs.get(idx / nu), gu.get(idx % nu));
                 *c = best_control2(&p, &gs, &gu, next, st).map_or(INFEASIBLE_KG, |(_, v)| v);
             });
+        progress.advance(1);
     }
+    progress.finish();
     Dp2 {
         soc: gs,
         u_c: gu,

@@ -14,7 +14,7 @@
 //! - the strategies: [`strategy`] (BL1, PMP, RT1), [`strategy2`] (BL2, PMP2, RT2) and
 //!   [`opti`] (OPTI1 and OPTI2 by shooting);
 //! - the global reference: [`dp`] (DP1, backward dynamic programming);
-//! - the closed loop and its books: [`simulate`].
+//! - the closed loop and its books: [`simulate`]; how far long work has got: [`progress`].
 
 pub mod alternator;
 pub mod battery;
@@ -30,6 +30,7 @@ pub mod lambda_control;
 pub mod loads;
 pub mod minimiser;
 pub mod opti;
+pub mod progress;
 pub mod shooting;
 pub mod simulate;
 pub mod single;

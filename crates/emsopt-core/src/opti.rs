@@ -60,6 +60,16 @@ pub fn pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> Pmp1 {
 
 /// Solves OPTI1 from `soc0`. Builds a [`SearchCache1`] for its passes unless `net` has one.
 pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<Opti1> {
+    solve_opti1_with(net, soc0, settings, &crate::progress::Silent)
+}
+
+/// [`solve_opti1`], telling `progress` of every pass of the shooting.
+pub fn solve_opti1_with(
+    net: Single,
+    soc0: f64,
+    settings: &Opti1Settings,
+    progress: &dyn crate::progress::Progress,
+) -> Result<Opti1> {
     let own;
     let net = if net.has_cache(settings.grid.points) {
         net
@@ -68,11 +78,15 @@ pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<O
         net.with_cache(&own)
     };
     // Every pass keeps its history, so the chosen one needs no extra pass.
+    progress.start("OPTI1 shooting (passes)", 0);
     let sh = shoot(&settings.shooting, |s1| {
         let mut c = pmp_for(&net, soc0, s1, settings.grid);
         let r = simulate1(net, &mut c, soc0, true, "OPTI1")?;
+        progress.advance(1);
         Ok((r.delta_soc(), r))
-    })?;
+    });
+    progress.finish();
+    let sh = sh?;
     let lhv = net.drive.lhv_j_per_kg;
     let (chosen, other) = match sh.outcome {
         Outcome::Converged(s) => (s, None),
@@ -421,6 +435,17 @@ pub fn solve_opti2(
     u_c0: f64,
     st: &Opti2Settings,
 ) -> Result<Opti2> {
+    solve_opti2_with(net, soc0, u_c0, st, &crate::progress::Silent)
+}
+
+/// [`solve_opti2`], telling `progress` of every trial s1 (each a full λ2 plan).
+pub fn solve_opti2_with(
+    net: crate::dual::Dual,
+    soc0: f64,
+    u_c0: f64,
+    st: &Opti2Settings,
+    progress: &dyn crate::progress::Progress,
+) -> Result<Opti2> {
     let u_oc = net.battery.at(soc0).u_oc;
     let passes = std::cell::Cell::new(0usize);
     let n = net.len();
@@ -434,6 +459,7 @@ pub fn solve_opti2(
             outer_settings.initial_bracket = [g - st.s1_warm_half_width, g + st.s1_warm_half_width];
         }
     }
+    progress.start("OPTI2 shooting (s1 trials)", 0);
     let outer = shoot_safeguarded(&outer_settings, 0.5, 1e-12, |s1| {
         let known = hint.borrow().clone();
         let seg = Segments {
@@ -466,8 +492,11 @@ pub fn solve_opti2(
             })
             .collect();
         passes.set(passes.get() + seg.passes.get() + 1);
+        progress.advance(1);
         Ok((run.delta_soc(), (plan.starts, run, plan.converged)))
-    })?;
+    });
+    progress.finish();
+    let outer = outer?;
     let (shot, conv) = match outer.outcome {
         Outcome::Converged(s) => (s, true),
         Outcome::Jump { below, above } => {

@@ -466,15 +466,41 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
     out
 }
 
-/// Writes `summary.json` and `timeseries_<NAME>.csv` per strategy into `dir`.
-pub fn write_all(dir: &Path, setup: &Setup, study: &Study, summary: &Summary) -> Result<()> {
+/// One written time series.
+#[derive(Clone, Debug)]
+pub struct TimeSeriesFile {
+    /// Strategy.
+    pub name: String,
+    /// Case study.
+    pub case: u8,
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// Its text.
+    pub csv: String,
+}
+
+/// Writes `summary.json` and `timeseries_<NAME>.csv` per strategy into `dir`; returns the
+/// time series written.
+pub fn write_all(
+    dir: &Path,
+    setup: &Setup,
+    study: &Study,
+    summary: &Summary,
+) -> Result<Vec<TimeSeriesFile>> {
+    let mut files = Vec::with_capacity(study.results.len());
     for r in &study.results {
-        write_atomic(
-            &dir.join(format!("timeseries_{}.csv", r.name)),
-            timeseries_csv(setup, r).as_bytes(),
-        )?;
+        let path = dir.join(format!("timeseries_{}.csv", r.name));
+        let csv = timeseries_csv(setup, r);
+        write_atomic(&path, csv.as_bytes())?;
+        files.push(TimeSeriesFile {
+            name: r.name.clone(),
+            case: r.case,
+            path,
+            csv,
+        });
     }
-    write_atomic(&dir.join("summary.json"), summary.to_json().as_bytes())
+    write_atomic(&dir.join("summary.json"), summary.to_json().as_bytes())?;
+    Ok(files)
 }
 
 #[cfg(test)]

@@ -565,7 +565,7 @@ impl Scenario {
                     problem: format!("engine.source: '{}' has no torque limits", m.name),
                 })?;
             provenance.push(format!(
-                "engine: {} — public data, {}; torque below the map's lowest row and closed-throttle torque: documented extensions (see docs/assumptions.md)",
+                "engine: {} — public data, {}; torque below the map's lowest row and closed-throttle torque: documented extensions (see docs/model.md)",
                 map.name, map.provenance
             ));
             readers::engine(

@@ -5,7 +5,7 @@ use crate::scenario::Setup;
 use emsopt_core::dp::{solve_dp1, DpSettings};
 use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::lambda_from_s;
-use emsopt_core::opti::solve_opti1;
+use emsopt_core::opti::solve_opti1_with;
 use emsopt_core::simulate::{simulate1, simulate2, Run1, Run2, Totals};
 use emsopt_core::single::{SearchCache1, Single};
 use emsopt_core::strategy::{Bl1, Rt1};
@@ -146,6 +146,11 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<Vec<DpPoint>> {
 
 /// Runs every strategy of the scenario.
 pub fn run(setup: &Setup) -> Result<Study> {
+    run_with(setup, &emsopt_core::progress::Silent)
+}
+
+/// [`run`], telling `progress` how the long solves (OPTI, DP) go.
+pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -> Result<Study> {
     let cache = SearchCache1::new(&setup.drive, setup.scenario.strategies.grid.points);
     let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
     let sc = &setup.scenario;
@@ -169,7 +174,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
                 StrategyResult::new("BL1", 1, Run::One(run))
             }
             "OPTI1" => {
-                let o = solve_opti1(net, soc0, &sc.opti1_settings())
+                let o = solve_opti1_with(net, soc0, &sc.opti1_settings(), progress)
                     .map_err(Error::model(ctx("OPTI1")))?;
                 StrategyResult {
                     lambda: Some(o.lambda1),
@@ -207,13 +212,14 @@ pub fn run(setup: &Setup) -> Result<Study> {
                     own = SearchCache1::new(&setup.drive, st.control_points);
                     Single::new(&setup.drive, &setup.battery).with_cache(&own)
                 };
-                let dp = solve_dp1(dnet, soc0, &st);
+                let dp = emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress);
                 let run = simulate1(dnet, &mut dp.policy(), soc0, true, "DP1")
                     .map_err(Error::model(ctx("DP1")))?;
                 StrategyResult::new("DP1", 1, Run::One(run))
             }
             "DP2" => {
-                let dp = emsopt_core::dp::solve_dp2(dual, soc2, u_c0, &sc.strategies.dp2);
+                let dp =
+                    emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress);
                 let run = simulate2(dual, &mut dp.policy(), soc2, u_c0, true, "DP2")
                     .map_err(Error::model(ctx("DP2")))?;
                 StrategyResult::new("DP2", 2, Run::Two(run))
@@ -231,8 +237,14 @@ pub fn run(setup: &Setup) -> Result<Study> {
                 StrategyResult::new("BL2", 2, Run::Two(run))
             }
             "OPTI2" => {
-                let o = emsopt_core::opti::solve_opti2(dual, soc2, u_c0, &sc.opti2_settings())
-                    .map_err(Error::model(ctx("OPTI2")))?;
+                let o = emsopt_core::opti::solve_opti2_with(
+                    dual,
+                    soc2,
+                    u_c0,
+                    &sc.opti2_settings(),
+                    progress,
+                )
+                .map_err(Error::model(ctx("OPTI2")))?;
                 StrategyResult {
                     lambda: Some(o.lambda1),
                     s: Some(o.s.0),

@@ -1,0 +1,70 @@
+//! emsopt's figures and report, made from the time-series CSV that `emsopt run --out` writes
+//! (so a plot shows exactly what its file holds).
+//!
+//! - [`columns`]: a time-series CSV read into named numeric columns.
+//! - [`figure`]: a figure as data (panels of lines, or bars) and its SVG and PNG renderings.
+//! - [`figures`]: the paper's figures 12–18 from a run's time series.
+//! - [`report`]: the self-contained `report.html`.
+//! - [`font`]: the bundled DejaVu Sans subset every figure is drawn with.
+
+pub mod columns;
+pub mod error;
+pub mod figure;
+pub mod figures;
+pub mod font;
+pub mod report;
+
+pub use error::{Error, Result};
+
+use emsopt_io::output::{write_atomic, Summary, TimeSeriesFile};
+use std::path::{Path, PathBuf};
+
+/// Writes every figure as `NAME.svg` and `NAME.png` and `report.html` into `dir`, from the
+/// time series just written; `zoom`: the alternator-torque window, s. Returns the files
+/// written.
+pub fn write_report(
+    dir: &Path,
+    summary: &Summary,
+    scenario_toml: &str,
+    series: &[TimeSeriesFile],
+    zoom: Option<(f64, f64)>,
+) -> Result<Vec<PathBuf>> {
+    let runs = series
+        .iter()
+        .map(|f| {
+            Ok(figures::RunSeries {
+                name: f.name.clone(),
+                case: f.case,
+                columns: columns::Columns::parse(&f.path.display().to_string(), &f.csv)?,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let fuel: Vec<figures::FuelBar> = summary
+        .strategies
+        .iter()
+        .map(|s| figures::FuelBar {
+            name: s.name.clone(),
+            fuel_g: s.fuel_g,
+            fuel_corrected_g: s.fuel_corrected_g,
+        })
+        .collect();
+    let mut written = Vec::new();
+    let mut rendered = Vec::new();
+    for f in figures::paper_figures(&runs, &fuel, &summary.cycle, zoom)? {
+        let svg = f.to_svg()?;
+        let png = f.to_png()?;
+        for (ext, bytes) in [("svg", svg.as_bytes()), ("png", png.as_slice())] {
+            let p = dir.join(format!("{}.{ext}", f.name));
+            write_atomic(&p, bytes)?;
+            written.push(p);
+        }
+        rendered.push((f, svg));
+    }
+    let p = dir.join("report.html");
+    write_atomic(
+        &p,
+        report::report_html(summary, scenario_toml, &rendered)?.as_bytes(),
+    )?;
+    written.push(p);
+    Ok(written)
+}
