@@ -147,8 +147,42 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Design sweeps: run a sweep file (resumable: rerun the same command after an
+    /// interruption), or merge the outputs of its shards.
+    Sweep(SweepArgs),
     /// List the bundled data.
     List,
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    command: Option<SweepCommand>,
+    /// Sweep TOML file (a base scenario and axes of scenario keys).
+    file: Option<PathBuf>,
+    /// Output folder (created if missing); default: SWEEP_sweep beside the file, or
+    /// SWEEP_sweep_shardK-of-N with --shard.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Run only shard K of N (1-based): the points whose index is K−1 modulo N.
+    #[arg(long, value_parser = emsopt_io::sweep::parse_shard)]
+    shard: Option<(usize, usize)>,
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Join the outputs of a sweep's shards, reporting missing and duplicate points.
+    Merge {
+        /// The sweep file the shards ran.
+        file: PathBuf,
+        /// The shards' output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Folder for the merged results (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -158,6 +192,177 @@ enum ScenarioCommand {
         /// Scenario TOML file; the bundled default when omitted.
         scenario: Option<PathBuf>,
     },
+}
+
+fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
+    prepare_dir(dir)?;
+    Ok(())
+}
+
+/// Writes results.jsonl (sorted), results.csv, sweep_summary.json and the figures of
+/// `records` into `dir`, and prints the summary.
+fn finish_sweep(
+    dir: &Path,
+    sweep: &emsopt_io::sweep::Sweep,
+    records: &[emsopt_io::sweep::PointRecord],
+) -> Result<()> {
+    use emsopt_io::sweep;
+    sweep::write_collated(dir, &sweep.axes, records)?;
+    emsopt_report::write_sweep_figures(dir, &sweep.axes, records)?;
+    let rob = sweep::robustness(records);
+    let failed: Vec<&str> = records
+        .iter()
+        .filter(|r| r.error.is_some())
+        .map(|r| r.point.as_str())
+        .collect();
+    let mut per: Vec<(String, Vec<f64>)> = Vec::new();
+    for r in records {
+        for st in &r.strategies {
+            let (Some(n), Some(v)) = (
+                st.get("name").and_then(|v| v.as_str()),
+                st.get("corrected_saving_pct").and_then(|v| v.as_f64()),
+            ) else {
+                continue;
+            };
+            match per.iter_mut().find(|p| p.0 == n) {
+                Some(p) => p.1.push(v),
+                None => per.push((n.to_string(), vec![v])),
+            }
+        }
+    }
+    println!("{} points, {} failed", records.len(), failed.len());
+    println!("corrected saving against the baseline [%]:");
+    println!(
+        "  {:<8} {:>6} {:>9} {:>9} {:>9}",
+        "strategy", "points", "mean", "min", "max"
+    );
+    for (n, v) in &per {
+        // + 0.0 turns a −0 of the baselines into 0.
+        let mean = v.iter().sum::<f64>() / v.len() as f64 + 0.0;
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        println!(
+            "  {n:<8} {:>6} {mean:>9.3} {:>9.3} {:>9.3}",
+            v.len(),
+            lo + 0.0,
+            hi + 0.0
+        );
+    }
+    if !rob.is_empty() {
+        println!("RT's gap to OPTI (corrected fuel), same default gains at every point:");
+        for r in &rob {
+            println!(
+                "  {:<5} mean {:+.3} %, max {:+.3} % at {}; not charge sustaining (|ΔSOC| > 1 %) at {} of {} points",
+                r.strategy, r.mean_gap_pct, r.max_gap_pct, r.max_gap_point, r.not_sustaining, r.points
+            );
+        }
+    }
+    for f in failed.iter().take(10) {
+        println!("failed: {f}");
+    }
+    let j = serde_json::json!({
+        "sweep": sweep.label,
+        "axes": sweep.axes,
+        "points": records.len(),
+        "failed": failed,
+        "rt_robustness": rob,
+    });
+    emsopt_io::output::write_atomic(
+        &dir.join("sweep_summary.json"),
+        serde_json::to_string_pretty(&j)?.as_bytes(),
+    )?;
+    println!("Results in {}", dir.display());
+    Ok(())
+}
+
+fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
+    use emsopt_io::sweep::{self, Sweep};
+    if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
+        let sw = Sweep::read(&file)?;
+        let mut all = Vec::new();
+        for d in &dirs {
+            let p = d.join(sweep::RESULTS_JSONL);
+            if !p.exists() {
+                anyhow::bail!(
+                    "{}: no {} here: is it a shard's output folder?",
+                    d.display(),
+                    sweep::RESULTS_JSONL
+                );
+            }
+            all.extend(sweep::load_records(&p, false)?);
+        }
+        let points: Vec<&sweep::Point> = sw.points.iter().collect();
+        let (records, missing, dup, foreign) = sweep::collate(&points, all);
+        println!(
+            "merged {} of {} points from {} folders; {} missing, {} duplicate, {} not of this sweep",
+            records.len(),
+            points.len(),
+            dirs.len(),
+            missing.len(),
+            dup.len(),
+            foreign.len()
+        );
+        for (what, list) in [
+            ("missing", &missing),
+            ("duplicate", &dup),
+            ("not of this sweep", &foreign),
+        ] {
+            for k in list.iter().take(20) {
+                println!("  {what}: {k}");
+            }
+            if list.len() > 20 {
+                println!("  … and {} more {what}", list.len() - 20);
+            }
+        }
+        create_dir(&out)?;
+        return finish_sweep(&out, &sw, &records);
+    }
+    let file = args.file.ok_or_else(|| {
+        anyhow::anyhow!("emsopt sweep: give a sweep file (emsopt sweep SWEEP.toml) or `merge`")
+    })?;
+    let sw = Sweep::read(&file)?;
+    let (points, suffix) = match args.shard {
+        Some((k, n)) => (sw.shard(k, n), format!("_shard{k}-of-{n}")),
+        None => (sw.points.iter().collect(), String::new()),
+    };
+    let out = args.out.unwrap_or_else(|| {
+        let stem = file
+            .file_stem()
+            .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+        file.with_file_name(format!("{stem}_sweep{suffix}"))
+    });
+    create_dir(&out)?;
+    let t0 = std::time::Instant::now();
+    let report = sweep::run(&sw, &points, &out, bars)?;
+    let secs = t0.elapsed().as_secs_f64();
+    println!(
+        "{} points: ran {} ({} failed), skipped {} already done; {:.1} s{}",
+        points.len(),
+        report.ran,
+        report.failed,
+        report.skipped,
+        secs,
+        if report.ran > 0 {
+            format!(", {:.0} points/min", report.ran as f64 / secs * 60.0)
+        } else {
+            String::new()
+        }
+    );
+    let records = sweep::load_records(&out.join(sweep::RESULTS_JSONL), true)?;
+    let (records, missing, _, _) = sweep::collate(&points, records);
+    if !missing.is_empty() {
+        anyhow::bail!(
+            "{} points are still missing from {}",
+            missing.len(),
+            out.display()
+        );
+    }
+    finish_sweep(&out, &sw, &records)
 }
 
 /// `START:END` in seconds.
@@ -191,6 +396,13 @@ fn load(path: Option<&Path>) -> Result<(Scenario, String, PathBuf)> {
 }
 
 fn main() -> ExitCode {
+    // Output piped into `head` and closed: end quietly, as Unix tools do, instead of
+    // panicking in println! on the broken pipe.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     match real_main() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -355,6 +567,7 @@ fn real_main() -> Result<()> {
             emsopt_io::output::write_atomic(&out, &bytes)?;
             println!("{}", out.display());
         }
+        Command::Sweep(args) => sweep(args, &bars)?,
         Command::List => {
             println!("cycles:");
             for b in bundled::CYCLES {

@@ -495,3 +495,158 @@ fn plot_draws_columns_of_time_series_files() {
     let e = fails(&["plot", "missing.csv", "--y", "soc_pct"], d.path());
     must_contain(&e, &["missing.csv", "cannot read"]);
 }
+
+fn jsonl_keys(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .map(|v| v["point"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn a_killed_sweep_resumes_and_loses_only_points_in_flight() {
+    let d = tempfile::tempdir().unwrap();
+    let caps: Vec<String> = (0..100).map(|i| (30 + i).to_string()).collect();
+    write(
+        d.path(),
+        "s.toml",
+        &format!(
+            "strategies = [\"BL1\", \"RT1\"]\n[axes]\n\"battery.capacity_ah\" = [{}]\n\"loads.aux.current_a\" = [40.0, 55.0]\n",
+            caps.join(", ")
+        ),
+    );
+    let results = d.path().join("s_sweep/results.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_emsopt"))
+        .args(["sweep", "s.toml"])
+        .current_dir(d.path())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while jsonl_keys(&results).len() < 5 && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = jsonl_keys(&results);
+    assert!(
+        before.len() >= 5 && before.len() < 200,
+        "{} done when killed",
+        before.len()
+    );
+    // As a power loss might: a line cut short.
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&results)
+        .unwrap();
+    std::io::Write::write_all(&mut f, b"{\"point_index\": 3, \"poi").unwrap();
+    drop(f);
+    let out = emsopt(&["sweep", "s.toml"], d.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(&format!("skipped {} already done", before.len())),
+        "{text}"
+    );
+    let after = jsonl_keys(&results);
+    assert_eq!(after.len(), 200);
+    let unique: std::collections::BTreeSet<&String> = after.iter().collect();
+    assert_eq!(unique.len(), 200, "no point twice");
+    assert!(before.iter().all(|k| unique.contains(k)));
+    let csv = std::fs::read_to_string(d.path().join("s_sweep/results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 200 * 2);
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .starts_with("point_index,point,battery.capacity_ah,loads.aux.current_a,name,"));
+    // A third run has nothing to do.
+    let out = emsopt(&["sweep", "s.toml"], d.path());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("ran 0"));
+}
+
+#[test]
+fn shards_merge_into_the_whole_sweep_and_gaps_are_reported() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "s.toml",
+        "strategies = [\"BL1\", \"RT1\"]\n[axes]\n\"battery.capacity_ah\" = [40, 60, 80]\n\"cycle.source\" = [\"nedc\", \"artemis_rural_road\"]\n",
+    );
+    for k in 1..=3 {
+        let out = emsopt(&["sweep", "s.toml", "--shard", &format!("{k}/3")], d.path());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            jsonl_keys(
+                &d.path()
+                    .join(format!("s_sweep_shard{k}-of-3/results.jsonl"))
+            )
+            .len(),
+            2
+        );
+    }
+    let dirs = [
+        "s_sweep_shard1-of-3",
+        "s_sweep_shard2-of-3",
+        "s_sweep_shard3-of-3",
+    ];
+    let mut args = vec!["sweep", "merge", "s.toml"];
+    args.extend(dirs);
+    args.extend(["--out", "all"]);
+    let out = emsopt(&args, d.path());
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        text.contains("merged 6 of 6 points from 3 folders; 0 missing, 0 duplicate"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(d.path().join("all/results.csv")).unwrap();
+    let idx: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(
+        idx,
+        ["0", "0", "1", "1", "2", "2", "3", "3", "4", "4", "5", "5"]
+    );
+    // The non-numeric axis gets a bar chart, the numeric one a line plot.
+    assert!(d.path().join("all/saving_vs_cycle_source.svg").exists());
+    assert!(d
+        .path()
+        .join("all/saving_vs_battery_capacity_ah.png")
+        .exists());
+    let out = emsopt(
+        &[
+            "sweep", "merge", "s.toml", dirs[0], dirs[0], "--out", "part",
+        ],
+        d.path(),
+    );
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        text.contains("merged 2 of 6 points from 2 folders; 4 missing, 2 duplicate"),
+        "{text}"
+    );
+    assert!(
+        text.contains("missing: battery.capacity_ah=40;cycle.source=artemis_rural_road"),
+        "{text}"
+    );
+    let e = fails(&["sweep", "s.toml", "--shard", "4/3"], d.path());
+    must_contain(&e, &["4/3", "1 ≤ K ≤ N"]);
+    write(
+        d.path(),
+        "bad.toml",
+        "[axes]\n\"battery.capacity_ah\" = [40, -5]\n",
+    );
+    let e = fails(&["sweep", "bad.toml"], d.path());
+    must_contain(&e, &["bad.toml", "battery.capacity_ah=-5"]);
+}

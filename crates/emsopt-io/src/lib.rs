@@ -4,7 +4,8 @@
 //! - [`csvio`], [`readers`]: CSV files to model objects, errors naming file and line;
 //! - [`scenario`]: the scenario TOML and its resolution into a model ([`scenario::Setup`]);
 //! - [`study`]: runs the strategies a scenario names;
-//! - [`output`]: summary JSON, time-series CSV, written atomically.
+//! - [`output`]: summary JSON, time-series CSV, written atomically;
+//! - [`sweep`]: design sweeps over scenario keys, resumable and shardable.
 
 pub mod bundled;
 pub mod csvio;
@@ -13,5 +14,6 @@ pub mod output;
 pub mod readers;
 pub mod scenario;
 pub mod study;
+pub mod sweep;
 
 pub use error::{Error, Result};

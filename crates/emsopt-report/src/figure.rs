@@ -20,6 +20,8 @@ pub struct Line {
     pub color: Rgb,
     /// Drawn dashed (a reference, a constant).
     pub dashed: bool,
+    /// A dot at every point (sparse data, as in sweeps).
+    pub markers: bool,
 }
 
 /// One plot area of a figure, sharing the figure's x axis.
@@ -44,6 +46,19 @@ pub enum Body {
         x_range: Option<(f64, f64)>,
         /// Top to bottom.
         panels: Vec<Panel>,
+    },
+    /// A heat map: one coloured, labelled cell per (x, y) pair.
+    Heat {
+        /// X axis label with its unit.
+        x_label: String,
+        /// Y axis label with its unit.
+        y_label: String,
+        /// Column labels, left to right.
+        xs: Vec<String>,
+        /// Row labels, bottom to top.
+        ys: Vec<String>,
+        /// `values[row][column]`; NaN: no value.
+        values: Vec<Vec<f64>>,
     },
     /// Grouped bars: one group per category, one bar per series.
     Bars {
@@ -171,6 +186,13 @@ impl Figure {
                 series,
                 groups,
             } => self.draw_bars(&area, y_label, series, groups),
+            Body::Heat {
+                x_label,
+                y_label,
+                xs,
+                ys,
+                values,
+            } => self.draw_heat(&area, x_label, y_label, xs, ys, values),
         }
     }
 
@@ -275,6 +297,14 @@ impl Figure {
                             .map_err(|e| self.err(e))?;
                     }
                 }
+                if l.markers {
+                    let dots = l
+                        .points
+                        .iter()
+                        .filter(|q| q.0.is_finite() && q.1.is_finite() && q.0 >= x0 && q.0 <= x1)
+                        .map(|&q| Circle::new(q, 4, color.filled()));
+                    chart.draw_series(dots).map_err(|e| self.err(e))?;
+                }
                 if !l.label.is_empty() {
                     legend.push((l.label.as_str(), style));
                 }
@@ -293,6 +323,72 @@ impl Figure {
                     (FAMILY, TICK_PX),
                 ))
                 .map_err(|e| self.err(e))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn draw_heat<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        x_label: &str,
+        y_label: &str,
+        xs: &[String],
+        ys: &[String],
+        values: &[Vec<f64>],
+    ) -> Result<()> {
+        let (lo, hi) = span(values.iter().flatten().copied())
+            .ok_or_else(|| Error::Empty(self.name.clone()))?;
+        let (nx, ny) = (xs.len(), ys.len());
+        let mut chart = ChartBuilder::on(area)
+            .margin(15)
+            .x_label_area_size(55)
+            .y_label_area_size(100)
+            .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+            .map_err(|e| self.err(e))?;
+        let label = |names: &[String], v: f64| {
+            let i = (v - 0.5).round();
+            if (v - 0.5 - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+                names[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style((FAMILY, TICK_PX))
+            .axis_desc_style((FAMILY, LABEL_PX))
+            .x_labels(2 * nx + 1)
+            .y_labels(2 * ny + 1)
+            .x_label_formatter(&|v| label(xs, *v))
+            .y_label_formatter(&|v| label(ys, *v))
+            .draw()
+            .map_err(|e| self.err(e))?;
+        for (r, row) in values.iter().enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                if !v.is_finite() {
+                    continue;
+                }
+                let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                let (cr, cg, cb) = viridis(t);
+                let (x, y) = (c as f64, r as f64);
+                chart
+                    .draw_series([Rectangle::new(
+                        [(x + 0.02, y + 0.02), (x + 0.98, y + 0.98)],
+                        RGBColor(cr, cg, cb).filled(),
+                    )])
+                    .map_err(|e| self.err(e))?;
+                let ink = if t > 0.6 { BLACK } else { WHITE };
+                chart
+                    .draw_series([Text::new(
+                        format!("{v:.2}"),
+                        (x + 0.38, y + 0.55),
+                        TextStyle::from((FAMILY, TICK_PX)).color(&ink),
+                    )])
+                    .map_err(|e| self.err(e))?;
             }
         }
         Ok(())
@@ -381,6 +477,30 @@ impl Figure {
     }
 }
 
+/// A colour for `t` in [0, 1]: viridis, sampled at five anchors.
+pub fn viridis(t: f64) -> Rgb {
+    const A: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    } * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f64;
+    let mix = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    (
+        mix(A[i].0, A[i + 1].0),
+        mix(A[i].1, A[i + 1].1),
+        mix(A[i].2, A[i + 1].2),
+    )
+}
+
 /// A tick label: as few decimals as the value needs (at most 3).
 fn tick(v: &f64) -> String {
     let s = format!("{v:.3}");
@@ -453,6 +573,7 @@ mod tests {
                         points: vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 2.0)],
                         color: PALETTE[0],
                         dashed: false,
+                        markers: false,
                     }],
                     y_range: None,
                 }],

@@ -59,6 +59,7 @@ fn line(r: &RunSeries, y: &str) -> Result<Line> {
         points: xy(&r.columns, y)?,
         color: strategy_color(&r.name),
         dashed: r.name.starts_with("OPTI") && y == "s",
+        markers: false,
     })
 }
 
@@ -115,6 +116,7 @@ pub fn paper_figures(
                 points: xy(&first.columns, y)?,
                 color,
                 dashed: false,
+                markers: false,
             }],
         ))
     };
@@ -233,6 +235,14 @@ pub fn paper_figures(
 pub fn axis_label(column: &str) -> String {
     const UNITS: &[(&str, &str)] = &[
         ("_j_per_v", "J/V"),
+        ("_kgm2", "kg·m²"),
+        ("_kgm3", "kg/m³"),
+        ("_m2", "m²"),
+        ("_ohm", "Ω"),
+        ("_ah", "Ah"),
+        ("_kg", "kg"),
+        ("_f", "F"),
+        ("_m", "m"),
         ("_mps2", "m/s²"),
         ("_kmh", "km/h"),
         ("_mps", "m/s"),
@@ -289,6 +299,7 @@ pub fn quick_plot(files: &[Columns], x: &str, ys: &[String]) -> Result<Figure> {
                     .collect(),
                 color,
                 dashed: false,
+                markers: false,
             });
         }
         panels.push(panel(&axis_label(y), lines));

@@ -4,7 +4,8 @@
 //! - [`columns`]: a time-series CSV read into named numeric columns.
 //! - [`figure`]: a figure as data (panels of lines, or bars) and its SVG and PNG renderings.
 //! - [`figures`]: the paper's figures 12–18 from a run's time series.
-//! - [`report`]: the self-contained `report.html`.
+//! - [`report`]: the self-contained `report.html`;
+//! - [`sweep_figures`]: saving and RT's gap against swept keys, heat maps.
 //! - [`font`]: the bundled DejaVu Sans subset every figure is drawn with.
 
 pub mod columns;
@@ -13,6 +14,7 @@ pub mod figure;
 pub mod figures;
 pub mod font;
 pub mod report;
+pub mod sweep_figures;
 
 pub use error::{Error, Result};
 
@@ -66,5 +68,24 @@ pub fn write_report(
         report::report_html(summary, scenario_toml, &rendered)?.as_bytes(),
     )?;
     written.push(p);
+    Ok(written)
+}
+
+/// Writes the figures of a sweep (SVG and PNG) into `dir`; returns the files written.
+pub fn write_sweep_figures(
+    dir: &Path,
+    axes: &[String],
+    records: &[emsopt_io::sweep::PointRecord],
+) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for f in sweep_figures::sweep_figures(axes, records) {
+        let svg = f.to_svg()?;
+        let png = f.to_png()?;
+        for (ext, bytes) in [("svg", svg.as_bytes()), ("png", png.as_slice())] {
+            let p = dir.join(format!("{}.{ext}", f.name));
+            write_atomic(&p, bytes)?;
+            written.push(p);
+        }
+    }
     Ok(written)
 }

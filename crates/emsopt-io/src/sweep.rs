@@ -1,0 +1,745 @@
+//! Design sweeps: a base scenario and axes of scenario keys, run point by point in
+//! parallel, appended to `results.jsonl` one line per point as each finishes (so an
+//! interrupted sweep resumes where it stopped), and joined into `results.csv`.
+//!
+//! A sweep file:
+//!
+//! ```toml
+//! base = "my_scenario.toml"           # optional: the bundled default scenario
+//! strategies = ["BL1", "OPTI1", "RT1"] # optional: the base's strategies.run
+//! [axes]                               # full factorial over every scenario key named
+//! "battery.capacity_ah" = [40, 70, 100]
+//! "cycle.source" = ["artemis_rural_road", "wltc_class3b"]
+//! ```
+//!
+//! or, instead of `[axes]`, an explicit list: `points = [{ "battery.capacity_ah" = 40 }, …]`.
+
+use crate::error::{Error, Result};
+use crate::output::Summary;
+use crate::scenario::Scenario;
+use emsopt_core::progress::Progress;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Most points one sweep may have.
+pub const MAX_POINTS: usize = 1_000_000;
+
+/// The results file in an output folder.
+pub const RESULTS_JSONL: &str = "results.jsonl";
+/// The joined table.
+pub const RESULTS_CSV: &str = "results.csv";
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    base: Option<String>,
+    strategies: Option<Vec<String>>,
+    axes: Option<toml::Table>,
+    points: Option<Vec<toml::Table>>,
+}
+
+/// One point of a sweep: values for some scenario keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// Position in the sweep (the order of the full factorial or of the list).
+    pub index: usize,
+    /// `key=value;key=value`, in axis order: the point's identity across runs and shards.
+    pub key: String,
+    /// `(dotted scenario key, value)`.
+    pub params: Vec<(String, toml::Value)>,
+}
+
+/// A sweep, resolved.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The sweep file, for messages.
+    pub label: String,
+    /// The base scenario as a TOML table, every default written out.
+    base: toml::Table,
+    /// Folder that paths in the base scenario are relative to.
+    pub base_dir: PathBuf,
+    /// The swept keys, in order.
+    pub axes: Vec<String>,
+    /// Every point.
+    pub points: Vec<Point>,
+}
+
+/// One point's outcome, one line of `results.jsonl`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointRecord {
+    /// [`Point::index`].
+    pub point_index: usize,
+    /// [`Point::key`].
+    pub point: String,
+    /// The point's values by key.
+    pub params: serde_json::Map<String, serde_json::Value>,
+    /// One summary per strategy (the fields of `summary.json`'s strategies, plus
+    /// `gap_to_opti_pct` for RT1 and RT2).
+    pub strategies: Vec<serde_json::Value>,
+    /// Why the point could not be run (then `strategies` is empty).
+    pub error: Option<String>,
+}
+
+fn bad(label: &str, problem: String) -> Error {
+    Error::Scenario {
+        path: label.to_string(),
+        problem,
+    }
+}
+
+/// A TOML value as a short text for point keys and CSV cells.
+pub fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn to_json(v: &toml::Value) -> serde_json::Value {
+    serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
+}
+
+impl Sweep {
+    /// Reads a sweep file.
+    pub fn read(path: &Path) -> Result<Sweep> {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
+            path: path.display().to_string(),
+            action: "cannot read the sweep file",
+            cause,
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Sweep::parse(&path.display().to_string(), &text, &dir)
+    }
+
+    /// Parses sweep text; `dir` is where `base` and the base's own paths are relative to.
+    pub fn parse(label: &str, text: &str, dir: &Path) -> Result<Sweep> {
+        let f: SweepFile =
+            toml::from_str(text).map_err(|e| bad(label, e.to_string().trim_end().to_string()))?;
+        let (mut scenario, base_dir) = match &f.base {
+            Some(b) => {
+                let p = dir.join(b);
+                let s = Scenario::read(&p)?;
+                (s, p.parent().map(Path::to_path_buf).unwrap_or_default())
+            }
+            None => (Scenario::default(), dir.to_path_buf()),
+        };
+        if let Some(st) = &f.strategies {
+            if st.is_empty() {
+                return Err(bad(label, "strategies = []: name at least one strategy, e.g. [\"BL1\", \"OPTI1\", \"RT1\"]".into()));
+            }
+            scenario.strategies.run = st.clone();
+        }
+        scenario.resolve_vehicle(&base_dir)?;
+        let base = toml::Table::try_from(&scenario)
+            .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))?;
+        let (axes, points) = match (&f.axes, &f.points) {
+            (Some(_), Some(_)) => {
+                return Err(bad(label, "both [axes] and points: give one (axes: full factorial; points: an explicit list)".into()))
+            }
+            (None, None) => {
+                return Err(bad(label, "no [axes] and no points: nothing to sweep. Add e.g. [axes] \"battery.capacity_ah\" = [40, 70, 100]".into()))
+            }
+            (Some(a), None) => factorial(label, a)?,
+            (None, Some(list)) => listed(label, list)?,
+        };
+        let sweep = Sweep {
+            label: label.to_string(),
+            base,
+            base_dir,
+            axes,
+            points,
+        };
+        // Every key must name a scenario key and every value must make a valid scenario:
+        // checked now, on each distinct (key, value), not after hours of running.
+        let mut seen = std::collections::BTreeSet::new();
+        for p in &sweep.points {
+            for (k, v) in &p.params {
+                if seen.insert((k.clone(), v.to_string())) {
+                    let probe = Point {
+                        index: p.index,
+                        key: format!("{k}={}", value_text(v)),
+                        params: vec![(k.clone(), v.clone())],
+                    };
+                    sweep
+                        .scenario(&probe)?
+                        .build(&format!("{label}: {}", probe.key), &sweep.base_dir)
+                        .map_err(|e| {
+                            bad(
+                                label,
+                                format!("axis value {}: {e}; fix or drop the value", probe.key),
+                            )
+                        })?;
+                }
+            }
+        }
+        Ok(sweep)
+    }
+
+    /// The scenario of a point: the base with the point's values set.
+    pub fn scenario(&self, p: &Point) -> Result<Scenario> {
+        let mut t = self.base.clone();
+        for (key, v) in &p.params {
+            set(&mut t, key, v.clone()).map_err(|m| bad(&self.label, m))?;
+        }
+        let mut s: Scenario = toml::Value::Table(t).try_into().map_err(|e| {
+            bad(
+                &self.label,
+                format!(
+                    "point {} ({}): {}",
+                    p.index,
+                    p.key,
+                    e.to_string().trim_end()
+                ),
+            )
+        })?;
+        s.name = format!("{} [{}]", s.name, p.key);
+        Ok(s)
+    }
+
+    /// The points of shard `k` of `n` (1-based): every point whose index is `k − 1` mod `n`.
+    pub fn shard(&self, k: usize, n: usize) -> Vec<&Point> {
+        self.points
+            .iter()
+            .filter(|p| n == 0 || p.index % n == (k.max(1) - 1) % n)
+            .collect()
+    }
+
+    /// Runs one point: every strategy, summarised. A point that fails is a record with its
+    /// error, so a sweep over sizes where some do not work still finishes.
+    pub fn run_point(&self, p: &Point) -> PointRecord {
+        let params = p
+            .params
+            .iter()
+            .map(|(k, v)| (k.clone(), to_json(v)))
+            .collect();
+        let outcome = self.scenario(p).and_then(|s| {
+            let setup = s.build(&format!("{} point {}", self.label, p.index), &self.base_dir)?;
+            let study = crate::study::run(&setup)?;
+            Ok(Summary::new(&setup, &study))
+        });
+        match outcome {
+            Ok(summary) => PointRecord {
+                point_index: p.index,
+                point: p.key.clone(),
+                params,
+                strategies: rows(&summary),
+                error: None,
+            },
+            Err(e) => PointRecord {
+                point_index: p.index,
+                point: p.key.clone(),
+                params,
+                strategies: Vec::new(),
+                error: Some(e.to_string()),
+            },
+        }
+    }
+}
+
+/// Strategy rows of a summary, with RT's gap to its case's OPTI (corrected fuel, %).
+fn rows(summary: &Summary) -> Vec<serde_json::Value> {
+    let opti = |case: u8| {
+        summary
+            .strategies
+            .iter()
+            .find(|s| s.case == case && s.name.starts_with("OPTI") && s.converged == Some(true))
+            .map(|s| s.fuel_corrected_g)
+    };
+    summary
+        .strategies
+        .iter()
+        .map(|s| {
+            let mut v = serde_json::to_value(s).unwrap_or(serde_json::Value::Null);
+            let gap = if s.name.starts_with("RT") {
+                opti(s.case).map(|o| (s.fuel_corrected_g - o) / o * 100.0)
+            } else {
+                None
+            };
+            if let Some(m) = v.as_object_mut() {
+                m.insert("gap_to_opti_pct".into(), gap.into());
+            }
+            v
+        })
+        .collect()
+}
+
+/// Sets `a.b.c` in `t`; the parent table must exist (the base has every section).
+fn set(t: &mut toml::Table, key: &str, v: toml::Value) -> std::result::Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let (leaf, parents) = parts.split_last().ok_or("empty key")?;
+    let mut cur = t;
+    for (i, part) in parents.iter().enumerate() {
+        let known = cur.keys().cloned().collect::<Vec<_>>().join(", ");
+        cur = match cur.get_mut(*part) {
+            Some(toml::Value::Table(next)) => next,
+            _ => {
+                return Err(format!(
+                    "axis `{key}`: `{}` is no section of the scenario; there are: {known}",
+                    parts[..=i].join(".")
+                ))
+            }
+        };
+    }
+    cur.insert(leaf.to_string(), v);
+    Ok(())
+}
+
+fn factorial(label: &str, axes: &toml::Table) -> Result<(Vec<String>, Vec<Point>)> {
+    let mut names = Vec::new();
+    let mut values = Vec::new();
+    for (k, v) in axes {
+        let list = match v {
+            toml::Value::Array(a) if !a.is_empty() => a.clone(),
+            _ => return Err(bad(
+                label,
+                format!(
+                    "axes.\"{k}\" = {v}: expected a non-empty list of values, e.g. [40, 70, 100]"
+                ),
+            )),
+        };
+        names.push(k.clone());
+        values.push(list);
+    }
+    let total = values
+        .iter()
+        .try_fold(1usize, |n, v| n.checked_mul(v.len()))
+        .filter(|&n| n <= MAX_POINTS)
+        .ok_or_else(|| {
+            bad(
+                label,
+                format!("more than {MAX_POINTS} points: split the sweep"),
+            )
+        })?;
+    let mut points = Vec::with_capacity(total);
+    for index in 0..total {
+        // The last axis varies fastest.
+        let mut rest = index;
+        let mut params = vec![(String::new(), toml::Value::Boolean(false)); names.len()];
+        for a in (0..names.len()).rev() {
+            let n = values[a].len();
+            params[a] = (names[a].clone(), values[a][rest % n].clone());
+            rest /= n;
+        }
+        points.push(point(index, params));
+    }
+    Ok((names, points))
+}
+
+fn listed(label: &str, list: &[toml::Table]) -> Result<(Vec<String>, Vec<Point>)> {
+    if list.is_empty() {
+        return Err(bad(label, "points = []: list at least one point".into()));
+    }
+    let mut names: Vec<String> = Vec::new();
+    for t in list {
+        for k in t.keys() {
+            if !names.contains(k) {
+                names.push(k.clone());
+            }
+        }
+    }
+    if list.len() > MAX_POINTS {
+        return Err(bad(
+            label,
+            format!("more than {MAX_POINTS} points: split the sweep"),
+        ));
+    }
+    let points = list
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let params = names
+                .iter()
+                .filter_map(|n| t.get(n).map(|v| (n.clone(), v.clone())))
+                .collect();
+            point(i, params)
+        })
+        .collect();
+    Ok((names, points))
+}
+
+fn point(index: usize, params: Vec<(String, toml::Value)>) -> Point {
+    let key = params
+        .iter()
+        .map(|(k, v)| format!("{k}={}", value_text(v)))
+        .collect::<Vec<_>>()
+        .join(";");
+    Point { index, key, params }
+}
+
+/// Reads `results.jsonl`; a last line cut short by an interruption is dropped and, with
+/// `repair`, cut off the file so that appending continues on a clean line.
+pub fn load_records(path: &Path, repair: bool) -> Result<Vec<PointRecord>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(cause) => {
+            return Err(Error::Io {
+                path: path.display().to_string(),
+                action: "cannot read the sweep results",
+                cause,
+            })
+        }
+    };
+    let mut out = Vec::new();
+    let mut good_len = 0usize;
+    let mut offset = 0usize;
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    for (i, line) in lines.iter().enumerate() {
+        offset += line.len();
+        let complete = line.ends_with('\n');
+        match serde_json::from_str::<PointRecord>(line.trim_end()) {
+            Ok(r) if complete => {
+                out.push(r);
+                good_len = offset;
+            }
+            _ if i + 1 == lines.len() => {} // the torn last line of an interrupted append
+            Err(e) => return Err(Error::Csv {
+                path: path.display().to_string(),
+                line: i as u64 + 1,
+                problem: format!(
+                    "not a sweep record ({e}); delete the line or the file to rerun those points"
+                ),
+            }),
+            Ok(_) => {}
+        }
+    }
+    if repair && good_len < text.len() {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|f| f.set_len(good_len as u64).map(|_| f));
+        f.map_err(|cause| Error::Io {
+            path: path.display().to_string(),
+            action: "cannot cut the interrupted last line",
+            cause,
+        })?;
+    }
+    Ok(out)
+}
+
+/// What a run of a sweep did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunReport {
+    /// Points run now.
+    pub ran: usize,
+    /// Points already in `results.jsonl`, skipped.
+    pub skipped: usize,
+    /// Points (of those run now) that failed, with their error recorded.
+    pub failed: usize,
+}
+
+/// Runs the `points` not yet in `dir/results.jsonl`, in parallel, appending each record as
+/// it finishes (one `write` of one line, then `fsync`), so an interruption loses at most
+/// the points in flight.
+pub fn run(
+    sweep: &Sweep,
+    points: &[&Point],
+    dir: &Path,
+    progress: &dyn Progress,
+) -> Result<RunReport> {
+    let path = dir.join(RESULTS_JSONL);
+    let done: std::collections::HashSet<String> = load_records(&path, true)?
+        .into_iter()
+        .map(|r| r.point)
+        .collect();
+    let todo: Vec<&Point> = points
+        .iter()
+        .copied()
+        .filter(|p| !done.contains(&p.key))
+        .collect();
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(|cause| Error::Io {
+            path: path.display().to_string(),
+            action: "cannot open the sweep results for appending",
+            cause,
+        })?;
+    let file = std::sync::Mutex::new(file);
+    let failed = std::sync::atomic::AtomicUsize::new(0);
+    progress.start("sweep points", todo.len() as u64);
+    let result = todo.par_iter().try_for_each(|p| -> Result<()> {
+        let rec = sweep.run_point(p);
+        if rec.error.is_some() {
+            failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+        let mut line = serde_json::to_string(&rec).unwrap_or_default();
+        line.push('\n');
+        let mut f = file.lock().unwrap_or_else(|e| e.into_inner());
+        f.write_all(line.as_bytes())
+            .and_then(|_| f.sync_data())
+            .map_err(|cause| Error::Io {
+                path: path.display().to_string(),
+                action: "cannot append a sweep result",
+                cause,
+            })?;
+        drop(f);
+        progress.advance(1);
+        Ok(())
+    });
+    progress.finish();
+    result?;
+    Ok(RunReport {
+        ran: todo.len(),
+        skipped: points.len() - todo.len(),
+        failed: failed.into_inner(),
+    })
+}
+
+/// The records of `points`, one per point, by index; `(records, missing keys, duplicated
+/// keys, keys not among the points)`.
+pub fn collate(
+    points: &[&Point],
+    records: Vec<PointRecord>,
+) -> (Vec<PointRecord>, Vec<String>, Vec<String>, Vec<String>) {
+    let mut by_key: std::collections::HashMap<String, PointRecord> = Default::default();
+    let mut dup = Vec::new();
+    let mut foreign = Vec::new();
+    let known: std::collections::HashSet<&str> = points.iter().map(|p| p.key.as_str()).collect();
+    for r in records {
+        if !known.contains(r.point.as_str()) {
+            foreign.push(r.point);
+        } else if by_key.contains_key(&r.point) {
+            dup.push(r.point);
+        } else {
+            by_key.insert(r.point.clone(), r);
+        }
+    }
+    let mut out = Vec::new();
+    let mut missing = Vec::new();
+    for p in points {
+        match by_key.remove(&p.key) {
+            Some(r) => out.push(r),
+            None => missing.push(p.key.clone()),
+        }
+    }
+    (out, missing, dup, foreign)
+}
+
+/// The joined table: one row per (point, strategy), every parameter and every summary
+/// figure; a failed point is one row with its error.
+pub fn results_csv(axes: &[String], records: &[PointRecord]) -> Result<String> {
+    let fields: Vec<String> = records
+        .iter()
+        .flat_map(|r| r.strategies.first())
+        .find_map(|s| s.as_object().map(|m| m.keys().cloned().collect()))
+        .unwrap_or_default();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut head: Vec<String> = vec!["point_index".into(), "point".into()];
+    head.extend(axes.iter().cloned());
+    head.extend(fields.iter().cloned());
+    head.push("error".into());
+    let err = |e: csv::Error| Error::Scenario {
+        path: RESULTS_CSV.into(),
+        problem: e.to_string(),
+    };
+    w.write_record(&head).map_err(err)?;
+    let cell = |v: Option<&serde_json::Value>| match v {
+        None | Some(serde_json::Value::Null) => String::new(),
+        Some(serde_json::Value::String(s)) => s.clone(),
+        Some(v) => v.to_string(),
+    };
+    for r in records {
+        let mut base = vec![r.point_index.to_string(), r.point.clone()];
+        base.extend(axes.iter().map(|a| cell(r.params.get(a))));
+        if r.strategies.is_empty() {
+            let mut row = base.clone();
+            row.extend(fields.iter().map(|_| String::new()));
+            row.push(r.error.clone().unwrap_or_default());
+            w.write_record(&row).map_err(err)?;
+        }
+        for s in &r.strategies {
+            let mut row = base.clone();
+            row.extend(fields.iter().map(|f| cell(s.get(f))));
+            row.push(String::new());
+            w.write_record(&row).map_err(err)?;
+        }
+    }
+    let bytes = w.into_inner().map_err(|e| Error::Scenario {
+        path: RESULTS_CSV.into(),
+        problem: e.to_string(),
+    })?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// Writes `records` (sorted by point) as `results.jsonl` and `results.csv` into `dir`,
+/// atomically.
+pub fn write_collated(dir: &Path, axes: &[String], records: &[PointRecord]) -> Result<()> {
+    let mut jsonl = String::new();
+    for r in records {
+        jsonl.push_str(&serde_json::to_string(r).unwrap_or_default());
+        jsonl.push('\n');
+    }
+    crate::output::write_atomic(&dir.join(RESULTS_JSONL), jsonl.as_bytes())?;
+    crate::output::write_atomic(
+        &dir.join(RESULTS_CSV),
+        results_csv(axes, records)?.as_bytes(),
+    )
+}
+
+/// RT's gap to OPTI over a sweep, per RT strategy.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Robustness {
+    /// RT1 or RT2.
+    pub strategy: String,
+    /// Points with both RT and a converged OPTI.
+    pub points: usize,
+    /// Mean gap of the corrected fuel to OPTI's, %.
+    pub mean_gap_pct: f64,
+    /// Largest gap, %.
+    pub max_gap_pct: f64,
+    /// Where the largest gap is.
+    pub max_gap_point: String,
+    /// Points where RT is not charge sustaining (|ΔSOC| > 1 %).
+    pub not_sustaining: usize,
+}
+
+/// [`Robustness`] of every RT strategy in `records`.
+pub fn robustness(records: &[PointRecord]) -> Vec<Robustness> {
+    let mut out: Vec<Robustness> = Vec::new();
+    for r in records {
+        for s in &r.strategies {
+            let (Some(name), Some(gap)) = (
+                s.get("name").and_then(|v| v.as_str()),
+                s.get("gap_to_opti_pct").and_then(|v| v.as_f64()),
+            ) else {
+                continue;
+            };
+            let i = match out.iter().position(|o| o.strategy == name) {
+                Some(i) => i,
+                None => {
+                    out.push(Robustness {
+                        strategy: name.to_string(),
+                        points: 0,
+                        mean_gap_pct: 0.0,
+                        max_gap_pct: f64::NEG_INFINITY,
+                        max_gap_point: String::new(),
+                        not_sustaining: 0,
+                    });
+                    out.len() - 1
+                }
+            };
+            let o = &mut out[i];
+            o.points += 1;
+            o.mean_gap_pct += gap;
+            if gap > o.max_gap_pct {
+                o.max_gap_pct = gap;
+                o.max_gap_point = r.point.clone();
+            }
+            if s.get("delta_soc_pct")
+                .and_then(|v| v.as_f64())
+                .is_some_and(|d| d.abs() > 1.0)
+            {
+                o.not_sustaining += 1;
+            }
+        }
+    }
+    for o in &mut out {
+        o.mean_gap_pct /= o.points.max(1) as f64;
+    }
+    out.sort_by(|a, b| a.strategy.cmp(&b.strategy));
+    out
+}
+
+/// `K/N` with 1 ≤ K ≤ N.
+pub fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
+    let bad = || format!("'{s}': expected K/N with 1 ≤ K ≤ N, e.g. 3/8");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if k >= 1 && k <= n {
+        Ok((k, n))
+    } else {
+        Err(bad())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sweep(text: &str) -> Result<Sweep> {
+        Sweep::parse("s.toml", text, Path::new("."))
+    }
+
+    #[test]
+    fn full_factorial_varies_the_last_axis_fastest() {
+        let s = sweep("[axes]\n\"battery.capacity_ah\" = [40, 70]\n\"loads.aux.current_a\" = [40.0, 50.0, 60.0]\n").unwrap();
+        assert_eq!(s.points.len(), 6);
+        assert_eq!(
+            s.points[1].key,
+            "battery.capacity_ah=40;loads.aux.current_a=50.0"
+        );
+        assert_eq!(
+            s.points[3].key,
+            "battery.capacity_ah=70;loads.aux.current_a=40.0"
+        );
+        let sc = s.scenario(&s.points[5]).unwrap();
+        assert_eq!(sc.battery.capacity_ah, Some(70.0));
+        assert_eq!(sc.loads.aux.current_a, 60.0);
+    }
+
+    #[test]
+    fn shards_partition_the_points() {
+        let s = sweep("[axes]\n\"battery.capacity_ah\" = [40, 50, 60, 70, 80, 90, 100]\n").unwrap();
+        let mut all: Vec<usize> = (1..=3)
+            .flat_map(|k| s.shard(k, 3))
+            .map(|p| p.index)
+            .collect();
+        all.sort();
+        assert_eq!(all, (0..7).collect::<Vec<_>>());
+        assert_eq!(
+            s.shard(2, 3).iter().map(|p| p.index).collect::<Vec<_>>(),
+            [1, 4]
+        );
+        assert!(parse_shard("0/3").is_err() && parse_shard("4/3").is_err());
+        assert_eq!(parse_shard("2/3"), Ok((2, 3)));
+    }
+
+    #[test]
+    fn bad_keys_and_values_are_named_before_any_run() {
+        let e = sweep("[axes]\n\"batery.capacity_ah\" = [40]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("batery") && e.contains("battery"), "{e}");
+        let e = sweep("[axes]\n\"battery.capacity\" = [40]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("capacity"), "{e}");
+        let e = sweep("[axes]\n\"battery.capacity_ah\" = \"big\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("non-empty list"), "{e}");
+        let e = sweep("strategies = []\n[axes]\n\"battery.capacity_ah\" = [40]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at least one strategy"), "{e}");
+        assert!(sweep("").is_err());
+    }
+
+    #[test]
+    fn a_torn_last_line_is_dropped_and_cut() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join(RESULTS_JSONL);
+        let rec = PointRecord {
+            point_index: 0,
+            point: "a=1".into(),
+            params: Default::default(),
+            strategies: vec![],
+            error: None,
+        };
+        let line = serde_json::to_string(&rec).unwrap();
+        std::fs::write(&p, format!("{line}\n{}", &line[..10])).unwrap();
+        let r = load_records(&p, true).unwrap();
+        assert_eq!(r, vec![rec]);
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), format!("{line}\n"));
+        std::fs::write(&p, format!("garbage\n{line}\n")).unwrap();
+        let e = load_records(&p, false).unwrap_err().to_string();
+        assert!(e.contains("results.jsonl:1"), "{e}");
+    }
+}
