@@ -17,24 +17,8 @@ pub fn hamiltonian1(flows: &Flows1, lambda1: f64, lhv: f64, capacity_as: f64) ->
     h1(flows.fuel_rate, flows.i_bat, lambda1 / capacity_as, lhv)
 }
 
-/// `H` from the fuel rate, battery current and `λ1/Q_bat`: the arithmetic shared by
-/// [`hamiltonian1`] and the search, so both give the same bits.
-#[inline(always)]
-fn h1(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
-    lhv * fuel_rate - lambda_per_q * i_bat
-}
-
-/// `λ1` for an equivalence factor `s1` at open-circuit voltage `u_oc`: `λ1 = −s1·U_oc·Q`.
-#[inline]
-pub fn lambda_from_s(s1: f64, u_oc: f64, capacity_as: f64) -> f64 {
-    -s1 * u_oc * capacity_as
-}
-
-/// `s1 = −λ1 / (U_oc·Q)`.
-#[inline]
-pub fn s_from_lambda(lambda1: f64, u_oc: f64, capacity_as: f64) -> f64 {
-    -lambda1 / (u_oc * capacity_as)
-}
+use emsopt_controller::hamiltonian::{h1, h2};
+pub use emsopt_controller::hamiltonian::{lambda_from_s, s_from_lambda};
 
 /// `H` at current `i` inside the admissible interval, `None` above full load. Always
 /// inlined so that each search loop gets its own straight-line copy.
@@ -120,11 +104,6 @@ pub fn hamiltonian2(
         c.lambda_d * theta,
         lhv,
     )
-}
-
-#[inline(always)]
-fn h2(fuel: f64, i_bat: f64, i_sc: f64, l1q: f64, l2c: f64, pen: f64, lhv: f64) -> f64 {
-    lhv * fuel - l1q * i_bat - l2c * i_sc + pen
 }
 
 /// Grid of the 2-D search. The default 31 × 16 (5 A × 4 A steps on the default components)

@@ -9,8 +9,8 @@
 //! - the cycle through the powertrain, computed once: [`drive`];
 //! - the electric structures: [`single`] (case study 1), [`dual`] with [`supercap`]
 //!   (case study 2);
-//! - the problem: [`hamiltonian`]; the methods: [`minimiser`], [`lambda_control`],
-//!   [`shooting`];
+//! - the problem: [`hamiltonian`]; the methods: [`shooting`], and [`minimiser`] and
+//!   [`lambda_control`], which live in the no_std `emsopt-controller` crate (re-exported);
 //! - the strategies: [`strategy`] (BL1, PMP, RT1), [`strategy2`] (BL2, PMP2, RT2) and
 //!   [`opti`] (OPTI1 and OPTI2 by shooting);
 //! - the global reference: [`dp`] (DP1, backward dynamic programming);
@@ -26,9 +26,7 @@ pub mod engine;
 pub mod error;
 pub mod gearbox;
 pub mod hamiltonian;
-pub mod lambda_control;
 pub mod loads;
-pub mod minimiser;
 pub mod opti;
 pub mod progress;
 pub mod shooting;
@@ -40,4 +38,5 @@ pub mod supercap;
 pub mod table;
 pub mod vehicle;
 
+pub use emsopt_controller::{lambda_control, minimiser};
 pub use error::{Error, Result};

@@ -4,10 +4,11 @@
 //! - [`Pmp1`], PMP with a constant co-state λ1 (OPTI1 once λ1 comes from shooting).
 //! - [`Rt1`], the causal λ-control: PMP with λ̃1 estimated online by a PI law.
 
-use crate::hamiltonian::{lambda_from_s, minimise1};
-use crate::lambda_control::{LambdaControl, PiGains};
+use crate::hamiltonian::minimise1;
+use crate::lambda_control::PiGains;
 use crate::minimiser::SearchGrid;
 use crate::single::{Infeasible, Point1};
+use emsopt_controller::law::Rt1Law;
 
 /// What a strategy decided at one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -68,13 +69,12 @@ impl Controller1 for Pmp1 {
     }
 }
 
-/// RT1: PMP with λ̃1 from the λ-control law on the battery SOC.
+/// RT1: PMP with λ̃1 from the λ-control law on the battery SOC
+/// ([`emsopt_controller::law::Rt1Law`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Rt1 {
-    /// The PI loop on SOC.
-    pub control: LambdaControl,
-    /// `U_oc(SOC_sp)·Q_bat`, W, turning s̃ into λ̃.
-    pub lambda_scale: f64,
+    /// The co-state law.
+    pub law: Rt1Law,
     /// Search grid.
     pub grid: SearchGrid,
 }
@@ -83,8 +83,7 @@ impl Rt1 {
     /// RT1 with set point `soc_sp` for a battery whose `U_oc(SOC_sp)·Q` is `u_oc·capacity_as`.
     pub fn new(gains: PiGains, soc_sp: f64, u_oc: f64, capacity_as: f64, grid: SearchGrid) -> Self {
         Rt1 {
-            control: LambdaControl::new(gains, soc_sp),
-            lambda_scale: u_oc * capacity_as,
+            law: Rt1Law::new(gains, soc_sp, u_oc, capacity_as),
             grid,
         }
     }
@@ -93,8 +92,7 @@ impl Rt1 {
 impl Controller1 for Rt1 {
     #[inline]
     fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
-        let s = self.control.estimate(p.soc);
-        let lambda1 = lambda_from_s(s, 1.0, self.lambda_scale);
+        let (s, lambda1) = self.law.costate(p.soc);
         let b = minimise1(p, lambda1, &self.grid)?;
         Ok(Decision1 {
             i_alt: b.control,
@@ -105,6 +103,6 @@ impl Controller1 for Rt1 {
     }
 
     fn advance(&mut self, p: &Point1, dt: f64) {
-        self.control.advance(p.soc, dt);
+        self.law.advance(p.soc, dt);
     }
 }

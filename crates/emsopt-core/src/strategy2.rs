@@ -10,6 +10,7 @@ use crate::dual::{Flows2, Point2};
 use crate::hamiltonian::{minimise2, Costates2, SearchGrid2};
 use crate::lambda_control::{LambdaControl, PiGains};
 use crate::single::Infeasible;
+use emsopt_controller::law::Rt2Law;
 use serde::{Deserialize, Serialize};
 
 /// What a case-2 strategy decided at one step.
@@ -143,14 +144,8 @@ impl Controller2 for Pmp2 {
 /// RT2: one λ-control loop on SOC for λ1, one on the supercapacitor state SOC_sc for λ2.
 #[derive(Clone, Copy, Debug)]
 pub struct Rt2 {
-    /// Loop on the battery SOC (equivalence factor s1).
-    pub battery: LambdaControl,
-    /// Loop on SOC_sc (equivalence factor s2).
-    pub supercap: LambdaControl,
-    /// `U_oc(SOC_sp)·Q_bat`, J.
-    pub scale1: f64,
-    /// `U_c(0)·C_sc`, J/V.
-    pub scale2: f64,
+    /// The co-state law ([`emsopt_controller::law::Rt2Law`]).
+    pub law: Rt2Law,
     /// Penalty weight λd.
     pub lambda_d: f64,
     /// Search grid.
@@ -160,11 +155,11 @@ pub struct Rt2 {
 impl Controller2 for Rt2 {
     fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
         let sc = p.plant().supercap;
-        let s1 = self.battery.estimate(p.soc);
-        let s2 = self.supercap.estimate(sc.soc(p.u_c));
+        let e = self.law.costates(p.soc, sc.soc(p.u_c));
+        let (s1, s2) = (e.s1, e.s2);
         let c = Costates2 {
-            lambda1: -s1 * self.scale1,
-            lambda2: -s2 * self.scale2,
+            lambda1: e.lambda1,
+            lambda2: e.lambda2,
             lambda_d: self.lambda_d,
         };
         let b = minimise2(p, &c, &self.grid)?;
@@ -181,8 +176,7 @@ impl Controller2 for Rt2 {
 
     fn advance(&mut self, p: &Point2, _f: &Flows2, dt: f64) {
         let sc = p.plant().supercap;
-        self.battery.advance(p.soc, dt);
-        self.supercap.advance(sc.soc(p.u_c), dt);
+        self.law.advance(p.soc, sc.soc(p.u_c), dt);
     }
 }
 
@@ -227,10 +221,12 @@ impl Rt2 {
         grid: SearchGrid2,
     ) -> Self {
         Rt2 {
-            battery: LambdaControl::new(gains.battery, soc0),
-            supercap: LambdaControl::new(gains.supercap, net.supercap.soc(u_c0)),
-            scale1: net.battery.at(soc0).u_oc * net.battery.capacity_as,
-            scale2: u_c0 * net.supercap.capacitance_f,
+            law: Rt2Law {
+                battery: LambdaControl::new(gains.battery, soc0),
+                supercap: LambdaControl::new(gains.supercap, net.supercap.soc(u_c0)),
+                scale1: net.battery.at(soc0).u_oc * net.battery.capacity_as,
+                scale2: u_c0 * net.supercap.capacitance_f,
+            },
             lambda_d,
             grid,
         }

@@ -196,7 +196,7 @@ pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -
                 );
                 let run =
                     simulate1(net, &mut c, soc0, true, "RT1").map_err(Error::model(ctx("RT1")))?;
-                let s_end = c.control.estimate(run.soc_end);
+                let s_end = c.law.control.estimate(run.soc_end);
                 StrategyResult {
                     lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
                     s: Some(s_end),
@@ -264,9 +264,9 @@ pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -
                 );
                 let run = simulate2(dual, &mut c, soc2, u_c0, true, "RT2")
                     .map_err(Error::model(ctx("RT2")))?;
-                let s_end = c.battery.estimate(run.soc_end);
+                let s_end = c.law.battery.estimate(run.soc_end);
                 StrategyResult {
-                    lambda: Some(-s_end * c.scale1),
+                    lambda: Some(-s_end * c.law.scale1),
                     s: Some(s_end),
                     ..StrategyResult::new("RT2", 2, Run::Two(run))
                 }

@@ -292,12 +292,14 @@ fn factorial(label: &str, axes: &toml::Table) -> Result<(Vec<String>, Vec<Point>
     for (k, v) in axes {
         let list = match v {
             toml::Value::Array(a) if !a.is_empty() => a.clone(),
-            _ => return Err(bad(
-                label,
-                format!(
+            _ => {
+                return Err(bad(
+                    label,
+                    format!(
                     "axes.\"{k}\" = {v}: expected a non-empty list of values, e.g. [40, 70, 100]"
                 ),
-            )),
+                ))
+            }
         };
         names.push(k.clone());
         values.push(list);
@@ -395,13 +397,15 @@ pub fn load_records(path: &Path, repair: bool) -> Result<Vec<PointRecord>> {
                 good_len = offset;
             }
             _ if i + 1 == lines.len() => {} // the torn last line of an interrupted append
-            Err(e) => return Err(Error::Csv {
-                path: path.display().to_string(),
-                line: i as u64 + 1,
-                problem: format!(
+            Err(e) => {
+                return Err(Error::Csv {
+                    path: path.display().to_string(),
+                    line: i as u64 + 1,
+                    problem: format!(
                     "not a sweep record ({e}); delete the line or the file to rerun those points"
                 ),
-            }),
+                })
+            }
             Ok(_) => {}
         }
     }

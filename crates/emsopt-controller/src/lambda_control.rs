@@ -8,11 +8,13 @@
 //! meaning when the battery is resized, which is what a size sweep needs.
 //! Causal: the estimate at step k uses the state measured at k and the errors before it.
 
+#[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
 
 /// Gains of one λ-control loop.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct PiGains {
     /// Initial guess s0, –.
     pub s0: f64,

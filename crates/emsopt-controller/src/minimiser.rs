@@ -3,6 +3,7 @@
 //! space ([`ControlSet`]): one alternator current in case 1, (alternator, DC/DC) currents
 //! in case 2. Allocates nothing.
 
+#[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
 
 /// A finite set of candidate controls, indexed `0..len()`.
@@ -177,8 +178,9 @@ pub fn refine_1d(
 }
 
 /// Grid settings of the step-wise search.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct SearchGrid {
     /// Candidate alternator currents per step, both bounds included (≥ 2).
     pub points: usize,

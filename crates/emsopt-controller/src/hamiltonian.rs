@@ -1,0 +1,45 @@
+//! The scalar arithmetic of the Hamiltonians, shared bit for bit by every search:
+//!
+//! - case 1 (spec (23)): `H = Q_lhv·ṁ_fuel − (λ1/Q_bat)·I_bat`, W;
+//! - case 2 (spec (34)): `H_a = Q_lhv·ṁ_fuel − (λ1/Q_bat)·I_bat − (λ2/C_sc)·I_sc + λd·Θ`, W;
+//! - the equivalence factor `s1 = −λ1/(U_oc·Q_bat)` (45).
+
+/// `H = Q_lhv·ṁ − (λ1/Q)·I_bat`, W, from the fuel rate (kg/s), the battery current (A,
+/// positive discharging) and `λ1/Q_bat` (V).
+#[inline(always)]
+pub fn h1(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
+    lhv * fuel_rate - lambda_per_q * i_bat
+}
+
+/// `H_a` of case 2, W: `l1q = λ1/Q_bat` (V), `l2c = λ2/C_sc` (V), `pen = λd·Θ(U_c)` (W).
+#[inline(always)]
+pub fn h2(fuel: f64, i_bat: f64, i_sc: f64, l1q: f64, l2c: f64, pen: f64, lhv: f64) -> f64 {
+    lhv * fuel - l1q * i_bat - l2c * i_sc + pen
+}
+
+/// `λ1 = −s1·U_oc·Q`, J, for an equivalence factor `s1` at open-circuit voltage `u_oc`.
+#[inline]
+pub fn lambda_from_s(s1: f64, u_oc: f64, capacity_as: f64) -> f64 {
+    -s1 * u_oc * capacity_as
+}
+
+/// `s1 = −λ1 / (U_oc·Q)`.
+#[inline]
+pub fn s_from_lambda(lambda1: f64, u_oc: f64, capacity_as: f64) -> f64 {
+    -lambda1 / (u_oc * capacity_as)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equivalence_factor_round_trips_and_prices_the_battery() {
+        let l = lambda_from_s(3.2, 12.8, 70.0 * 3600.0);
+        assert!((s_from_lambda(l, 12.8, 70.0 * 3600.0) - 3.2).abs() < 1e-12);
+        // H = P_fuel + s·U_oc·I_bat: discharging 10 A at s = 3 costs 3·12.8·10 W.
+        let h = h1(0.0, 10.0, l / (70.0 * 3600.0), 43e6);
+        assert!((h - 3.2 * 12.8 * 10.0).abs() < 1e-9);
+        assert_eq!(h2(1e-3, 0.0, 0.0, 0.0, 0.0, 5.0, 43e6), 43e3 + 5.0);
+    }
+}

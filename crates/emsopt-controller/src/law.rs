@@ -1,0 +1,99 @@
+//! The causal co-state laws of RT1 and RT2: PI loops on the storage states turned into
+//! co-states. The library's `Rt1`/`Rt2` and the C ABI both run these.
+
+use crate::lambda_control::{LambdaControl, PiGains};
+
+/// RT1's law: `s̃1` from the PI loop on SOC, `λ̃1 = −s̃1·U_oc(SOC_sp)·Q_bat`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rt1Law {
+    /// The PI loop on SOC.
+    pub control: LambdaControl,
+    /// `U_oc(SOC_sp)·Q_bat`, J, turning s̃ into λ̃.
+    pub lambda_scale: f64,
+}
+
+impl Rt1Law {
+    /// The law for set point `soc_sp` and `U_oc(SOC_sp)·Q = u_oc·capacity_as`.
+    pub fn new(gains: PiGains, soc_sp: f64, u_oc: f64, capacity_as: f64) -> Self {
+        Rt1Law {
+            control: LambdaControl::new(gains, soc_sp),
+            lambda_scale: u_oc * capacity_as,
+        }
+    }
+
+    /// `(s̃1, λ̃1)` at measured SOC (fraction).
+    #[inline]
+    pub fn costate(&self, soc: f64) -> (f64, f64) {
+        let s = self.control.estimate(soc);
+        (
+            s,
+            crate::hamiltonian::lambda_from_s(s, 1.0, self.lambda_scale),
+        )
+    }
+
+    /// Integrates the SOC error over a step of `dt` s.
+    #[inline]
+    pub fn advance(&mut self, soc: f64, dt: f64) {
+        self.control.advance(soc, dt);
+    }
+
+    /// Back to the initial state.
+    pub fn reset(&mut self) {
+        self.control.reset();
+    }
+}
+
+/// RT2's law: one PI loop on SOC for λ1, one on the supercapacitor state SOC_sc for λ2,
+/// `λ̃2 = −s̃2·U_c(0)·C_sc`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rt2Law {
+    /// Loop on the battery SOC (s1).
+    pub battery: LambdaControl,
+    /// Loop on SOC_sc (s2).
+    pub supercap: LambdaControl,
+    /// `U_oc(SOC_sp)·Q_bat`, J.
+    pub scale1: f64,
+    /// `U_c(0)·C_sc`, J/V.
+    pub scale2: f64,
+}
+
+/// What [`Rt2Law::costates`] gives: the equivalence factors and co-states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Costates2Estimate {
+    /// s̃1, –.
+    pub s1: f64,
+    /// s̃2, –.
+    pub s2: f64,
+    /// λ̃1, J.
+    pub lambda1: f64,
+    /// λ̃2, J/V.
+    pub lambda2: f64,
+}
+
+impl Rt2Law {
+    /// `(s̃1, s̃2, λ̃1, λ̃2)` at measured SOC and SOC_sc (fractions).
+    #[inline]
+    pub fn costates(&self, soc: f64, soc_sc: f64) -> Costates2Estimate {
+        let s1 = self.battery.estimate(soc);
+        let s2 = self.supercap.estimate(soc_sc);
+        Costates2Estimate {
+            s1,
+            s2,
+            lambda1: -s1 * self.scale1,
+            lambda2: -s2 * self.scale2,
+        }
+    }
+
+    /// Integrates both errors over a step of `dt` s.
+    #[inline]
+    pub fn advance(&mut self, soc: f64, soc_sc: f64, dt: f64) {
+        self.battery.advance(soc, dt);
+        self.supercap.advance(soc_sc, dt);
+    }
+
+    /// Back to the initial state.
+    pub fn reset(&mut self) {
+        self.battery.reset();
+        self.supercap.reset();
+    }
+}
