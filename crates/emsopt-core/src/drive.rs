@@ -17,9 +17,10 @@ use crate::table::Axis;
 use crate::vehicle::{wheel_steps, Vehicle};
 
 /// State of the clutch over a step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Clutch {
     /// Engine coupled to the wheels.
+    #[default]
     Closed,
     /// Launch: the engine runs at idle speed and the clutch transmits the torque.
     Slipping,
@@ -39,7 +40,7 @@ impl Clutch {
 }
 
 /// What the cycle fixes over one step. SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct DriveStep {
     /// Start time, s.
     pub time_s: f64,
@@ -81,6 +82,51 @@ pub struct DriveStep {
     pub i_aux: f64,
     /// eSC current, A.
     pub i_esc: f64,
+}
+
+/// What a controller in the car measures at one step (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measured {
+    /// Step length, s.
+    pub dt_s: f64,
+    /// Vehicle speed, m/s.
+    pub speed_mps: f64,
+    /// Engaged gear, 0 = neutral.
+    pub gear: u8,
+    /// Clutch state.
+    pub clutch: Clutch,
+    /// Engine speed, rad/s.
+    pub omega_ice: f64,
+    /// Primary-shaft torque demand, N·m.
+    pub t_ps: f64,
+    /// Auxiliary load current, A.
+    pub i_aux: f64,
+    /// eSC current, A.
+    pub i_esc: f64,
+}
+
+/// The step quantities that follow from the engine speed and gear: alternator speed,
+/// gearbox efficiency, torque limits, fuel cut, alternator limit and drag. One function
+/// for the drive built from a cycle and for measured steps.
+fn complete(pt: &Powertrain, s: DriveStep) -> DriveStep {
+    let e = &pt.engine;
+    let omega_alt = pt.alternator.pulley_ratio * s.omega_ice;
+    DriveStep {
+        omega_alt,
+        eta_gb: pt.gearbox.efficiency,
+        t_ice_min: e.min_torque.eval(s.omega_ice).min(0.0),
+        t_ice_max: e.max_torque.eval(s.omega_ice),
+        fuel_cut: s.clutch == Clutch::Closed && s.gear > 0 && s.omega_ice >= e.fuel_cut_speed,
+        i_alt_max: pt.alternator.max_current.eval(omega_alt),
+        p_alt_drag_w: pt.alternator.drag.eval(omega_alt),
+        ..s
+    }
+}
+
+/// The fuel map cut at the step's engine speed and the alternator map at its speed.
+fn cut_maps(pt: &Powertrain, s: &DriveStep, fuel_cut: &mut [f64], eta_cut: &mut [f64]) {
+    pt.engine.fuel_cut(s.omega_ice, fuel_cut);
+    pt.alternator.efficiency.cut_at_x(s.omega_alt, eta_cut);
 }
 
 /// Where the loads come from.
@@ -298,28 +344,23 @@ impl Drive {
                     ws.accel_mps2
                 )));
             }
-            let omega_alt = rho * omega_ice;
-            steps.push(DriveStep {
-                time_s: t,
-                dt_s: ws.dt_s,
-                speed_mps: ws.speed_mps,
-                accel_mps2: ws.accel_mps2,
-                wheel_power_w: p_w,
-                gear,
-                clutch,
-                omega_ice,
-                omega_in,
-                omega_alt,
-                t_ps,
-                eta_gb: eta,
-                t_ice_min: e.min_torque.eval(omega_ice).min(0.0),
-                t_ice_max: t_max,
-                fuel_cut: clutch == Clutch::Closed && gear > 0 && omega_ice >= e.fuel_cut_speed,
-                i_alt_max: pt.alternator.max_current.eval(omega_alt),
-                p_alt_drag_w: pt.alternator.drag.eval(omega_alt),
-                i_aux: aux.at(t),
-                i_esc: 0.0,
-            });
+            steps.push(complete(
+                pt,
+                DriveStep {
+                    time_s: t,
+                    dt_s: ws.dt_s,
+                    speed_mps: ws.speed_mps,
+                    accel_mps2: ws.accel_mps2,
+                    wheel_power_w: p_w,
+                    gear,
+                    clutch,
+                    omega_ice,
+                    omega_in,
+                    t_ps,
+                    i_aux: aux.at(t),
+                    ..DriveStep::default()
+                },
+            ));
         }
         match esc {
             LoadProfile::Generator(g) => {
@@ -355,12 +396,10 @@ impl Drive {
         let eta_axis = pt.alternator.efficiency.y_axis().clone();
         let mut eta_cuts = vec![0.0; steps.len() * eta_axis.len()];
         for (k, s) in steps.iter().enumerate() {
-            e.fuel_cut(
-                s.omega_ice,
+            cut_maps(
+                pt,
+                s,
                 &mut fuel_cuts[k * fuel_axis.len()..(k + 1) * fuel_axis.len()],
-            );
-            pt.alternator.efficiency.cut_at_x(
-                s.omega_alt,
                 &mut eta_cuts[k * eta_axis.len()..(k + 1) * eta_axis.len()],
             );
         }
@@ -376,6 +415,107 @@ impl Drive {
             lhv_j_per_kg: e.lhv_j_per_kg,
             pulley_ratio: pt.alternator.pulley_ratio,
         })
+    }
+
+    /// A drive of one step, to be refilled from measurements with
+    /// [`Drive::set_measured`]: what a controller in the car sees of it.
+    pub fn measured(pt: &Powertrain) -> Drive {
+        let fuel_axis = pt.engine.fuel.y_axis().clone();
+        let eta_axis = pt.alternator.efficiency.y_axis().clone();
+        Drive {
+            cycle_name: "measured".into(),
+            steps: vec![DriveStep::default()],
+            speed_ends_mps: (0.0, 0.0),
+            gears_from_rule: false,
+            fuel_cuts: vec![0.0; fuel_axis.len()],
+            fuel_axis,
+            eta_cuts: vec![0.0; eta_axis.len()],
+            eta_axis,
+            lhv_j_per_kg: pt.engine.lhv_j_per_kg,
+            pulley_ratio: pt.alternator.pulley_ratio,
+        }
+    }
+
+    /// Refills the one step of a [`Drive::measured`] drive from a measurement, with the same
+    /// derivations as [`Drive::new`] (so the same inputs give the same bits); allocates
+    /// nothing. Errors name a measurement that is not finite or out of range.
+    pub fn set_measured(&mut self, pt: &Powertrain, m: &Measured) -> Result<()> {
+        let bad = |name: &str, value: f64, problem: &str| Error::Parameter {
+            name: format!("measurement {name}"),
+            value,
+            problem: problem.into(),
+        };
+        for (name, v) in [
+            ("dt_s", m.dt_s),
+            ("vehicle_speed_mps", m.speed_mps),
+            ("engine_speed_radps", m.omega_ice),
+            ("primary_shaft_torque_nm", m.t_ps),
+            ("aux_current_a", m.i_aux),
+            ("esc_current_a", m.i_esc),
+        ] {
+            if !v.is_finite() {
+                return Err(bad(name, v, "must be finite"));
+            }
+        }
+        if m.dt_s <= 0.0 {
+            return Err(bad("dt_s", m.dt_s, "must be > 0 s"));
+        }
+        if m.omega_ice <= 0.0 {
+            return Err(bad(
+                "engine_speed_radps",
+                m.omega_ice,
+                "the engine must turn (> 0 rad/s)",
+            ));
+        }
+        if m.i_aux < 0.0 || m.i_esc < 0.0 {
+            return Err(bad(
+                "aux/esc current",
+                m.i_aux.min(m.i_esc),
+                "load currents must be ≥ 0 A",
+            ));
+        }
+        if usize::from(m.gear) > pt.gearbox.gears() as usize {
+            return Err(bad(
+                "gear",
+                f64::from(m.gear),
+                "must be 0 (neutral) .. the number of gears",
+            ));
+        }
+        let omega_in = if m.gear == 0 {
+            0.0
+        } else if m.clutch == Clutch::Closed {
+            m.omega_ice
+        } else {
+            pt.gearbox.overall(m.gear) * m.speed_mps / pt.vehicle.wheel_radius_m
+        };
+        let step = complete(
+            pt,
+            DriveStep {
+                dt_s: m.dt_s,
+                speed_mps: m.speed_mps,
+                gear: m.gear,
+                clutch: m.clutch,
+                omega_ice: m.omega_ice,
+                omega_in,
+                t_ps: m.t_ps,
+                i_aux: m.i_aux,
+                i_esc: m.i_esc,
+                ..DriveStep::default()
+            },
+        );
+        let n = self.steps.len();
+        match self.steps.first_mut() {
+            Some(s) if n == 1 => *s = step,
+            _ => {
+                return Err(bad(
+                    "drive",
+                    n as f64,
+                    "set_measured needs a Drive::measured drive",
+                ))
+            }
+        }
+        cut_maps(pt, &step, &mut self.fuel_cuts, &mut self.eta_cuts);
+        Ok(())
     }
 
     /// Number of steps.

@@ -156,30 +156,40 @@ impl SearchCache1 {
     /// Builds the cache of `points` candidates per step.
     pub fn new(drive: &Drive, points: usize) -> Self {
         let n = points.max(2);
-        let mut a = Vec::with_capacity(n * drive.len());
-        for k in 0..drive.len() {
-            let v = drive.view(k);
-            let s = v.step;
-            let set = crate::minimiser::Linspace::new(0.0, s.i_alt_max, n);
-            for j in 0..n {
-                let i = if set.n == 1 {
-                    0.0
-                } else {
-                    crate::minimiser::ControlSet::get(&set, j)
-                };
-                a.push(if i > 0.0 {
-                    v.rho * i / (v.alt_efficiency(i) * s.omega_alt)
-                } else {
-                    0.0
-                });
-            }
-        }
-        SearchCache1 { points: n, a }
+        let mut c = SearchCache1 {
+            points: n,
+            a: vec![0.0; n * drive.len()],
+        };
+        c.refresh(drive);
+        c
     }
 
     /// Candidates per step.
     pub fn points(&self) -> usize {
         self.points
+    }
+
+    /// Recomputes the cache for `drive` in place (same number of steps and candidates as
+    /// when built): a measured one-step drive refreshes it every step without allocating.
+    pub fn refresh(&mut self, drive: &Drive) {
+        let n = self.points;
+        for (k, out) in self.a.chunks_mut(n).enumerate().take(drive.len()) {
+            let v = drive.view(k);
+            let s = v.step;
+            let set = crate::minimiser::Linspace::new(0.0, s.i_alt_max, n);
+            for (j, a) in out.iter_mut().enumerate() {
+                let i = if set.n == 1 {
+                    0.0
+                } else {
+                    crate::minimiser::ControlSet::get(&set, j)
+                };
+                *a = if i > 0.0 {
+                    v.rho * i / (v.alt_efficiency(i) * s.omega_alt)
+                } else {
+                    0.0
+                };
+            }
+        }
     }
 }
 

@@ -372,7 +372,8 @@ impl Summary {
 /// Columns shared by both case studies.
 const COMMON_COLUMNS: &str = "time_s,speed_kmh,accel_mps2,gear,clutch,engine_speed_rpm,primary_shaft_torque_nm,engine_torque_nm,\
 alternator_speed_rpm,alternator_current_a,alternator_max_current_a,alternator_torque_nm,alternator_efficiency,\
-battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_w,s,hamiltonian_w";
+battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_w,s,hamiltonian_w,\
+engine_speed_radps,soc_fraction";
 
 /// The time series of one strategy as CSV; case 2 adds the DC/DC and supercapacitor
 /// columns.
@@ -394,7 +395,7 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
                   h: Option<f64>| {
         let _ = write!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.time_s,
             s.speed_mps * 3.6,
             s.accel_mps2,
@@ -418,6 +419,8 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
             opt(lambda),
             opt(sv),
             opt(h),
+            s.omega_ice,
+            soc,
         );
     };
     match &r.run {

@@ -1,0 +1,33 @@
+//! One controller step through the C ABI on the default model (101 candidate currents for
+//! RT1, 31 × 16 for RT2), at a mid-cycle operating point.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use emsopt_ffi::*;
+
+fn benches(c: &mut Criterion) {
+    let m = EmsoptMeasurements {
+        dt_s: 1.0,
+        vehicle_speed_mps: 16.0,
+        gear: 3,
+        clutch: EMSOPT_CLUTCH_CLOSED,
+        engine_speed_radps: 230.0,
+        primary_shaft_torque_nm: 40.0,
+        aux_current_a: 52.45,
+        esc_current_a: 0.0,
+        battery_soc: 0.8,
+        supercap_voltage_v: 15.0,
+    };
+    for case in [1, 2] {
+        let mut ctl = std::ptr::null_mut();
+        let st = unsafe { emsopt_controller_from_scenario(std::ptr::null(), case, &mut ctl) };
+        assert_eq!(st, EmsoptStatus::Ok);
+        let mut u = EmsoptControls::default();
+        c.bench_function(&format!("RT{case} controller step (C ABI)"), |b| {
+            b.iter(|| unsafe { emsopt_controller_step(ctl, black_box(&m), &mut u) })
+        });
+        unsafe { emsopt_controller_free(ctl) };
+    }
+}
+
+criterion_group!(group, benches);
+criterion_main!(group);

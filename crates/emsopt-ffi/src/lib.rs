@@ -1,0 +1,560 @@
+//! The C ABI of emsopt's causal controllers: RT1 (case study 1, battery only) and RT2 (case
+//! study 2, battery and supercapacitor behind a one-way DC/DC). A controller is made from a
+//! scenario file (its model: maps, battery, supercapacitor, grids, gains) or from a
+//! parameter block on the bundled default model; it is stepped with what the car measures
+//! and returns the controls. It runs the same code as `emsopt run`'s RT1 and RT2
+//! (`emsopt_core::strategy::Rt1`, `strategy2::Rt2`, on a one-step drive refilled from the
+//! measurements), so the same measurements give the same controls, bit for bit.
+//!
+//! Every function returns an [`EmsoptStatus`]; on an error [`emsopt_last_error`] gives the
+//! message. Nothing panics across the boundary: a panic is caught and reported as
+//! `EMSOPT_STATUS_INTERNAL`. Units are SI.
+
+#![deny(unsafe_op_in_unsafe_fn)]
+
+use emsopt_core::drive::{Clutch, Drive, Measured};
+use emsopt_core::dual::Dual;
+use emsopt_core::single::{SearchCache1, Single};
+use emsopt_core::strategy::{Controller1, Rt1};
+use emsopt_core::strategy2::{Controller2, Rt2};
+use emsopt_io::scenario::{Scenario, Setup};
+use std::cell::RefCell;
+use std::ffi::{c_char, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+/// What a call gave.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EmsoptStatus {
+    /// Success.
+    Ok = 0,
+    /// A pointer argument was null.
+    NullPointer = 1,
+    /// An argument or measurement is out of range (the message names it).
+    InvalidArgument = 2,
+    /// The scenario file cannot be read or is invalid (the message names file and key).
+    Scenario = 3,
+    /// No control satisfies the limits at this step (the message says which limit).
+    Infeasible = 4,
+    /// A bug: a panic was caught at the boundary.
+    Internal = 5,
+}
+
+/// Clutch states, as in the time series' `clutch` column.
+pub const EMSOPT_CLUTCH_CLOSED: i32 = 0;
+/// The clutch slips (launch).
+pub const EMSOPT_CLUTCH_SLIPPING: i32 = 1;
+/// The clutch is open (neutral, standstill).
+pub const EMSOPT_CLUTCH_OPEN: i32 = 2;
+
+/// What the car measures at one step (SI units).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EmsoptMeasurements {
+    /// Step length, s.
+    pub dt_s: f64,
+    /// Vehicle speed, m/s.
+    pub vehicle_speed_mps: f64,
+    /// Engaged gear, 0 = neutral.
+    pub gear: i32,
+    /// `EMSOPT_CLUTCH_CLOSED`, `_SLIPPING` or `_OPEN`.
+    pub clutch: i32,
+    /// Engine speed, rad/s.
+    pub engine_speed_radps: f64,
+    /// Torque the primary shaft needs, N·m.
+    pub primary_shaft_torque_nm: f64,
+    /// Auxiliary load current, A.
+    pub aux_current_a: f64,
+    /// Electric supercharger current, A.
+    pub esc_current_a: f64,
+    /// Battery state of charge, fraction (0..1).
+    pub battery_soc: f64,
+    /// Supercapacitor voltage, V (case study 2; ignored in case 1).
+    pub supercap_voltage_v: f64,
+}
+
+/// What the controller decides for the step.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EmsoptControls {
+    /// Alternator current set point, A.
+    pub alternator_current_a: f64,
+    /// Alternator torque on its shaft at that current, N·m.
+    pub alternator_torque_nm: f64,
+    /// DC/DC output current into the supercapacitor, A (0 in case study 1).
+    pub dcdc_current_a: f64,
+    /// The battery loop's equivalence factor s1 used, –.
+    pub s1: f64,
+    /// The supercapacitor loop's equivalence factor s2 used, – (0 in case study 1).
+    pub s2: f64,
+}
+
+/// The λ-control gains and set points, on the bundled default model.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EmsoptParams {
+    /// 1 (RT1) or 2 (RT2).
+    pub case_study: i32,
+    /// Battery loop: initial equivalence factor s0, –.
+    pub battery_s0: f64,
+    /// Battery loop: proportional gain, per unit SOC.
+    pub battery_kp: f64,
+    /// Battery loop: integral gain, per unit SOC and second.
+    pub battery_ki: f64,
+    /// Supercapacitor loop (RT2): s0, –.
+    pub supercap_s0: f64,
+    /// Supercapacitor loop (RT2): proportional gain, per unit SOC_sc.
+    pub supercap_kp: f64,
+    /// Supercapacitor loop (RT2): integral gain, per unit SOC_sc and second.
+    pub supercap_ki: f64,
+    /// Battery SOC set point, fraction.
+    pub soc_set_point: f64,
+    /// Supercapacitor voltage set point, V (RT2).
+    pub supercap_set_point_v: f64,
+}
+
+enum Law {
+    One(Rt1),
+    Two(Rt2),
+}
+
+/// An RT1 or RT2 controller with its model (opaque to C).
+pub struct EmsoptController {
+    setup: Setup,
+    drive: Drive,
+    cache: SearchCache1,
+    law: Law,
+    initial: (f64, f64),
+}
+
+thread_local! {
+    static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+fn fail(status: EmsoptStatus, message: String) -> EmsoptStatus {
+    LAST_ERROR.with(|e| *e.borrow_mut() = message);
+    status
+}
+
+/// Runs `f`, turning a panic into `Internal`.
+fn guard(f: impl FnOnce() -> EmsoptStatus) -> EmsoptStatus {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(s) => s,
+        Err(p) => {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            fail(
+                EmsoptStatus::Internal,
+                format!("internal error (please report): {what}"),
+            )
+        }
+    }
+}
+
+impl EmsoptController {
+    fn new(setup: Setup, case: i32, initial: (f64, f64)) -> Result<Self, (EmsoptStatus, String)> {
+        let drive = Drive::measured(&setup.powertrain);
+        let cache = SearchCache1::new(&drive, setup.scenario.strategies.grid.points);
+        let law = Self::law(&setup, &drive, case, initial)?;
+        Ok(EmsoptController {
+            setup,
+            drive,
+            cache,
+            law,
+            initial,
+        })
+    }
+
+    fn law(
+        setup: &Setup,
+        drive: &Drive,
+        case: i32,
+        (soc0, u_c0): (f64, f64),
+    ) -> Result<Law, (EmsoptStatus, String)> {
+        let sc = &setup.scenario;
+        match case {
+            1 => {
+                let u_oc = setup.battery.at(soc0).u_oc;
+                Ok(Law::One(Rt1::new(
+                    sc.strategies.rt1,
+                    soc0,
+                    u_oc,
+                    setup.battery.capacity_as,
+                    sc.strategies.grid,
+                )))
+            }
+            2 => {
+                let net = Dual {
+                    drive,
+                    battery: &setup.battery,
+                    supercap: &sc.supercap,
+                    dcdc: &sc.dcdc,
+                };
+                Ok(Law::Two(Rt2::new(
+                    sc.strategies.rt2,
+                    &net,
+                    soc0,
+                    u_c0,
+                    0.0,
+                    sc.strategies.grid2,
+                )))
+            }
+            c => Err((
+                EmsoptStatus::InvalidArgument,
+                format!("case_study = {c}: must be 1 (RT1, battery only) or 2 (RT2, with supercapacitor)"),
+            )),
+        }
+    }
+
+    fn step(&mut self, m: &EmsoptMeasurements) -> Result<EmsoptControls, (EmsoptStatus, String)> {
+        let invalid = |e: String| (EmsoptStatus::InvalidArgument, e);
+        let clutch = match m.clutch {
+            EMSOPT_CLUTCH_CLOSED => Clutch::Closed,
+            EMSOPT_CLUTCH_SLIPPING => Clutch::Slipping,
+            EMSOPT_CLUTCH_OPEN => Clutch::Open,
+            c => {
+                return Err(invalid(format!(
+                    "clutch = {c}: must be 0 (closed), 1 (slipping) or 2 (open)"
+                )))
+            }
+        };
+        let gear = u8::try_from(m.gear).map_err(|_| {
+            invalid(format!(
+                "gear = {}: must be 0 (neutral) or a gear number",
+                m.gear
+            ))
+        })?;
+        if !(m.battery_soc.is_finite() && (0.0..=1.0).contains(&m.battery_soc)) {
+            return Err(invalid(format!(
+                "battery_soc = {}: must be a fraction in 0..1 (not %)",
+                m.battery_soc
+            )));
+        }
+        let meas = Measured {
+            dt_s: m.dt_s,
+            speed_mps: m.vehicle_speed_mps,
+            gear,
+            clutch,
+            omega_ice: m.engine_speed_radps,
+            t_ps: m.primary_shaft_torque_nm,
+            i_aux: m.aux_current_a,
+            i_esc: m.esc_current_a,
+        };
+        self.drive
+            .set_measured(&self.setup.powertrain, &meas)
+            .map_err(|e| invalid(e.to_string()))?;
+        self.cache.refresh(&self.drive);
+        let infeasible = |e: emsopt_core::single::Infeasible| {
+            (
+                EmsoptStatus::Infeasible,
+                format!("no admissible control: {e}"),
+            )
+        };
+        let sc = &self.setup.scenario;
+        match &mut self.law {
+            Law::One(rt) => {
+                let net = Single::new(&self.drive, &self.setup.battery).with_cache(&self.cache);
+                let p = net.point(0, m.battery_soc);
+                let d = rt.decide(&p).map_err(infeasible)?;
+                let f = p.evaluate(d.i_alt).map_err(infeasible)?;
+                rt.advance(&p, m.dt_s);
+                Ok(EmsoptControls {
+                    alternator_current_a: d.i_alt,
+                    alternator_torque_nm: f.t_alt,
+                    dcdc_current_a: 0.0,
+                    s1: d.s1.unwrap_or(f64::NAN),
+                    s2: 0.0,
+                })
+            }
+            Law::Two(rt) => {
+                let u_c = m.supercap_voltage_v;
+                if !u_c.is_finite() || u_c <= 0.0 {
+                    return Err(invalid(format!(
+                        "supercap_voltage_v = {u_c}: must be a positive voltage"
+                    )));
+                }
+                let net = Dual {
+                    drive: &self.drive,
+                    battery: &self.setup.battery,
+                    supercap: &sc.supercap,
+                    dcdc: &sc.dcdc,
+                };
+                let p = net.point(0, m.battery_soc, u_c);
+                let d = rt.decide(&p).map_err(infeasible)?;
+                let f = p.evaluate([d.i_alt, d.i_dc]).map_err(infeasible)?;
+                rt.advance(&p, &f, m.dt_s);
+                Ok(EmsoptControls {
+                    alternator_current_a: d.i_alt,
+                    alternator_torque_nm: f.bus().t_alt,
+                    dcdc_current_a: d.i_dc,
+                    s1: d.s1.unwrap_or(f64::NAN),
+                    s2: d.s2.unwrap_or(f64::NAN),
+                })
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        let case = match self.law {
+            Law::One(_) => 1,
+            Law::Two(_) => 2,
+        };
+        if let Ok(l) = Self::law(&self.setup, &self.drive, case, self.initial) {
+            self.law = l;
+        }
+    }
+}
+
+fn build(
+    scenario: Scenario,
+    label: &str,
+    base: &Path,
+    case: i32,
+    initial: Option<(f64, f64)>,
+) -> Result<Box<EmsoptController>, (EmsoptStatus, String)> {
+    let setup = scenario
+        .build(label, base)
+        .map_err(|e| (EmsoptStatus::Scenario, e.to_string()))?;
+    let sc = &setup.scenario;
+    let initial = initial.unwrap_or((
+        if case == 2 {
+            sc.initial.soc_case2_pct
+        } else {
+            sc.initial.soc_case1_pct
+        } / 100.0,
+        sc.initial.supercap_voltage_v,
+    ));
+    EmsoptController::new(setup, case, initial).map(Box::new)
+}
+
+/// Makes an RT1 (`case_study` 1) or RT2 (2) controller from a scenario TOML file (`path`
+/// NULL: the bundled default scenario): its model, grids, gains and, as set points, its
+/// initial SOC and supercapacitor voltage. On success `*out` owns the controller; free it
+/// with [`emsopt_controller_free`].
+///
+/// # Safety
+/// `path` is NULL or a NUL-terminated string; `out` points to writable storage.
+#[no_mangle]
+pub unsafe extern "C" fn emsopt_controller_from_scenario(
+    path: *const c_char,
+    case_study: i32,
+    out: *mut *mut EmsoptController,
+) -> EmsoptStatus {
+    guard(|| {
+        if out.is_null() {
+            return fail(EmsoptStatus::NullPointer, "out is NULL".into());
+        }
+        let made = if path.is_null() {
+            build(
+                Scenario::default(),
+                "bundled default scenario",
+                Path::new("."),
+                case_study,
+                None,
+            )
+        } else {
+            // SAFETY: the caller passes a NUL-terminated string.
+            let p = match unsafe { CStr::from_ptr(path) }.to_str() {
+                Ok(p) => p.to_string(),
+                Err(_) => return fail(EmsoptStatus::InvalidArgument, "path is not UTF-8".into()),
+            };
+            let p = Path::new(&p);
+            match Scenario::read(p) {
+                Ok(s) => build(
+                    s,
+                    &p.display().to_string(),
+                    p.parent().unwrap_or(Path::new(".")),
+                    case_study,
+                    None,
+                ),
+                Err(e) => Err((EmsoptStatus::Scenario, e.to_string())),
+            }
+        };
+        match made {
+            Ok(c) => {
+                // SAFETY: `out` is non-null and writable (checked above, promised by the caller).
+                unsafe { *out = Box::into_raw(c) };
+                EmsoptStatus::Ok
+            }
+            Err((s, m)) => fail(s, m),
+        }
+    })
+}
+
+/// Makes a controller on the bundled default model with the gains and set points of
+/// `params`.
+///
+/// # Safety
+/// `params` points to an `EmsoptParams`; `out` points to writable storage.
+#[no_mangle]
+pub unsafe extern "C" fn emsopt_controller_from_params(
+    params: *const EmsoptParams,
+    out: *mut *mut EmsoptController,
+) -> EmsoptStatus {
+    guard(|| {
+        if params.is_null() || out.is_null() {
+            return fail(EmsoptStatus::NullPointer, "params or out is NULL".into());
+        }
+        // SAFETY: non-null, and the caller promises an EmsoptParams.
+        let p = unsafe { *params };
+        let mut s = Scenario::default();
+        s.strategies.rt1 = emsopt_core::lambda_control::PiGains {
+            s0: p.battery_s0,
+            kp: p.battery_kp,
+            ki: p.battery_ki,
+        };
+        s.strategies.rt2.battery = s.strategies.rt1;
+        s.strategies.rt2.supercap = emsopt_core::lambda_control::PiGains {
+            s0: p.supercap_s0,
+            kp: p.supercap_kp,
+            ki: p.supercap_ki,
+        };
+        for (name, v) in [
+            ("battery_s0", p.battery_s0),
+            ("battery_kp", p.battery_kp),
+            ("battery_ki", p.battery_ki),
+            ("supercap_s0", p.supercap_s0),
+            ("supercap_kp", p.supercap_kp),
+            ("supercap_ki", p.supercap_ki),
+        ] {
+            if !v.is_finite() {
+                return fail(
+                    EmsoptStatus::InvalidArgument,
+                    format!("{name} = {v}: must be finite"),
+                );
+            }
+        }
+        if !(p.soc_set_point > 0.0 && p.soc_set_point < 1.0) {
+            return fail(
+                EmsoptStatus::InvalidArgument,
+                format!(
+                    "soc_set_point = {}: must be a fraction in (0, 1)",
+                    p.soc_set_point
+                ),
+            );
+        }
+        let sc = &s.supercap;
+        if p.case_study == 2
+            && !(p.supercap_set_point_v > sc.hard_min_v && p.supercap_set_point_v < sc.hard_max_v)
+        {
+            return fail(
+                EmsoptStatus::InvalidArgument,
+                format!(
+                    "supercap_set_point_v = {}: must lie between the supercapacitor's limits {} and {} V",
+                    p.supercap_set_point_v, sc.hard_min_v, sc.hard_max_v
+                ),
+            );
+        }
+        match build(
+            s,
+            "parameter block",
+            Path::new("."),
+            p.case_study,
+            Some((p.soc_set_point, p.supercap_set_point_v)),
+        ) {
+            Ok(c) => {
+                // SAFETY: `out` is non-null and writable.
+                unsafe { *out = Box::into_raw(c) };
+                EmsoptStatus::Ok
+            }
+            Err((s, m)) => fail(s, m),
+        }
+    })
+}
+
+/// One control step: decides the controls for the measured step, then advances the
+/// λ-control loops over `dt_s`. Allocates nothing.
+///
+/// # Safety
+/// `ctl` comes from a constructor and is not freed; `m` and `out` are valid pointers.
+#[no_mangle]
+pub unsafe extern "C" fn emsopt_controller_step(
+    ctl: *mut EmsoptController,
+    m: *const EmsoptMeasurements,
+    out: *mut EmsoptControls,
+) -> EmsoptStatus {
+    guard(|| {
+        if ctl.is_null() || m.is_null() || out.is_null() {
+            return fail(
+                EmsoptStatus::NullPointer,
+                "ctl, measurements or controls is NULL".into(),
+            );
+        }
+        // SAFETY: non-null; the caller promises live, exclusive objects.
+        let (c, m) = unsafe { (&mut *ctl, &*m) };
+        match c.step(m) {
+            Ok(u) => {
+                // SAFETY: `out` is non-null and writable.
+                unsafe { *out = u };
+                EmsoptStatus::Ok
+            }
+            Err((s, msg)) => fail(s, msg),
+        }
+    })
+}
+
+/// Back to the state just after construction (the loops' integrals cleared).
+///
+/// # Safety
+/// `ctl` comes from a constructor and is not freed.
+#[no_mangle]
+pub unsafe extern "C" fn emsopt_controller_reset(ctl: *mut EmsoptController) -> EmsoptStatus {
+    guard(|| {
+        if ctl.is_null() {
+            return fail(EmsoptStatus::NullPointer, "ctl is NULL".into());
+        }
+        // SAFETY: non-null; the caller promises a live controller.
+        unsafe { &mut *ctl }.reset();
+        EmsoptStatus::Ok
+    })
+}
+
+/// Frees a controller (NULL is ignored).
+///
+/// # Safety
+/// `ctl` is NULL or comes from a constructor and is not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn emsopt_controller_free(ctl: *mut EmsoptController) {
+    if !ctl.is_null() {
+        // SAFETY: made by Box::into_raw in a constructor, freed once.
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(ctl) })));
+    }
+}
+
+/// Copies the message of the calling thread's last error, NUL-terminated and cut to fit,
+/// into `buf` of `len` bytes; returns the message's full length in bytes (without the NUL).
+/// With `buf` NULL or `len` 0 it only returns the length.
+///
+/// # Safety
+/// `buf` is NULL or points to `len` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn emsopt_last_error(buf: *mut c_char, len: usize) -> usize {
+    LAST_ERROR.with(|e| {
+        let e = e.borrow();
+        let bytes = e.as_bytes();
+        if !buf.is_null() && len > 0 {
+            let n = bytes.len().min(len - 1);
+            // SAFETY: `buf` has `len` bytes, we write n + 1 ≤ len.
+            unsafe {
+                std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);
+                *buf.add(n) = 0;
+            }
+        }
+        bytes.len()
+    })
+}
+
+/// Bytes of the controller's own state: the λ-control loops and set points (what an ECU
+/// keeps between steps); the model it evaluates is separate, read-only data.
+#[no_mangle]
+pub extern "C" fn emsopt_controller_state_size(case_study: i32) -> usize {
+    if case_study == 2 {
+        std::mem::size_of::<emsopt_core::strategy2::Rt2>()
+    } else {
+        std::mem::size_of::<Rt1>()
+    }
+}

@@ -1,0 +1,226 @@
+//! The C ABI gives `emsopt run`'s RT1 and RT2 controls bit for bit when replayed on the
+//! run's measurements; bad input comes back as a status with a message; the header is
+//! what cbindgen makes of the source.
+
+use emsopt_ffi::*;
+use emsopt_io::output::timeseries_csv;
+use emsopt_io::scenario::Scenario;
+use std::path::Path;
+
+fn message() -> String {
+    let mut buf = vec![0 as std::ffi::c_char; 512];
+    let n = unsafe { emsopt_last_error(buf.as_mut_ptr(), buf.len()) };
+    let bytes: Vec<u8> = buf.iter().take(n.min(511)).map(|&c| c as u8).collect();
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// Column `name` of a CSV text, as strings.
+fn column<'a>(rows: &'a [Vec<&'a str>], head: &[&str], name: &str) -> Vec<&'a str> {
+    let i = head
+        .iter()
+        .position(|h| *h == name)
+        .unwrap_or_else(|| panic!("no {name}"));
+    rows.iter().map(|r| r[i]).collect()
+}
+
+fn replay(case: i32) {
+    let mut sc = Scenario::default();
+    sc.strategies.run = vec![if case == 1 { "RT1" } else { "RT2" }.into()];
+    let setup = sc.build("test", Path::new(".")).unwrap();
+    let study = emsopt_io::study::run(&setup).unwrap();
+    let csv = timeseries_csv(&setup, &study.results[0]);
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let f = |name: &str| -> Vec<f64> {
+        column(&rows, &head, name)
+            .iter()
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    let (t, w, tps, aux, esc, soc, i_alt) = (
+        f("time_s"),
+        f("engine_speed_radps"),
+        f("primary_shaft_torque_nm"),
+        f("aux_current_a"),
+        f("esc_current_a"),
+        f("soc_fraction"),
+        f("alternator_current_a"),
+    );
+    let gear = f("gear");
+    let clutch = column(&rows, &head, "clutch");
+    let (u_c, i_dc) = if case == 2 {
+        (f("supercap_voltage_v"), f("dcdc_current_a"))
+    } else {
+        (vec![0.0; t.len()], vec![0.0; t.len()])
+    };
+    let mut ctl = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { emsopt_controller_from_scenario(std::ptr::null(), case, &mut ctl) },
+        EmsoptStatus::Ok,
+        "{}",
+        message()
+    );
+    for pass in 0..2 {
+        for k in 0..t.len() {
+            let m = EmsoptMeasurements {
+                dt_s: if k + 1 < t.len() {
+                    t[k + 1] - t[k]
+                } else {
+                    t[k] - t[k - 1]
+                },
+                vehicle_speed_mps: 0.0,
+                gear: gear[k] as i32,
+                clutch: match clutch[k] {
+                    "closed" => EMSOPT_CLUTCH_CLOSED,
+                    "slipping" => EMSOPT_CLUTCH_SLIPPING,
+                    _ => EMSOPT_CLUTCH_OPEN,
+                },
+                engine_speed_radps: w[k],
+                primary_shaft_torque_nm: tps[k],
+                aux_current_a: aux[k],
+                esc_current_a: esc[k],
+                battery_soc: soc[k],
+                supercap_voltage_v: u_c[k],
+            };
+            let mut u = EmsoptControls::default();
+            let st = unsafe { emsopt_controller_step(ctl, &m, &mut u) };
+            assert_eq!(st, EmsoptStatus::Ok, "step {k}: {}", message());
+            assert_eq!(
+                u.alternator_current_a.to_bits(),
+                i_alt[k].to_bits(),
+                "case {case} step {k} (pass {pass})"
+            );
+            assert_eq!(
+                u.dcdc_current_a.to_bits(),
+                i_dc[k].to_bits(),
+                "case {case} step {k}"
+            );
+        }
+        // After a reset the controller starts afresh: the second pass gives the same.
+        assert_eq!(unsafe { emsopt_controller_reset(ctl) }, EmsoptStatus::Ok);
+    }
+    unsafe { emsopt_controller_free(ctl) };
+}
+
+#[test]
+fn rt1_through_the_abi_is_bit_for_bit_the_run() {
+    replay(1);
+}
+
+#[test]
+fn rt2_through_the_abi_is_bit_for_bit_the_run() {
+    replay(2);
+}
+
+#[test]
+fn bad_input_is_a_status_with_a_message_never_a_crash() {
+    let mut ctl = std::ptr::null_mut();
+    let path = std::ffi::CString::new("/no/such/scenario.toml").unwrap();
+    assert_eq!(
+        unsafe { emsopt_controller_from_scenario(path.as_ptr(), 1, &mut ctl) },
+        EmsoptStatus::Scenario
+    );
+    assert!(
+        message().contains("/no/such/scenario.toml"),
+        "{}",
+        message()
+    );
+    assert_eq!(
+        unsafe { emsopt_controller_from_scenario(std::ptr::null(), 3, &mut ctl) },
+        EmsoptStatus::InvalidArgument
+    );
+    assert!(message().contains("case_study = 3"));
+    assert_eq!(
+        unsafe { emsopt_controller_from_scenario(std::ptr::null(), 1, std::ptr::null_mut()) },
+        EmsoptStatus::NullPointer
+    );
+    let p = EmsoptParams {
+        case_study: 1,
+        battery_s0: 3.0,
+        battery_kp: 40.0,
+        battery_ki: 0.03,
+        soc_set_point: 0.8,
+        ..Default::default()
+    };
+    assert_eq!(
+        unsafe { emsopt_controller_from_params(&p, &mut ctl) },
+        EmsoptStatus::Ok,
+        "{}",
+        message()
+    );
+    let good = EmsoptMeasurements {
+        dt_s: 1.0,
+        vehicle_speed_mps: 10.0,
+        gear: 2,
+        clutch: EMSOPT_CLUTCH_CLOSED,
+        engine_speed_radps: 200.0,
+        primary_shaft_torque_nm: 30.0,
+        aux_current_a: 50.0,
+        esc_current_a: 0.0,
+        battery_soc: 0.8,
+        supercap_voltage_v: 0.0,
+    };
+    let mut u = EmsoptControls::default();
+    assert_eq!(
+        unsafe { emsopt_controller_step(ctl, &good, &mut u) },
+        EmsoptStatus::Ok,
+        "{}",
+        message()
+    );
+    assert!(u.alternator_current_a >= 0.0 && u.alternator_torque_nm >= 0.0 && u.s1 > 0.0);
+    for (bad, what) in [
+        (
+            EmsoptMeasurements {
+                battery_soc: 80.0,
+                ..good
+            },
+            "battery_soc = 80",
+        ),
+        (
+            EmsoptMeasurements {
+                engine_speed_radps: f64::NAN,
+                ..good
+            },
+            "engine_speed_radps",
+        ),
+        (EmsoptMeasurements { clutch: 7, ..good }, "clutch = 7"),
+        (EmsoptMeasurements { gear: 9, ..good }, "gear"),
+        (EmsoptMeasurements { dt_s: 0.0, ..good }, "dt_s"),
+    ] {
+        assert_eq!(
+            unsafe { emsopt_controller_step(ctl, &bad, &mut u) },
+            EmsoptStatus::InvalidArgument
+        );
+        assert!(message().contains(what), "{what}: {}", message());
+    }
+    assert_eq!(
+        unsafe { emsopt_controller_step(ctl, std::ptr::null(), &mut u) },
+        EmsoptStatus::NullPointer
+    );
+    unsafe { emsopt_controller_free(ctl) };
+    unsafe { emsopt_controller_free(std::ptr::null_mut()) };
+    assert!(emsopt_controller_state_size(1) > 0);
+}
+
+#[test]
+fn the_committed_header_is_what_cbindgen_makes() {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let config = cbindgen::Config::from_file(format!("{dir}/cbindgen.toml")).unwrap();
+    let mut out = Vec::new();
+    cbindgen::Builder::new()
+        .with_crate(dir)
+        .with_config(config)
+        .generate()
+        .expect("cbindgen")
+        .write(&mut out);
+    let path = format!("{dir}/include/emsopt.h");
+    if std::env::var_os("EMSOPT_BLESS").is_some() {
+        std::fs::write(&path, &out).unwrap();
+    }
+    let committed = std::fs::read(&path).unwrap_or_default();
+    assert!(
+        committed == out,
+        "{path} is stale: regenerate it with EMSOPT_BLESS=1 cargo test -p emsopt-ffi --test abi header"
+    );
+}
