@@ -150,8 +150,29 @@ enum Command {
     /// Design sweeps: run a sweep file (resumable: rerun the same command after an
     /// interruption), or merge the outputs of its shards.
     Sweep(SweepArgs),
+    /// FMI 2.0 co-simulation FMUs of the causal controllers.
+    Fmu {
+        #[command(subcommand)]
+        command: FmuCommand,
+    },
     /// List the bundled data.
     List,
+}
+
+#[derive(Subcommand)]
+enum FmuCommand {
+    /// Write an FMU of RT1 (--case 1) or RT2 (--case 2) with the scenario's model and gains.
+    /// Needs the FMU library built beside this program: cargo build --release -p emsopt-fmu.
+    Build {
+        /// Scenario TOML file; the bundled default when omitted.
+        scenario: Option<PathBuf>,
+        /// 1: RT1 (battery only), 2: RT2 (battery and supercapacitor).
+        #[arg(long, value_parser = clap::value_parser!(i32).range(1..=2))]
+        case: i32,
+        /// The FMU file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(clap::Args)]
@@ -192,6 +213,26 @@ enum ScenarioCommand {
         /// Scenario TOML file; the bundled default when omitted.
         scenario: Option<PathBuf>,
     },
+}
+
+/// The FMU's shared library: $EMSOPT_FMU_LIBRARY, else libemsopt_fmu.so beside this
+/// program (where cargo builds it).
+fn fmu_library() -> Result<PathBuf> {
+    if let Some(p) = std::env::var_os("EMSOPT_FMU_LIBRARY") {
+        return Ok(PathBuf::from(p));
+    }
+    let exe = std::env::current_exe().context("cannot locate this program")?;
+    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    for d in [dir.clone(), dir.join("..")] {
+        let p = d.join("libemsopt_fmu.so");
+        if p.exists() {
+            return Ok(p);
+        }
+    }
+    anyhow::bail!(
+        "no libemsopt_fmu.so beside {}: build it with `cargo build --release -p emsopt-fmu` (or set EMSOPT_FMU_LIBRARY to its path)",
+        exe.display()
+    )
 }
 
 fn create_dir(dir: &Path) -> Result<()> {
@@ -568,6 +609,46 @@ fn real_main() -> Result<()> {
             println!("{}", out.display());
         }
         Command::Sweep(args) => sweep(args, &bars)?,
+        Command::Fmu {
+            command:
+                FmuCommand::Build {
+                    scenario,
+                    case,
+                    out,
+                },
+        } => {
+            let (mut s, label, base) = load(scenario.as_deref())?;
+            let setup = s.build(&label, &base)?;
+            s.resolve_vehicle(&base)?;
+            let lib = fmu_library()?;
+            let so = std::fs::read(&lib)
+                .with_context(|| format!("{}: cannot read the FMU library", lib.display()))?;
+            let sc = &setup.scenario;
+            let (b, soc) = if case == 2 {
+                (sc.strategies.rt2.battery, sc.initial.soc_case2_pct)
+            } else {
+                (sc.strategies.rt1, sc.initial.soc_case1_pct)
+            };
+            let c = sc.strategies.rt2.supercap;
+            let starts = emsopt_fmu::package::Starts {
+                battery: (b.s0, b.kp, b.ki),
+                supercap: (c.s0, c.kp, c.ki),
+                soc: soc / 100.0,
+                u_c: sc.initial.supercap_voltage_v,
+                idle_radps: setup.powertrain.engine.idle_speed,
+                duration_s: setup.drive.duration_s(),
+            };
+            let bytes = emsopt_fmu::package::write_fmu(case, &s.to_toml(), &starts, &so)
+                .context("cannot assemble the FMU")?;
+            emsopt_io::output::write_atomic(&out, &bytes)?;
+            println!(
+                "{}: RT{case} FMU, {} bytes ({} bytes of it the library {})",
+                out.display(),
+                bytes.len(),
+                so.len(),
+                lib.display()
+            );
+        }
         Command::List => {
             println!("cycles:");
             for b in bundled::CYCLES {

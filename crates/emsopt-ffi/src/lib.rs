@@ -210,7 +210,11 @@ impl EmsoptController {
         }
     }
 
-    fn step(&mut self, m: &EmsoptMeasurements) -> Result<EmsoptControls, (EmsoptStatus, String)> {
+    /// One control step (the Rust side of [`emsopt_controller_step`]).
+    pub fn step(
+        &mut self,
+        m: &EmsoptMeasurements,
+    ) -> Result<EmsoptControls, (EmsoptStatus, String)> {
         let invalid = |e: String| (EmsoptStatus::InvalidArgument, e);
         let clutch = match m.clutch {
             EMSOPT_CLUTCH_CLOSED => Clutch::Closed,
@@ -298,7 +302,8 @@ impl EmsoptController {
         }
     }
 
-    fn reset(&mut self) {
+    /// Back to the state after construction.
+    pub fn reset(&mut self) {
         let case = match self.law {
             Law::One(_) => 1,
             Law::Two(_) => 2,
@@ -309,7 +314,10 @@ impl EmsoptController {
     }
 }
 
-fn build(
+/// A controller from a scenario (the Rust side of the constructors): `case` 1 (RT1) or 2
+/// (RT2); `initial`: set points (SOC fraction, U_c V), else the scenario's initial state;
+/// `base`: the folder the scenario's paths are relative to.
+pub fn build(
     scenario: Scenario,
     label: &str,
     base: &Path,

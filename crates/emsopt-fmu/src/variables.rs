@@ -1,0 +1,309 @@
+//! The FMU's variables: one table that both the `modelDescription.xml` writer and the fmi2
+//! functions read, so their value references cannot disagree.
+
+/// What a variable is to the importer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Set before initialisation: a λ-control gain or set point.
+    Parameter,
+    /// Measured, set before each step.
+    Input,
+    /// Decided, read after each step.
+    Output,
+}
+
+/// One variable.
+#[derive(Clone, Copy, Debug)]
+pub struct Var {
+    /// Name in the model description.
+    pub name: &'static str,
+    /// Value reference.
+    pub vr: u32,
+    /// Role.
+    pub role: Role,
+    /// Integer (true) or Real.
+    pub integer: bool,
+    /// Unit (empty: none).
+    pub unit: &'static str,
+    /// Description.
+    pub description: &'static str,
+    /// Only in case study 2.
+    pub case2_only: bool,
+}
+
+const fn var(
+    name: &'static str,
+    vr: u32,
+    role: Role,
+    integer: bool,
+    unit: &'static str,
+    description: &'static str,
+    case2_only: bool,
+) -> Var {
+    Var {
+        name,
+        vr,
+        role,
+        integer,
+        unit,
+        description,
+        case2_only,
+    }
+}
+
+use Role::*;
+
+/// Value references of the parameters.
+pub mod vr {
+    /// Battery loop s0.
+    pub const BATTERY_S0: u32 = 1;
+    /// Battery loop K_p.
+    pub const BATTERY_KP: u32 = 2;
+    /// Battery loop K_i.
+    pub const BATTERY_KI: u32 = 3;
+    /// Supercapacitor loop s0.
+    pub const SUPERCAP_S0: u32 = 4;
+    /// Supercapacitor loop K_p.
+    pub const SUPERCAP_KP: u32 = 5;
+    /// Supercapacitor loop K_i.
+    pub const SUPERCAP_KI: u32 = 6;
+    /// SOC set point.
+    pub const SOC_SET_POINT: u32 = 7;
+    /// U_c set point.
+    pub const SUPERCAP_SET_POINT: u32 = 8;
+    /// First input.
+    pub const VEHICLE_SPEED: u32 = 20;
+    /// Engine speed.
+    pub const ENGINE_SPEED: u32 = 21;
+    /// Primary-shaft torque.
+    pub const SHAFT_TORQUE: u32 = 22;
+    /// Auxiliary current.
+    pub const AUX_CURRENT: u32 = 23;
+    /// eSC current.
+    pub const ESC_CURRENT: u32 = 24;
+    /// Battery SOC.
+    pub const BATTERY_SOC: u32 = 25;
+    /// Supercapacitor voltage.
+    pub const SUPERCAP_VOLTAGE: u32 = 26;
+    /// Gear (Integer).
+    pub const GEAR: u32 = 27;
+    /// Clutch (Integer).
+    pub const CLUTCH: u32 = 28;
+    /// First output.
+    pub const ALTERNATOR_CURRENT: u32 = 40;
+    /// Alternator torque.
+    pub const ALTERNATOR_TORQUE: u32 = 41;
+    /// DC/DC current.
+    pub const DCDC_CURRENT: u32 = 42;
+    /// s1.
+    pub const S1: u32 = 43;
+    /// s2.
+    pub const S2: u32 = 44;
+}
+
+/// Every variable, in model-description order.
+pub const VARIABLES: &[Var] = &[
+    var(
+        "battery_s0",
+        vr::BATTERY_S0,
+        Parameter,
+        false,
+        "1",
+        "battery λ-control loop: initial equivalence factor s0",
+        false,
+    ),
+    var(
+        "battery_kp",
+        vr::BATTERY_KP,
+        Parameter,
+        false,
+        "1",
+        "battery λ-control loop: proportional gain K_p, per unit SOC",
+        false,
+    ),
+    var(
+        "battery_ki",
+        vr::BATTERY_KI,
+        Parameter,
+        false,
+        "1/s",
+        "battery λ-control loop: integral gain K_i, per unit SOC and second",
+        false,
+    ),
+    var(
+        "supercap_s0",
+        vr::SUPERCAP_S0,
+        Parameter,
+        false,
+        "1",
+        "supercapacitor λ-control loop: initial equivalence factor s0",
+        true,
+    ),
+    var(
+        "supercap_kp",
+        vr::SUPERCAP_KP,
+        Parameter,
+        false,
+        "1",
+        "supercapacitor λ-control loop: proportional gain K_p, per unit SOC_sc",
+        true,
+    ),
+    var(
+        "supercap_ki",
+        vr::SUPERCAP_KI,
+        Parameter,
+        false,
+        "1/s",
+        "supercapacitor λ-control loop: integral gain K_i, per unit SOC_sc and second",
+        true,
+    ),
+    var(
+        "soc_set_point",
+        vr::SOC_SET_POINT,
+        Parameter,
+        false,
+        "1",
+        "battery SOC set point, fraction",
+        false,
+    ),
+    var(
+        "supercap_set_point_v",
+        vr::SUPERCAP_SET_POINT,
+        Parameter,
+        false,
+        "V",
+        "supercapacitor voltage set point",
+        true,
+    ),
+    var(
+        "vehicle_speed",
+        vr::VEHICLE_SPEED,
+        Input,
+        false,
+        "m/s",
+        "vehicle speed",
+        false,
+    ),
+    var(
+        "engine_speed",
+        vr::ENGINE_SPEED,
+        Input,
+        false,
+        "rad/s",
+        "engine speed",
+        false,
+    ),
+    var(
+        "primary_shaft_torque",
+        vr::SHAFT_TORQUE,
+        Input,
+        false,
+        "N.m",
+        "torque the gearbox's primary shaft needs",
+        false,
+    ),
+    var(
+        "aux_current",
+        vr::AUX_CURRENT,
+        Input,
+        false,
+        "A",
+        "auxiliary load current",
+        false,
+    ),
+    var(
+        "esc_current",
+        vr::ESC_CURRENT,
+        Input,
+        false,
+        "A",
+        "electric supercharger current",
+        false,
+    ),
+    var(
+        "battery_soc",
+        vr::BATTERY_SOC,
+        Input,
+        false,
+        "1",
+        "battery state of charge, fraction",
+        false,
+    ),
+    var(
+        "supercap_voltage",
+        vr::SUPERCAP_VOLTAGE,
+        Input,
+        false,
+        "V",
+        "supercapacitor voltage",
+        true,
+    ),
+    var(
+        "gear",
+        vr::GEAR,
+        Input,
+        true,
+        "",
+        "engaged gear, 0 = neutral",
+        false,
+    ),
+    var(
+        "clutch",
+        vr::CLUTCH,
+        Input,
+        true,
+        "",
+        "clutch: 0 closed, 1 slipping, 2 open",
+        false,
+    ),
+    var(
+        "alternator_current",
+        vr::ALTERNATOR_CURRENT,
+        Output,
+        false,
+        "A",
+        "alternator current set point for the step",
+        false,
+    ),
+    var(
+        "alternator_torque",
+        vr::ALTERNATOR_TORQUE,
+        Output,
+        false,
+        "N.m",
+        "alternator torque on its shaft at that current",
+        false,
+    ),
+    var(
+        "dcdc_current",
+        vr::DCDC_CURRENT,
+        Output,
+        false,
+        "A",
+        "DC/DC output current into the supercapacitor",
+        true,
+    ),
+    var(
+        "s1",
+        vr::S1,
+        Output,
+        false,
+        "1",
+        "battery equivalence factor used",
+        false,
+    ),
+    var(
+        "s2",
+        vr::S2,
+        Output,
+        false,
+        "1",
+        "supercapacitor equivalence factor used",
+        true,
+    ),
+];
+
+/// The variables of case study `case`.
+pub fn of_case(case: i32) -> impl Iterator<Item = &'static Var> {
+    VARIABLES.iter().filter(move |v| case == 2 || !v.case2_only)
+}

@@ -1,0 +1,80 @@
+"""Checks an emsopt FMU with FMPy: the model description validates, and driven by the measured
+signals of an `emsopt run` time series, the FMU reproduces that run's controls.
+
+    python3 crates/emsopt-fmu/tests/fmpy_check.py RT1.fmu out/timeseries_RT1.csv 1
+
+Co-simulation records the outputs after each doStep(t, h): the value at t + h is the control
+the FMU chose for the step starting at t, so row k of the run is compared with sample k + 1.
+"""
+import csv
+import sys
+
+import numpy as np
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+
+fmu, series, case = sys.argv[1], sys.argv[2], int(sys.argv[3])
+problems = validate_fmu(fmu)
+if problems:
+    sys.exit(f"{fmu}: FMPy validation found problems: {problems}")
+print(f"{fmu}: FMPy validation: no problem")
+
+with open(series, newline="") as f:
+    rows = list(csv.DictReader(f))
+clutch = {"closed": 0, "slipping": 1, "open": 2}
+real = {
+    "vehicle_speed": lambda r: float(r["speed_kmh"]) / 3.6,
+    "engine_speed": lambda r: float(r["engine_speed_radps"]),
+    "primary_shaft_torque": lambda r: float(r["primary_shaft_torque_nm"]),
+    "aux_current": lambda r: float(r["aux_current_a"]),
+    "esc_current": lambda r: float(r["esc_current_a"]),
+    "battery_soc": lambda r: float(r["soc_fraction"]),
+}
+if case == 2:
+    real["supercap_voltage"] = lambda r: float(r["supercap_voltage_v"])
+dtype = (
+    [("time", np.float64)]
+    + [(n, np.float64) for n in real]
+    + [("gear", np.int32), ("clutch", np.int32)]
+)
+signals = np.array(
+    [
+        tuple(
+            [float(r["time_s"])]
+            + [g(r) for g in real.values()]
+            + [int(r["gear"]), clutch[r["clutch"]]]
+        )
+        for r in rows
+    ],
+    dtype=dtype,
+)
+t = signals["time"]
+step = float(t[1] - t[0])
+outputs = ["alternator_current"] + (["dcdc_current"] if case == 2 else [])
+result = simulate_fmu(
+    fmu,
+    start_time=float(t[0]),
+    stop_time=float(t[-1]) + step,
+    output_interval=step,
+    input=signals,
+    output=outputs,
+)
+ok = True
+for name, column in [
+    ("alternator_current", "alternator_current_a"),
+    ("dcdc_current", "dcdc_current_a"),
+]:
+    if name not in outputs:
+        continue
+    ref = np.array([float(r[column]) for r in rows])
+    got = np.asarray(result[name][1 : len(ref) + 1], dtype=float)
+    if got.shape != ref.shape:
+        sys.exit(f"{name}: {got.shape[0]} samples from the FMU for {ref.shape[0]} steps")
+    err = np.abs(got - ref) / np.maximum(np.abs(ref), 1.0)
+    worst = int(np.argmax(err))
+    print(
+        f"RT{case} FMU {name}: {len(ref)} steps, max relative difference {err[worst]:.3e} "
+        f"(t = {t[worst]:g} s), {int(np.sum(got != ref))} not bit-equal"
+    )
+    ok &= bool(err.max() <= 1e-9)
+sys.exit(0 if ok else 1)
