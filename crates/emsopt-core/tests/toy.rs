@@ -395,36 +395,12 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
     let k1 = st.s_max * 12.6 * b.capacity_as / lhv / (2.0 * st.end_tolerance_pct / 100.0);
     let k2 = st.s_max * sc.capacitance_f * u0 / lhv / (2.0 * st.end_tolerance_v);
     let n = d.len();
-    let mut best = f64::INFINITY;
-    let mut idx = vec![(0usize, 0usize); n];
-    let mut count = 0;
-    loop {
-        let mut ctl = Replay2 {
-            idx: &idx,
-            points: (3, 3),
-        };
-        if let Ok(r) = simulate2(net, &mut ctl, soc0, u0, false, "replay") {
-            best = best
-                .min(r.totals.fuel_kg + k1 * r.delta_soc().powi(2) + k2 * r.delta_u_c().powi(2));
-            count += 1;
-        }
-        let mut k = 0;
-        while k < n {
-            idx[k].1 += 1;
-            if idx[k].1 == 3 {
-                idx[k].1 = 0;
-                idx[k].0 += 1;
-            }
-            if idx[k].0 < 3 {
-                break;
-            }
-            idx[k] = (0, 0);
-            k += 1;
-        }
-        if k == n {
-            break;
-        }
-    }
+    let all = dual_outcomes(net, soc0, u0);
+    let count = all.len();
+    let best = all
+        .iter()
+        .map(|&(f, ds, du)| f + k1 * ds.powi(2) + k2 * du.powi(2))
+        .fold(f64::INFINITY, f64::min);
     assert_eq!(count, 9usize.pow(n as u32));
     let dp = solve_dp2(net, soc0, u0, &st);
     let r = simulate2(net, &mut dp.policy(), soc0, u0, false, "DP2").unwrap();

@@ -53,13 +53,7 @@ pub fn write_report(
     let mut written = Vec::new();
     let mut rendered = Vec::new();
     for f in figures::paper_figures(&runs, &fuel, &summary.cycle, zoom)? {
-        let svg = f.to_svg()?;
-        let png = f.to_png()?;
-        for (ext, bytes) in [("svg", svg.as_bytes()), ("png", png.as_slice())] {
-            let p = dir.join(format!("{}.{ext}", f.name));
-            write_atomic(&p, bytes)?;
-            written.push(p);
-        }
+        let svg = write_figure(dir, &f, &mut written)?;
         rendered.push((f, svg));
     }
     let p = dir.join("report.html");
@@ -79,13 +73,20 @@ pub fn write_sweep_figures(
 ) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for f in sweep_figures::sweep_figures(axes, records) {
-        let svg = f.to_svg()?;
-        let png = f.to_png()?;
-        for (ext, bytes) in [("svg", svg.as_bytes()), ("png", png.as_slice())] {
-            let p = dir.join(format!("{}.{ext}", f.name));
-            write_atomic(&p, bytes)?;
-            written.push(p);
-        }
+        write_figure(dir, &f, &mut written)?;
     }
     Ok(written)
+}
+
+/// Writes `NAME.svg` and `NAME.png` of a figure atomically, adds them to `written`, and
+/// returns the SVG text.
+fn write_figure(dir: &Path, f: &figure::Figure, written: &mut Vec<PathBuf>) -> Result<String> {
+    let svg = f.to_svg()?;
+    let png = f.to_png()?;
+    for (ext, bytes) in [("svg", svg.as_bytes()), ("png", png.as_slice())] {
+        let p = dir.join(format!("{}.{ext}", f.name));
+        write_atomic(&p, bytes)?;
+        written.push(p);
+    }
+    Ok(svg)
 }
