@@ -77,4 +77,17 @@ for name, column in [
         f"(t = {t[worst]:g} s), {int(np.sum(got != ref))} not bit-equal"
     )
     ok &= bool(err.max() <= 1e-9)
+# The gains are real parameters: a different K_p gives different controls.
+other = simulate_fmu(
+    fmu,
+    start_time=float(t[0]),
+    stop_time=float(t[-1]) + step,
+    output_interval=step,
+    input=signals,
+    output=["alternator_current"],
+    start_values={"battery_kp": 0.0},
+)
+changed = int(np.sum(other["alternator_current"] != result["alternator_current"]))
+print(f"RT{case} FMU with battery_kp = 0: {changed} alternator currents differ")
+ok &= changed > 0
 sys.exit(0 if ok else 1)

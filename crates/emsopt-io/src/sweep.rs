@@ -301,6 +301,14 @@ fn factorial(label: &str, axes: &toml::Table) -> Result<(Vec<String>, Vec<Point>
                 ))
             }
         };
+        for (i, a) in list.iter().enumerate() {
+            if list[..i].contains(a) {
+                return Err(bad(
+                    label,
+                    format!("axes.\"{k}\" lists {a} twice: each value once, or points would repeat"),
+                ));
+            }
+        }
         names.push(k.clone());
         values.push(list);
     }
@@ -347,7 +355,7 @@ fn listed(label: &str, list: &[toml::Table]) -> Result<(Vec<String>, Vec<Point>)
             format!("more than {MAX_POINTS} points: split the sweep"),
         ));
     }
-    let points = list
+    let points: Vec<Point> = list
         .iter()
         .enumerate()
         .map(|(i, t)| {
@@ -358,6 +366,11 @@ fn listed(label: &str, list: &[toml::Table]) -> Result<(Vec<String>, Vec<Point>)
             point(i, params)
         })
         .collect();
+    for (i, p) in points.iter().enumerate() {
+        if let Some(j) = points[..i].iter().position(|q| q.key == p.key) {
+            return Err(bad(label, format!("points {j} and {i} are the same ({}): list each point once", p.key)));
+        }
+    }
     Ok((names, points))
 }
 
