@@ -305,7 +305,9 @@ fn factorial(label: &str, axes: &toml::Table) -> Result<(Vec<String>, Vec<Point>
             if list[..i].contains(a) {
                 return Err(bad(
                     label,
-                    format!("axes.\"{k}\" lists {a} twice: each value once, or points would repeat"),
+                    format!(
+                        "axes.\"{k}\" lists {a} twice: each value once, or points would repeat"
+                    ),
                 ));
             }
         }
@@ -368,7 +370,13 @@ fn listed(label: &str, list: &[toml::Table]) -> Result<(Vec<String>, Vec<Point>)
         .collect();
     for (i, p) in points.iter().enumerate() {
         if let Some(j) = points[..i].iter().position(|q| q.key == p.key) {
-            return Err(bad(label, format!("points {j} and {i} are the same ({}): list each point once", p.key)));
+            return Err(bad(
+                label,
+                format!(
+                    "points {j} and {i} are the same ({}): list each point once",
+                    p.key
+                ),
+            ));
         }
     }
     Ok((names, points))
