@@ -95,53 +95,34 @@ impl Axis {
         self.nodes[self.nodes.len() - 1]
     }
 
+    /// The axis as borrowed data, for the interpolation kernel
+    /// ([`emsopt_controller::table::AxisRef`]).
+    #[inline(always)]
+    pub fn as_ref(&self) -> emsopt_controller::table::AxisRef<'_> {
+        emsopt_controller::table::AxisRef {
+            nodes: &self.nodes,
+            uniform: self.uniform,
+        }
+    }
+
     /// Segment index `i` (0 ≤ i ≤ n−2) and fraction `t` so that
-    /// `x = (1−t)·x_i + t·x_{i+1}`. With `clamp`, `x` is first held inside the axis and
-    /// `t ∈ [0, 1]`; otherwise `t` may lie outside `[0, 1]` (linear extrapolation).
+    /// `x = (1−t)·x_i + t·x_{i+1}` ([`emsopt_controller::table::AxisRef::locate`]).
     #[inline(always)]
     pub fn locate(&self, x: f64, clamp: bool) -> (usize, f64) {
-        let n = self.nodes.len();
-        let x = if clamp {
-            x.clamp(self.nodes[0], self.nodes[n - 1])
-        } else {
-            x
-        };
-        match self.uniform {
-            Some((x0, inv_dx)) => {
-                // Even spacing: the fraction follows from the index without a division.
-                let f = (x - x0) * inv_dx;
-                // `as i32` saturates and maps NaN to 0; one conversion instruction, where
-                // `as usize` needs two.
-                let i = ((f as i32).max(0) as usize).min(n - 2);
-                (i, f - i as f64)
-            }
-            None => {
-                let i = self.nodes[1..n - 1]
-                    .partition_point(|&node| node <= x)
-                    .min(n - 2);
-                let (a, b) = (self.nodes[i], self.nodes[i + 1]);
-                (i, (x - a) / (b - a))
-            }
-        }
+        self.as_ref().locate(x, clamp)
     }
 
     /// Linear interpolation of `values` (one per node) at `x`.
     #[inline(always)]
     pub fn interp(&self, values: &[f64], x: f64, clamp: bool) -> f64 {
-        debug_assert_eq!(values.len(), self.nodes.len());
-        let (i, t) = self.locate(x, clamp);
-        values[i] + t * (values[i + 1] - values[i])
+        self.as_ref().interp(values, x, clamp)
     }
 
     /// Slope d(values)/dx of the segment holding `x` (zero outside the axis when
     /// clamping).
     #[inline(always)]
     pub fn slope(&self, values: &[f64], x: f64, clamp: bool) -> f64 {
-        if clamp && (x < self.nodes[0] || x > self.nodes[self.nodes.len() - 1]) {
-            return 0.0;
-        }
-        let (i, _) = self.locate(x, clamp);
-        (values[i + 1] - values[i]) / (self.nodes[i + 1] - self.nodes[i])
+        self.as_ref().slope(values, x, clamp)
     }
 
     fn check(&self, table: &str, axis: &'static str, x: f64) -> Result<()> {
