@@ -6,7 +6,6 @@
 //! - [`hamiltonian`]: the Hamiltonians' arithmetic and `λ ↔ s`;
 //! - [`minimiser`]: exhaustive search over a grid of candidate controls (1-D or 2-D),
 //!   golden-section refinement;
-//! - [`step`]: one step's data, its map cuts (borrowed) and the alternator-to-engine chain;
 //! - [`table`]: linear interpolation on borrowed axes and values (every emsopt table's
 //!   kernel).
 //!
@@ -21,5 +20,4 @@ pub mod hamiltonian;
 pub mod lambda_control;
 pub mod law;
 pub mod minimiser;
-pub mod step;
 pub mod table;

@@ -7,8 +7,7 @@
 //! they all see the same plant.
 
 use crate::battery::{Battery, BatteryAt};
-use crate::drive::{Drive, StepView};
-pub use emsopt_controller::step::{alternator_to_engine, drivetrain_losses, shaft, AltToEngine};
+use crate::drive::{Clutch, Drive, StepView};
 use std::fmt;
 
 /// A limit an operating point breaks. `Copy`, so the hot path never allocates for it.
@@ -456,5 +455,76 @@ impl Point1<'_> {
             hi = ok;
         }
         Ok((lo, hi))
+    }
+}
+
+/// The alternator side of a step, from its current to the engine torque.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct AltToEngine {
+    pub p_alt_e: f64,
+    pub p_alt_m: f64,
+    pub t_alt: f64,
+    pub t_ice: f64,
+    pub p_brake: f64,
+}
+
+/// `P_e = U_bus·I`, `P_m = P_drag + P_e/η` (drag only at `I = 0`), `T_alt = P_m/ω_alt`, then
+/// the engine torque and brake power from [`shaft`]: the one place both electric structures
+/// turn an alternator current into engine torque.
+#[inline(always)]
+pub(crate) fn alternator_to_engine(
+    view: &StepView,
+    inv_omega_alt: f64,
+    i_alt: f64,
+    eta: f64,
+    u_bus: f64,
+) -> AltToEngine {
+    let s = view.step;
+    let p_alt_e = u_bus * i_alt;
+    let p_alt_m = if i_alt > 0.0 {
+        s.p_alt_drag_w + p_alt_e / eta
+    } else {
+        s.p_alt_drag_w
+    };
+    let t_alt = p_alt_m * inv_omega_alt;
+    let (t_ice, p_brake) = shaft(s, view.rho * t_alt);
+    AltToEngine {
+        p_alt_e,
+        p_alt_m,
+        t_alt,
+        t_ice,
+        p_brake,
+    }
+}
+
+/// Engine torque and brake power for an alternator load `rho_t_alt = ρ·T_alt` at the
+/// engine shaft: `T_ice = max(T_ps + ρ·T_alt, T_ice,min)` when the gearbox carries braking
+/// torque (the brakes take what engine drag and alternator do not), `T_ps + ρ·T_alt`
+/// otherwise.
+#[inline]
+pub(crate) fn shaft(s: &crate::drive::DriveStep, rho_t_alt: f64) -> (f64, f64) {
+    let demand = s.t_ps + rho_t_alt;
+    match s.clutch {
+        Clutch::Closed if s.t_ps < 0.0 && demand < s.t_ice_min => {
+            // Brakes absorb (T_ice,min − demand) at the shaft, seen at the wheels.
+            let p_brake = (s.t_ice_min - demand) * s.omega_ice / s.eta_gb;
+            (s.t_ice_min, p_brake)
+        }
+        Clutch::Open => (rho_t_alt, (-s.wheel_power_w).max(0.0)),
+        _ => (demand, 0.0),
+    }
+}
+
+/// Gearbox and clutch losses, W, for the torque `t_shaft` the engine side puts on the
+/// primary shaft.
+#[inline]
+pub(crate) fn drivetrain_losses(s: &crate::drive::DriveStep, t_shaft: f64) -> (f64, f64) {
+    match s.clutch {
+        Clutch::Open => (0.0, 0.0),
+        _ if t_shaft >= 0.0 => (
+            t_shaft * s.omega_in * (1.0 - s.eta_gb),
+            t_shaft * (s.omega_ice - s.omega_in),
+        ),
+        _ => (-t_shaft * s.omega_ice * (1.0 / s.eta_gb - 1.0), 0.0),
     }
 }
