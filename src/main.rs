@@ -258,40 +258,16 @@ fn finish_sweep(
         .filter(|r| r.error.is_some())
         .map(|r| r.point.as_str())
         .collect();
-    let mut per: Vec<(String, Vec<f64>)> = Vec::new();
-    for r in records {
-        for st in &r.strategies {
-            let (Some(n), Some(v)) = (
-                st.get("name").and_then(|v| v.as_str()),
-                st.get("corrected_saving_pct").and_then(|v| v.as_f64()),
-            ) else {
-                continue;
-            };
-            match per.iter_mut().find(|p| p.0 == n) {
-                Some(p) => p.1.push(v),
-                None => per.push((n.to_string(), vec![v])),
-            }
-        }
-    }
     println!("{} points, {} failed", records.len(), failed.len());
     println!("corrected saving against the baseline [%]:");
     println!(
         "  {:<8} {:>6} {:>9} {:>9} {:>9}",
         "strategy", "points", "mean", "min", "max"
     );
-    for (n, v) in &per {
-        // + 0.0 turns a −0 of the baselines into 0.
-        let mean = v.iter().sum::<f64>() / v.len() as f64 + 0.0;
-        let (lo, hi) = v
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                (a.min(x), b.max(x))
-            });
+    for s in sweep::savings(records) {
         println!(
-            "  {n:<8} {:>6} {mean:>9.3} {:>9.3} {:>9.3}",
-            v.len(),
-            lo + 0.0,
-            hi + 0.0
+            "  {:<8} {:>6} {:>9.3} {:>9.3} {:>9.3}",
+            s.strategy, s.points, s.mean_pct, s.min_pct, s.max_pct
         );
     }
     if !rob.is_empty() {

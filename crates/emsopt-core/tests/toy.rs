@@ -349,25 +349,30 @@ impl emsopt_core::strategy2::Controller2 for Replay2<'_> {
     }
 }
 
-#[test]
-fn dp2_equals_brute_force_on_a_tiny_problem() {
-    use emsopt_core::dp::{solve_dp2, Dp2Settings};
-    use emsopt_core::dual::Dual;
-    use emsopt_core::simulate::simulate2;
-    use emsopt_core::supercap::{Dcdc, Supercap};
+/// The 6-step drive of the tiny dual-storage problems: 40 A aux, 30 A eSC throughout.
+fn tiny_dual_drive() -> Drive {
     let t: Vec<f64> = (0..6).map(|i| i as f64).collect();
     let v: Vec<f64> = [30.0, 42.0, 50.0, 46.0, 34.0, 22.0]
         .iter()
         .map(|s| s / 3.6)
         .collect();
     let c = Cycle::new("toy", t, v, None, None, MAX_GEAR).unwrap();
-    let d = Drive::new(
+    Drive::new(
         &powertrain(),
         &c,
         &LoadProfile::Constant(40.0),
         &LoadProfile::Constant(30.0),
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn dp2_equals_brute_force_on_a_tiny_problem() {
+    use emsopt_core::dp::{solve_dp2, Dp2Settings};
+    use emsopt_core::dual::Dual;
+    use emsopt_core::simulate::simulate2;
+    use emsopt_core::supercap::{Dcdc, Supercap};
+    let d = tiny_dual_drive();
     let b = battery(0.5);
     let sc = Supercap {
         capacitance_f: 20.0,
@@ -520,19 +525,7 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     use emsopt_core::opti::{pmp2_for, solve_opti2, Opti2Settings};
     use emsopt_core::simulate::simulate2;
     use emsopt_core::supercap::{Dcdc, Supercap};
-    let t: Vec<f64> = (0..6).map(|i| i as f64).collect();
-    let v: Vec<f64> = [30.0, 42.0, 50.0, 46.0, 34.0, 22.0]
-        .iter()
-        .map(|s| s / 3.6)
-        .collect();
-    let c = Cycle::new("toy", t, v, None, None, MAX_GEAR).unwrap();
-    let d = Drive::new(
-        &powertrain(),
-        &c,
-        &LoadProfile::Constant(40.0),
-        &LoadProfile::Constant(30.0),
-    )
-    .unwrap();
+    let d = tiny_dual_drive();
     let b = battery(0.5);
     let sc = Supercap {
         capacitance_f: 200.0,

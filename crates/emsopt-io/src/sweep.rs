@@ -605,6 +605,55 @@ pub fn write_collated(dir: &Path, axes: &[String], records: &[PointRecord]) -> R
     )
 }
 
+/// A strategy's corrected saving against its baseline over a sweep.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Saving {
+    /// Strategy.
+    pub strategy: String,
+    /// Points where it ran.
+    pub points: usize,
+    /// Mean, min and max corrected saving, %.
+    pub mean_pct: f64,
+    /// Smallest.
+    pub min_pct: f64,
+    /// Largest.
+    pub max_pct: f64,
+}
+
+/// [`Saving`] of every strategy in `records`, in first-seen order.
+pub fn savings(records: &[PointRecord]) -> Vec<Saving> {
+    let mut per: Vec<(String, Vec<f64>)> = Vec::new();
+    for s in records.iter().flat_map(|r| &r.strategies) {
+        let (Some(n), Some(v)) = (
+            s.get("name").and_then(|v| v.as_str()),
+            s.get("corrected_saving_pct").and_then(|v| v.as_f64()),
+        ) else {
+            continue;
+        };
+        match per.iter_mut().find(|p| p.0 == n) {
+            Some(p) => p.1.push(v),
+            None => per.push((n.to_string(), vec![v])),
+        }
+    }
+    per.into_iter()
+        .map(|(strategy, v)| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            // + 0.0 turns a −0 of the baselines into 0.
+            Saving {
+                strategy,
+                points: v.len(),
+                mean_pct: v.iter().sum::<f64>() / v.len() as f64 + 0.0,
+                min_pct: lo + 0.0,
+                max_pct: hi + 0.0,
+            }
+        })
+        .collect()
+}
+
 /// RT's gap to OPTI over a sweep, per RT strategy.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Robustness {

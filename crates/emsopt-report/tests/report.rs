@@ -17,6 +17,23 @@ fn scenario() -> Scenario {
     s
 }
 
+/// Runs [`scenario`] and writes its summary and time series into `dir`.
+fn run_into(
+    dir: &Path,
+) -> (
+    Scenario,
+    emsopt_io::scenario::Setup,
+    Summary,
+    Vec<emsopt_io::output::TimeSeriesFile>,
+) {
+    let sc = scenario();
+    let setup = sc.build("test", Path::new(".")).unwrap();
+    let study = emsopt_io::study::run(&setup).unwrap();
+    let summary = Summary::new(&setup, &study);
+    let series = write_all(dir, &setup, &study, &summary).unwrap();
+    (sc, setup, summary, series)
+}
+
 /// The points of every 2-px curve in an SVG (plotters writes one `<polyline>` per curve).
 fn curves(svg: &str) -> Vec<Vec<(f64, f64)>> {
     svg.split("<polyline")
@@ -40,11 +57,7 @@ fn curves(svg: &str) -> Vec<Vec<(f64, f64)>> {
 #[test]
 fn the_default_report_renders_into_valid_files() {
     let d = tempfile::tempdir().unwrap();
-    let sc = scenario();
-    let setup = sc.build("test", Path::new(".")).unwrap();
-    let study = emsopt_io::study::run(&setup).unwrap();
-    let summary = Summary::new(&setup, &study);
-    let series = write_all(d.path(), &setup, &study, &summary).unwrap();
+    let (sc, _, summary, series) = run_into(d.path());
     let written =
         emsopt_report::write_report(d.path(), &summary, &sc.to_toml(), &series, None).unwrap();
     for stem in [
@@ -109,11 +122,7 @@ fn the_default_report_renders_into_valid_files() {
 #[test]
 fn a_plot_shows_exactly_its_time_series() {
     let d = tempfile::tempdir().unwrap();
-    let sc = scenario();
-    let setup = sc.build("test", Path::new(".")).unwrap();
-    let study = emsopt_io::study::run(&setup).unwrap();
-    let summary = Summary::new(&setup, &study);
-    let series = write_all(d.path(), &setup, &study, &summary).unwrap();
+    let (_, setup, summary, series) = run_into(d.path());
     // The figures are made from the files as written.
     let runs: Vec<RunSeries> = series
         .iter()
