@@ -46,7 +46,8 @@ impl AxisRef<'_> {
     pub fn interp(&self, values: &[f64], x: f64, clamp: bool) -> f64 {
         debug_assert_eq!(values.len(), self.nodes.len());
         let (i, t) = self.locate(x, clamp);
-        values[i] + t * (values[i + 1] - values[i])
+        let w = &values[i..i + 2];
+        w[0] + t * (w[1] - w[0])
     }
 
     /// Slope d(values)/dx of the segment holding `x` (zero outside the axis when
@@ -58,6 +59,144 @@ impl AxisRef<'_> {
         }
         let (i, _) = self.locate(x, clamp);
         (values[i + 1] - values[i]) / (self.nodes[i + 1] - self.nodes[i])
+    }
+}
+
+/// `y(x)` on borrowed data, piecewise linear; `clamp` false continues the end segments.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Table1Ref<'a> {
+    /// The axis.
+    pub x: AxisRef<'a>,
+    /// One value per node.
+    pub y: &'a [f64],
+    /// Hold the end values outside the axis (else extrapolate linearly).
+    pub clamp: bool,
+}
+
+impl Table1Ref<'_> {
+    /// Value at `x`.
+    #[inline(always)]
+    pub fn eval(&self, x: f64) -> f64 {
+        self.x.interp(self.y, x, self.clamp)
+    }
+}
+
+/// `z(x, y)` on borrowed data, bilinear; `z[i·ny + j] = z(x_i, y_j)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Table2Ref<'a> {
+    /// First axis.
+    pub x: AxisRef<'a>,
+    /// Second axis.
+    pub y: AxisRef<'a>,
+    /// Values, row by row.
+    pub z: &'a [f64],
+    /// Hold the edge values outside the axes (else extrapolate linearly).
+    pub clamp: bool,
+}
+
+impl Table2Ref<'_> {
+    /// Bilinear value at `(x, y)`.
+    #[inline]
+    pub fn eval(&self, x: f64, y: f64) -> f64 {
+        let (i, s) = self.x.locate(x, self.clamp);
+        let (j, t) = self.y.locate(y, self.clamp);
+        let ny = self.y.nodes.len();
+        let z00 = self.z[i * ny + j];
+        let z01 = self.z[i * ny + j + 1];
+        let z10 = self.z[(i + 1) * ny + j];
+        let z11 = self.z[(i + 1) * ny + j + 1];
+        let a = z00 + t * (z01 - z00);
+        let b = z10 + t * (z11 - z10);
+        a + s * (b - a)
+    }
+
+    /// Fills `out` (one value per `y` node) with `z(x, y_j)`: the table cut at a fixed
+    /// `x`. Interpolating the cut in `y` gives exactly [`Table2Ref::eval`].
+    #[inline]
+    pub fn cut_at_x(&self, x: f64, out: &mut [f64]) {
+        let ny = self.y.nodes.len();
+        let (i, s) = self.x.locate(x, self.clamp);
+        let (row0, row1) = (
+            &self.z[i * ny..(i + 1) * ny],
+            &self.z[(i + 1) * ny..(i + 2) * ny],
+        );
+        for ((o, &a), &b) in out.iter_mut().zip(row0).zip(row1) {
+            *o = a + s * (b - a);
+        }
+    }
+}
+
+/// A map cut at one step (values on the nodes of `axis`), interpolated in one dimension.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cut<'a> {
+    /// The axis of the cut.
+    pub axis: AxisRef<'a>,
+    /// One value per node.
+    pub values: &'a [f64],
+}
+
+impl Cut<'_> {
+    /// Value at `x`, clamped to the axis.
+    #[inline(always)]
+    pub fn at(&self, x: f64) -> f64 {
+        self.axis.interp(self.values, x, true)
+    }
+
+    /// Slope of the segment holding `x`, zero outside the axis.
+    #[inline(always)]
+    pub fn slope(&self, x: f64) -> f64 {
+        self.axis.slope(self.values, x, true)
+    }
+}
+
+/// A [`Cut`] prepared for a search's inner loop: its end nodes and spacing held in the
+/// struct, so that a look-up on an evenly spaced axis is a few instructions with no bounds
+/// check. The same arithmetic as [`Cut::at`], hence the same values to the bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lookup<'a> {
+    lo: f64,
+    hi: f64,
+    /// `(first node, 1 / spacing)` on an even axis whose values match its nodes.
+    even: Option<(f64, f64)>,
+    nodes: &'a [f64],
+    values: &'a [f64],
+}
+
+impl<'a> Cut<'a> {
+    /// The cut prepared for an inner loop.
+    #[inline(always)]
+    pub fn lookup(&self) -> Lookup<'a> {
+        let n = self.axis.nodes.len();
+        Lookup {
+            lo: self.axis.nodes[0],
+            hi: self.axis.nodes[n - 1],
+            even: self.axis.uniform.filter(|_| self.values.len() == n),
+            nodes: self.axis.nodes,
+            values: self.values,
+        }
+    }
+}
+
+impl Lookup<'_> {
+    /// Value at `x`, clamped to the axis: [`Cut::at`].
+    #[inline(always)]
+    pub fn at(&self, x: f64) -> f64 {
+        match self.even {
+            Some((x0, inv_dx)) => {
+                let x = x.clamp(self.lo, self.hi);
+                let f = (x - x0) * inv_dx;
+                // The segment bound comes from the values' own length: no bounds check.
+                let i = ((f as i32).max(0) as usize).min(self.values.len() - 2);
+                let t = f - i as f64;
+                let w = &self.values[i..i + 2];
+                w[0] + t * (w[1] - w[0])
+            }
+            None => AxisRef {
+                nodes: self.nodes,
+                uniform: None,
+            }
+            .interp(self.values, x, true),
+        }
     }
 }
 

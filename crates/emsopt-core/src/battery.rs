@@ -6,6 +6,7 @@
 
 use crate::error::{Error, Result};
 use crate::table::Table1;
+pub use emsopt_controller::battery::{BatteryAt, BatteryLimits, BatteryRef};
 
 /// A battery.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,49 +29,6 @@ pub struct Battery {
     pub current_min_a: f64,
     /// Highest current (strongest discharge), A.
     pub current_max_a: f64,
-}
-
-/// The battery's figures at one SOC: what every candidate control of a step shares.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BatteryAt {
-    /// U_oc, V.
-    pub u_oc: f64,
-    /// R_dis, Ω.
-    pub r_dis: f64,
-    /// R_chg, Ω.
-    pub r_chg: f64,
-}
-
-impl BatteryAt {
-    /// Resistance for current `i` (discharge > 0).
-    #[inline]
-    pub fn resistance(&self, i: f64) -> f64 {
-        if i > 0.0 {
-            self.r_dis
-        } else {
-            self.r_chg
-        }
-    }
-
-    /// Terminal voltage `U_oc − R·I`, V.
-    #[inline]
-    pub fn voltage(&self, i: f64) -> f64 {
-        self.u_oc - self.resistance(i) * i
-    }
-
-    /// Current drawn for a terminal power `p` (W, discharge > 0),
-    /// `I = (U_oc − √(U_oc² − 4·R·P)) / (2·R)`; `None` above `U_oc²/(4R)`.
-    pub fn current_for_power(&self, p: f64) -> Option<f64> {
-        let r = if p > 0.0 { self.r_dis } else { self.r_chg };
-        let disc = self.u_oc * self.u_oc - 4.0 * r * p;
-        if disc < 0.0 {
-            None
-        } else if r == 0.0 {
-            Some(p / self.u_oc)
-        } else {
-            Some((self.u_oc - disc.sqrt()) / (2.0 * r))
-        }
-    }
 }
 
 impl Battery {
@@ -125,10 +83,29 @@ impl Battery {
     /// The figures at `soc`.
     #[inline]
     pub fn at(&self, soc: f64) -> BatteryAt {
-        BatteryAt {
-            u_oc: self.ocv.eval(soc),
-            r_dis: self.r_dis.eval(soc),
-            r_chg: self.r_chg.eval(soc),
+        self.as_ref().at(soc)
+    }
+
+    /// Capacity and limits.
+    #[inline]
+    pub fn limits(&self) -> BatteryLimits {
+        BatteryLimits {
+            capacity_as: self.capacity_as,
+            soc_min: self.soc_min,
+            soc_max: self.soc_max,
+            current_min_a: self.current_min_a,
+            current_max_a: self.current_max_a,
+        }
+    }
+
+    /// The battery on borrowed tables, as the controller evaluates it.
+    #[inline]
+    pub fn as_ref(&self) -> BatteryRef<'_> {
+        BatteryRef {
+            ocv: self.ocv.as_ref(),
+            r_dis: self.r_dis.as_ref(),
+            r_chg: self.r_chg.as_ref(),
+            limits: self.limits(),
         }
     }
 

@@ -156,12 +156,16 @@ fn best_control(p: &Point1, grid: &Linspace, next: &[f64], controls: usize) -> O
     let dt = p.view.step.dt_s;
     let q = p.capacity_as();
     let cached = p.cached_factors(set.n, lo, hi);
+    let lean = p.lean();
     let mut best: Option<(f64, f64)> = None;
     for j in 0..set.len() {
         let i = set.get(j);
         let fb = match cached {
-            Some(a) => p.fuel_and_battery_cached(i, a[j]),
-            None => p.fuel_and_battery(i),
+            Some(a) => {
+                let (t, ib) = lean.torque_cached(i, a[j]);
+                lean.fuel(t).map(|m| (m, ib))
+            }
+            None => lean.fuel_and_battery(i),
         };
         let Some((m, ib)) = fb else { continue };
         let v = m * dt + interp(grid, next, p.soc - ib * dt / q);

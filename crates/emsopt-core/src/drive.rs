@@ -15,95 +15,8 @@ use crate::gearbox::{Gearbox, ShiftRule};
 use crate::loads::EscGenerator;
 use crate::table::Axis;
 use crate::vehicle::{wheel_steps, Vehicle};
-
-/// State of the clutch over a step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Clutch {
-    /// Engine coupled to the wheels.
-    #[default]
-    Closed,
-    /// Launch: the engine runs at idle speed and the clutch transmits the torque.
-    Slipping,
-    /// Neutral, standstill or crawling to a stop: the engine idles unloaded.
-    Open,
-}
-
-impl Clutch {
-    /// Name used in time series.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Clutch::Closed => "closed",
-            Clutch::Slipping => "slipping",
-            Clutch::Open => "open",
-        }
-    }
-}
-
-/// What the cycle fixes over one step. SI units.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct DriveStep {
-    /// Start time, s.
-    pub time_s: f64,
-    /// Length Δt, s.
-    pub dt_s: f64,
-    /// Mean vehicle speed, m/s.
-    pub speed_mps: f64,
-    /// Acceleration, m/s².
-    pub accel_mps2: f64,
-    /// Power at the wheels `F_w·v̄`, W (negative: to be braked).
-    pub wheel_power_w: f64,
-    /// Engaged gear, 0 = neutral.
-    pub gear: u8,
-    /// Clutch state.
-    pub clutch: Clutch,
-    /// Engine speed ω_ice, rad/s.
-    pub omega_ice: f64,
-    /// Gearbox input speed R(k)·ω_w, rad/s (differs from ω_ice when the clutch slips).
-    pub omega_in: f64,
-    /// Alternator speed ρ·ω_ice, rad/s.
-    pub omega_alt: f64,
-    /// Torque the primary shaft needs, N·m: `T_w/(R·η)` in traction, `T_w·η/R` when
-    /// braking through the gearbox, 0 with the clutch open.
-    pub t_ps: f64,
-    /// Gearbox efficiency η_gb.
-    pub eta_gb: f64,
-    /// Closed-throttle torque T_ice,min(ω), N·m (≤ 0).
-    pub t_ice_min: f64,
-    /// Full-load torque T_ice,max(ω), N·m.
-    pub t_ice_max: f64,
-    /// Whether the fuel is cut when the engine is dragged (gear in, clutch closed, speed
-    /// at or above the cut-off speed).
-    pub fuel_cut: bool,
-    /// Alternator current limit I_alt,max(ω_alt), A.
-    pub i_alt_max: f64,
-    /// Alternator no-load drag P_drag(ω_alt), W, drawn at any current.
-    pub p_alt_drag_w: f64,
-    /// Auxiliary load current, A.
-    pub i_aux: f64,
-    /// eSC current, A.
-    pub i_esc: f64,
-}
-
-/// What a controller in the car measures at one step (SI units).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measured {
-    /// Step length, s.
-    pub dt_s: f64,
-    /// Vehicle speed, m/s.
-    pub speed_mps: f64,
-    /// Engaged gear, 0 = neutral.
-    pub gear: u8,
-    /// Clutch state.
-    pub clutch: Clutch,
-    /// Engine speed, rad/s.
-    pub omega_ice: f64,
-    /// Primary-shaft torque demand, N·m.
-    pub t_ps: f64,
-    /// Auxiliary load current, A.
-    pub i_aux: f64,
-    /// eSC current, A.
-    pub i_esc: f64,
-}
+pub use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
+use emsopt_controller::table::Cut;
 
 /// The step quantities that follow from the engine speed and gear: alternator speed,
 /// gearbox efficiency, torque limits, fuel cut, alternator limit and drag. One function
@@ -187,60 +100,6 @@ pub struct Drive {
     pub lhv_j_per_kg: f64,
     /// Pulley ratio ρ.
     pub pulley_ratio: f64,
-}
-
-/// One step of a drive with its map cuts: what a controller and the plant see.
-#[derive(Clone, Copy, Debug)]
-pub struct StepView<'a> {
-    /// The step.
-    pub step: &'a DriveStep,
-    fuel_axis: &'a Axis,
-    fuel_cut: &'a [f64],
-    eta_axis: &'a Axis,
-    eta_cut: &'a [f64],
-    /// Q_lhv, J/kg.
-    pub lhv: f64,
-    /// Pulley ratio ρ.
-    pub rho: f64,
-}
-
-impl StepView<'_> {
-    /// Fuel rate at engine torque `t`, kg/s, honouring the fuel cut-off.
-    #[inline]
-    pub fn fuel_rate(&self, t: f64) -> f64 {
-        if self.step.fuel_cut && t <= 0.0 {
-            0.0
-        } else {
-            self.fuel_axis.interp(self.fuel_cut, t.max(0.0), true)
-        }
-    }
-
-    /// d(fuel rate)/d(engine torque) at torque `t`, kg/(s·N·m): zero where the fuel is cut
-    /// or the torque is below zero (the zero-torque rate holds).
-    #[inline]
-    pub fn fuel_slope(&self, t: f64) -> f64 {
-        if t <= 0.0 {
-            0.0
-        } else {
-            self.fuel_axis.slope(self.fuel_cut, t, true)
-        }
-    }
-
-    /// Alternator efficiency at current `i` > 0 A.
-    #[inline]
-    pub fn alt_efficiency(&self, i: f64) -> f64 {
-        self.eta_axis.interp(self.eta_cut, i, true)
-    }
-
-    /// Alternator efficiency at `i`, or 1 at `i ≤ 0` (nothing generated, no loss but drag).
-    #[inline(always)]
-    pub fn alt_efficiency_or_one(&self, i: f64) -> f64 {
-        if i > 0.0 {
-            self.alt_efficiency(i)
-        } else {
-            1.0
-        }
-    }
 }
 
 impl Drive {
@@ -535,10 +394,14 @@ impl Drive {
         let ne = self.eta_axis.len();
         StepView {
             step: &self.steps[k],
-            fuel_axis: &self.fuel_axis,
-            fuel_cut: &self.fuel_cuts[k * nf..(k + 1) * nf],
-            eta_axis: &self.eta_axis,
-            eta_cut: &self.eta_cuts[k * ne..(k + 1) * ne],
+            fuel: Cut {
+                axis: self.fuel_axis.as_ref(),
+                values: &self.fuel_cuts[k * nf..(k + 1) * nf],
+            },
+            eta: Cut {
+                axis: self.eta_axis.as_ref(),
+                values: &self.eta_cuts[k * ne..(k + 1) * ne],
+            },
             lhv: self.lhv_j_per_kg,
             rho: self.pulley_ratio,
         }

@@ -7,8 +7,9 @@
 //! power plus battery inner power priced in fuel.
 
 use crate::dual::{Flows2, Point2, ScSide};
-use crate::minimiser::{argmin, argmin_indexed, refine_1d, Best, Linspace, SearchGrid};
-use crate::single::{Flows1, Infeasible, Point1};
+use crate::minimiser::Linspace;
+use crate::single::{Flows1, Infeasible};
+pub use emsopt_controller::search::minimise1;
 use serde::{Deserialize, Serialize};
 
 /// `H = Q_lhv·ṁ_fuel − λ1·I_bat/Q_bat`, W.
@@ -19,59 +20,6 @@ pub fn hamiltonian1(flows: &Flows1, lambda1: f64, lhv: f64, capacity_as: f64) ->
 
 use emsopt_controller::hamiltonian::{h1, h2};
 pub use emsopt_controller::hamiltonian::{lambda_from_s, s_from_lambda};
-
-/// `H` at current `i` inside the admissible interval, `None` above full load. Always
-/// inlined so that each search loop gets its own straight-line copy.
-#[inline(always)]
-fn h_at(p: &Point1, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
-    p.fuel_and_battery(i)
-        .map(|(m, ib)| h1(m, ib, lambda_per_q, lhv))
-}
-
-/// The alternator current minimising `H` at one step: exhaustive search over `grid.points`
-/// currents spanning the admissible interval (both bounds included), then optional
-/// golden-section refinement within one grid spacing of the best node. With a
-/// [`crate::single::SearchCache1`] of the same size and the whole `[0, I_alt,max]`
-/// admissible, the alternator's efficiencies come from the cache.
-#[inline]
-pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64>, Infeasible> {
-    let (lo, hi) = p.admissible()?;
-    let set = Linspace::new(lo, hi, grid.points);
-    let lhv = p.view.lhv;
-    let lq = lambda1 / p.capacity_as();
-    // Three closure literals, not one shared closure: each call site gets its own type, so
-    // the compiler inlines the evaluation into its loop.
-    let found = match p.cached_factors(set.n, lo, hi) {
-        // The cache was built on this very grid: candidate j at index j.
-        Some(a) => argmin_indexed(&set, |j, i| {
-            p.fuel_and_battery_cached(i, a[j])
-                .map(|(m, ib)| h1(m, ib, lq, lhv))
-        }),
-        None => argmin(&set, |i| h_at(p, i, lq, lhv)),
-    };
-    let best = match found {
-        Some(b) => b,
-        // `admissible` guarantees `lo` is feasible; reaching here means a limit is met only
-        // at isolated points. Report the lower bound's verdict.
-        None => {
-            return Err(p
-                .evaluate(lo)
-                .err()
-                .unwrap_or(Infeasible::AlternatorCurrent { i_a: lo, max_a: hi }))
-        }
-    };
-    if grid.refine_iterations == 0 || set.n < 2 {
-        return Ok(best);
-    }
-    let du = set.spacing();
-    Ok(refine_1d(
-        best,
-        (best.control - du).max(lo),
-        (best.control + du).min(hi),
-        grid.refine_iterations,
-        |i| h_at(p, i, lq, lhv),
-    ))
-}
 
 /// The co-states of case study 2.
 #[derive(Clone, Copy, Debug, PartialEq)]

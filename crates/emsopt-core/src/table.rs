@@ -201,8 +201,18 @@ impl Table1 {
     /// Value at `x`: clamped, or extrapolated if the policy says so.
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        self.x
-            .interp(&self.y, x, self.policy != OutOfRange::Extrapolate)
+        self.as_ref().eval(x)
+    }
+
+    /// The table as borrowed data ([`emsopt_controller::table::Table1Ref`]), the form the
+    /// controller evaluates.
+    #[inline(always)]
+    pub fn as_ref(&self) -> emsopt_controller::table::Table1Ref<'_> {
+        emsopt_controller::table::Table1Ref {
+            x: self.x.as_ref(),
+            y: &self.y,
+            clamp: self.policy != OutOfRange::Extrapolate,
+        }
     }
 
     /// Value at `x`, or an error if `x` is outside the axis and the policy is `error`.
@@ -292,17 +302,18 @@ impl Table2 {
     /// Bilinear value at `(x, y)`, clamped or extrapolated per the policy.
     #[inline]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let clamp = self.policy != OutOfRange::Extrapolate;
-        let (i, s) = self.x.locate(x, clamp);
-        let (j, t) = self.y.locate(y, clamp);
-        let ny = self.y.len();
-        let z00 = self.z[i * ny + j];
-        let z01 = self.z[i * ny + j + 1];
-        let z10 = self.z[(i + 1) * ny + j];
-        let z11 = self.z[(i + 1) * ny + j + 1];
-        let a = z00 + t * (z01 - z00);
-        let b = z10 + t * (z11 - z10);
-        a + s * (b - a)
+        self.as_ref().eval(x, y)
+    }
+
+    /// The table as borrowed data ([`emsopt_controller::table::Table2Ref`]).
+    #[inline(always)]
+    pub fn as_ref(&self) -> emsopt_controller::table::Table2Ref<'_> {
+        emsopt_controller::table::Table2Ref {
+            x: self.x.as_ref(),
+            y: self.y.as_ref(),
+            z: &self.z,
+            clamp: self.policy != OutOfRange::Extrapolate,
+        }
     }
 
     /// Value at `(x, y)`, or an error outside the axes when the policy is `error`.
@@ -318,14 +329,8 @@ impl Table2 {
     /// fixed `x`, to be interpolated with [`Axis::interp`] on [`Table2::y_axis`].
     /// Interpolating the cut in `y` gives exactly [`Table2::eval`].
     pub fn cut_at_x(&self, x: f64, out: &mut [f64]) {
-        let ny = self.y.len();
-        debug_assert_eq!(out.len(), ny);
-        let (i, s) = self.x.locate(x, self.policy != OutOfRange::Extrapolate);
-        for (j, o) in out.iter_mut().enumerate() {
-            let a = self.z[i * ny + j];
-            let b = self.z[(i + 1) * ny + j];
-            *o = a + s * (b - a);
-        }
+        debug_assert_eq!(out.len(), self.y.len());
+        self.as_ref().cut_at_x(x, out);
     }
 
     /// Whether the policy clamps (rather than extrapolates) along `y`.

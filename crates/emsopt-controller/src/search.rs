@@ -1,0 +1,122 @@
+//! The step-wise search: the control that minimises a step's Hamiltonian over a grid of
+//! candidates (spec (23) for case 1), on the plant of [`crate::single`].
+
+use crate::hamiltonian::h1;
+use crate::minimiser::{refine_1d, Best, ControlSet, Linspace, SearchGrid};
+use crate::single::{Infeasible, Lean1, Point1};
+
+/// Candidates evaluated per pass of [`lean_argmin`] (its scratch lives on the stack).
+const CHUNK: usize = 32;
+
+/// Exhaustive search over `set` with the plant's lean form, a chunk of candidates at a
+/// time in three short passes (efficiencies, engine torques, costs), so that the
+/// processor overlaps many candidates' long chains of dependent operations (two table
+/// look-ups and a division each). The same values and the same tie rule (lowest index)
+/// as [`argmin`] over [`Lean1::fuel_and_battery`]; `cache` gives the torque factors of
+/// the candidates instead of the alternator map.
+#[inline(always)]
+fn lean_argmin(
+    lean: &Lean1,
+    set: &Linspace,
+    cache: Option<&[f64]>,
+    lq: f64,
+    lhv: f64,
+) -> Option<Best<f64>> {
+    let mut best_v = f64::INFINITY;
+    let mut best_j = usize::MAX;
+    let mut cur = [0.0; CHUNK];
+    let mut t = [0.0; CHUNK];
+    let mut i_bat = [0.0; CHUNK];
+    let step = set.spacing();
+    let mut start = 0;
+    while start < set.n {
+        let m = (set.n - start).min(CHUNK);
+        // `lo + j·step` as `Linspace::get` gives it, with `j` counted in floats (exact).
+        let mut jf = start as f64;
+        for c in cur.iter_mut().take(m) {
+            *c = set.lo + jf * step;
+            jf += 1.0;
+        }
+        if start + m == set.n {
+            cur[m - 1] = set.hi;
+        }
+        match cache {
+            Some(a) => {
+                let a = &a[start..start + m];
+                for k in 0..m {
+                    (t[k], i_bat[k]) = lean.torque_cached(cur[k], a[k]);
+                }
+            }
+            None => {
+                let mut eta = [1.0; CHUNK];
+                for k in 0..m {
+                    eta[k] = lean.efficiency(cur[k]);
+                }
+                for k in 0..m {
+                    (t[k], i_bat[k]) = lean.torque(cur[k], eta[k]);
+                }
+            }
+        }
+        for k in 0..m {
+            let v = lean
+                .fuel(t[k])
+                .map_or(f64::INFINITY, |fuel| h1(fuel, i_bat[k], lq, lhv));
+            let better = v < best_v;
+            best_v = if better { v } else { best_v };
+            best_j = if better { start + k } else { best_j };
+        }
+        start += m;
+    }
+    (best_j != usize::MAX).then(|| Best {
+        control: set.get(best_j),
+        value: best_v,
+        index: best_j,
+    })
+}
+
+/// `H` at current `i` inside the admissible interval, `None` above full load. Always
+/// inlined so that each search loop gets its own straight-line copy.
+#[inline(always)]
+fn h_at(p: &Lean1, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
+    p.fuel_and_battery(i)
+        .map(|(m, ib)| h1(m, ib, lambda_per_q, lhv))
+}
+
+/// The alternator current minimising `H` at one step: exhaustive search over `grid.points`
+/// currents spanning the admissible interval (both bounds included), then optional
+/// golden-section refinement within one grid spacing of the best node. With a
+/// per-step cache (see [`Point1::new`]) of the same size and the whole `[0, I_alt,max]`
+/// admissible, the alternator's efficiencies come from the cache.
+#[inline]
+pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64>, Infeasible> {
+    let (lo, hi) = p.admissible()?;
+    let set = Linspace::new(lo, hi, grid.points);
+    let lhv = p.view.lhv;
+    let lq = lambda1 / p.capacity_as();
+    // Three closure literals, not one shared closure: each call site gets its own type, so
+    // the compiler inlines the evaluation into its loop.
+    let lean = p.lean();
+    let found = lean_argmin(&lean, &set, p.cached_factors(set.n, lo, hi), lq, lhv);
+    let best = match found {
+        Some(b) => b,
+        // `admissible` guarantees `lo` is feasible; reaching here means a limit is met only
+        // at isolated points. Report the lower bound's verdict.
+        None => {
+            return Err(p
+                .evaluate(lo)
+                .err()
+                .unwrap_or(Infeasible::AlternatorCurrent { i_a: lo, max_a: hi }))
+        }
+    };
+    if grid.refine_iterations == 0 || set.n < 2 {
+        return Ok(best);
+    }
+    let du = set.spacing();
+    Ok(refine_1d(
+        best,
+        (best.control - du).max(lo),
+        (best.control + du).min(hi),
+        grid.refine_iterations,
+        |i| h_at(&lean, i, lq, lhv),
+    ))
+}

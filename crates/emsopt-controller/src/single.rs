@@ -1,0 +1,565 @@
+//! Case study 1, the single-storage structure (spec (13)): every load on the battery bus,
+//! `I_bat = I_aux + I_eSC − I_alt`.
+//!
+//! A [`Point1`] is one step prepared at the measured SOC (what all candidate controls
+//! share); [`Point1::evaluate`] gives every power flow for one alternator current, or the
+//! limit it breaks. Strategies, the minimiser and the simulation all go through it, so
+//! they all see the same plant.
+
+use crate::battery::{BatteryAt, BatteryLimits};
+use crate::step::{alternator_to_engine, drivetrain_losses, Clutch, StepView};
+use crate::table::Lookup;
+use core::fmt;
+
+/// A limit an operating point breaks. `Copy`, so the hot path never allocates for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Infeasible {
+    /// Alternator current outside `[0, I_alt,max]`, A.
+    AlternatorCurrent { i_a: f64, max_a: f64 },
+    /// Engine torque above full load, N·m.
+    EngineTorque { t_nm: f64, max_nm: f64 },
+    /// Battery current outside its limits, A.
+    BatteryCurrent { i_a: f64, min_a: f64, max_a: f64 },
+    /// SOC after the step outside its limits, fraction.
+    Soc { soc: f64, min: f64, max: f64 },
+    /// Supercapacitor voltage outside its limits, V.
+    SupercapVoltage { u_v: f64, min_v: f64, max_v: f64 },
+    /// A power beyond what a storage can deliver, `P > U²/(4R)`, W.
+    StoragePower { p_w: f64, max_w: f64 },
+    /// DC/DC output current outside its limits, A.
+    DcdcCurrent { i_a: f64, max_a: f64 },
+}
+
+impl fmt::Display for Infeasible {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Infeasible::AlternatorCurrent { i_a, max_a } => {
+                write!(f, "alternator current {i_a:.2} A outside [0, {max_a:.2}] A")
+            }
+            Infeasible::EngineTorque { t_nm, max_nm } => {
+                write!(
+                    f,
+                    "engine torque {t_nm:.2} N·m above full load {max_nm:.2} N·m"
+                )
+            }
+            Infeasible::BatteryCurrent { i_a, min_a, max_a } => {
+                write!(f, "battery current {i_a:.2} A outside [{min_a}, {max_a}] A")
+            }
+            Infeasible::Soc { soc, min, max } => write!(
+                f,
+                "battery SOC would reach {:.3} %, outside [{:.1}, {:.1}] %",
+                soc * 100.0,
+                min * 100.0,
+                max * 100.0
+            ),
+            Infeasible::SupercapVoltage { u_v, min_v, max_v } => {
+                write!(
+                    f,
+                    "supercapacitor voltage {u_v:.3} V outside [{min_v}, {max_v}] V"
+                )
+            }
+            Infeasible::StoragePower { p_w, max_w } => {
+                write!(
+                    f,
+                    "storage power {p_w:.0} W beyond its limit U²/(4R) = {max_w:.0} W"
+                )
+            }
+            Infeasible::DcdcCurrent { i_a, max_a } => {
+                write!(f, "DC/DC output current {i_a:.2} A outside [0, {max_a}] A")
+            }
+        }
+    }
+}
+
+/// Every flow of one step under one control: the shared [`BusFlows`] (reached through
+/// `Deref`, so `flows.t_ice` reads as before) and the SOC after the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flows1 {
+    /// Drivetrain, alternator and battery-bus flows.
+    pub bus: BusFlows,
+    /// SOC at the end of the step.
+    pub soc_next: f64,
+}
+
+impl core::ops::Deref for Flows1 {
+    type Target = BusFlows;
+    fn deref(&self) -> &BusFlows {
+        &self.bus
+    }
+}
+
+/// The flows both electric structures share: drivetrain, alternator and battery bus.
+/// Built by [`Flows1::bus`] and [`crate::dual::Flows2::bus`] for the books and the outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BusFlows {
+    /// Alternator current, A.
+    pub i_alt: f64,
+    /// Battery current (discharge > 0), A.
+    pub i_bat: f64,
+    /// Battery open-circuit voltage, V.
+    pub u_oc: f64,
+    /// Bus voltage, V.
+    pub u_bat: f64,
+    /// Alternator efficiency.
+    pub eta_alt: f64,
+    /// Alternator electrical power, W.
+    pub p_alt_e: f64,
+    /// Alternator mechanical power, W.
+    pub p_alt_m: f64,
+    /// Alternator torque, N·m.
+    pub t_alt: f64,
+    /// Engine torque, N·m.
+    pub t_ice: f64,
+    /// Fuel rate, kg/s.
+    pub fuel_rate: f64,
+    /// Brake power, W.
+    pub p_brake: f64,
+    /// Gearbox loss, W.
+    pub p_gb_loss: f64,
+    /// Clutch loss, W.
+    pub p_clutch_loss: f64,
+    /// Battery ohmic loss, W.
+    pub p_bat_loss: f64,
+    /// Load power, W.
+    pub p_loads: f64,
+}
+
+impl Flows1 {
+    /// The shared part.
+    pub fn bus(&self) -> BusFlows {
+        self.bus
+    }
+}
+
+/// One step prepared at a measured SOC.
+#[derive(Clone, Copy, Debug)]
+pub struct Point1<'a> {
+    /// Step index.
+    pub k: usize,
+    /// The step and its map cuts.
+    pub view: StepView<'a>,
+    /// SOC at the start of the step, fraction.
+    pub soc: f64,
+    /// Battery figures at `soc`.
+    pub bat: BatteryAt,
+    /// `I_aux + I_eSC`, A.
+    pub i_loads: f64,
+    /// The battery's capacity and limits.
+    pub limits: BatteryLimits,
+    inv_omega_alt: f64,
+    dt_over_q: f64,
+    cache: Option<(usize, &'a [f64])>,
+}
+
+/// The chain from alternator current to engine torque at one step.
+#[derive(Clone, Copy, Debug)]
+struct Chain {
+    r: f64,
+    u_bat: f64,
+    eta: f64,
+    p_alt_e: f64,
+    p_alt_m: f64,
+    t_alt: f64,
+    t_ice: f64,
+    p_brake: f64,
+}
+
+impl<'a> Point1<'a> {
+    /// Step `k` of `view` at SOC `soc` (fraction) of a battery with figures `bat` at that
+    /// SOC and `limits`. `cache`, when given, holds for each of its `n` candidates
+    /// `I_j = j·I_alt,max/(n−1)` the torque factor `a_j = ρ·I_j/(η(I_j)·ω_alt)` (0 at
+    /// `I = 0`), which the search then reads instead of the alternator map.
+    #[inline]
+    pub fn new(
+        k: usize,
+        view: StepView<'a>,
+        soc: f64,
+        bat: BatteryAt,
+        limits: BatteryLimits,
+        cache: Option<&'a [f64]>,
+    ) -> Self {
+        Point1 {
+            k,
+            view,
+            soc,
+            bat,
+            i_loads: view.step.i_aux + view.step.i_esc,
+            limits,
+            inv_omega_alt: 1.0 / view.step.omega_alt,
+            dt_over_q: view.step.dt_s / limits.capacity_as,
+            cache: cache.map(|a| (a.len(), a)),
+        }
+    }
+}
+
+impl Point1<'_> {
+    /// Battery capacity Q_bat, A·s.
+    #[inline]
+    pub fn capacity_as(&self) -> f64 {
+        self.limits.capacity_as
+    }
+
+    /// The electrical-to-mechanical chain for alternator current `i_alt` (assumed within
+    /// `[0, I_alt,max]`): battery current and voltage, alternator powers and torque, engine
+    /// torque and brake power, for [`Point1::evaluate`]. The search's [`Lean1`] repeats this
+    /// arithmetic in the same order with the per-step parts done once; a test holds the
+    /// two to the same bits.
+    #[inline(always)]
+    fn chain(&self, i_alt: f64) -> Chain {
+        let i_bat = self.i_loads - i_alt;
+        let r = self.bat.resistance(i_bat);
+        let u_bat = self.bat.u_oc - r * i_bat;
+        let eta = self.view.alt_efficiency_or_one(i_alt);
+        let a = alternator_to_engine(&self.view, self.inv_omega_alt, i_alt, eta, u_bat);
+        Chain {
+            r,
+            u_bat,
+            eta,
+            p_alt_e: a.p_alt_e,
+            p_alt_m: a.p_alt_m,
+            t_alt: a.t_alt,
+            t_ice: a.t_ice,
+            p_brake: a.p_brake,
+        }
+    }
+
+    /// The cached torque factors of this step when the cache has `points` candidates and
+    /// the admissible interval is the whole `[0, I_alt,max]`.
+    #[inline]
+    pub fn cached_factors(&self, points: usize, lo: f64, hi: f64) -> Option<&[f64]> {
+        match self.cache {
+            Some((n, a)) if n == points && lo == 0.0 && hi == self.view.step.i_alt_max => Some(a),
+            _ => None,
+        }
+    }
+
+    #[inline(always)]
+    fn over_full_load(&self, t_ice: f64) -> bool {
+        let tol = 1e-9;
+        let max = self.view.step.t_ice_max;
+        t_ice > max * (1.0 + tol) + tol
+    }
+
+    /// All flows for alternator current `i_alt`, or the first limit it breaks.
+    #[inline]
+    pub fn evaluate(&self, i_alt: f64) -> Result<Flows1, Infeasible> {
+        let s = self.view.step;
+        let b = &self.limits;
+        let tol = 1e-9;
+        if !(i_alt >= -tol && i_alt <= s.i_alt_max + tol) {
+            return Err(Infeasible::AlternatorCurrent {
+                i_a: i_alt,
+                max_a: s.i_alt_max,
+            });
+        }
+        let i_alt = i_alt.clamp(0.0, s.i_alt_max);
+        let i_bat = self.i_loads - i_alt;
+        if i_bat < b.current_min_a - tol || i_bat > b.current_max_a + tol {
+            return Err(Infeasible::BatteryCurrent {
+                i_a: i_bat,
+                min_a: b.current_min_a,
+                max_a: b.current_max_a,
+            });
+        }
+        let soc_next = self.soc - i_bat * self.dt_over_q;
+        if soc_next < b.soc_min - tol || soc_next > b.soc_max + tol {
+            return Err(Infeasible::Soc {
+                soc: soc_next,
+                min: b.soc_min,
+                max: b.soc_max,
+            });
+        }
+        let c = self.chain(i_alt);
+        if self.over_full_load(c.t_ice) {
+            return Err(Infeasible::EngineTorque {
+                t_nm: c.t_ice,
+                max_nm: s.t_ice_max,
+            });
+        }
+        let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, c.t_ice - self.view.rho * c.t_alt);
+        Ok(Flows1 {
+            bus: BusFlows {
+                i_alt,
+                i_bat,
+                u_oc: self.bat.u_oc,
+                u_bat: c.u_bat,
+                eta_alt: c.eta,
+                p_alt_e: c.p_alt_e,
+                p_alt_m: c.p_alt_m,
+                t_alt: c.t_alt,
+                t_ice: c.t_ice,
+                fuel_rate: self.view.fuel_rate(c.t_ice),
+                p_brake: c.p_brake,
+                p_gb_loss,
+                p_clutch_loss,
+                p_bat_loss: c.r * i_bat * i_bat,
+                p_loads: c.u_bat * self.i_loads,
+            },
+            soc_next,
+        })
+    }
+
+    /// The admissible interval `[lo, hi]` of alternator currents: alternator limit, battery
+    /// current and SOC limits, and (by bisection, only when it binds) full-load torque.
+    pub fn admissible(&self) -> Result<(f64, f64), Infeasible> {
+        let s = self.view.step;
+        let b = &self.limits;
+        let q_dt = b.capacity_as / s.dt_s;
+        let lo = 0f64
+            .max(self.i_loads - b.current_max_a)
+            .max(self.i_loads - (self.soc - b.soc_min) * q_dt);
+        let mut hi = s
+            .i_alt_max
+            .min(self.i_loads - b.current_min_a)
+            .min(self.i_loads + (b.soc_max - self.soc) * q_dt);
+        if lo > hi {
+            // Report the binding limit at the control closest to feasibility.
+            return Err(self.evaluate(hi.max(0.0)).err().unwrap_or(
+                Infeasible::AlternatorCurrent {
+                    i_a: lo,
+                    max_a: s.i_alt_max,
+                },
+            ));
+        }
+        if let Err(e) = self.evaluate(hi) {
+            let Infeasible::EngineTorque { .. } = e else {
+                return Err(e);
+            };
+            self.evaluate(lo)?;
+            let mut ok = lo;
+            for _ in 0..60 {
+                let mid = 0.5 * (ok + hi);
+                if self.evaluate(mid).is_ok() {
+                    ok = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            hi = ok;
+        }
+        Ok((lo, hi))
+    }
+}
+
+/// A step's plant reduced to what the search's inner loop needs, every per-step quantity
+/// computed once: the same arithmetic as [`Point1::evaluate`] in the same order (a test
+/// holds them to the same bits), laid out so the loop keeps it in registers.
+#[derive(Clone, Copy, Debug)]
+pub struct Lean1<'a> {
+    i_loads: f64,
+    u_oc: f64,
+    r_dis: f64,
+    r_chg: f64,
+    drag_w: f64,
+    drag_torque: f64,
+    inv_omega_alt: f64,
+    rho: f64,
+    t_ps: f64,
+    t_ice_min: f64,
+    full_load: f64,
+    open: bool,
+    brake_clamp: bool,
+    fuel_cut: bool,
+    fuel: Lookup<'a>,
+    eta: Lookup<'a>,
+}
+
+impl<'a> Point1<'a> {
+    /// The lean form of this step for the search.
+    #[inline(always)]
+    pub fn lean(&self) -> Lean1<'a> {
+        let s = self.view.step;
+        let tol = 1e-9;
+        Lean1 {
+            i_loads: self.i_loads,
+            u_oc: self.bat.u_oc,
+            r_dis: self.bat.r_dis,
+            r_chg: self.bat.r_chg,
+            drag_w: s.p_alt_drag_w,
+            drag_torque: self.view.rho * s.p_alt_drag_w * self.inv_omega_alt,
+            inv_omega_alt: self.inv_omega_alt,
+            rho: self.view.rho,
+            t_ps: s.t_ps,
+            t_ice_min: s.t_ice_min,
+            full_load: s.t_ice_max * (1.0 + tol) + tol,
+            open: s.clutch == Clutch::Open,
+            brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
+            fuel_cut: s.fuel_cut,
+            fuel: self.view.fuel.lookup(),
+            eta: self.view.eta.lookup(),
+        }
+    }
+}
+
+impl Lean1<'_> {
+    /// `T_ice` for an alternator load `rho_t_alt` at the engine shaft (see
+    /// [`crate::step::shaft`]).
+    #[inline(always)]
+    fn engine_torque(&self, rho_t_alt: f64) -> f64 {
+        let demand = self.t_ps + rho_t_alt;
+        if self.open {
+            rho_t_alt
+        } else if self.brake_clamp && demand < self.t_ice_min {
+            self.t_ice_min
+        } else {
+            demand
+        }
+    }
+
+    #[inline(always)]
+    fn fuel_rate(&self, t: f64) -> f64 {
+        if self.fuel_cut && t <= 0.0 {
+            0.0
+        } else {
+            self.fuel.at(t.max(0.0))
+        }
+    }
+
+    #[inline(always)]
+    fn bus_voltage(&self, i_bat: f64) -> f64 {
+        let r = if i_bat > 0.0 { self.r_dis } else { self.r_chg };
+        self.u_oc - r * i_bat
+    }
+
+    /// Alternator efficiency at `i_alt` (1 at `i_alt ≤ 0`, where it is not used).
+    #[inline(always)]
+    pub fn efficiency(&self, i_alt: f64) -> f64 {
+        if i_alt > 0.0 {
+            self.eta.at(i_alt)
+        } else {
+            1.0
+        }
+    }
+
+    /// Engine torque (N·m, before the full-load check) and battery current (A) for
+    /// alternator current `i_alt` with efficiency `eta` there.
+    #[inline(always)]
+    pub fn torque(&self, i_alt: f64, eta: f64) -> (f64, f64) {
+        let i_bat = self.i_loads - i_alt;
+        let u_bat = self.bus_voltage(i_bat);
+        let p_alt_m = if i_alt > 0.0 {
+            self.drag_w + u_bat * i_alt / eta
+        } else {
+            self.drag_w
+        };
+        (
+            self.engine_torque(self.rho * (p_alt_m * self.inv_omega_alt)),
+            i_bat,
+        )
+    }
+
+    /// [`Lean1::torque`] with the alternator's torque factor `a = ρ·I/(η(I)·ω_alt)` looked up
+    /// before the run.
+    #[inline(always)]
+    pub fn torque_cached(&self, i_alt: f64, a: f64) -> (f64, f64) {
+        let i_bat = self.i_loads - i_alt;
+        let u_bat = self.bus_voltage(i_bat);
+        (self.engine_torque(self.drag_torque + a * u_bat), i_bat)
+    }
+
+    /// Fuel rate (kg/s) at engine torque `t`, `None` above full load.
+    #[inline(always)]
+    pub fn fuel(&self, t: f64) -> Option<f64> {
+        (t <= self.full_load).then(|| self.fuel_rate(t))
+    }
+
+    /// Fuel rate (kg/s) and battery current (A) for alternator current `i_alt` inside the
+    /// admissible interval; `None` above full load.
+    #[inline(always)]
+    pub fn fuel_and_battery(&self, i_alt: f64) -> Option<(f64, f64)> {
+        let (t, i_bat) = self.torque(i_alt, self.efficiency(i_alt));
+        self.fuel(t).map(|m| (m, i_bat))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::step::DriveStep;
+    use crate::table::{AxisRef, Cut};
+    use proptest::prelude::*;
+
+    const T_NODES: [f64; 5] = [0.0, 40.0, 80.0, 120.0, 160.0];
+    const FUEL: [f64; 5] = [2.0e-4, 6.0e-4, 1.1e-3, 1.7e-3, 2.4e-3];
+    const I_NODES: [f64; 4] = [1.0, 41.0, 81.0, 121.0];
+    const ETA: [f64; 4] = [0.45, 0.68, 0.64, 0.55];
+    const I_UNEVEN: [f64; 4] = [1.0, 20.0, 81.0, 121.0];
+
+    fn limits() -> BatteryLimits {
+        BatteryLimits {
+            capacity_as: 70.0 * 3600.0,
+            soc_min: 0.0,
+            soc_max: 1.0,
+            current_min_a: -1e4,
+            current_max_a: 1e4,
+        }
+    }
+
+    fn step(clutch: u8, t_ps: f64, omega: f64, loads: f64, fuel_cut: bool) -> DriveStep {
+        DriveStep {
+            dt_s: 1.0,
+            gear: if clutch == 2 { 0 } else { 3 },
+            clutch: [Clutch::Closed, Clutch::Slipping, Clutch::Open][clutch as usize],
+            omega_ice: omega,
+            omega_in: omega,
+            omega_alt: 2.5 * omega,
+            t_ps,
+            eta_gb: 0.95,
+            t_ice_min: -15.0,
+            t_ice_max: 140.0,
+            fuel_cut,
+            i_alt_max: 120.0,
+            p_alt_drag_w: 150.0,
+            i_aux: loads,
+            ..DriveStep::default()
+        }
+    }
+
+    proptest! {
+        /// The search's lean form gives the very bits of `evaluate`: same fuel rate, same
+        /// battery current, and `None` exactly where full load is exceeded. On even and
+        /// uneven axes; the cached torque factor agrees to rounding.
+        #[test]
+        fn lean_is_evaluate(
+            clutch in 0u8..3,
+            t_ps in -60.0f64..150.0,
+            omega in 80.0f64..600.0,
+            loads in 0.0f64..150.0,
+            fuel_cut: bool,
+            even: bool,
+            i in 0.0f64..120.0,
+        ) {
+            let s = step(clutch, t_ps, omega, loads, fuel_cut);
+            let view = StepView {
+                step: &s,
+                fuel: Cut { axis: AxisRef { nodes: &T_NODES, uniform: Some((0.0, 1.0 / 40.0)) }, values: &FUEL },
+                eta: Cut {
+                    axis: if even {
+                        AxisRef { nodes: &I_NODES, uniform: Some((1.0, 1.0 / 40.0)) }
+                    } else {
+                        AxisRef { nodes: &I_UNEVEN, uniform: None }
+                    },
+                    values: &ETA,
+                },
+                lhv: 42.6e6,
+                rho: 2.5,
+            };
+            let bat = BatteryAt { u_oc: 12.7, r_dis: 0.012, r_chg: 0.015 };
+            let p = Point1::new(0, view, 0.8, bat, limits(), None);
+            let lean = p.lean();
+            let got = lean.fuel_and_battery(i);
+            match p.evaluate(i) {
+                Ok(f) => prop_assert_eq!(got, Some((f.fuel_rate, f.i_bat))),
+                Err(Infeasible::EngineTorque { .. }) => prop_assert_eq!(got, None),
+                Err(e) => prop_assert!(false, "unexpected limit {e}"),
+            }
+            if i > 0.0 {
+                let a = view.rho * i / (view.eta.at(i) * s.omega_alt);
+                let (t, ib) = lean.torque_cached(i, a);
+                let (t_ref, ib_ref) = lean.torque(i, lean.efficiency(i));
+                prop_assert_eq!(ib, ib_ref);
+                prop_assert!((t - t_ref).abs() <= 1e-12 * (1.0 + t_ref.abs()), "{t} vs {t_ref}");
+            }
+        }
+    }
+}

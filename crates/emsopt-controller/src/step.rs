@@ -1,0 +1,224 @@
+//! One step of a drive: what the cycle (or the car's sensors) fixes, the engine and
+//! alternator maps cut at the step's speeds, and the mechanical chain from an alternator
+//! current to the engine torque (spec section 1). Shared by both electric structures.
+
+use crate::table::Cut;
+
+/// State of the clutch over a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Clutch {
+    /// Engine coupled to the wheels.
+    #[default]
+    Closed,
+    /// Launch: the engine runs at idle speed and the clutch transmits the torque.
+    Slipping,
+    /// Neutral, standstill or crawling to a stop: the engine idles unloaded.
+    Open,
+}
+
+impl Clutch {
+    /// Name used in time series.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Clutch::Closed => "closed",
+            Clutch::Slipping => "slipping",
+            Clutch::Open => "open",
+        }
+    }
+}
+
+/// What the cycle fixes over one step. SI units.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct DriveStep {
+    /// Start time, s.
+    pub time_s: f64,
+    /// Length Δt, s.
+    pub dt_s: f64,
+    /// Mean vehicle speed, m/s.
+    pub speed_mps: f64,
+    /// Acceleration, m/s².
+    pub accel_mps2: f64,
+    /// Power at the wheels `F_w·v̄`, W (negative: to be braked).
+    pub wheel_power_w: f64,
+    /// Engaged gear, 0 = neutral.
+    pub gear: u8,
+    /// Clutch state.
+    pub clutch: Clutch,
+    /// Engine speed ω_ice, rad/s.
+    pub omega_ice: f64,
+    /// Gearbox input speed R(k)·ω_w, rad/s (differs from ω_ice when the clutch slips).
+    pub omega_in: f64,
+    /// Alternator speed ρ·ω_ice, rad/s.
+    pub omega_alt: f64,
+    /// Torque the primary shaft needs, N·m: `T_w/(R·η)` in traction, `T_w·η/R` when
+    /// braking through the gearbox, 0 with the clutch open.
+    pub t_ps: f64,
+    /// Gearbox efficiency η_gb.
+    pub eta_gb: f64,
+    /// Closed-throttle torque T_ice,min(ω), N·m (≤ 0).
+    pub t_ice_min: f64,
+    /// Full-load torque T_ice,max(ω), N·m.
+    pub t_ice_max: f64,
+    /// Whether the fuel is cut when the engine is dragged (gear in, clutch closed, speed
+    /// at or above the cut-off speed).
+    pub fuel_cut: bool,
+    /// Alternator current limit I_alt,max(ω_alt), A.
+    pub i_alt_max: f64,
+    /// Alternator no-load drag P_drag(ω_alt), W, drawn at any current.
+    pub p_alt_drag_w: f64,
+    /// Auxiliary load current, A.
+    pub i_aux: f64,
+    /// eSC current, A.
+    pub i_esc: f64,
+}
+
+/// What a controller in the car measures at one step (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measured {
+    /// Step length, s.
+    pub dt_s: f64,
+    /// Vehicle speed, m/s.
+    pub speed_mps: f64,
+    /// Engaged gear, 0 = neutral.
+    pub gear: u8,
+    /// Clutch state.
+    pub clutch: Clutch,
+    /// Engine speed, rad/s.
+    pub omega_ice: f64,
+    /// Primary-shaft torque demand, N·m.
+    pub t_ps: f64,
+    /// Auxiliary load current, A.
+    pub i_aux: f64,
+    /// eSC current, A.
+    pub i_esc: f64,
+}
+
+/// One step of a drive with its map cuts: what a controller and the plant see.
+#[derive(Clone, Copy, Debug)]
+pub struct StepView<'a> {
+    /// The step.
+    pub step: &'a DriveStep,
+    /// The fuel map `ṁ(T)` cut at the step's engine speed, kg/s.
+    pub fuel: Cut<'a>,
+    /// The alternator map `η(I)` cut at the step's alternator speed.
+    pub eta: Cut<'a>,
+    /// Q_lhv, J/kg.
+    pub lhv: f64,
+    /// Pulley ratio ρ.
+    pub rho: f64,
+}
+
+impl StepView<'_> {
+    /// Fuel rate at engine torque `t`, kg/s, honouring the fuel cut-off.
+    #[inline(always)]
+    pub fn fuel_rate(&self, t: f64) -> f64 {
+        if self.step.fuel_cut && t <= 0.0 {
+            0.0
+        } else {
+            self.fuel.at(t.max(0.0))
+        }
+    }
+
+    /// d(fuel rate)/d(engine torque) at torque `t`, kg/(s·N·m): zero where the fuel is cut
+    /// or the torque is below zero (the zero-torque rate holds).
+    #[inline]
+    pub fn fuel_slope(&self, t: f64) -> f64 {
+        if t <= 0.0 {
+            0.0
+        } else {
+            self.fuel.slope(t)
+        }
+    }
+
+    /// Alternator efficiency at current `i` > 0 A.
+    #[inline(always)]
+    pub fn alt_efficiency(&self, i: f64) -> f64 {
+        self.eta.at(i)
+    }
+
+    /// Alternator efficiency at `i`, or 1 at `i ≤ 0` (nothing generated, no loss but drag).
+    #[inline(always)]
+    pub fn alt_efficiency_or_one(&self, i: f64) -> f64 {
+        if i > 0.0 {
+            self.alt_efficiency(i)
+        } else {
+            1.0
+        }
+    }
+}
+
+/// The alternator side of a step, from its current to the engine torque.
+#[derive(Clone, Copy, Debug)]
+pub struct AltToEngine {
+    /// Electrical power `U_bus·I`, W.
+    pub p_alt_e: f64,
+    /// Mechanical power, W.
+    pub p_alt_m: f64,
+    /// Alternator torque, N·m.
+    pub t_alt: f64,
+    /// Engine torque, N·m.
+    pub t_ice: f64,
+    /// Brake power, W.
+    pub p_brake: f64,
+}
+
+/// `P_e = U_bus·I`, `P_m = P_drag + P_e/η` (drag only at `I = 0`), `T_alt = P_m/ω_alt`, then
+/// the engine torque and brake power from [`shaft`]: the one place both electric structures
+/// turn an alternator current into engine torque.
+#[inline(always)]
+pub fn alternator_to_engine(
+    view: &StepView,
+    inv_omega_alt: f64,
+    i_alt: f64,
+    eta: f64,
+    u_bus: f64,
+) -> AltToEngine {
+    let s = view.step;
+    let p_alt_e = u_bus * i_alt;
+    let p_alt_m = if i_alt > 0.0 {
+        s.p_alt_drag_w + p_alt_e / eta
+    } else {
+        s.p_alt_drag_w
+    };
+    let t_alt = p_alt_m * inv_omega_alt;
+    let (t_ice, p_brake) = shaft(s, view.rho * t_alt);
+    AltToEngine {
+        p_alt_e,
+        p_alt_m,
+        t_alt,
+        t_ice,
+        p_brake,
+    }
+}
+
+/// Engine torque and brake power for an alternator load `rho_t_alt = ρ·T_alt` at the
+/// engine shaft: `T_ice = max(T_ps + ρ·T_alt, T_ice,min)` when the gearbox carries braking
+/// torque (the brakes take what engine drag and alternator do not), `T_ps + ρ·T_alt`
+/// otherwise.
+#[inline]
+pub fn shaft(s: &DriveStep, rho_t_alt: f64) -> (f64, f64) {
+    let demand = s.t_ps + rho_t_alt;
+    match s.clutch {
+        Clutch::Closed if s.t_ps < 0.0 && demand < s.t_ice_min => {
+            // Brakes absorb (T_ice,min − demand) at the shaft, seen at the wheels.
+            let p_brake = (s.t_ice_min - demand) * s.omega_ice / s.eta_gb;
+            (s.t_ice_min, p_brake)
+        }
+        Clutch::Open => (rho_t_alt, (-s.wheel_power_w).max(0.0)),
+        _ => (demand, 0.0),
+    }
+}
+
+/// Gearbox and clutch losses, W, for the torque `t_shaft` the engine side puts on the
+/// primary shaft.
+#[inline]
+pub fn drivetrain_losses(s: &DriveStep, t_shaft: f64) -> (f64, f64) {
+    match s.clutch {
+        Clutch::Open => (0.0, 0.0),
+        _ if t_shaft >= 0.0 => (
+            t_shaft * s.omega_in * (1.0 - s.eta_gb),
+            t_shaft * (s.omega_ice - s.omega_in),
+        ),
+        _ => (-t_shaft * s.omega_ice * (1.0 / s.eta_gb - 1.0), 0.0),
+    }
+}
