@@ -12,7 +12,7 @@ const CHUNK: usize = 32;
 /// time in three short passes (efficiencies, engine torques, costs), so that the
 /// processor overlaps many candidates' long chains of dependent operations (two table
 /// look-ups and a division each). The same values and the same tie rule (lowest index)
-/// as [`argmin`] over [`Lean1::fuel_and_battery`]; `cache` gives the torque factors of
+/// as [`crate::minimiser::argmin`] over [`Lean1::fuel_and_battery`]; `cache` gives the torque factors of
 /// the candidates instead of the alternator map.
 #[inline(always)]
 fn lean_argmin(
