@@ -33,20 +33,6 @@ impl BatteryAt {
     pub fn voltage(&self, i: f64) -> f64 {
         self.u_oc - self.resistance(i) * i
     }
-
-    /// Current drawn for a terminal power `p` (W, discharge > 0),
-    /// `I = (U_oc − √(U_oc² − 4·R·P)) / (2·R)`; `None` above `U_oc²/(4R)`.
-    pub fn current_for_power(&self, p: f64) -> Option<f64> {
-        let r = if p > 0.0 { self.r_dis } else { self.r_chg };
-        let disc = self.u_oc * self.u_oc - 4.0 * r * p;
-        if disc < 0.0 {
-            None
-        } else if r == 0.0 {
-            Some(p / self.u_oc)
-        } else {
-            Some((self.u_oc - libm::sqrt(disc)) / (2.0 * r))
-        }
-    }
 }
 
 /// The battery's capacity and limits.
@@ -64,7 +50,7 @@ pub struct BatteryLimits {
     pub current_max_a: f64,
 }
 
-/// A battery on borrowed tables.
+/// A battery's tables on borrowed data.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BatteryRef<'a> {
     /// `U_oc(SOC)`, V.
@@ -73,8 +59,6 @@ pub struct BatteryRef<'a> {
     pub r_dis: Table1Ref<'a>,
     /// `R_chg(SOC)`, Ω.
     pub r_chg: Table1Ref<'a>,
-    /// Capacity and limits.
-    pub limits: BatteryLimits,
 }
 
 impl BatteryRef<'_> {

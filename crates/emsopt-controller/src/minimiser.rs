@@ -53,6 +53,23 @@ impl Linspace {
     pub fn spacing(&self) -> f64 {
         self.step
     }
+
+    /// Fills `out` with points `start, start + 1, …`: exactly [`ControlSet::get`]'s values,
+    /// the index counted in floats (exact below 2^53) instead of converted from an integer
+    /// for each point, which costs several instructions on x86-64.
+    #[inline(always)]
+    pub fn fill(&self, start: usize, out: &mut [f64]) {
+        let mut j = start as f64;
+        for o in out.iter_mut() {
+            *o = self.lo + j * self.step;
+            j += 1.0;
+        }
+        if start + out.len() == self.n {
+            if let Some(last) = out.last_mut() {
+                *last = self.hi;
+            }
+        }
+    }
 }
 
 impl ControlSet for Linspace {
@@ -201,6 +218,30 @@ impl Default for SearchGrid {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn fill_gives_the_points_of_get() {
+        for (lo, hi, n) in [
+            (0.0, 123.4, 101),
+            (3.0, 3.0, 7),
+            (-2.5, 7.1, 2),
+            (0.1, 0.7, 33),
+        ] {
+            let set = Linspace::new(lo, hi, n);
+            for start in [0, 1, set.n / 2, set.n - 1] {
+                let mut out = [f64::NAN; 40];
+                let m = (set.n - start).min(40);
+                set.fill(start, &mut out[..m]);
+                for (k, &v) in out[..m].iter().enumerate() {
+                    assert_eq!(
+                        v.to_bits(),
+                        set.get(start + k).to_bits(),
+                        "{lo} {hi} {n} {start} {k}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn grid_includes_both_bounds() {

@@ -27,19 +27,10 @@ fn lean_argmin(
     let mut cur = [0.0; CHUNK];
     let mut t = [0.0; CHUNK];
     let mut i_bat = [0.0; CHUNK];
-    let step = set.spacing();
     let mut start = 0;
     while start < set.n {
         let m = (set.n - start).min(CHUNK);
-        // `lo + j·step` as `Linspace::get` gives it, with `j` counted in floats (exact).
-        let mut jf = start as f64;
-        for c in cur.iter_mut().take(m) {
-            *c = set.lo + jf * step;
-            jf += 1.0;
-        }
-        if start + m == set.n {
-            cur[m - 1] = set.hi;
-        }
+        set.fill(start, &mut cur[..m]);
         match cache {
             Some(a) => {
                 let a = &a[start..start + m];

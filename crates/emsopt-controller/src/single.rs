@@ -7,8 +7,8 @@
 //! they all see the same plant.
 
 use crate::battery::{BatteryAt, BatteryLimits};
-use crate::step::{alternator_to_engine, drivetrain_losses, Clutch, StepView};
-use crate::table::Lookup;
+use crate::step::{alternator_to_engine, drivetrain_losses, fuel_rate, Clutch, StepView};
+use crate::table::Cut;
 use core::fmt;
 
 /// A limit an operating point breaks. `Copy`, so the hot path never allocates for it.
@@ -148,7 +148,7 @@ pub struct Point1<'a> {
     pub limits: BatteryLimits,
     inv_omega_alt: f64,
     dt_over_q: f64,
-    cache: Option<(usize, &'a [f64])>,
+    cache: Option<&'a [f64]>,
 }
 
 /// The chain from alternator current to engine torque at one step.
@@ -187,7 +187,7 @@ impl<'a> Point1<'a> {
             limits,
             inv_omega_alt: 1.0 / view.step.omega_alt,
             dt_over_q: view.step.dt_s / limits.capacity_as,
-            cache: cache.map(|a| (a.len(), a)),
+            cache,
         }
     }
 }
@@ -228,7 +228,7 @@ impl Point1<'_> {
     #[inline]
     pub fn cached_factors(&self, points: usize, lo: f64, hi: f64) -> Option<&[f64]> {
         match self.cache {
-            Some((n, a)) if n == points && lo == 0.0 && hi == self.view.step.i_alt_max => Some(a),
+            Some(a) if a.len() == points && lo == 0.0 && hi == self.view.step.i_alt_max => Some(a),
             _ => None,
         }
     }
@@ -347,9 +347,7 @@ impl Point1<'_> {
 #[derive(Clone, Copy, Debug)]
 pub struct Lean1<'a> {
     i_loads: f64,
-    u_oc: f64,
-    r_dis: f64,
-    r_chg: f64,
+    bat: BatteryAt,
     drag_w: f64,
     drag_torque: f64,
     inv_omega_alt: f64,
@@ -360,8 +358,8 @@ pub struct Lean1<'a> {
     open: bool,
     brake_clamp: bool,
     fuel_cut: bool,
-    fuel: Lookup<'a>,
-    eta: Lookup<'a>,
+    fuel: Cut<'a>,
+    eta: Cut<'a>,
 }
 
 impl<'a> Point1<'a> {
@@ -372,9 +370,7 @@ impl<'a> Point1<'a> {
         let tol = 1e-9;
         Lean1 {
             i_loads: self.i_loads,
-            u_oc: self.bat.u_oc,
-            r_dis: self.bat.r_dis,
-            r_chg: self.bat.r_chg,
+            bat: self.bat,
             drag_w: s.p_alt_drag_w,
             drag_torque: self.view.rho * s.p_alt_drag_w * self.inv_omega_alt,
             inv_omega_alt: self.inv_omega_alt,
@@ -385,8 +381,8 @@ impl<'a> Point1<'a> {
             open: s.clutch == Clutch::Open,
             brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
             fuel_cut: s.fuel_cut,
-            fuel: self.view.fuel.lookup(),
-            eta: self.view.eta.lookup(),
+            fuel: self.view.fuel,
+            eta: self.view.eta,
         }
     }
 }
@@ -406,21 +402,6 @@ impl Lean1<'_> {
         }
     }
 
-    #[inline(always)]
-    fn fuel_rate(&self, t: f64) -> f64 {
-        if self.fuel_cut && t <= 0.0 {
-            0.0
-        } else {
-            self.fuel.at(t.max(0.0))
-        }
-    }
-
-    #[inline(always)]
-    fn bus_voltage(&self, i_bat: f64) -> f64 {
-        let r = if i_bat > 0.0 { self.r_dis } else { self.r_chg };
-        self.u_oc - r * i_bat
-    }
-
     /// Alternator efficiency at `i_alt` (1 at `i_alt ≤ 0`, where it is not used).
     #[inline(always)]
     pub fn efficiency(&self, i_alt: f64) -> f64 {
@@ -436,7 +417,7 @@ impl Lean1<'_> {
     #[inline(always)]
     pub fn torque(&self, i_alt: f64, eta: f64) -> (f64, f64) {
         let i_bat = self.i_loads - i_alt;
-        let u_bat = self.bus_voltage(i_bat);
+        let u_bat = self.bat.voltage(i_bat);
         let p_alt_m = if i_alt > 0.0 {
             self.drag_w + u_bat * i_alt / eta
         } else {
@@ -453,14 +434,14 @@ impl Lean1<'_> {
     #[inline(always)]
     pub fn torque_cached(&self, i_alt: f64, a: f64) -> (f64, f64) {
         let i_bat = self.i_loads - i_alt;
-        let u_bat = self.bus_voltage(i_bat);
+        let u_bat = self.bat.voltage(i_bat);
         (self.engine_torque(self.drag_torque + a * u_bat), i_bat)
     }
 
     /// Fuel rate (kg/s) at engine torque `t`, `None` above full load.
     #[inline(always)]
     pub fn fuel(&self, t: f64) -> Option<f64> {
-        (t <= self.full_load).then(|| self.fuel_rate(t))
+        (t <= self.full_load).then(|| fuel_rate(&self.fuel, self.fuel_cut, t))
     }
 
     /// Fuel rate (kg/s) and battery current (A) for alternator current `i_alt` inside the

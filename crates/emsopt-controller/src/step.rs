@@ -112,11 +112,7 @@ impl StepView<'_> {
     /// Fuel rate at engine torque `t`, kg/s, honouring the fuel cut-off.
     #[inline(always)]
     pub fn fuel_rate(&self, t: f64) -> f64 {
-        if self.step.fuel_cut && t <= 0.0 {
-            0.0
-        } else {
-            self.fuel.at(t.max(0.0))
-        }
+        fuel_rate(&self.fuel, self.step.fuel_cut, t)
     }
 
     /// d(fuel rate)/d(engine torque) at torque `t`, kg/(s·N·m): zero where the fuel is cut
@@ -144,6 +140,17 @@ impl StepView<'_> {
         } else {
             1.0
         }
+    }
+}
+
+/// Fuel rate at engine torque `t` on the fuel map cut `fuel`, kg/s: 0 where `cut_off`
+/// (the fuel is cut when the engine is dragged) and `t ≤ 0`, the zero-torque rate below 0.
+#[inline(always)]
+pub fn fuel_rate(fuel: &Cut, cut_off: bool, t: f64) -> f64 {
+    if cut_off && t <= 0.0 {
+        0.0
+    } else {
+        fuel.at(t.max(0.0))
     }
 }
 

@@ -149,57 +149,6 @@ impl Cut<'_> {
     }
 }
 
-/// A [`Cut`] prepared for a search's inner loop: its end nodes and spacing held in the
-/// struct, so that a look-up on an evenly spaced axis is a few instructions with no bounds
-/// check. The same arithmetic as [`Cut::at`], hence the same values to the bit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Lookup<'a> {
-    lo: f64,
-    hi: f64,
-    /// `(first node, 1 / spacing)` on an even axis whose values match its nodes.
-    even: Option<(f64, f64)>,
-    nodes: &'a [f64],
-    values: &'a [f64],
-}
-
-impl<'a> Cut<'a> {
-    /// The cut prepared for an inner loop.
-    #[inline(always)]
-    pub fn lookup(&self) -> Lookup<'a> {
-        let n = self.axis.nodes.len();
-        Lookup {
-            lo: self.axis.nodes[0],
-            hi: self.axis.nodes[n - 1],
-            even: self.axis.uniform.filter(|_| self.values.len() == n),
-            nodes: self.axis.nodes,
-            values: self.values,
-        }
-    }
-}
-
-impl Lookup<'_> {
-    /// Value at `x`, clamped to the axis: [`Cut::at`].
-    #[inline(always)]
-    pub fn at(&self, x: f64) -> f64 {
-        match self.even {
-            Some((x0, inv_dx)) => {
-                let x = x.clamp(self.lo, self.hi);
-                let f = (x - x0) * inv_dx;
-                // The segment bound comes from the values' own length: no bounds check.
-                let i = ((f as i32).max(0) as usize).min(self.values.len() - 2);
-                let t = f - i as f64;
-                let w = &self.values[i..i + 2];
-                w[0] + t * (w[1] - w[0])
-            }
-            None => AxisRef {
-                nodes: self.nodes,
-                uniform: None,
-            }
-            .interp(self.values, x, true),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

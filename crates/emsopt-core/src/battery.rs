@@ -31,6 +31,20 @@ pub struct Battery {
     pub current_max_a: f64,
 }
 
+/// Current drawn from a battery at `b` for a terminal power `p` (W, discharge > 0),
+/// `I = (U_oc − √(U_oc² − 4·R·P)) / (2·R)`; `None` above `U_oc²/(4R)`.
+pub fn current_for_power(b: &BatteryAt, p: f64) -> Option<f64> {
+    let r = if p > 0.0 { b.r_dis } else { b.r_chg };
+    let disc = b.u_oc * b.u_oc - 4.0 * r * p;
+    if disc < 0.0 {
+        None
+    } else if r == 0.0 {
+        Some(p / b.u_oc)
+    } else {
+        Some((b.u_oc - disc.sqrt()) / (2.0 * r))
+    }
+}
+
 impl Battery {
     /// Checks the tables and limits.
     pub fn validate(&self) -> Result<()> {
@@ -98,14 +112,13 @@ impl Battery {
         }
     }
 
-    /// The battery on borrowed tables, as the controller evaluates it.
+    /// The battery's tables on borrowed data, as the controller evaluates them.
     #[inline]
     pub fn as_ref(&self) -> BatteryRef<'_> {
         BatteryRef {
             ocv: self.ocv.as_ref(),
             r_dis: self.r_dis.as_ref(),
             r_chg: self.r_chg.as_ref(),
-            limits: self.limits(),
         }
     }
 
@@ -158,13 +171,11 @@ pub(crate) mod tests {
     fn power_and_current_agree() {
         let b = toy_battery().at(0.8);
         for p in [-1500.0, -10.0, 0.0, 10.0, 2000.0] {
-            let i = b.current_for_power(p).unwrap();
+            let i = current_for_power(&b, p).unwrap();
             assert!((b.voltage(i) * i - p).abs() < 1e-9, "{p}");
         }
         let r = b.r_dis;
-        assert!(b
-            .current_for_power(b.u_oc * b.u_oc / (4.0 * r) * 1.001)
-            .is_none());
+        assert!(current_for_power(&b, b.u_oc * b.u_oc / (4.0 * r) * 1.001).is_none());
     }
 
     #[test]

@@ -58,20 +58,14 @@ impl SearchCache1 {
             let v = drive.view(k);
             let s = v.step;
             let set = crate::minimiser::Linspace::new(0.0, s.i_alt_max, n);
-            let eta = v.eta.lookup();
-            // Two passes (the currents, then their factors) so that the divisions of many
-            // candidates overlap.
             for (j, a) in out.iter_mut().enumerate() {
-                *a = if set.n == 1 {
+                let i = if set.n == 1 {
                     0.0
                 } else {
                     crate::minimiser::ControlSet::get(&set, j)
                 };
-            }
-            for a in out.iter_mut() {
-                let i = *a;
                 *a = if i > 0.0 {
-                    v.rho * i / (eta.at(i) * s.omega_alt)
+                    v.rho * i / (v.alt_efficiency(i) * s.omega_alt)
                 } else {
                     0.0
                 };
