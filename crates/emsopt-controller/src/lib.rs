@@ -19,7 +19,7 @@
 //! implementation.
 
 #![no_std]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 
 pub mod battery;
 pub mod hamiltonian;

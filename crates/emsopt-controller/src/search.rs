@@ -3,7 +3,7 @@
 
 use crate::hamiltonian::h1;
 use crate::minimiser::{refine_1d, Best, ControlSet, Linspace, SearchGrid};
-use crate::single::{Infeasible, Lean1, Point1};
+use crate::single::{Factors, Infeasible, Lean1, Point1};
 
 /// Candidates evaluated per pass of [`lean_argmin`] (its scratch lives on the stack).
 const CHUNK: usize = 32;
@@ -12,13 +12,13 @@ const CHUNK: usize = 32;
 /// time in three short passes (efficiencies, engine torques, costs), so that the
 /// processor overlaps many candidates' long chains of dependent operations (two table
 /// look-ups and a division each). The same values and the same tie rule (lowest index)
-/// as [`crate::minimiser::argmin`] over [`Lean1::fuel_and_battery`]; `cache` gives the torque factors of
-/// the candidates instead of the alternator map.
+/// as [`crate::minimiser::argmin`] over [`Lean1::fuel_and_battery`]; `factors` other than
+/// [`Factors::Map`] give the candidates' engine torques by their torque factors.
 #[inline(always)]
 fn lean_argmin(
     lean: &Lean1,
     set: &Linspace,
-    cache: Option<&[f64]>,
+    factors: Factors,
     lq: f64,
     lhv: f64,
 ) -> Option<Best<f64>> {
@@ -27,24 +27,33 @@ fn lean_argmin(
     let mut cur = [0.0; CHUNK];
     let mut t = [0.0; CHUNK];
     let mut i_bat = [0.0; CHUNK];
+    let mut a = [0.0; CHUNK];
     let mut start = 0;
     while start < set.n {
         let m = (set.n - start).min(CHUNK);
         set.fill(start, &mut cur[..m]);
-        match cache {
-            Some(a) => {
-                let a = &a[start..start + m];
+        match factors {
+            Factors::Cached(cached) => {
+                let cached = &cached[start..start + m];
+                for k in 0..m {
+                    (t[k], i_bat[k]) = lean.torque_cached(cur[k], cached[k]);
+                }
+            }
+            Factors::Computed(_) => {
+                for k in 0..m {
+                    a[k] = lean.factor(cur[k]);
+                }
                 for k in 0..m {
                     (t[k], i_bat[k]) = lean.torque_cached(cur[k], a[k]);
                 }
             }
-            None => {
-                let mut eta = [1.0; CHUNK];
+            Factors::Map => {
+                // `a` holds the efficiencies here.
                 for k in 0..m {
-                    eta[k] = lean.efficiency(cur[k]);
+                    a[k] = lean.efficiency(cur[k]);
                 }
                 for k in 0..m {
-                    (t[k], i_bat[k]) = lean.torque(cur[k], eta[k]);
+                    (t[k], i_bat[k]) = lean.torque(cur[k], a[k]);
                 }
             }
         }
@@ -75,9 +84,9 @@ fn h_at(p: &Lean1, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
 
 /// The alternator current minimising `H` at one step: exhaustive search over `grid.points`
 /// currents spanning the admissible interval (both bounds included), then optional
-/// golden-section refinement within one grid spacing of the best node. With a
-/// per-step cache (see [`Point1::new`]) of the same size and the whole `[0, I_alt,max]`
-/// admissible, the alternator's efficiencies come from the cache.
+/// golden-section refinement within one grid spacing of the best node. With torque
+/// [`Factors`] for a grid of the same size and the whole `[0, I_alt,max]` admissible, the
+/// candidates' engine torques come from their factors.
 #[inline]
 pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64>, Infeasible> {
     let (lo, hi) = p.admissible()?;
@@ -87,7 +96,7 @@ pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64
     // Three closure literals, not one shared closure: each call site gets its own type, so
     // the compiler inlines the evaluation into its loop.
     let lean = p.lean();
-    let found = lean_argmin(&lean, &set, p.cached_factors(set.n, lo, hi), lq, lhv);
+    let found = lean_argmin(&lean, &set, p.factors_for(set.n, lo, hi), lq, lhv);
     let best = match found {
         Some(b) => b,
         // `admissible` guarantees `lo` is feasible; reaching here means a limit is met only

@@ -7,8 +7,10 @@
 //! they all see the same plant.
 
 use crate::battery::{BatteryAt, BatteryLimits};
-use crate::step::{alternator_to_engine, drivetrain_losses, fuel_rate, Clutch, StepView};
-use crate::table::Cut;
+use crate::step::{
+    alternator_to_engine, drivetrain_losses, fuel_rate, torque_factor, Clutch, StepView,
+};
+use crate::table::PreparedCut;
 use core::fmt;
 
 /// A limit an operating point breaks. `Copy`, so the hot path never allocates for it.
@@ -131,6 +133,21 @@ impl Flows1 {
     }
 }
 
+/// Where the search takes each candidate's torque factor
+/// ([`crate::step::torque_factor`]) from, for a grid of candidates
+/// `I_j = j·I_alt,max/(n−1)` over the whole `[0, I_alt,max]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Factors<'a> {
+    /// None: the search evaluates each candidate with [`Point1::evaluate`]'s arithmetic.
+    Map,
+    /// Read from a cache of `n` factors, computed before the run.
+    Cached(&'a [f64]),
+    /// Computed as the search goes, for a grid of this many candidates: the bits of
+    /// [`Factors::Cached`] without a cache to keep (a controller in the car, where each
+    /// step is searched once).
+    Computed(usize),
+}
+
 /// One step prepared at a measured SOC.
 #[derive(Clone, Copy, Debug)]
 pub struct Point1<'a> {
@@ -148,7 +165,7 @@ pub struct Point1<'a> {
     pub limits: BatteryLimits,
     inv_omega_alt: f64,
     dt_over_q: f64,
-    cache: Option<&'a [f64]>,
+    factors: Factors<'a>,
 }
 
 /// The chain from alternator current to engine torque at one step.
@@ -166,9 +183,8 @@ struct Chain {
 
 impl<'a> Point1<'a> {
     /// Step `k` of `view` at SOC `soc` (fraction) of a battery with figures `bat` at that
-    /// SOC and `limits`. `cache`, when given, holds for each of its `n` candidates
-    /// `I_j = j·I_alt,max/(n−1)` the torque factor `a_j = ρ·I_j/(η(I_j)·ω_alt)` (0 at
-    /// `I = 0`), which the search then reads instead of the alternator map.
+    /// SOC and `limits`. `factors` says where the search's torque factors come from when
+    /// its grid is that of the factors.
     #[inline]
     pub fn new(
         k: usize,
@@ -176,7 +192,7 @@ impl<'a> Point1<'a> {
         soc: f64,
         bat: BatteryAt,
         limits: BatteryLimits,
-        cache: Option<&'a [f64]>,
+        factors: Factors<'a>,
     ) -> Self {
         Point1 {
             k,
@@ -187,7 +203,7 @@ impl<'a> Point1<'a> {
             limits,
             inv_omega_alt: 1.0 / view.step.omega_alt,
             dt_over_q: view.step.dt_s / limits.capacity_as,
-            cache,
+            factors,
         }
     }
 }
@@ -223,13 +239,16 @@ impl Point1<'_> {
         }
     }
 
-    /// The cached torque factors of this step when the cache has `points` candidates and
-    /// the admissible interval is the whole `[0, I_alt,max]`.
+    /// The torque factors a search of `points` candidates over `[lo, hi]` can use: this
+    /// step's [`Factors`] when their grid is that one (the whole `[0, I_alt,max]`, as many
+    /// points), else [`Factors::Map`].
     #[inline]
-    pub fn cached_factors(&self, points: usize, lo: f64, hi: f64) -> Option<&[f64]> {
-        match self.cache {
-            Some(a) if a.len() == points && lo == 0.0 && hi == self.view.step.i_alt_max => Some(a),
-            _ => None,
+    pub fn factors_for(&self, points: usize, lo: f64, hi: f64) -> Factors<'_> {
+        let whole = lo == 0.0 && hi == self.view.step.i_alt_max;
+        match self.factors {
+            Factors::Cached(a) if whole && a.len() == points => Factors::Cached(a),
+            Factors::Computed(n) if whole && n == points => Factors::Computed(n),
+            _ => Factors::Map,
         }
     }
 
@@ -351,6 +370,7 @@ pub struct Lean1<'a> {
     drag_w: f64,
     drag_torque: f64,
     inv_omega_alt: f64,
+    omega_alt: f64,
     rho: f64,
     t_ps: f64,
     t_ice_min: f64,
@@ -358,8 +378,8 @@ pub struct Lean1<'a> {
     open: bool,
     brake_clamp: bool,
     fuel_cut: bool,
-    fuel: Cut<'a>,
-    eta: Cut<'a>,
+    fuel: PreparedCut<'a>,
+    eta: PreparedCut<'a>,
 }
 
 impl<'a> Point1<'a> {
@@ -374,6 +394,7 @@ impl<'a> Point1<'a> {
             drag_w: s.p_alt_drag_w,
             drag_torque: self.view.rho * s.p_alt_drag_w * self.inv_omega_alt,
             inv_omega_alt: self.inv_omega_alt,
+            omega_alt: s.omega_alt,
             rho: self.view.rho,
             t_ps: s.t_ps,
             t_ice_min: s.t_ice_min,
@@ -381,8 +402,8 @@ impl<'a> Point1<'a> {
             open: s.clutch == Clutch::Open,
             brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
             fuel_cut: s.fuel_cut,
-            fuel: self.view.fuel,
-            eta: self.view.eta,
+            fuel: self.view.fuel.prepared(),
+            eta: self.view.eta.prepared(),
         }
     }
 }
@@ -429,8 +450,14 @@ impl Lean1<'_> {
         )
     }
 
-    /// [`Lean1::torque`] with the alternator's torque factor `a = ρ·I/(η(I)·ω_alt)` looked up
-    /// before the run.
+    /// The torque factor at `i_alt` ([`crate::step::torque_factor`]), from the map.
+    #[inline(always)]
+    pub fn factor(&self, i_alt: f64) -> f64 {
+        torque_factor(&self.eta, self.rho, self.omega_alt, i_alt)
+    }
+
+    /// [`Lean1::torque`] with the alternator's torque factor `a = ρ·I/(η(I)·ω_alt)` at
+    /// `i_alt` given (cached or from [`Lean1::factor`]).
     #[inline(always)]
     pub fn torque_cached(&self, i_alt: f64, a: f64) -> (f64, f64) {
         let i_bat = self.i_loads - i_alt;
@@ -457,7 +484,7 @@ impl Lean1<'_> {
 mod tests {
     use super::*;
     use crate::step::DriveStep;
-    use crate::table::{AxisRef, Cut};
+    use crate::table::{AxisRef, Cut, Uniform};
     use proptest::prelude::*;
 
     const T_NODES: [f64; 5] = [0.0, 40.0, 80.0, 120.0, 160.0];
@@ -513,10 +540,10 @@ mod tests {
             let s = step(clutch, t_ps, omega, loads, fuel_cut);
             let view = StepView {
                 step: &s,
-                fuel: Cut { axis: AxisRef { nodes: &T_NODES, uniform: Some((0.0, 1.0 / 40.0)) }, values: &FUEL },
+                fuel: Cut { axis: AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }, values: &FUEL },
                 eta: Cut {
                     axis: if even {
-                        AxisRef { nodes: &I_NODES, uniform: Some((1.0, 1.0 / 40.0)) }
+                        AxisRef { nodes: &I_NODES, uniform: Some(Uniform::new(1.0, 40.0, 4)) }
                     } else {
                         AxisRef { nodes: &I_UNEVEN, uniform: None }
                     },
@@ -526,7 +553,7 @@ mod tests {
                 rho: 2.5,
             };
             let bat = BatteryAt { u_oc: 12.7, r_dis: 0.012, r_chg: 0.015 };
-            let p = Point1::new(0, view, 0.8, bat, limits(), None);
+            let p = Point1::new(0, view, 0.8, bat, limits(), Factors::Map);
             let lean = p.lean();
             let got = lean.fuel_and_battery(i);
             match p.evaluate(i) {
@@ -535,7 +562,8 @@ mod tests {
                 Err(e) => prop_assert!(false, "unexpected limit {e}"),
             }
             if i > 0.0 {
-                let a = view.rho * i / (view.eta.at(i) * s.omega_alt);
+                let a = lean.factor(i);
+                prop_assert_eq!(a, view.rho * i / (view.eta.at(i) * s.omega_alt));
                 let (t, ib) = lean.torque_cached(i, a);
                 let (t_ref, ib_ref) = lean.torque(i, lean.efficiency(i));
                 prop_assert_eq!(ib, ib_ref);

@@ -2,7 +2,7 @@
 //! alternator maps cut at the step's speeds, and the mechanical chain from an alternator
 //! current to the engine torque (spec section 1). Shared by both electric structures.
 
-use crate::table::Cut;
+use crate::table::{Curve, Cut};
 
 /// State of the clutch over a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -146,7 +146,7 @@ impl StepView<'_> {
 /// Fuel rate at engine torque `t` on the fuel map cut `fuel`, kg/s: 0 where `cut_off`
 /// (the fuel is cut when the engine is dragged) and `t ≤ 0`, the zero-torque rate below 0.
 #[inline(always)]
-pub fn fuel_rate(fuel: &Cut, cut_off: bool, t: f64) -> f64 {
+pub fn fuel_rate(fuel: &impl Curve, cut_off: bool, t: f64) -> f64 {
     if cut_off && t <= 0.0 {
         0.0
     } else {
@@ -167,6 +167,19 @@ pub struct AltToEngine {
     pub t_ice: f64,
     /// Brake power, W.
     pub p_brake: f64,
+}
+
+/// The torque factor of alternator current `i`, `a = ρ·I/(η(I)·ω_alt)` (0 at `I ≤ 0`),
+/// N·m/V: the engine torque the alternator's current takes per volt of bus voltage,
+/// `T_ice = T_ps + ρ·P_drag/ω_alt + a·U_bus` (the search's form; [`alternator_to_engine`]
+/// rounds in another order). `eta` is the alternator map cut at the step's speed.
+#[inline(always)]
+pub fn torque_factor(eta: &impl Curve, rho: f64, omega_alt: f64, i: f64) -> f64 {
+    if i > 0.0 {
+        rho * i / (eta.at(i) * omega_alt)
+    } else {
+        0.0
+    }
 }
 
 /// `P_e = U_bus·I`, `P_m = P_drag + P_e/η` (drag only at `I = 0`), `T_alt = P_m/ω_alt`, then

@@ -1,13 +1,69 @@
 //! Table interpolation on borrowed data: the kernel every emsopt table runs (core's owned
 //! tables delegate here), usable on an ECU with maps in flash.
 
+/// An evenly spaced axis's location figures: `x_i = x0 + i·dx`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Uniform {
+    x0: f64,
+    inv_dx: f64,
+    /// Index of the last segment, `n − 2`, as a float: in `[0, i32::MAX]` by construction,
+    /// which [`segment_index`]'s soundness rests on (hence private).
+    last: f64,
+}
+
+impl Uniform {
+    /// The figures of `n` ≥ 2 nodes from `x0` spaced `dx` apart.
+    pub fn new(x0: f64, dx: f64, n: usize) -> Self {
+        Uniform {
+            x0,
+            inv_dx: 1.0 / dx,
+            last: n.saturating_sub(2).min(i32::MAX as usize) as f64,
+        }
+    }
+}
+
 /// A strictly increasing axis over borrowed nodes (validated by whoever built it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AxisRef<'a> {
     /// The nodes, at least two, strictly increasing.
     pub nodes: &'a [f64],
-    /// `(first node, 1 / spacing)` when the nodes are evenly spaced: O(1) location.
-    pub uniform: Option<(f64, f64)>,
+    /// The location figures when the nodes are evenly spaced: O(1) location.
+    pub uniform: Option<Uniform>,
+}
+
+/// `x` held to `[lo, hi]` (`lo ≤ hi`), NaN kept: `f64::clamp` without its check of the
+/// bounds' order.
+#[inline(always)]
+fn hold(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x < lo { lo } else { x };
+    if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
+/// `w_i + t·(w_{i+1} − w_i)`.
+#[inline(always)]
+fn lerp(values: &[f64], i: usize, t: f64) -> f64 {
+    let w = &values[i..i + 2];
+    w[0] + t * (w[1] - w[0])
+}
+
+/// `⌊f⌋` held to `[0, last]` (NaN gives 0), as an index and as a float: the segment
+/// holding `f` on an evenly spaced axis. Equal to `(f as i32).max(0).min(last)` for every
+/// `f`, in six instructions instead of fourteen: the operand is clamped before the
+/// conversion, so the conversion needs no saturation. `last` must lie in
+/// `[0, i32::MAX]` (as [`Uniform`]'s does).
+#[inline(always)]
+#[allow(unsafe_code)]
+fn segment_index(f: f64, last: f64) -> (usize, f64) {
+    debug_assert!((0.0..=i32::MAX as f64).contains(&last));
+    let g = f.max(0.0).min(last);
+    // SAFETY: `f64::max` returns 0 for a NaN `f`, so `g` is not NaN; it lies in
+    // `[0, last] ⊂ [0, i32::MAX]` (the caller's bound), so its truncation fits a `u32`.
+    let i = unsafe { g.to_int_unchecked::<u32>() };
+    (i as usize, f64::from(i))
 }
 
 impl AxisRef<'_> {
@@ -18,20 +74,25 @@ impl AxisRef<'_> {
     pub fn locate(&self, x: f64, clamp: bool) -> (usize, f64) {
         let n = self.nodes.len();
         let x = if clamp {
-            x.clamp(self.nodes[0], self.nodes[n - 1])
+            hold(x, self.nodes[0], self.nodes[n - 1])
         } else {
             x
         };
+        self.locate_extrapolating(x)
+    }
+
+    /// [`AxisRef::locate`] without holding `x` inside the axis.
+    #[inline(always)]
+    fn locate_extrapolating(&self, x: f64) -> (usize, f64) {
         match self.uniform {
-            Some((x0, inv_dx)) => {
+            Some(u) => {
                 // Even spacing: the fraction follows from the index without a division.
-                let f = (x - x0) * inv_dx;
-                // `as i32` saturates and maps NaN to 0; one conversion instruction, where
-                // `as usize` needs two.
-                let i = ((f as i32).max(0) as usize).min(n - 2);
-                (i, f - i as f64)
+                let f = (x - u.x0) * u.inv_dx;
+                let (i, i_f) = segment_index(f, u.last);
+                (i, f - i_f)
             }
             None => {
+                let n = self.nodes.len();
                 let i = self.nodes[1..n - 1]
                     .partition_point(|&node| node <= x)
                     .min(n - 2);
@@ -46,8 +107,7 @@ impl AxisRef<'_> {
     pub fn interp(&self, values: &[f64], x: f64, clamp: bool) -> f64 {
         debug_assert_eq!(values.len(), self.nodes.len());
         let (i, t) = self.locate(x, clamp);
-        let w = &values[i..i + 2];
-        w[0] + t * (w[1] - w[0])
+        lerp(values, i, t)
     }
 
     /// Slope d(values)/dx of the segment holding `x` (zero outside the axis when
@@ -126,6 +186,27 @@ impl Table2Ref<'_> {
     }
 }
 
+/// A curve of one variable: the one operation the plant's per-candidate code needs, so
+/// that it runs on a [`Cut`] or a [`PreparedCut`] alike.
+pub trait Curve {
+    /// Value at `x`, clamped to the axis.
+    fn at(&self, x: f64) -> f64;
+}
+
+impl Curve for Cut<'_> {
+    #[inline(always)]
+    fn at(&self, x: f64) -> f64 {
+        Cut::at(self, x)
+    }
+}
+
+impl Curve for PreparedCut<'_> {
+    #[inline(always)]
+    fn at(&self, x: f64) -> f64 {
+        PreparedCut::at(self, x)
+    }
+}
+
 /// A map cut at one step (values on the nodes of `axis`), interpolated in one dimension.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cut<'a> {
@@ -133,6 +214,40 @@ pub struct Cut<'a> {
     pub axis: AxisRef<'a>,
     /// One value per node.
     pub values: &'a [f64],
+}
+
+impl<'a> Cut<'a> {
+    /// The cut with its axis's ends read once, for a run of look-ups.
+    #[inline(always)]
+    pub fn prepared(&self) -> PreparedCut<'a> {
+        let n = self.axis.nodes.len();
+        PreparedCut {
+            cut: *self,
+            lo: self.axis.nodes[0],
+            hi: self.axis.nodes[n - 1],
+        }
+    }
+}
+
+/// A [`Cut`] with its axis's ends at hand: [`Cut::at`]'s bits in fewer instructions,
+/// for the search's look-ups (one per candidate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedCut<'a> {
+    cut: Cut<'a>,
+    lo: f64,
+    hi: f64,
+}
+
+impl PreparedCut<'_> {
+    /// Value at `x`, clamped to the axis: [`Cut::at`].
+    #[inline(always)]
+    pub fn at(&self, x: f64) -> f64 {
+        let (i, t) = self
+            .cut
+            .axis
+            .locate_extrapolating(hold(x, self.lo, self.hi));
+        lerp(self.cut.values, i, t)
+    }
 }
 
 impl Cut<'_> {
@@ -158,7 +273,7 @@ mod tests {
         let nodes = [0.0, 1.0, 2.0, 3.0];
         let even = AxisRef {
             nodes: &nodes,
-            uniform: Some((0.0, 1.0)),
+            uniform: Some(Uniform::new(0.0, 1.0, nodes.len())),
         };
         let uneven = AxisRef {
             nodes: &nodes,
@@ -178,5 +293,53 @@ mod tests {
         assert_eq!(even.interp(&v, 4.0, false), 140.0);
         assert_eq!(even.slope(&v, 2.5, true), 50.0);
         assert_eq!(even.slope(&v, 5.0, true), 0.0);
+        for axis in [even, uneven] {
+            let cut = Cut { axis, values: &v };
+            let p = cut.prepared();
+            for x in [-1.0, 0.0, 0.25, 1.5, 2.999, 3.0, 7.0, f64::NAN] {
+                assert_eq!(p.at(x).to_bits(), cut.at(x).to_bits(), "x = {x}");
+            }
+        }
+    }
+
+    /// The saturating conversion `segment_index` replaces.
+    fn reference(f: f64, last: f64) -> usize {
+        ((f as i32).max(0) as usize).min(last as usize)
+    }
+
+    #[test]
+    fn segment_index_is_the_clamped_floor() {
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            -0.5,
+            -1.0,
+            0.999_999_999_999_999_9,
+            1.0,
+            4.999_999,
+            5.0,
+            5.000_001,
+            1e12,
+            -1e12,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ];
+        for last in [0.0, 1.0, 5.0, 1000.0] {
+            for &f in &specials {
+                let (i, i_f) = segment_index(f, last);
+                assert_eq!(i, reference(f, last), "f = {f}, last = {last}");
+                assert_eq!(i_f, i as f64);
+            }
+            for k in 0..20_000 {
+                let f = -3.0 + k as f64 * 1.37e-3 * (1.0 + last);
+                assert_eq!(segment_index(f, last).0, reference(f, last), "f = {f}");
+            }
+        }
+        let huge = Uniform::new(0.0, 1.0, usize::MAX);
+        assert_eq!(segment_index(1e300, huge.last).0, i32::MAX as usize);
+        assert_eq!(Uniform::new(0.0, 1.0, 1).last, 0.0);
     }
 }

@@ -20,7 +20,7 @@
 
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::{ControlSet, Linspace};
-use crate::single::{Infeasible, Point1, Single};
+use crate::single::{Factors, Infeasible, Point1, Single};
 use crate::strategy::{Controller1, Decision1};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -155,17 +155,21 @@ fn best_control(p: &Point1, grid: &Linspace, next: &[f64], controls: usize) -> O
     let set = Linspace::new(lo, hi, controls);
     let dt = p.view.step.dt_s;
     let q = p.capacity_as();
-    let cached = p.cached_factors(set.n, lo, hi);
+    let factors = p.factors_for(set.n, lo, hi);
     let lean = p.lean();
     let mut best: Option<(f64, f64)> = None;
     for j in 0..set.len() {
         let i = set.get(j);
-        let fb = match cached {
-            Some(a) => {
+        let fb = match factors {
+            Factors::Cached(a) => {
                 let (t, ib) = lean.torque_cached(i, a[j]);
                 lean.fuel(t).map(|m| (m, ib))
             }
-            None => lean.fuel_and_battery(i),
+            Factors::Computed(_) => {
+                let (t, ib) = lean.torque_cached(i, lean.factor(i));
+                lean.fuel(t).map(|m| (m, ib))
+            }
+            Factors::Map => lean.fuel_and_battery(i),
         };
         let Some((m, ib)) = fb else { continue };
         let v = m * dt + interp(grid, next, p.soc - ib * dt / q);

@@ -8,17 +8,26 @@
 
 use crate::battery::Battery;
 use crate::drive::Drive;
-pub use emsopt_controller::single::{BusFlows, Flows1, Infeasible, Point1};
+pub use emsopt_controller::single::{BusFlows, Factors, Flows1, Infeasible, Point1};
+use emsopt_controller::step::torque_factor;
 pub(crate) use emsopt_controller::step::{alternator_to_engine, drivetrain_losses};
 
-/// The single-storage plant over a drive, optionally with a [`SearchCache1`].
+/// The single-storage plant over a drive, optionally with the search's torque factors
+/// (from a [`SearchCache1`] or computed as it goes).
 #[derive(Clone, Copy, Debug)]
 pub struct Single<'a> {
     /// The drive.
     pub drive: &'a Drive,
     /// The battery.
     pub battery: &'a Battery,
-    cache: Option<&'a SearchCache1>,
+    factors: FactorSource<'a>,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum FactorSource<'a> {
+    Map,
+    Cache(&'a SearchCache1),
+    Computed(usize),
 }
 
 /// What the step-wise search can know before the run: for every step and every candidate
@@ -59,16 +68,8 @@ impl SearchCache1 {
             let s = v.step;
             let set = crate::minimiser::Linspace::new(0.0, s.i_alt_max, n);
             for (j, a) in out.iter_mut().enumerate() {
-                let i = if set.n == 1 {
-                    0.0
-                } else {
-                    crate::minimiser::ControlSet::get(&set, j)
-                };
-                *a = if i > 0.0 {
-                    v.rho * i / (v.alt_efficiency(i) * s.omega_alt)
-                } else {
-                    0.0
-                };
+                let i = crate::minimiser::ControlSet::get(&set, j);
+                *a = torque_factor(&v.eta, v.rho, s.omega_alt, i);
             }
         }
     }
@@ -80,21 +81,36 @@ impl<'a> Single<'a> {
         Single {
             drive,
             battery,
-            cache: None,
+            factors: FactorSource::Map,
         }
     }
 
     /// The same plant using `cache` (built for this drive) in the step-wise search.
     pub fn with_cache(self, cache: &'a SearchCache1) -> Self {
+        let fits = cache.a.len() == cache.points * self.drive.len();
         Single {
-            cache: (cache.a.len() == cache.points * self.drive.len()).then_some(cache),
+            factors: if fits {
+                FactorSource::Cache(cache)
+            } else {
+                FactorSource::Map
+            },
+            ..self
+        }
+    }
+
+    /// The same plant with the torque factors of a `points`-candidate search computed as
+    /// it goes: the bits of [`Single::with_cache`] without the cache, for drives searched
+    /// once per step (a measured drive).
+    pub fn with_computed_factors(self, points: usize) -> Self {
+        Single {
+            factors: FactorSource::Computed(points.max(2)),
             ..self
         }
     }
 
     /// Whether the plant carries a search cache of `points` candidates.
     pub fn has_cache(&self, points: usize) -> bool {
-        self.cache.is_some_and(|c| c.points == points.max(2))
+        matches!(self.factors, FactorSource::Cache(c) if c.points == points.max(2))
     }
 
     /// Number of steps.
@@ -116,7 +132,11 @@ impl<'a> Single<'a> {
             soc,
             self.battery.at(soc),
             self.battery.limits(),
-            self.cache.map(|c| &c.a[k * c.points..(k + 1) * c.points]),
+            match self.factors {
+                FactorSource::Map => Factors::Map,
+                FactorSource::Cache(c) => Factors::Cached(&c.a[k * c.points..(k + 1) * c.points]),
+                FactorSource::Computed(n) => Factors::Computed(n),
+            },
         )
     }
 }

@@ -26,8 +26,8 @@ pub enum OutOfRange {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
     nodes: Vec<f64>,
-    /// `(first node, 1 / spacing)` when the nodes are evenly spaced.
-    uniform: Option<(f64, f64)>,
+    /// The location figures when the nodes are evenly spaced.
+    uniform: Option<emsopt_controller::table::Uniform>,
 }
 
 impl Axis {
@@ -65,7 +65,7 @@ impl Axis {
             .enumerate()
             .all(|(i, &x)| (x - (x0 + i as f64 * dx)).abs() <= tol);
         Ok(Axis {
-            uniform: even.then_some((x0, 1.0 / dx)),
+            uniform: even.then(|| emsopt_controller::table::Uniform::new(x0, dx, n)),
             nodes,
         })
     }

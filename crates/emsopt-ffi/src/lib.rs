@@ -14,7 +14,7 @@
 
 use emsopt_core::drive::{Clutch, Drive, Measured};
 use emsopt_core::dual::Dual;
-use emsopt_core::single::{SearchCache1, Single};
+use emsopt_core::single::Single;
 use emsopt_core::strategy::{Controller1, Rt1};
 use emsopt_core::strategy2::{Controller2, Rt2};
 use emsopt_io::scenario::{Scenario, Setup};
@@ -123,7 +123,6 @@ enum Law {
 pub struct EmsoptController {
     setup: Setup,
     drive: Drive,
-    cache: SearchCache1,
     law: Law,
     initial: (f64, f64),
 }
@@ -158,12 +157,10 @@ fn guard(f: impl FnOnce() -> EmsoptStatus) -> EmsoptStatus {
 impl EmsoptController {
     fn new(setup: Setup, case: i32, initial: (f64, f64)) -> Result<Self, (EmsoptStatus, String)> {
         let drive = Drive::measured(&setup.powertrain);
-        let cache = SearchCache1::new(&drive, setup.scenario.strategies.grid.points);
         let law = Self::law(&setup, &drive, case, initial)?;
         Ok(EmsoptController {
             setup,
             drive,
-            cache,
             law,
             initial,
         })
@@ -251,7 +248,6 @@ impl EmsoptController {
         self.drive
             .set_measured(&self.setup.powertrain, &meas)
             .map_err(|e| invalid(e.to_string()))?;
-        self.cache.refresh(&self.drive);
         let infeasible = |e: emsopt_core::single::Infeasible| {
             (
                 EmsoptStatus::Infeasible,
@@ -261,7 +257,10 @@ impl EmsoptController {
         let sc = &self.setup.scenario;
         match &mut self.law {
             Law::One(rt) => {
-                let net = Single::new(&self.drive, &self.setup.battery).with_cache(&self.cache);
+                // `emsopt run` searches with cached torque factors; here each step is
+                // searched once, so they are computed as the search goes: the same bits.
+                let net = Single::new(&self.drive, &self.setup.battery)
+                    .with_computed_factors(sc.strategies.grid.points);
                 let p = net.point(0, m.battery_soc);
                 let d = rt.decide(&p).map_err(infeasible)?;
                 let f = p.evaluate(d.i_alt).map_err(infeasible)?;
