@@ -4,6 +4,8 @@
 //! - case 2 (spec (34)): `H_a = Q_lhv·ṁ_fuel − (λ1/Q_bat)·I_bat − (λ2/C_sc)·I_sc + λd·Θ`, W;
 //! - the equivalence factor `s1 = −λ1/(U_oc·Q_bat)` (45).
 
+use crate::dual::Flows2;
+
 /// `H = Q_lhv·ṁ − (λ1/Q)·I_bat`, W, from the fuel rate (kg/s), the battery current (A,
 /// positive discharging) and `λ1/Q_bat` (V).
 #[inline(always)]
@@ -15,6 +17,39 @@ pub fn h1(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
 #[inline(always)]
 pub fn h2(fuel: f64, i_bat: f64, i_sc: f64, l1q: f64, l2c: f64, pen: f64, lhv: f64) -> f64 {
     lhv * fuel - l1q * i_bat - l2c * i_sc + pen
+}
+
+/// The co-states of case study 2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Costates2 {
+    /// λ1 (battery), J.
+    pub lambda1: f64,
+    /// λ2 (supercapacitor), J/V.
+    pub lambda2: f64,
+    /// λd, weight of the penalty Θ, W/V².
+    pub lambda_d: f64,
+}
+
+/// The augmented Hamiltonian (34) of a step's flows, W:
+/// `H_a = P_fuel − λ1·I_bat/Q_bat − λ2·I_sc/C_sc + λd·Θ(U_c)`.
+#[inline]
+pub fn hamiltonian2(
+    f: &Flows2,
+    c: &Costates2,
+    lhv: f64,
+    capacity_as: f64,
+    capacitance_f: f64,
+    theta: f64,
+) -> f64 {
+    h2(
+        f.fuel_rate,
+        f.i_bat,
+        f.i_sc,
+        c.lambda1 / capacity_as,
+        c.lambda2 / capacitance_f,
+        c.lambda_d * theta,
+        lhv,
+    )
 }
 
 /// `λ1 = −s1·U_oc·Q`, J, for an equivalence factor `s1` at open-circuit voltage `u_oc`.

@@ -8,7 +8,10 @@
 //! - [`battery`]: the battery's figures at one SOC, its limits;
 //! - [`single`]: case study 1's plant at one step: flows of a control or the limit it
 //!   breaks, the admissible interval;
-//! - [`search`]: the step-wise minimisation of the Hamiltonian over a grid;
+//! - [`supercap`]: the supercapacitor and the one-way DC/DC converter;
+//! - [`dual`]: case study 2's plant at one step: flows of a control pair or the limit
+//!   it breaks, the admissible DC/DC range, the co-state dynamics;
+//! - [`search`]: the step-wise minimisations of the Hamiltonians over a grid;
 //! - [`lambda_control`]: the PI law estimating an equivalence factor from a state error;
 //! - [`law`]: RT1's and RT2's co-state laws built on it;
 //! - [`hamiltonian`]: the Hamiltonians' arithmetic and `λ ↔ s`;
@@ -22,6 +25,7 @@
 #![deny(unsafe_code)]
 
 pub mod battery;
+pub mod dual;
 pub mod hamiltonian;
 pub mod lambda_control;
 pub mod law;
@@ -29,4 +33,5 @@ pub mod minimiser;
 pub mod search;
 pub mod single;
 pub mod step;
+pub mod supercap;
 pub mod table;

@@ -214,6 +214,31 @@ impl Default for SearchGrid {
     }
 }
 
+/// Grid of the 2-D search. The default 31 × 16 (5 A × 4 A steps on the default components)
+/// gives RT2's fuel within 0.01 % of a 61 × 31 grid on the default scenario.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct SearchGrid2 {
+    /// Alternator currents per step, both bounds included (2..=256).
+    pub alt_points: usize,
+    /// DC/DC output currents per step, both bounds included (2..=256).
+    pub dc_points: usize,
+}
+
+impl Default for SearchGrid2 {
+    fn default() -> Self {
+        SearchGrid2 {
+            alt_points: 31,
+            dc_points: 16,
+        }
+    }
+}
+
+/// Largest number of points per axis of the 2-D search (its per-step tables live on the
+/// stack).
+pub const MAX_AXIS_POINTS: usize = 256;
+
 #[cfg(test)]
 mod tests {
     use super::*;

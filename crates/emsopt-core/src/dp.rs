@@ -316,7 +316,7 @@ fn best_control2(
     let alt = Linspace::new(0.0, s.i_alt_max, st.alt_points);
     let dc = Linspace::new(dlo, dhi, st.dc_points);
     let dt = s.dt_s;
-    let q = p.plant().battery.capacity_as;
+    let q = p.limits.capacity_as;
     // The alternator's efficiency depends on its current only: once per step, not per pair.
     let mut etas = [1.0; crate::hamiltonian::MAX_AXIS_POINTS];
     let na = alt.len().min(etas.len());

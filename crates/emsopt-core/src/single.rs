@@ -10,7 +10,6 @@ use crate::battery::Battery;
 use crate::drive::Drive;
 pub use emsopt_controller::single::{BusFlows, Factors, Flows1, Infeasible, Point1};
 use emsopt_controller::step::torque_factor;
-pub(crate) use emsopt_controller::step::{alternator_to_engine, drivetrain_losses};
 
 /// The single-storage plant over a drive, optionally with the search's torque factors
 /// (from a [`SearchCache1`] or computed as it goes).

@@ -123,7 +123,7 @@ pub struct Pmp2 {
 impl Controller2 for Pmp2 {
     fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
         let b = minimise2(p, &self.costates, &self.grid)?;
-        let sc = p.plant().supercap;
+        let sc = p.supercap;
         Ok(Decision2 {
             i_alt: b.control[0],
             i_dc: b.control[1],
@@ -154,7 +154,7 @@ pub struct Rt2 {
 
 impl Controller2 for Rt2 {
     fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
-        let sc = p.plant().supercap;
+        let sc = p.supercap;
         let e = self.law.costates(p.soc, sc.soc(p.u_c));
         let (s1, s2) = (e.s1, e.s2);
         let c = Costates2 {
@@ -175,7 +175,7 @@ impl Controller2 for Rt2 {
     }
 
     fn advance(&mut self, p: &Point2, _f: &Flows2, dt: f64) {
-        let sc = p.plant().supercap;
+        let sc = p.supercap;
         self.law.advance(p.soc, sc.soc(p.u_c), dt);
     }
 }

@@ -1,164 +1,33 @@
-//! The supercapacitor (spec (3)(4)) and the one-way DC/DC converter (spec (5)(16)).
-//!
-//! `dU_c/dt = −I_sc / C_sc` with `I_sc > 0` discharging; terminal voltage
-//! `U_sc = U_c − R_sc·I_sc`. The DC/DC takes power from the battery bus and delivers
-//! `P_DC,o = η_DC·P_DC,i` to the supercapacitor side, `0 ≤ I_DC,o ≤ I_DC,o,max`.
+//! The supercapacitor and the one-way DC/DC converter: `emsopt_controller::supercap`'s
+//! figures (the controller in the car runs on them), validated here into
+//! [`crate::Error`]s.
 
 use crate::error::{Error, Result};
-use serde::{Deserialize, Serialize};
+pub use emsopt_controller::supercap::{BadFigure, Dcdc, Supercap};
 
-/// A supercapacitor module.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Supercap {
-    /// Capacitance C_sc, F (Maxwell BMOD0500 P016: 500 F).
-    pub capacitance_f: f64,
-    /// Internal resistance R_sc, Ω (BMOD0500 P016: 2.1 mΩ).
-    pub resistance_ohm: f64,
-    /// Lower end of the operating band U_c,min, V, above the battery voltage (assumed).
-    pub voltage_min_v: f64,
-    /// Upper end of the operating band U_c,max, V (the module's rated 16 V).
-    pub voltage_max_v: f64,
-    /// Hard lower limit, V: below it the eSC cannot be fed (assumed).
-    pub hard_min_v: f64,
-    /// Hard upper limit, V (the module's absolute maximum 17 V, less a margin: assumed).
-    pub hard_max_v: f64,
-    /// Discharge current limit, A (BMOD0500: 2000 A peak for 1 s; assumed continuous).
-    pub current_max_a: f64,
+/// Checks a component's figures, naming the bad field with its scenario section.
+pub trait Validate {
+    /// `Ok` when every figure is in range.
+    fn validate(&self) -> Result<()>;
 }
 
-impl Default for Supercap {
-    fn default() -> Self {
-        Supercap {
-            capacitance_f: 500.0,
-            resistance_ohm: 0.0021,
-            voltage_min_v: 13.5,
-            voltage_max_v: 16.0,
-            hard_min_v: 13.0,
-            hard_max_v: 16.5,
-            current_max_a: 600.0,
-        }
+fn named(section: &str, b: BadFigure) -> Error {
+    Error::Parameter {
+        name: format!("{section}.{}", b.name),
+        value: b.value,
+        problem: b.problem.into(),
     }
 }
 
-impl Supercap {
-    /// Checks the figures.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |name: &str, value: f64, problem: &str| {
-            Err(Error::Parameter {
-                name: format!("supercap.{name}"),
-                value,
-                problem: problem.into(),
-            })
-        };
-        for (n, v) in [
-            ("capacitance_f", self.capacitance_f),
-            ("voltage_min_v", self.voltage_min_v),
-            ("current_max_a", self.current_max_a),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(n, v, "must be positive");
-            }
-        }
-        if !(self.resistance_ohm.is_finite() && self.resistance_ohm >= 0.0) {
-            return bad("resistance_ohm", self.resistance_ohm, "must be ≥ 0");
-        }
-        let ordered = self.hard_min_v <= self.voltage_min_v
-            && self.voltage_min_v < self.voltage_max_v
-            && self.voltage_max_v <= self.hard_max_v;
-        if !ordered || !self.hard_max_v.is_finite() || !self.hard_min_v.is_finite() {
-            return bad(
-                "voltage_*",
-                self.voltage_min_v,
-                "need hard_min_v ≤ voltage_min_v < voltage_max_v ≤ hard_max_v",
-            );
-        }
-        Ok(())
-    }
-
-    /// State of charge of the operating band from the stored energy,
-    /// `SOC_sc = (U_c² − U_min²)/(U_max² − U_min²)`: 0 at U_c,min, 1 at U_c,max.
-    pub fn soc(&self, u_c: f64) -> f64 {
-        let (a, b) = (self.voltage_min_v, self.voltage_max_v);
-        (u_c * u_c - a * a) / (b * b - a * a)
-    }
-
-    /// Stored energy `½·C·U_c²`, J.
-    pub fn energy_j(&self, u_c: f64) -> f64 {
-        0.5 * self.capacitance_f * u_c * u_c
-    }
-
-    /// The penalty Θ(U_c) of the augmented Hamiltonian (31): squared distance outside the
-    /// operating band, V².
-    #[inline]
-    pub fn penalty(&self, u_c: f64) -> f64 {
-        let lo = (self.voltage_min_v - u_c).max(0.0);
-        let hi = (u_c - self.voltage_max_v).max(0.0);
-        lo * lo + hi * hi
-    }
-
-    /// dΘ/dU_c, V.
-    #[inline]
-    pub fn penalty_slope(&self, u_c: f64) -> f64 {
-        -2.0 * (self.voltage_min_v - u_c).max(0.0) + 2.0 * (u_c - self.voltage_max_v).max(0.0)
+impl Validate for Supercap {
+    fn validate(&self) -> Result<()> {
+        self.check().map_err(|b| named("supercap", b))
     }
 }
 
-/// The one-way DC/DC converter: `P_DC,i = P_DC,o/η_DC + R_DC·I_DC,o²`. With `R_DC = 0` this
-/// is the spec's constant efficiency (5); a conduction resistance makes the marginal cost of
-/// charging rise with the current, as in a real converter.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Dcdc {
-    /// Efficiency η_DC = P_out/P_in without conduction loss (CO2MPAS default 0.95).
-    pub efficiency: f64,
-    /// Conduction resistance R_DC referred to the output current, Ω (assumed).
-    pub conduction_resistance_ohm: f64,
-    /// Output current limit I_DC,o,max, A (ADVISOR PTC_CONV_Saber_dv: 60 A).
-    pub current_max_a: f64,
-}
-
-impl Default for Dcdc {
-    fn default() -> Self {
-        Dcdc {
-            efficiency: 0.95,
-            conduction_resistance_ohm: 0.01,
-            current_max_a: 60.0,
-        }
-    }
-}
-
-impl Dcdc {
-    /// Input power for output power `p_out` at output current `i_out`, W.
-    #[inline(always)]
-    pub fn input_power(&self, p_out: f64, i_out: f64) -> f64 {
-        p_out / self.efficiency + self.conduction_resistance_ohm * i_out * i_out
-    }
-
-    /// Checks the figures.
-    pub fn validate(&self) -> Result<()> {
-        if !(self.efficiency > 0.0 && self.efficiency <= 1.0) {
-            return Err(Error::Parameter {
-                name: "dcdc.efficiency".into(),
-                value: self.efficiency,
-                problem: "must lie in (0, 1]".into(),
-            });
-        }
-        if !(self.conduction_resistance_ohm.is_finite() && self.conduction_resistance_ohm >= 0.0) {
-            return Err(Error::Parameter {
-                name: "dcdc.conduction_resistance_ohm".into(),
-                value: self.conduction_resistance_ohm,
-                problem: "must be ≥ 0".into(),
-            });
-        }
-        if !(self.current_max_a.is_finite() && self.current_max_a >= 0.0) {
-            return Err(Error::Parameter {
-                name: "dcdc.current_max_a".into(),
-                value: self.current_max_a,
-                problem: "must be ≥ 0".into(),
-            });
-        }
-        Ok(())
+impl Validate for Dcdc {
+    fn validate(&self) -> Result<()> {
+        self.check().map_err(|b| named("dcdc", b))
     }
 }
 
@@ -167,24 +36,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn soc_and_penalty() {
-        let s = Supercap::default();
-        assert!(s.validate().is_ok());
-        assert!((s.soc(13.5)).abs() < 1e-12);
-        assert!((s.soc(16.0) - 1.0).abs() < 1e-12);
-        assert_eq!(s.penalty(15.0), 0.0);
-        assert!((s.penalty(16.5) - 0.25).abs() < 1e-12);
-        assert!((s.penalty(13.0) - 0.25).abs() < 1e-12);
-        for u in [12.9, 13.4, 14.0, 16.1, 16.4] {
-            let h = 1e-6;
-            let fd = (s.penalty(u + h) - s.penalty(u - h)) / (2.0 * h);
-            assert!((fd - s.penalty_slope(u)).abs() < 1e-6, "{u}");
-        }
-        assert!(Supercap {
-            voltage_min_v: 17.0,
-            ..Default::default()
+    fn errors_name_the_section_and_field() {
+        let e = Dcdc {
+            efficiency: 1.2,
+            ..Dcdc::default()
         }
         .validate()
-        .is_err());
+        .unwrap_err();
+        assert!(e.to_string().contains("dcdc.efficiency"), "{e}");
+        let e = Supercap {
+            capacitance_f: -1.0,
+            ..Supercap::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("supercap.capacitance_f"), "{e}");
+        assert!(Supercap::default().validate().is_ok() && Dcdc::default().validate().is_ok());
     }
 }

@@ -20,7 +20,7 @@ use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::opti::Opti1Settings;
 use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::strategy2::{Bl2Settings, Rt2Gains};
-use emsopt_core::supercap::{Dcdc, Supercap};
+use emsopt_core::supercap::{Dcdc, Supercap, Validate};
 use emsopt_core::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

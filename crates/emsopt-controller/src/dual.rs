@@ -1,0 +1,413 @@
+//! Case study 2, the dual-storage structure (spec (14)(15)): the supercapacitor feeds the
+//! eSC alone and is charged only through the one-way DC/DC from the battery bus,
+//!
+//! `I_sc = I_eSC − I_DC,o`,  `I_bat = I_aux + I_DC,i − I_alt`,  `I_DC,i = P_DC,i / U_bat`,
+//!
+//! with `P_DC,i = U_sc·I_DC,o / η_DC + R_DC·I_DC,o²` and `U_sc = U_c − R_sc·I_sc`. Because `U_bat` depends on
+//! `I_bat`, the battery current solves `I_bat = k + P_DC,i/(U_oc − R·I_bat)`, `k = I_aux − I_alt`:
+//!
+//! `I_bat = [(U_oc + k·R) − √((U_oc − k·R)² − 4·R·P_DC,i)] / (2·R)`
+//!
+//! (no real root: the battery cannot deliver that power). Controls: `[I_alt, I_DC,o]`.
+
+use crate::battery::{BatteryAt, BatteryLimits};
+use crate::single::{BusFlows, Infeasible};
+use crate::step::{alternator_to_engine, drivetrain_losses, StepView};
+use crate::supercap::{Dcdc, Supercap};
+
+/// Every flow of one step under one control pair: the shared bus flows (through `Deref`;
+/// loads include the eSC at the supercapacitor) and the DC/DC and supercapacitor side.
+/// SI units; powers in W.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flows2 {
+    /// Drivetrain, alternator and battery-bus flows.
+    pub bus: BusFlows,
+    /// DC/DC output current, A.
+    pub i_dc_out: f64,
+    /// DC/DC input current at the battery bus, A.
+    pub i_dc_in: f64,
+    /// DC/DC input power, W.
+    pub p_dc_in: f64,
+    /// DC/DC output power, W.
+    pub p_dc_out: f64,
+    /// Supercapacitor current (discharge > 0), A.
+    pub i_sc: f64,
+    /// Supercapacitor voltage U_c at the start of the step, V.
+    pub u_c: f64,
+    /// Supercapacitor terminal voltage, V.
+    pub u_sc: f64,
+    /// Supercapacitor ohmic loss.
+    pub p_sc_loss: f64,
+    /// SOC at the end of the step.
+    pub soc_next: f64,
+    /// U_c at the end of the step, V.
+    pub u_c_next: f64,
+}
+
+impl core::ops::Deref for Flows2 {
+    type Target = BusFlows;
+    fn deref(&self) -> &BusFlows {
+        &self.bus
+    }
+}
+
+impl Flows2 {
+    /// The part shared with case study 1.
+    pub fn bus(&self) -> BusFlows {
+        self.bus
+    }
+}
+
+/// One step prepared at measured SOC and U_c.
+#[derive(Clone, Copy, Debug)]
+pub struct Point2<'a> {
+    /// Step index.
+    pub k: usize,
+    /// The step and its map cuts.
+    pub view: StepView<'a>,
+    /// SOC at the start, fraction.
+    pub soc: f64,
+    /// U_c at the start, V.
+    pub u_c: f64,
+    /// Battery figures at `soc`.
+    pub bat: BatteryAt,
+    /// The battery's capacity and limits.
+    pub limits: BatteryLimits,
+    /// The supercapacitor.
+    pub supercap: &'a Supercap,
+    /// The DC/DC converter.
+    pub dcdc: &'a Dcdc,
+    inv_omega_alt: f64,
+}
+
+/// The supercapacitor side for one DC/DC current: independent of the alternator.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ScSide {
+    /// DC/DC output current, A.
+    pub i_dc: f64,
+    /// Supercapacitor current, A.
+    pub i_sc: f64,
+    /// Terminal voltage, V.
+    pub u_sc: f64,
+    /// DC/DC input power, W.
+    pub p_dc_in: f64,
+    /// U_c after the step, V.
+    pub u_c_next: f64,
+}
+
+/// The battery and engine side for one control pair.
+#[derive(Clone, Copy, Debug)]
+pub struct BatSide {
+    /// Battery current, A.
+    pub i_bat: f64,
+    /// Resistance used, Ω.
+    pub r: f64,
+    /// Bus voltage, V.
+    pub u_bat: f64,
+    /// Alternator efficiency.
+    pub eta: f64,
+    /// Alternator electrical power, W.
+    pub p_alt_e: f64,
+    /// Alternator mechanical power, W.
+    pub p_alt_m: f64,
+    /// Alternator torque, N·m.
+    pub t_alt: f64,
+    /// Engine torque, N·m.
+    pub t_ice: f64,
+    /// Brake power, W.
+    pub p_brake: f64,
+}
+
+impl<'a> Point2<'a> {
+    /// Step `k` of `view` at SOC `soc` (fraction) and supercapacitor voltage `u_c` (V),
+    /// with the battery's figures `bat` at that SOC and its `limits`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn new(
+        k: usize,
+        view: StepView<'a>,
+        soc: f64,
+        u_c: f64,
+        bat: BatteryAt,
+        limits: BatteryLimits,
+        supercap: &'a Supercap,
+        dcdc: &'a Dcdc,
+    ) -> Self {
+        Point2 {
+            k,
+            view,
+            soc,
+            u_c,
+            bat,
+            limits,
+            supercap,
+            dcdc,
+            inv_omega_alt: 1.0 / view.step.omega_alt,
+        }
+    }
+}
+
+impl Point2<'_> {
+    /// The supercapacitor side for DC/DC output current `i_dc`.
+    #[inline(always)]
+    pub fn sc_side(&self, i_dc: f64) -> ScSide {
+        let s = self.view.step;
+        let sc = self.supercap;
+        let i_sc = s.i_esc - i_dc;
+        let u_sc = self.u_c - sc.resistance_ohm * i_sc;
+        ScSide {
+            i_dc,
+            i_sc,
+            u_sc,
+            p_dc_in: self.dcdc.input_power(u_sc * i_dc, i_dc),
+            u_c_next: self.u_c - i_sc * s.dt_s / sc.capacitance_f,
+        }
+    }
+
+    /// The battery and engine side for alternator current `i_alt` and a DC/DC input power;
+    /// `None` when the battery cannot deliver that power.
+    #[inline(always)]
+    pub fn bat_side(&self, i_alt: f64, p_dc_in: f64) -> Option<BatSide> {
+        self.bat_side_with(i_alt, self.view.alt_efficiency_or_one(i_alt), p_dc_in)
+    }
+
+    /// [`Point2::bat_side`] with the alternator efficiency at `i_alt` already looked up
+    /// (it does not depend on the DC/DC choice).
+    #[inline(always)]
+    pub fn bat_side_with(&self, i_alt: f64, eta: f64, p_dc_in: f64) -> Option<BatSide> {
+        let s = self.view.step;
+        let k = s.i_aux - i_alt;
+        let b = self.bat;
+        let solve = |r: f64| -> Option<f64> {
+            if r == 0.0 {
+                return Some(k + p_dc_in / b.u_oc);
+            }
+            let d = (b.u_oc - k * r) * (b.u_oc - k * r) - 4.0 * r * p_dc_in;
+            (d >= 0.0).then(|| ((b.u_oc + k * r) - libm::sqrt(d)) / (2.0 * r))
+        };
+        let x = solve(b.r_dis)?;
+        let (i_bat, r) = if x > 0.0 {
+            (x, b.r_dis)
+        } else {
+            (solve(b.r_chg)?, b.r_chg)
+        };
+        let u_bat = b.u_oc - r * i_bat;
+        let a = alternator_to_engine(&self.view, self.inv_omega_alt, i_alt, eta, u_bat);
+        Some(BatSide {
+            i_bat,
+            r,
+            u_bat,
+            eta,
+            p_alt_e: a.p_alt_e,
+            p_alt_m: a.p_alt_m,
+            t_alt: a.t_alt,
+            t_ice: a.t_ice,
+            p_brake: a.p_brake,
+        })
+    }
+
+    /// The admissible DC/DC output currents: converter limit, supercapacitor current limit
+    /// and hard voltage limits after the step.
+    pub fn dc_range(&self) -> Result<(f64, f64), Infeasible> {
+        let s = self.view.step;
+        let sc = self.supercap;
+        let c_dt = sc.capacitance_f / s.dt_s;
+        let lo = 0f64
+            .max(s.i_esc - (self.u_c - sc.hard_min_v) * c_dt)
+            .max(s.i_esc - sc.current_max_a);
+        let hi = self
+            .dcdc
+            .current_max_a
+            .min(s.i_esc + (sc.hard_max_v - self.u_c) * c_dt)
+            .min(s.i_esc + sc.current_max_a);
+        if lo > hi + 1e-9 {
+            let side = self.sc_side(hi.max(0.0));
+            return Err(if side.u_c_next < sc.hard_min_v {
+                Infeasible::SupercapVoltage {
+                    u_v: side.u_c_next,
+                    min_v: sc.hard_min_v,
+                    max_v: sc.hard_max_v,
+                }
+            } else {
+                Infeasible::DcdcCurrent {
+                    i_a: lo,
+                    max_a: self.dcdc.current_max_a,
+                }
+            });
+        }
+        Ok((lo, hi.max(lo)))
+    }
+
+    /// The largest alternator current up to `want` that the engine's full load allows with
+    /// DC/DC current `i_dc` (bisection when full load binds).
+    pub fn largest_admissible_alt(&self, want: f64, i_dc: f64) -> f64 {
+        let over = |i: f64| {
+            matches!(
+                self.evaluate([i, i_dc]),
+                Err(Infeasible::EngineTorque { .. })
+            )
+        };
+        if !over(want) {
+            return want;
+        }
+        let (mut ok, mut bad) = (0.0, want);
+        for _ in 0..60 {
+            let mid = 0.5 * (ok + bad);
+            if over(mid) {
+                bad = mid;
+            } else {
+                ok = mid;
+            }
+        }
+        ok
+    }
+
+    /// Checks a control pair's limits other than the supercapacitor side's.
+    #[inline(always)]
+    fn check(&self, i_alt: f64, bs: &BatSide) -> Result<f64, Infeasible> {
+        let s = self.view.step;
+        let b = &self.limits;
+        let tol = 1e-9;
+        if !(i_alt >= -tol && i_alt <= s.i_alt_max + tol) {
+            return Err(Infeasible::AlternatorCurrent {
+                i_a: i_alt,
+                max_a: s.i_alt_max,
+            });
+        }
+        if bs.i_bat < b.current_min_a - tol || bs.i_bat > b.current_max_a + tol {
+            return Err(Infeasible::BatteryCurrent {
+                i_a: bs.i_bat,
+                min_a: b.current_min_a,
+                max_a: b.current_max_a,
+            });
+        }
+        let soc_next = self.soc - bs.i_bat * s.dt_s / b.capacity_as;
+        if soc_next < b.soc_min - tol || soc_next > b.soc_max + tol {
+            return Err(Infeasible::Soc {
+                soc: soc_next,
+                min: b.soc_min,
+                max: b.soc_max,
+            });
+        }
+        if bs.t_ice > s.t_ice_max * (1.0 + tol) + tol {
+            return Err(Infeasible::EngineTorque {
+                t_nm: bs.t_ice,
+                max_nm: s.t_ice_max,
+            });
+        }
+        Ok(soc_next)
+    }
+
+    /// Fuel rate and battery current for a pair inside the admissible ranges, `None` if a
+    /// limit breaks: the search's path, the same physics as [`Point2::evaluate`].
+    #[inline(always)]
+    pub fn fuel_and_battery(&self, i_alt: f64, eta: f64, side: &ScSide) -> Option<(f64, f64)> {
+        let bs = self.bat_side_with(i_alt, eta, side.p_dc_in)?;
+        self.check(i_alt, &bs).ok()?;
+        Some((self.view.fuel_rate(bs.t_ice), bs.i_bat))
+    }
+
+    /// All flows for `[I_alt, I_DC,o]`, or the first limit it breaks.
+    pub fn evaluate(&self, u: [f64; 2]) -> Result<Flows2, Infeasible> {
+        let [i_alt, i_dc] = u;
+        let s = self.view.step;
+        let sc = self.supercap;
+        let tol = 1e-9;
+        let dc_max = self.dcdc.current_max_a;
+        if !(i_dc >= -tol && i_dc <= dc_max + tol) {
+            return Err(Infeasible::DcdcCurrent {
+                i_a: i_dc,
+                max_a: dc_max,
+            });
+        }
+        let side = self.sc_side(i_dc.clamp(0.0, dc_max));
+        if side.i_sc.abs() > sc.current_max_a + tol {
+            return Err(Infeasible::DcdcCurrent {
+                i_a: i_dc,
+                max_a: dc_max,
+            });
+        }
+        if side.u_c_next < sc.hard_min_v - tol || side.u_c_next > sc.hard_max_v + tol {
+            return Err(Infeasible::SupercapVoltage {
+                u_v: side.u_c_next,
+                min_v: sc.hard_min_v,
+                max_v: sc.hard_max_v,
+            });
+        }
+        let i_alt_c = i_alt.clamp(0.0, s.i_alt_max);
+        let bs = self.bat_side(i_alt_c, side.p_dc_in).ok_or_else(|| {
+            let p = side.p_dc_in + self.bat.u_oc * (s.i_aux - i_alt_c);
+            Infeasible::StoragePower {
+                p_w: p,
+                max_w: self.bat.u_oc * self.bat.u_oc / (4.0 * self.bat.r_dis),
+            }
+        })?;
+        let soc_next = self.check(i_alt, &bs)?;
+        let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, bs.t_ice - self.view.rho * bs.t_alt);
+        let p_dc_out = side.u_sc * side.i_dc;
+        Ok(Flows2 {
+            bus: BusFlows {
+                i_alt: i_alt_c,
+                i_bat: bs.i_bat,
+                u_oc: self.bat.u_oc,
+                u_bat: bs.u_bat,
+                eta_alt: bs.eta,
+                p_alt_e: bs.p_alt_e,
+                p_alt_m: bs.p_alt_m,
+                t_alt: bs.t_alt,
+                t_ice: bs.t_ice,
+                fuel_rate: self.view.fuel_rate(bs.t_ice),
+                p_brake: bs.p_brake,
+                p_gb_loss,
+                p_clutch_loss,
+                p_bat_loss: bs.r * bs.i_bat * bs.i_bat,
+                p_loads: bs.u_bat * s.i_aux + side.u_sc * s.i_esc,
+            },
+            i_dc_out: side.i_dc,
+            i_dc_in: side.p_dc_in / bs.u_bat,
+            p_dc_in: side.p_dc_in,
+            p_dc_out,
+            i_sc: side.i_sc,
+            u_c: self.u_c,
+            u_sc: side.u_sc,
+            p_sc_loss: sc.resistance_ohm * side.i_sc * side.i_sc,
+            soc_next,
+            u_c_next: side.u_c_next,
+        })
+    }
+
+    /// `∂H_a/∂U_c` at fixed controls (spec (39)/(44) for this model), W/V:
+    ///
+    /// `∂H_a/∂U_c = Q_lhv·(dṁ/dT)·(dT_ice/dT_alt)·∂T_alt/∂U_c − (λ1/Q_bat)·∂I_bat/∂U_c + λd·Θ'(U_c)`
+    ///
+    /// with `∂I_sc/∂U_c = 0` (the controls are currents), `∂P_DC,i/∂U_c = I_DC,o/η_DC`,
+    /// `∂I_bat/∂U_c = (∂P_DC,i/∂U_c)·U_bat / (U_bat² − R·P_DC,i)` (implicit derivative of
+    /// `I_bat = k + P_DC,i/U_bat`), `∂U_bat/∂U_c = −R·∂I_bat/∂U_c` and
+    /// `∂T_alt/∂U_c = (I_alt/η)·(∂U_bat/∂U_c)/ω_alt`.
+    pub fn dh_du_c(&self, f: &Flows2, lambda1: f64, lambda_d: f64) -> f64 {
+        let s = self.view.step;
+        let r = if f.i_bat > 0.0 {
+            self.bat.r_dis
+        } else {
+            self.bat.r_chg
+        };
+        let dp = f.i_dc_out / self.dcdc.efficiency; // ∂P_DC,i/∂U_c at fixed I_DC,o
+        let di_bat = dp * f.u_bat / (f.u_bat * f.u_bat - r * f.p_dc_in);
+        let du_bat = -r * di_bat;
+        let dt_alt = if f.i_alt > 0.0 {
+            f.i_alt / f.eta_alt * du_bat * self.inv_omega_alt
+        } else {
+            0.0
+        };
+        // The engine torque follows the alternator torque unless the brakes' clamp holds it.
+        let follows = f.t_ice > s.t_ice_min || s.t_ps >= 0.0;
+        let cut = s.fuel_cut && f.t_ice <= 0.0;
+        let dfuel = if follows && !cut {
+            self.view.fuel_slope(f.t_ice) * self.view.rho * dt_alt
+        } else {
+            0.0
+        };
+        self.view.lhv * dfuel - lambda1 / self.limits.capacity_as * di_bat
+            + lambda_d * self.supercap.penalty_slope(self.u_c)
+    }
+}
