@@ -4,19 +4,9 @@
 //! `U_sc = U_c − R_sc·I_sc`. The DC/DC takes power from the battery bus and delivers
 //! `P_DC,o = η_DC·P_DC,i` to the supercapacitor side, `0 ≤ I_DC,o ≤ I_DC,o,max`.
 
+use crate::BadFigure;
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
-
-/// A figure out of its range: which, its value, what it must be.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BadFigure {
-    /// The field's name.
-    pub name: &'static str,
-    /// Its value.
-    pub value: f64,
-    /// What it must be.
-    pub problem: &'static str,
-}
 
 /// A supercapacitor module.
 #[derive(Clone, Debug, PartialEq)]

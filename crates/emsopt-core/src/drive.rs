@@ -15,32 +15,9 @@ use crate::gearbox::{Gearbox, ShiftRule};
 use crate::loads::EscGenerator;
 use crate::table::Axis;
 use crate::vehicle::{wheel_steps, Vehicle};
+pub use emsopt_controller::powertrain::PowertrainRef;
 pub use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
 use emsopt_controller::table::Cut;
-
-/// The step quantities that follow from the engine speed and gear: alternator speed,
-/// gearbox efficiency, torque limits, fuel cut, alternator limit and drag. One function
-/// for the drive built from a cycle and for measured steps.
-fn complete(pt: &Powertrain, s: DriveStep) -> DriveStep {
-    let e = &pt.engine;
-    let omega_alt = pt.alternator.pulley_ratio * s.omega_ice;
-    DriveStep {
-        omega_alt,
-        eta_gb: pt.gearbox.efficiency,
-        t_ice_min: e.min_torque.eval(s.omega_ice).min(0.0),
-        t_ice_max: e.max_torque.eval(s.omega_ice),
-        fuel_cut: s.clutch == Clutch::Closed && s.gear > 0 && s.omega_ice >= e.fuel_cut_speed,
-        i_alt_max: pt.alternator.max_current.eval(omega_alt),
-        p_alt_drag_w: pt.alternator.drag.eval(omega_alt),
-        ..s
-    }
-}
-
-/// The fuel map cut at the step's engine speed and the alternator map at its speed.
-fn cut_maps(pt: &Powertrain, s: &DriveStep, fuel_cut: &mut [f64], eta_cut: &mut [f64]) {
-    pt.engine.fuel_cut(s.omega_ice, fuel_cut);
-    pt.alternator.efficiency.cut_at_x(s.omega_alt, eta_cut);
-}
 
 /// Where the loads come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,6 +56,27 @@ pub struct Powertrain {
     pub engine: Engine,
     /// Alternator.
     pub alternator: Alternator,
+}
+
+impl Powertrain {
+    /// The tables and figures a step needs, borrowed: the controller crate's view, which
+    /// completes steps and cuts the maps for drives built from cycles and measured alike.
+    pub fn as_ref(&self) -> PowertrainRef<'_> {
+        PowertrainRef {
+            fuel: self.engine.fuel.as_ref(),
+            max_torque: self.engine.max_torque.as_ref(),
+            min_torque: self.engine.min_torque.as_ref(),
+            fuel_cut_speed: self.engine.fuel_cut_speed,
+            alt_efficiency: self.alternator.efficiency.as_ref(),
+            alt_max_current: self.alternator.max_current.as_ref(),
+            alt_drag: self.alternator.drag.as_ref(),
+            pulley_ratio: self.alternator.pulley_ratio,
+            ratios: &self.gearbox.ratios,
+            final_drive: self.gearbox.final_drive,
+            gearbox_efficiency: self.gearbox.efficiency,
+            wheel_radius_m: self.vehicle.wheel_radius_m,
+        }
+    }
 }
 
 /// A cycle pushed through a powertrain, with the loads.
@@ -133,6 +131,7 @@ impl Drive {
         // Torque the alternator's no-load drag puts on the engine at engine speed `w`.
         let rho = pt.alternator.pulley_ratio;
         let drag_at = |w: f64| pt.alternator.drag.eval(rho * w) / w;
+        let view = pt.as_ref();
         let mut steps = Vec::with_capacity(wheel.len());
         let mut prev_gear = 1u8;
         for ws in &wheel {
@@ -203,23 +202,20 @@ impl Drive {
                     ws.accel_mps2
                 )));
             }
-            steps.push(complete(
-                pt,
-                DriveStep {
-                    time_s: t,
-                    dt_s: ws.dt_s,
-                    speed_mps: ws.speed_mps,
-                    accel_mps2: ws.accel_mps2,
-                    wheel_power_w: p_w,
-                    gear,
-                    clutch,
-                    omega_ice,
-                    omega_in,
-                    t_ps,
-                    i_aux: aux.at(t),
-                    ..DriveStep::default()
-                },
-            ));
+            steps.push(view.complete(DriveStep {
+                time_s: t,
+                dt_s: ws.dt_s,
+                speed_mps: ws.speed_mps,
+                accel_mps2: ws.accel_mps2,
+                wheel_power_w: p_w,
+                gear,
+                clutch,
+                omega_ice,
+                omega_in,
+                t_ps,
+                i_aux: aux.at(t),
+                ..DriveStep::default()
+            }));
         }
         match esc {
             LoadProfile::Generator(g) => {
@@ -255,8 +251,7 @@ impl Drive {
         let eta_axis = pt.alternator.efficiency.y_axis().clone();
         let mut eta_cuts = vec![0.0; steps.len() * eta_axis.len()];
         for (k, s) in steps.iter().enumerate() {
-            cut_maps(
-                pt,
+            view.cut_maps(
                 s,
                 &mut fuel_cuts[k * fuel_axis.len()..(k + 1) * fuel_axis.len()],
                 &mut eta_cuts[k * eta_axis.len()..(k + 1) * eta_axis.len()],
@@ -299,81 +294,24 @@ impl Drive {
     /// derivations as [`Drive::new`] (so the same inputs give the same bits); allocates
     /// nothing. Errors name a measurement that is not finite or out of range.
     pub fn set_measured(&mut self, pt: &Powertrain, m: &Measured) -> Result<()> {
-        let bad = |name: &str, value: f64, problem: &str| Error::Parameter {
-            name: format!("measurement {name}"),
-            value,
-            problem: problem.into(),
-        };
-        for (name, v) in [
-            ("dt_s", m.dt_s),
-            ("vehicle_speed_mps", m.speed_mps),
-            ("engine_speed_radps", m.omega_ice),
-            ("primary_shaft_torque_nm", m.t_ps),
-            ("aux_current_a", m.i_aux),
-            ("esc_current_a", m.i_esc),
-        ] {
-            if !v.is_finite() {
-                return Err(bad(name, v, "must be finite"));
-            }
-        }
-        if m.dt_s <= 0.0 {
-            return Err(bad("dt_s", m.dt_s, "must be > 0 s"));
-        }
-        if m.omega_ice <= 0.0 {
-            return Err(bad(
-                "engine_speed_radps",
-                m.omega_ice,
-                "the engine must turn (> 0 rad/s)",
-            ));
-        }
-        if m.i_aux < 0.0 || m.i_esc < 0.0 {
-            return Err(bad(
-                "aux/esc current",
-                m.i_aux.min(m.i_esc),
-                "load currents must be ≥ 0 A",
-            ));
-        }
-        if usize::from(m.gear) > pt.gearbox.gears() as usize {
-            return Err(bad(
-                "gear",
-                f64::from(m.gear),
-                "must be 0 (neutral) .. the number of gears",
-            ));
-        }
-        let omega_in = if m.gear == 0 {
-            0.0
-        } else if m.clutch == Clutch::Closed {
-            m.omega_ice
-        } else {
-            pt.gearbox.overall(m.gear) * m.speed_mps / pt.vehicle.wheel_radius_m
-        };
-        let step = complete(
-            pt,
-            DriveStep {
-                dt_s: m.dt_s,
-                speed_mps: m.speed_mps,
-                gear: m.gear,
-                clutch: m.clutch,
-                omega_ice: m.omega_ice,
-                omega_in,
-                t_ps: m.t_ps,
-                i_aux: m.i_aux,
-                i_esc: m.i_esc,
-                ..DriveStep::default()
-            },
-        );
+        let view = pt.as_ref();
+        let step = view.measured_step(m).map_err(|b| Error::Parameter {
+            name: format!("measurement {}", b.name),
+            value: b.value,
+            problem: b.problem.into(),
+        })?;
         let n = self.steps.len();
         match self.steps.first_mut() {
             Some(s) if n == 1 => *s = step,
             _ => {
-                return Err(bad(
-                    "drive",
-                    n as f64,
-                    "set_measured needs a Drive::measured drive",
-                ))
+                return Err(Error::Parameter {
+                    name: "measurement drive".into(),
+                    value: n as f64,
+                    problem: "set_measured needs a Drive::measured drive".into(),
+                })
             }
         }
-        cut_maps(pt, &step, &mut self.fuel_cuts, &mut self.eta_cuts);
+        view.cut_maps(&step, &mut self.fuel_cuts, &mut self.eta_cuts);
         Ok(())
     }
 

@@ -3,7 +3,8 @@
 //! [`crate::Error`]s.
 
 use crate::error::{Error, Result};
-pub use emsopt_controller::supercap::{BadFigure, Dcdc, Supercap};
+pub use emsopt_controller::supercap::{Dcdc, Supercap};
+use emsopt_controller::BadFigure;
 
 /// Checks a component's figures, naming the bad field with its scenario section.
 pub trait Validate {

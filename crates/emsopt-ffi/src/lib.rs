@@ -12,11 +12,12 @@
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
-use emsopt_core::drive::{Clutch, Drive, Measured};
-use emsopt_core::dual::Dual;
-use emsopt_core::single::Single;
-use emsopt_core::strategy::{Controller1, Rt1};
-use emsopt_core::strategy2::{Controller2, Rt2};
+use emsopt_controller::dual::Point2;
+use emsopt_controller::single::{Factors, Infeasible, Point1};
+use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
+use emsopt_controller::strategy::{Controller1, Rt1};
+use emsopt_controller::strategy2::{Controller2, Rt2};
+use emsopt_controller::table::Cut;
 use emsopt_io::scenario::{Scenario, Setup};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr};
@@ -120,11 +121,33 @@ enum Law {
 }
 
 /// An RT1 or RT2 controller with its model (opaque to C).
+// The model (`setup`) owns the tables; each step runs on `emsopt_controller` alone: the
+// measured step and its map cuts, the plant at that step, the search and the λ-control law.
 pub struct EmsoptController {
     setup: Setup,
-    drive: Drive,
+    now: DriveStep,
+    fuel_cut: Vec<f64>,
+    eta_cut: Vec<f64>,
     law: Law,
     initial: (f64, f64),
+}
+
+/// The step `now` with its map cuts, on `setup`'s axes.
+fn view<'a>(setup: &'a Setup, now: &'a DriveStep, fuel: &'a [f64], eta: &'a [f64]) -> StepView<'a> {
+    let pt = setup.powertrain.as_ref();
+    StepView {
+        step: now,
+        fuel: Cut {
+            axis: pt.fuel.y,
+            values: fuel,
+        },
+        eta: Cut {
+            axis: pt.alt_efficiency.y,
+            values: eta,
+        },
+        lhv: setup.powertrain.engine.lhv_j_per_kg,
+        rho: pt.pulley_ratio,
+    }
 }
 
 thread_local! {
@@ -156,19 +179,30 @@ fn guard(f: impl FnOnce() -> EmsoptStatus) -> EmsoptStatus {
 
 impl EmsoptController {
     fn new(setup: Setup, case: i32, initial: (f64, f64)) -> Result<Self, (EmsoptStatus, String)> {
-        let drive = Drive::measured(&setup.powertrain);
-        let law = Self::law(&setup, &drive, case, initial)?;
+        let pt = &setup.powertrain;
+        let now = DriveStep::default();
+        let fuel_cut = vec![0.0; pt.engine.fuel.y_axis().len()];
+        let eta_cut = vec![0.0; pt.alternator.efficiency.y_axis().len()];
+        let law = Self::law(
+            &setup,
+            view(&setup, &now, &fuel_cut, &eta_cut),
+            case,
+            initial,
+        )?;
         Ok(EmsoptController {
+            now,
+            fuel_cut,
+            eta_cut,
             setup,
-            drive,
             law,
             initial,
         })
     }
 
+    /// The law of `case` from the `initial` state.
     fn law(
         setup: &Setup,
-        drive: &Drive,
+        view: StepView,
         case: i32,
         (soc0, u_c0): (f64, f64),
     ) -> Result<Law, (EmsoptStatus, String)> {
@@ -185,17 +219,20 @@ impl EmsoptController {
                 )))
             }
             2 => {
-                let net = Dual {
-                    drive,
-                    battery: &setup.battery,
-                    supercap: &sc.supercap,
-                    dcdc: &sc.dcdc,
-                };
-                Ok(Law::Two(Rt2::new(
-                    sc.strategies.rt2,
-                    &net,
+                // RT2's set points are the initial state (the step does not matter).
+                let start = Point2::new(
+                    0,
+                    view,
                     soc0,
                     u_c0,
+                    setup.battery.at(soc0),
+                    setup.battery.limits(),
+                    &sc.supercap,
+                    &sc.dcdc,
+                );
+                Ok(Law::Two(Rt2::new(
+                    sc.strategies.rt2,
+                    &start,
                     0.0,
                     sc.strategies.grid2,
                 )))
@@ -245,23 +282,34 @@ impl EmsoptController {
             i_aux: m.aux_current_a,
             i_esc: m.esc_current_a,
         };
-        self.drive
-            .set_measured(&self.setup.powertrain, &meas)
-            .map_err(|e| invalid(e.to_string()))?;
-        let infeasible = |e: emsopt_core::single::Infeasible| {
+        let pt = self.setup.powertrain.as_ref();
+        self.now = pt.measured_step(&meas).map_err(|b| {
+            invalid(
+                emsopt_core::Error::Parameter {
+                    name: format!("measurement {}", b.name),
+                    value: b.value,
+                    problem: b.problem.into(),
+                }
+                .to_string(),
+            )
+        })?;
+        pt.cut_maps(&self.now, &mut self.fuel_cut, &mut self.eta_cut);
+        let infeasible = |e: Infeasible| {
             (
                 EmsoptStatus::Infeasible,
                 format!("no admissible control: {e}"),
             )
         };
         let sc = &self.setup.scenario;
+        let soc = m.battery_soc;
+        let (bat, limits) = (self.setup.battery.at(soc), self.setup.battery.limits());
+        let view = view(&self.setup, &self.now, &self.fuel_cut, &self.eta_cut);
         match &mut self.law {
             Law::One(rt) => {
                 // `emsopt run` searches with cached torque factors; here each step is
                 // searched once, so they are computed as the search goes: the same bits.
-                let net = Single::new(&self.drive, &self.setup.battery)
-                    .with_computed_factors(sc.strategies.grid.points);
-                let p = net.point(0, m.battery_soc);
+                let factors = Factors::Computed(sc.strategies.grid.points.max(2));
+                let p = Point1::new(0, view, soc, bat, limits, factors);
                 let d = rt.decide(&p).map_err(infeasible)?;
                 let f = p.evaluate(d.i_alt).map_err(infeasible)?;
                 rt.advance(&p, m.dt_s);
@@ -280,13 +328,7 @@ impl EmsoptController {
                         "supercap_voltage_v = {u_c}: must be a positive voltage"
                     )));
                 }
-                let net = Dual {
-                    drive: &self.drive,
-                    battery: &self.setup.battery,
-                    supercap: &sc.supercap,
-                    dcdc: &sc.dcdc,
-                };
-                let p = net.point(0, m.battery_soc, u_c);
+                let p = Point2::new(0, view, soc, u_c, bat, limits, &sc.supercap, &sc.dcdc);
                 let d = rt.decide(&p).map_err(infeasible)?;
                 let f = p.evaluate([d.i_alt, d.i_dc]).map_err(infeasible)?;
                 rt.advance(&p, &f, m.dt_s);
@@ -307,7 +349,8 @@ impl EmsoptController {
             Law::One(_) => 1,
             Law::Two(_) => 2,
         };
-        if let Ok(l) = Self::law(&self.setup, &self.drive, case, self.initial) {
+        let view = view(&self.setup, &self.now, &self.fuel_cut, &self.eta_cut);
+        if let Ok(l) = Self::law(&self.setup, view, case, self.initial) {
             self.law = l;
         }
     }

@@ -79,7 +79,7 @@ fn benches(c: &mut Criterion) {
     group.finish();
     c.bench_function("RT2 run (1081 steps)", |b| {
         b.iter(|| {
-            let mut ctl = Rt2::new(sc.strategies.rt2, &net, soc0, u0, 0.0, g);
+            let mut ctl = Rt2::new(sc.strategies.rt2, &net.point(0, soc0, u0), 0.0, g);
             simulate2(net, &mut ctl, soc0, u0, false, "RT2")
         })
     });

@@ -64,7 +64,8 @@ fn main() {
                         supercap: &base.supercap,
                         dcdc: &base.dcdc,
                     };
-                    let mut c = Rt2::new(gains, &net, soc2, u0, 0.0, base.strategies.grid2);
+                    let mut c =
+                        Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
                     match simulate2(net, &mut c, soc2, u0, false, "RT2") {
                         Ok(r) => {
                             fuel += r.totals.corrected_fuel_kg(price, s.drive.lhv_j_per_kg) * 1e3;

@@ -256,9 +256,7 @@ pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -
             "RT2" => {
                 let mut c = Rt2::new(
                     sc.strategies.rt2,
-                    &dual,
-                    soc2,
-                    u_c0,
+                    &dual.point(0, soc2, u_c0),
                     0.0,
                     sc.strategies.grid2,
                 );

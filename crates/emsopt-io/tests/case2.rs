@@ -81,7 +81,12 @@ fn bl2_and_rt2_books_close_and_limits_hold() {
     );
     let bl = simulate2(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, true, "BL2").unwrap();
     check(&s, &bl);
-    let mut c = Rt2::new(sc.strategies.rt2, &n, soc0, u0, 0.0, sc.strategies.grid2);
+    let mut c = Rt2::new(
+        sc.strategies.rt2,
+        &n.point(0, soc0, u0),
+        0.0,
+        sc.strategies.grid2,
+    );
     let rt = simulate2(n, &mut c, soc0, u0, true, "RT2").unwrap();
     check(&s, &rt);
     // The shape of the paper's Table 2: RT2 below BL2 and charge sustaining on both stores.
@@ -161,7 +166,12 @@ fn rt2_is_causal() {
             supercap: &sc.supercap,
             dcdc: &sc.dcdc,
         };
-        let mut c = Rt2::new(sc.strategies.rt2, &n, soc0, u0, 0.0, sc.strategies.grid2);
+        let mut c = Rt2::new(
+            sc.strategies.rt2,
+            &n.point(0, soc0, u0),
+            0.0,
+            sc.strategies.grid2,
+        );
         simulate2(n, &mut c, soc0, u0, true, "RT2")
             .unwrap()
             .history
@@ -205,7 +215,12 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
     let dp = solve_dp2(n, soc0, u0, &st);
     let r = simulate2(n, &mut dp.policy(), soc0, u0, true, "DP2").unwrap();
     check(&s, &r);
-    let mut c = Rt2::new(sc.strategies.rt2, &n, soc0, u0, 0.0, sc.strategies.grid2);
+    let mut c = Rt2::new(
+        sc.strategies.rt2,
+        &n.point(0, soc0, u0),
+        0.0,
+        sc.strategies.grid2,
+    );
     let rt = simulate2(n, &mut c, soc0, u0, false, "RT2").unwrap();
     let lhv = s.drive.lhv_j_per_kg;
     let (a, b) = (

@@ -59,7 +59,7 @@ proptest! {
             }
         }
         let dual = Dual { drive: &drive, battery: &s.battery, supercap: &sc.supercap, dcdc: &sc.dcdc };
-        let mut rt2 = Rt2::new(sc.strategies.rt2, &dual, 0.9, 15.0, 0.0, sc.strategies.grid2);
+        let mut rt2 = Rt2::new(sc.strategies.rt2, &dual.point(0, 0.9, 15.0), 0.0, sc.strategies.grid2);
         let runs = [simulate2(dual, &mut Bl2::new(sc.strategies.bl2), 0.9, 15.0, false, "BL2"),
                     simulate2(dual, &mut rt2, 0.9, 15.0, false, "RT2")];
         for r in runs.into_iter().flatten() {

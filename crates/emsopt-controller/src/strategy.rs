@@ -1,0 +1,108 @@
+//! Strategies for case study 1: what sets the alternator current at each step.
+//!
+//! - [`Bl1`], the baseline: the alternator supplies the loads as they come.
+//! - [`Pmp1`], PMP with a constant co-state λ1 (OPTI1 once λ1 comes from shooting).
+//! - [`Rt1`], the causal λ-control: PMP with λ̃1 estimated online by a PI law.
+
+use crate::lambda_control::PiGains;
+use crate::law::Rt1Law;
+use crate::minimiser::SearchGrid;
+use crate::search::minimise1;
+use crate::single::{Infeasible, Point1};
+
+/// What a strategy decided at one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Decision1 {
+    /// Alternator current, A.
+    pub i_alt: f64,
+    /// Co-state λ1 used, J, when the strategy has one.
+    pub lambda1: Option<f64>,
+    /// Equivalence factor s1 used, –.
+    pub s1: Option<f64>,
+    /// Hamiltonian at the chosen control, W.
+    pub hamiltonian: Option<f64>,
+}
+
+/// A case-1 strategy. `decide` sees only the present step and the measured SOC.
+pub trait Controller1 {
+    /// Chooses the alternator current at step `p.k`.
+    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible>;
+    /// Told after each step, with the step's length.
+    fn advance(&mut self, _p: &Point1, _dt: f64) {}
+}
+
+/// BL1: `I_alt = min(I_loads, I_alt,max)` within the admissible interval.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Bl1;
+
+impl Controller1 for Bl1 {
+    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
+        let (lo, hi) = p.admissible()?;
+        Ok(Decision1 {
+            i_alt: p.i_loads.clamp(lo, hi),
+            ..Default::default()
+        })
+    }
+}
+
+/// PMP with a constant co-state: minimises H at every step.
+#[derive(Clone, Copy, Debug)]
+pub struct Pmp1 {
+    /// λ1, J.
+    pub lambda1: f64,
+    /// s1 reported alongside (λ1 over U_oc(SOC0)·Q).
+    pub s1: f64,
+    /// Search grid.
+    pub grid: SearchGrid,
+}
+
+impl Controller1 for Pmp1 {
+    #[inline]
+    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
+        let b = minimise1(p, self.lambda1, &self.grid)?;
+        Ok(Decision1 {
+            i_alt: b.control,
+            lambda1: Some(self.lambda1),
+            s1: Some(self.s1),
+            hamiltonian: Some(b.value),
+        })
+    }
+}
+
+/// RT1: PMP with λ̃1 from the λ-control law on the battery SOC
+/// ([`crate::law::Rt1Law`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Rt1 {
+    /// The co-state law.
+    pub law: Rt1Law,
+    /// Search grid.
+    pub grid: SearchGrid,
+}
+
+impl Rt1 {
+    /// RT1 with set point `soc_sp` for a battery whose `U_oc(SOC_sp)·Q` is `u_oc·capacity_as`.
+    pub fn new(gains: PiGains, soc_sp: f64, u_oc: f64, capacity_as: f64, grid: SearchGrid) -> Self {
+        Rt1 {
+            law: Rt1Law::new(gains, soc_sp, u_oc, capacity_as),
+            grid,
+        }
+    }
+}
+
+impl Controller1 for Rt1 {
+    #[inline]
+    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
+        let (s, lambda1) = self.law.costate(p.soc);
+        let b = minimise1(p, lambda1, &self.grid)?;
+        Ok(Decision1 {
+            i_alt: b.control,
+            lambda1: Some(lambda1),
+            s1: Some(s),
+            hamiltonian: Some(b.value),
+        })
+    }
+
+    fn advance(&mut self, p: &Point1, dt: f64) {
+        self.law.advance(p.soc, dt);
+    }
+}

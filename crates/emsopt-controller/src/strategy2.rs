@@ -1,0 +1,234 @@
+//! Strategies for case study 2: what sets the alternator and DC/DC currents.
+//!
+//! - [`Bl2`], the baseline: the alternator supplies the battery bus as in BL1; a
+//!   hysteresis rule charges the supercapacitor at a fixed DC/DC current.
+//! - [`Pmp2`], PMP with constant λ1, λ2 following `dλ2/dt = −∂H_a/∂U_c` (44), penalty λd
+//!   (OPTI2 once λ1(0), λ2(0) come from shooting).
+//! - [`Rt2`], two λ-control loops, on the battery SOC and on the supercapacitor state.
+
+use crate::dual::{Flows2, Point2};
+use crate::hamiltonian::Costates2;
+use crate::lambda_control::{LambdaControl, PiGains};
+use crate::law::Rt2Law;
+use crate::minimiser::SearchGrid2;
+use crate::search::minimise2;
+use crate::single::Infeasible;
+#[cfg(feature = "serde")]
+use serde::{Deserialize, Serialize};
+
+/// What a case-2 strategy decided at one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Decision2 {
+    /// Alternator current, A.
+    pub i_alt: f64,
+    /// DC/DC output current, A.
+    pub i_dc: f64,
+    /// λ1 used, J.
+    pub lambda1: Option<f64>,
+    /// λ2 used, J/V.
+    pub lambda2: Option<f64>,
+    /// s1 used.
+    pub s1: Option<f64>,
+    /// s2 used.
+    pub s2: Option<f64>,
+    /// H_a at the chosen controls, W.
+    pub hamiltonian: Option<f64>,
+}
+
+/// A case-2 strategy: sees the present step and the measured SOC and U_c.
+pub trait Controller2 {
+    /// Chooses the controls at step `p.k`.
+    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible>;
+    /// Told after each step with the decision's flows.
+    fn advance(&mut self, _p: &Point2, _f: &Flows2, _dt: f64) {}
+}
+
+/// Settings of BL2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct Bl2Settings {
+    /// Start charging below this supercapacitor voltage, V.
+    pub charge_below_v: f64,
+    /// Stop charging above this voltage, V.
+    pub stop_above_v: f64,
+    /// DC/DC output current while charging, A.
+    pub charge_current_a: f64,
+}
+
+impl Default for Bl2Settings {
+    fn default() -> Self {
+        Bl2Settings {
+            charge_below_v: 14.5,
+            stop_above_v: 15.8,
+            charge_current_a: 30.0,
+        }
+    }
+}
+
+/// BL2: hysteresis on U_c for the DC/DC; BL1's rule for the alternator on the battery bus.
+#[derive(Clone, Copy, Debug)]
+pub struct Bl2 {
+    /// Settings.
+    pub settings: Bl2Settings,
+    charging: bool,
+}
+
+impl Bl2 {
+    /// A baseline that starts not charging.
+    pub fn new(settings: Bl2Settings) -> Self {
+        Bl2 {
+            settings,
+            charging: false,
+        }
+    }
+}
+
+impl Controller2 for Bl2 {
+    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
+        let st = self.settings;
+        if p.u_c < st.charge_below_v {
+            self.charging = true;
+        } else if p.u_c > st.stop_above_v {
+            self.charging = false;
+        }
+        let (lo, hi) = p.dc_range()?;
+        let i_dc = if self.charging {
+            st.charge_current_a
+        } else {
+            0.0
+        }
+        .clamp(lo, hi);
+        // The battery-bus load, with the DC/DC input estimated at the open-circuit voltage.
+        let side = p.sc_side(i_dc);
+        let s = p.view.step;
+        let demand = s.i_aux + side.p_dc_in / p.bat.u_oc;
+        // As BL1: the alternator takes the bus load as far as it and the engine can.
+        let i_alt = p.largest_admissible_alt(demand.min(s.i_alt_max).max(0.0), i_dc);
+        Ok(Decision2 {
+            i_alt,
+            i_dc,
+            ..Default::default()
+        })
+    }
+}
+
+/// PMP for case 2: λ1 constant, λ2 integrated along the run, penalty weight λd.
+#[derive(Clone, Copy, Debug)]
+pub struct Pmp2 {
+    /// Co-states; `lambda2` is the running value.
+    pub costates: Costates2,
+    /// s1 and s2(0) reported alongside.
+    pub s: (f64, f64),
+    /// Search grid.
+    pub grid: SearchGrid2,
+}
+
+impl Controller2 for Pmp2 {
+    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
+        let b = minimise2(p, &self.costates, &self.grid)?;
+        let sc = p.supercap;
+        Ok(Decision2 {
+            i_alt: b.control[0],
+            i_dc: b.control[1],
+            lambda1: Some(self.costates.lambda1),
+            lambda2: Some(self.costates.lambda2),
+            s1: Some(self.s.0),
+            s2: Some(-self.costates.lambda2 / (p.u_c * sc.capacitance_f)),
+            hamiltonian: Some(b.value),
+        })
+    }
+
+    fn advance(&mut self, p: &Point2, f: &Flows2, dt: f64) {
+        let c = &mut self.costates;
+        c.lambda2 -= dt * p.dh_du_c(f, c.lambda1, c.lambda_d);
+    }
+}
+
+/// RT2: one λ-control loop on SOC for λ1, one on the supercapacitor state SOC_sc for λ2.
+#[derive(Clone, Copy, Debug)]
+pub struct Rt2 {
+    /// The co-state law ([`crate::law::Rt2Law`]).
+    pub law: Rt2Law,
+    /// Penalty weight λd.
+    pub lambda_d: f64,
+    /// Search grid.
+    pub grid: SearchGrid2,
+}
+
+impl Controller2 for Rt2 {
+    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
+        let sc = p.supercap;
+        let e = self.law.costates(p.soc, sc.soc(p.u_c));
+        let (s1, s2) = (e.s1, e.s2);
+        let c = Costates2 {
+            lambda1: e.lambda1,
+            lambda2: e.lambda2,
+            lambda_d: self.lambda_d,
+        };
+        let b = minimise2(p, &c, &self.grid)?;
+        Ok(Decision2 {
+            i_alt: b.control[0],
+            i_dc: b.control[1],
+            lambda1: Some(c.lambda1),
+            lambda2: Some(c.lambda2),
+            s1: Some(s1),
+            s2: Some(s2),
+            hamiltonian: Some(b.value),
+        })
+    }
+
+    fn advance(&mut self, p: &Point2, _f: &Flows2, dt: f64) {
+        let sc = p.supercap;
+        self.law.advance(p.soc, sc.soc(p.u_c), dt);
+    }
+}
+
+/// Gains of RT2's two loops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct Rt2Gains {
+    /// Battery loop (on s1, state SOC).
+    pub battery: PiGains,
+    /// Supercapacitor loop (on s2, state SOC_sc).
+    pub supercap: PiGains,
+}
+
+impl Default for Rt2Gains {
+    /// Battery loop as RT1's defaults; supercapacitor loop tuned on WLTC 3b, NEDC, UDDS,
+    /// HWFET and Artemis Urban, never on the Artemis Rural Road
+    /// (`cargo run --release -p emsopt-io --example tune_rt2`).
+    fn default() -> Self {
+        Rt2Gains {
+            battery: PiGains {
+                s0: 3.0,
+                kp: 40.0,
+                ki: 0.03,
+            },
+            supercap: PiGains {
+                s0: 2.0,
+                kp: 80.0,
+                ki: 0.005,
+            },
+        }
+    }
+}
+
+impl Rt2 {
+    /// RT2 with set points SOC(0) and SOC_sc(U_c(0)), the state at `start` (the first
+    /// step, at the initial SOC and supercapacitor voltage).
+    pub fn new(gains: Rt2Gains, start: &Point2, lambda_d: f64, grid: SearchGrid2) -> Self {
+        let sc = start.supercap;
+        Rt2 {
+            law: Rt2Law {
+                battery: LambdaControl::new(gains.battery, start.soc),
+                supercap: LambdaControl::new(gains.supercap, sc.soc(start.u_c)),
+                scale1: start.bat.u_oc * start.limits.capacity_as,
+                scale2: start.u_c * sc.capacitance_f,
+            },
+            lambda_d,
+            grid,
+        }
+    }
+}
