@@ -271,50 +271,6 @@ impl Drive {
         })
     }
 
-    /// A drive of one step, to be refilled from measurements with
-    /// [`Drive::set_measured`]: what a controller in the car sees of it.
-    pub fn measured(pt: &Powertrain) -> Drive {
-        let fuel_axis = pt.engine.fuel.y_axis().clone();
-        let eta_axis = pt.alternator.efficiency.y_axis().clone();
-        Drive {
-            cycle_name: "measured".into(),
-            steps: vec![DriveStep::default()],
-            speed_ends_mps: (0.0, 0.0),
-            gears_from_rule: false,
-            fuel_cuts: vec![0.0; fuel_axis.len()],
-            fuel_axis,
-            eta_cuts: vec![0.0; eta_axis.len()],
-            eta_axis,
-            lhv_j_per_kg: pt.engine.lhv_j_per_kg,
-            pulley_ratio: pt.alternator.pulley_ratio,
-        }
-    }
-
-    /// Refills the one step of a [`Drive::measured`] drive from a measurement, with the same
-    /// derivations as [`Drive::new`] (so the same inputs give the same bits); allocates
-    /// nothing. Errors name a measurement that is not finite or out of range.
-    pub fn set_measured(&mut self, pt: &Powertrain, m: &Measured) -> Result<()> {
-        let view = pt.as_ref();
-        let step = view.measured_step(m).map_err(|b| Error::Parameter {
-            name: format!("measurement {}", b.name),
-            value: b.value,
-            problem: b.problem.into(),
-        })?;
-        let n = self.steps.len();
-        match self.steps.first_mut() {
-            Some(s) if n == 1 => *s = step,
-            _ => {
-                return Err(Error::Parameter {
-                    name: "measurement drive".into(),
-                    value: n as f64,
-                    problem: "set_measured needs a Drive::measured drive".into(),
-                })
-            }
-        }
-        view.cut_maps(&step, &mut self.fuel_cuts, &mut self.eta_cuts);
-        Ok(())
-    }
-
     /// Number of steps.
     pub fn len(&self) -> usize {
         self.steps.len()

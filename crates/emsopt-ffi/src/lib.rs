@@ -2,9 +2,10 @@
 //! study 2, battery and supercapacitor behind a one-way DC/DC). A controller is made from a
 //! scenario file (its model: maps, battery, supercapacitor, grids, gains) or from a
 //! parameter block on the bundled default model; it is stepped with what the car measures
-//! and returns the controls. It runs the same code as `emsopt run`'s RT1 and RT2
-//! (`emsopt_core::strategy::Rt1`, `strategy2::Rt2`, on a one-step drive refilled from the
-//! measurements), so the same measurements give the same controls, bit for bit.
+//! and returns the controls. A step runs on `emsopt_controller` alone, the code `emsopt
+//! run`'s RT1 and RT2 run (the measured step and its map cuts by
+//! `PowertrainRef::measured_step`, the plant `Point1`/`Point2`, `Rt1`/`Rt2`), so the same
+//! measurements give the same controls, bit for bit.
 //!
 //! Every function returns an [`EmsoptStatus`]; on an error [`emsopt_last_error`] gives the
 //! message. Nothing panics across the boundary: a panic is caught and reported as

@@ -40,6 +40,16 @@ fn benches(c: &mut Criterion) {
             minimise1(&p, black_box(lambda), &grid)
         })
     });
+    let computed = plain.with_computed_factors(grid.points);
+    c.bench_function(
+        "minimise1: one step, 100 candidates, factors computed",
+        |b| {
+            b.iter(|| {
+                let p = computed.point(black_box(k), black_box(soc0));
+                minimise1(&p, black_box(lambda), &grid)
+            })
+        },
+    );
     let cache100 = SearchCache1::new(&setup.drive, grid.points);
     let net100 = plain.with_cache(&cache100);
     c.bench_function("minimise1: one step, 100 candidates, cached", |b| {

@@ -267,3 +267,65 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
     );
     assert!(r.delta_soc().abs() < 1e-4);
 }
+
+#[test]
+fn computed_torque_factors_are_the_cached_ones_bit_for_bit() {
+    let s = setup();
+    let grid = s.scenario.strategies.grid;
+    let cache = emsopt_core::single::SearchCache1::new(&s.drive, grid.points);
+    let plain = Single::new(&s.drive, &s.battery);
+    let run = |net: Single| {
+        let mut c = pmp_for(&net, 0.8, 3.34, grid);
+        simulate1(net, &mut c, 0.8, true, "PMP").unwrap()
+    };
+    let cached = run(plain.with_cache(&cache));
+    let computed = run(plain.with_computed_factors(grid.points));
+    let (hc, hd) = (cached.history.unwrap(), computed.history.unwrap());
+    for (x, y) in hc.iter().zip(&hd) {
+        assert_eq!(x.decision.i_alt.to_bits(), y.decision.i_alt.to_bits());
+        let (u, v) = (x.decision.hamiltonian, y.decision.hamiltonian);
+        assert_eq!(u.map(f64::to_bits), v.map(f64::to_bits));
+    }
+    assert_eq!(cached.totals.fuel_kg, computed.totals.fuel_kg);
+}
+
+#[test]
+fn a_measured_step_is_derived_as_a_step_of_the_cycle() {
+    use emsopt_core::drive::{Clutch, Measured};
+    let s = setup();
+    let pt = s.powertrain.as_ref();
+    let mut checked = 0;
+    for d in s.drive.steps.iter().filter(|d| d.gear > 0) {
+        let m = Measured {
+            dt_s: d.dt_s,
+            speed_mps: d.speed_mps,
+            gear: d.gear,
+            clutch: d.clutch,
+            omega_ice: d.omega_ice,
+            t_ps: d.t_ps,
+            i_aux: d.i_aux,
+            i_esc: d.i_esc,
+        };
+        let got = pt.measured_step(&m).unwrap();
+        for (name, a, b) in [
+            ("omega_alt", got.omega_alt, d.omega_alt),
+            ("t_ice_min", got.t_ice_min, d.t_ice_min),
+            ("t_ice_max", got.t_ice_max, d.t_ice_max),
+            ("i_alt_max", got.i_alt_max, d.i_alt_max),
+            ("p_alt_drag_w", got.p_alt_drag_w, d.p_alt_drag_w),
+            ("eta_gb", got.eta_gb, d.eta_gb),
+        ] {
+            assert_eq!(a.to_bits(), b.to_bits(), "{name} at t = {} s", d.time_s);
+        }
+        assert_eq!(got.fuel_cut, d.fuel_cut, "t = {} s", d.time_s);
+        // The gearbox input speed is measured through another product order when the
+        // clutch slips (R·v/r, the cycle's R·(v/r)): equal to rounding.
+        if d.clutch == Clutch::Closed {
+            assert_eq!(got.omega_in, d.omega_in);
+        } else {
+            assert!((got.omega_in - d.omega_in).abs() <= 1e-12 * d.omega_in.abs());
+        }
+        checked += 1;
+    }
+    assert!(checked > 500, "{checked} steps in gear");
+}
