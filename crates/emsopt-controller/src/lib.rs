@@ -22,8 +22,9 @@
 //! - [`minimiser`]: exhaustive search over a grid of candidate controls (1-D or 2-D),
 //!   golden-section refinement;
 //!
-//! `emsopt-core` runs its RT1, RT2 and PMP through these modules: there is one
-//! implementation.
+//! `emsopt-core` runs every strategy through these modules, and the C ABI and the FMU
+//! step them: there is one implementation. One `unsafe` block, in [`table`]'s even-axis
+//! segment index, turns a float already clamped into range into an index.
 
 #![no_std]
 #![deny(unsafe_code)]

@@ -97,8 +97,6 @@ pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64
     let set = Linspace::new(lo, hi, grid.points);
     let lhv = p.view.lhv;
     let lq = lambda1 / p.capacity_as();
-    // Three closure literals, not one shared closure: each call site gets its own type, so
-    // the compiler inlines the evaluation into its loop.
     let lean = p.lean();
     let found = lean_argmin(&lean, &set, p.factors_for(set.n, lo, hi), lq, lhv);
     let best = match found {
