@@ -8,6 +8,7 @@ use crate::minimiser::{
     refine_1d, Best, ControlSet, Linspace, SearchGrid, SearchGrid2, MAX_AXIS_POINTS,
 };
 use crate::single::{Factors, Infeasible, Lean1, Point1};
+use crate::table::Curve;
 
 /// Candidates evaluated per pass of [`lean_argmin`] (its scratch lives on the stack).
 const CHUNK: usize = 32;
@@ -19,8 +20,8 @@ const CHUNK: usize = 32;
 /// as [`crate::minimiser::argmin`] over [`Lean1::fuel_and_battery`]; `factors` other than
 /// [`Factors::Map`] give the candidates' engine torques by their torque factors.
 #[inline(always)]
-fn lean_argmin(
-    lean: &Lean1,
+fn lean_argmin<C: Curve>(
+    lean: &Lean1<C>,
     set: &Linspace,
     factors: Factors,
     lq: f64,
@@ -98,7 +99,11 @@ pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64
     let lhv = p.view.lhv;
     let lq = lambda1 / p.capacity_as();
     let lean = p.lean();
-    let found = lean_argmin(&lean, &set, p.factors_for(set.n, lo, hi), lq, lhv);
+    let factors = p.factors_for(set.n, lo, hi);
+    let found = match lean.even() {
+        Some(even) => lean_argmin(&even, &set, factors, lq, lhv),
+        None => lean_argmin(&lean, &set, factors, lq, lhv),
+    };
     let best = match found {
         Some(b) => b,
         // `admissible` guarantees `lo` is feasible; reaching here means a limit is met only

@@ -10,7 +10,7 @@ use crate::battery::{BatteryAt, BatteryLimits};
 use crate::step::{
     alternator_to_engine, drivetrain_losses, fuel_rate, torque_factor, Clutch, StepView,
 };
-use crate::table::PreparedCut;
+use crate::table::{Curve, EvenCut, PreparedCut};
 use core::fmt;
 
 /// A limit an operating point breaks. `Copy`, so the hot path never allocates for it.
@@ -364,7 +364,7 @@ impl Point1<'_> {
 /// computed once: the same arithmetic as [`Point1::evaluate`] in the same order (a test
 /// holds them to the same bits), laid out so the loop keeps it in registers.
 #[derive(Clone, Copy, Debug)]
-pub struct Lean1<'a> {
+pub struct Lean1<'a, C = PreparedCut<'a>> {
     i_loads: f64,
     bat: BatteryAt,
     drag_w: f64,
@@ -378,8 +378,9 @@ pub struct Lean1<'a> {
     open: bool,
     brake_clamp: bool,
     fuel_cut: bool,
-    fuel: PreparedCut<'a>,
-    eta: PreparedCut<'a>,
+    fuel: C,
+    eta: C,
+    _maps: core::marker::PhantomData<&'a [f64]>,
 }
 
 impl<'a> Point1<'a> {
@@ -404,11 +405,38 @@ impl<'a> Point1<'a> {
             fuel_cut: s.fuel_cut,
             fuel: self.view.fuel.prepared(),
             eta: self.view.eta.prepared(),
+            _maps: core::marker::PhantomData,
         }
     }
 }
 
-impl Lean1<'_> {
+impl<'a> Lean1<'a> {
+    /// The same form on [`EvenCut`]s when both maps' axes are evenly spaced: the search's
+    /// loops then skip the test of the axis's kind at every look-up.
+    #[inline(always)]
+    pub fn even(&self) -> Option<Lean1<'a, EvenCut<'a>>> {
+        Some(Lean1 {
+            fuel: self.fuel.even()?,
+            eta: self.eta.even()?,
+            i_loads: self.i_loads,
+            bat: self.bat,
+            drag_w: self.drag_w,
+            drag_torque: self.drag_torque,
+            inv_omega_alt: self.inv_omega_alt,
+            omega_alt: self.omega_alt,
+            rho: self.rho,
+            t_ps: self.t_ps,
+            t_ice_min: self.t_ice_min,
+            full_load: self.full_load,
+            open: self.open,
+            brake_clamp: self.brake_clamp,
+            fuel_cut: self.fuel_cut,
+            _maps: core::marker::PhantomData,
+        })
+    }
+}
+
+impl<C: Curve> Lean1<'_, C> {
     /// `T_ice` for an alternator load `rho_t_alt` at the engine shaft (see
     /// [`crate::step::shaft`]).
     #[inline(always)]
@@ -556,6 +584,11 @@ mod tests {
             let p = Point1::new(0, view, 0.8, bat, limits(), Factors::Map);
             let lean = p.lean();
             let got = lean.fuel_and_battery(i);
+            // On even axes the search runs the `EvenCut` form: the same bits.
+            match lean.even() {
+                Some(e) => prop_assert_eq!(e.fuel_and_battery(i), got),
+                None => prop_assert!(!even),
+            }
             match p.evaluate(i) {
                 Ok(f) => prop_assert_eq!(got, Some((f.fuel_rate, f.i_bat))),
                 Err(Infeasible::EngineTorque { .. }) => prop_assert_eq!(got, None),

@@ -207,6 +207,13 @@ impl Curve for PreparedCut<'_> {
     }
 }
 
+impl Curve for EvenCut<'_> {
+    #[inline(always)]
+    fn at(&self, x: f64) -> f64 {
+        EvenCut::at(self, x)
+    }
+}
+
 /// A map cut at one step (values on the nodes of `axis`), interpolated in one dimension.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cut<'a> {
@@ -238,7 +245,18 @@ pub struct PreparedCut<'a> {
     hi: f64,
 }
 
-impl PreparedCut<'_> {
+impl<'a> PreparedCut<'a> {
+    /// The cut as an [`EvenCut`] when its axis is evenly spaced.
+    #[inline(always)]
+    pub fn even(&self) -> Option<EvenCut<'a>> {
+        self.cut.axis.uniform.map(|u| EvenCut {
+            values: self.cut.values,
+            lo: self.lo,
+            hi: self.hi,
+            u,
+        })
+    }
+
     /// Value at `x`, clamped to the axis: [`Cut::at`].
     #[inline(always)]
     pub fn at(&self, x: f64) -> f64 {
@@ -247,6 +265,27 @@ impl PreparedCut<'_> {
             .axis
             .locate_extrapolating(hold(x, self.lo, self.hi));
         lerp(self.cut.values, i, t)
+    }
+}
+
+/// A [`PreparedCut`] on an evenly spaced axis, known to be so: the look-up without the
+/// test of the axis's kind (the search's inner loops, where it is the same for every
+/// candidate). [`Cut::at`]'s bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvenCut<'a> {
+    values: &'a [f64],
+    lo: f64,
+    hi: f64,
+    u: Uniform,
+}
+
+impl EvenCut<'_> {
+    /// Value at `x`, clamped to the axis: [`Cut::at`].
+    #[inline(always)]
+    pub fn at(&self, x: f64) -> f64 {
+        let f = (hold(x, self.lo, self.hi) - self.u.x0) * self.u.inv_dx;
+        let (i, i_f) = segment_index(f, self.u.last);
+        lerp(self.values, i, f - i_f)
     }
 }
 
@@ -296,8 +335,12 @@ mod tests {
         for axis in [even, uneven] {
             let cut = Cut { axis, values: &v };
             let p = cut.prepared();
+            assert_eq!(p.even().is_some(), axis.uniform.is_some());
             for x in [-1.0, 0.0, 0.25, 1.5, 2.999, 3.0, 7.0, f64::NAN] {
                 assert_eq!(p.at(x).to_bits(), cut.at(x).to_bits(), "x = {x}");
+                if let Some(e) = p.even() {
+                    assert_eq!(e.at(x).to_bits(), cut.at(x).to_bits(), "x = {x}");
+                }
             }
         }
     }
