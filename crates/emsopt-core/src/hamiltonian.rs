@@ -1,6 +1,6 @@
 //! The problem side of PMP: case study 1's Hamiltonian (spec (23))
 //!
-//! `H = P_fuel(T_ice, ω_ice) + λ1·(−I_bat / Q_bat)`  [W]
+//! `H = P_fuel(T_ice, ω_ice) + λ1·(−I_bat / Q_bat)`  (W)
 //!
 //! and its minimisation over the admissible alternator currents of one step. With the
 //! equivalence factor `s1 = −λ1 / (U_oc·Q_bat)` (45), `H = P_fuel + s1·U_oc·I_bat`: fuel

@@ -7,12 +7,16 @@
 //! - components: [`vehicle`], [`gearbox`], [`engine`], [`alternator`], [`battery`],
 //!   [`loads`];
 //! - the cycle through the powertrain, computed once: [`drive`];
-//! - the electric structures: [`single`] (case study 1), [`dual`] with [`supercap`]
-//!   (case study 2);
+//! - the electric structures over a drive: [`single`] (case study 1), [`dual`] with
+//!   [`supercap`] (case study 2);
 //! - the problem: [`hamiltonian`]; the methods: [`shooting`], and [`minimiser`] and
-//!   [`lambda_control`], which live in the no_std `emsopt-controller` crate (re-exported);
+//!   [`lambda_control`];
 //! - the strategies: [`strategy`] (BL1, PMP, RT1), [`strategy2`] (BL2, PMP2, RT2) and
 //!   [`opti`] (OPTI1 and OPTI2 by shooting);
+//!
+//! What a controller in the car runs (a step's limits and map cuts, both plants at one
+//! step, the searches, the λ-control loops, the strategies) lives in the no_std
+//! `emsopt-controller` crate; the modules above re-export it and add the drive-wide parts.
 //! - the global reference: [`dp`] (DP1, backward dynamic programming);
 //! - the closed loop and its books: [`simulate`]; how far long work has got: [`progress`].
 
