@@ -52,8 +52,8 @@ fn lerp(values: &[f64], i: usize, t: f64) -> f64 {
 
 /// `⌊f⌋` held to `[0, last]` (NaN gives 0), as an index and as a float: the segment
 /// holding `f` on an evenly spaced axis. Equal to `(f as i32).max(0).min(last)` for every
-/// `f`, in six instructions instead of fourteen: the operand is clamped before the
-/// conversion, so the conversion needs no saturation. `last` must lie in
+/// `f`, in about half the instructions (x86-64: eight instead of fourteen): the operand
+/// is clamped before the conversion, so the conversion needs no saturation. `last` must lie in
 /// `[0, i32::MAX]` (as [`Uniform`]'s does).
 #[inline(always)]
 #[allow(unsafe_code)]
@@ -187,7 +187,7 @@ impl Table2Ref<'_> {
 }
 
 /// A curve of one variable: the one operation the plant's per-candidate code needs, so
-/// that it runs on a [`Cut`] or a [`PreparedCut`] alike.
+/// that it runs on a [`Cut`], a [`PreparedCut`] or an [`EvenCut`] alike.
 pub trait Curve {
     /// Value at `x`, clamped to the axis.
     fn at(&self, x: f64) -> f64;

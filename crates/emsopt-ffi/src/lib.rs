@@ -604,7 +604,7 @@ pub unsafe extern "C" fn emsopt_last_error(buf: *mut c_char, len: usize) -> usiz
 #[no_mangle]
 pub extern "C" fn emsopt_controller_state_size(case_study: i32) -> usize {
     if case_study == 2 {
-        std::mem::size_of::<emsopt_core::strategy2::Rt2>()
+        std::mem::size_of::<Rt2>()
     } else {
         std::mem::size_of::<Rt1>()
     }
