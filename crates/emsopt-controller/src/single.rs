@@ -91,7 +91,7 @@ impl core::ops::Deref for Flows1 {
 }
 
 /// The flows both electric structures share: drivetrain, alternator and battery bus.
-/// Built by [`Flows1::bus`] and `emsopt_core::dual::Flows2::bus` for the books and the outputs.
+/// Built by [`Flows1::bus`] and [`crate::dual::Flows2::bus`] for the books and the outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BusFlows {
     /// Alternator current, A.
