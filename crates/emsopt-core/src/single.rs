@@ -59,7 +59,7 @@ impl SearchCache1 {
     }
 
     /// Recomputes the cache for `drive` in place (same number of steps and candidates as
-    /// when built): a measured one-step drive refreshes it every step without allocating.
+    /// when built), without allocating: for a drive whose steps changed.
     pub fn refresh(&mut self, drive: &Drive) {
         let n = self.points;
         for (k, out) in self.a.chunks_mut(n).enumerate().take(drive.len()) {
