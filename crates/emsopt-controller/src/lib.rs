@@ -54,3 +54,14 @@ pub struct BadFigure {
     /// What it must be.
     pub problem: &'static str,
 }
+
+impl BadFigure {
+    /// `name` = `value`: `problem`.
+    pub const fn new(name: &'static str, value: f64, problem: &'static str) -> Self {
+        BadFigure {
+            name,
+            value,
+            problem,
+        }
+    }
+}

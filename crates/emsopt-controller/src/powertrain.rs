@@ -3,7 +3,8 @@
 //! fuel cut-off, alternator limit and drag, the maps cut at the step's speeds), for a step
 //! of a drive built from a cycle and for a step measured in the car alike.
 
-use crate::step::{Clutch, DriveStep, Measured};
+use crate::step::{Clutch, DriveStep, Measured, StepView};
+use crate::table::Cut;
 use crate::table::{Table1Ref, Table2Ref};
 use crate::BadFigure;
 
@@ -18,6 +19,8 @@ pub struct PowertrainRef<'a> {
     pub min_torque: Table1Ref<'a>,
     /// Lowest engine speed at which the fuel is cut when the engine is dragged, rad/s.
     pub fuel_cut_speed: f64,
+    /// Lower heating value Q_lhv, J/kg.
+    pub lhv_j_per_kg: f64,
     /// Alternator efficiency `η(ω_alt [rad/s], I [A])`.
     pub alt_efficiency: Table2Ref<'a>,
     /// Alternator current limit `I_alt,max(ω_alt)`, A.
@@ -36,7 +39,34 @@ pub struct PowertrainRef<'a> {
     pub wheel_radius_m: f64,
 }
 
-impl PowertrainRef<'_> {
+impl<'a> PowertrainRef<'a> {
+    /// Step `s` with its map cuts (from [`PowertrainRef::cut_maps`]) on this powertrain's
+    /// axes: what the plant at one step reads.
+    #[inline]
+    pub fn view<'b>(
+        &self,
+        s: &'b DriveStep,
+        fuel_cut: &'b [f64],
+        eta_cut: &'b [f64],
+    ) -> StepView<'b>
+    where
+        'a: 'b,
+    {
+        StepView {
+            step: s,
+            fuel: Cut {
+                axis: self.fuel.y,
+                values: fuel_cut,
+            },
+            eta: Cut {
+                axis: self.alt_efficiency.y,
+                values: eta_cut,
+            },
+            lhv: self.lhv_j_per_kg,
+            rho: self.pulley_ratio,
+        }
+    }
+
     /// Overall ratio `R(k) = i_k·i_final` of gear `k ≥ 1`.
     #[inline]
     pub fn overall(&self, gear: u8) -> f64 {
@@ -82,11 +112,7 @@ impl PowertrainRef<'_> {
     /// clutch closed, else the wheels' through the gear. Errors name the measurement
     /// that is not finite or out of range.
     pub fn measured_step(&self, m: &Measured) -> Result<DriveStep, BadFigure> {
-        let bad = |name: &'static str, value: f64, problem: &'static str| BadFigure {
-            name,
-            value,
-            problem,
-        };
+        let bad = BadFigure::new;
         for (name, v) in [
             ("dt_s", m.dt_s),
             ("vehicle_speed_mps", m.speed_mps),
@@ -188,6 +214,7 @@ mod tests {
             max_torque: curve(&W, &[90.0, 140.0]),
             min_torque: curve(&W, &[-10.0, -30.0]),
             fuel_cut_speed: 150.0,
+            lhv_j_per_kg: 42.6e6,
             alt_efficiency: Table2Ref {
                 x: axis(&[250.0, 1500.0]),
                 y: axis(&I),

@@ -82,7 +82,7 @@ fn lean_argmin<C: Curve>(
 /// `H` at current `i` inside the admissible interval, `None` above full load. Always
 /// inlined so that each search loop gets its own straight-line copy.
 #[inline(always)]
-fn h_at(p: &Lean1, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
+fn h_at<C: Curve>(p: &Lean1<C>, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
     p.fuel_and_battery(i)
         .map(|(m, ib)| h1(m, ib, lambda_per_q, lhv))
 }
@@ -98,11 +98,10 @@ pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64
     let set = Linspace::new(lo, hi, grid.points);
     let lhv = p.view.lhv;
     let lq = lambda1 / p.capacity_as();
-    let lean = p.lean();
     let factors = p.factors_for(set.n, lo, hi);
-    let found = match lean.even() {
+    let found = match p.lean_even() {
         Some(even) => lean_argmin(&even, &set, factors, lq, lhv),
-        None => lean_argmin(&lean, &set, factors, lq, lhv),
+        None => lean_argmin(&p.lean(), &set, factors, lq, lhv),
     };
     let best = match found {
         Some(b) => b,
@@ -119,6 +118,7 @@ pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64
         return Ok(best);
     }
     let du = set.spacing();
+    let lean = p.lean();
     Ok(refine_1d(
         best,
         (best.control - du).max(lo),

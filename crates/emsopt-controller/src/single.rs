@@ -364,7 +364,7 @@ impl Point1<'_> {
 /// computed once: the same arithmetic as [`Point1::evaluate`] in the same order (a test
 /// holds them to the same bits), laid out so the loop keeps it in registers.
 #[derive(Clone, Copy, Debug)]
-pub struct Lean1<'a, C = PreparedCut<'a>> {
+pub struct Lean1<C> {
     i_loads: f64,
     bat: BatteryAt,
     drag_w: f64,
@@ -380,13 +380,27 @@ pub struct Lean1<'a, C = PreparedCut<'a>> {
     fuel_cut: bool,
     fuel: C,
     eta: C,
-    _maps: core::marker::PhantomData<&'a [f64]>,
 }
 
 impl<'a> Point1<'a> {
     /// The lean form of this step for the search.
     #[inline(always)]
-    pub fn lean(&self) -> Lean1<'a> {
+    pub fn lean(&self) -> Lean1<PreparedCut<'a>> {
+        self.lean_with(self.view.fuel.prepared(), self.view.eta.prepared())
+    }
+
+    /// The lean form on [`EvenCut`]s when both maps' axes are evenly spaced: the search's
+    /// loops then skip the test of the axis's kind at every look-up.
+    #[inline(always)]
+    pub fn lean_even(&self) -> Option<Lean1<EvenCut<'a>>> {
+        Some(self.lean_with(
+            self.view.fuel.prepared().even()?,
+            self.view.eta.prepared().even()?,
+        ))
+    }
+
+    #[inline(always)]
+    fn lean_with<C: Curve>(&self, fuel: C, eta: C) -> Lean1<C> {
         let s = self.view.step;
         let tol = 1e-9;
         Lean1 {
@@ -403,40 +417,13 @@ impl<'a> Point1<'a> {
             open: s.clutch == Clutch::Open,
             brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
             fuel_cut: s.fuel_cut,
-            fuel: self.view.fuel.prepared(),
-            eta: self.view.eta.prepared(),
-            _maps: core::marker::PhantomData,
+            fuel,
+            eta,
         }
     }
 }
 
-impl<'a> Lean1<'a> {
-    /// The same form on [`EvenCut`]s when both maps' axes are evenly spaced: the search's
-    /// loops then skip the test of the axis's kind at every look-up.
-    #[inline(always)]
-    pub fn even(&self) -> Option<Lean1<'a, EvenCut<'a>>> {
-        Some(Lean1 {
-            fuel: self.fuel.even()?,
-            eta: self.eta.even()?,
-            i_loads: self.i_loads,
-            bat: self.bat,
-            drag_w: self.drag_w,
-            drag_torque: self.drag_torque,
-            inv_omega_alt: self.inv_omega_alt,
-            omega_alt: self.omega_alt,
-            rho: self.rho,
-            t_ps: self.t_ps,
-            t_ice_min: self.t_ice_min,
-            full_load: self.full_load,
-            open: self.open,
-            brake_clamp: self.brake_clamp,
-            fuel_cut: self.fuel_cut,
-            _maps: core::marker::PhantomData,
-        })
-    }
-}
-
-impl<C: Curve> Lean1<'_, C> {
+impl<C: Curve> Lean1<C> {
     /// `T_ice` for an alternator load `rho_t_alt` at the engine shaft (see
     /// [`crate::step::shaft`]).
     #[inline(always)]
@@ -585,7 +572,7 @@ mod tests {
             let lean = p.lean();
             let got = lean.fuel_and_battery(i);
             // On even axes the search runs the `EvenCut` form: the same bits.
-            match lean.even() {
+            match p.lean_even() {
                 Some(e) => prop_assert_eq!(e.fuel_and_battery(i), got),
                 None => prop_assert!(!even),
             }

@@ -46,13 +46,7 @@ impl Default for Supercap {
 impl Supercap {
     /// Checks the figures.
     pub fn check(&self) -> Result<(), BadFigure> {
-        let bad = |name: &'static str, value: f64, problem: &'static str| {
-            Err(BadFigure {
-                name,
-                value,
-                problem,
-            })
-        };
+        let bad = |name, value, problem| Err(BadFigure::new(name, value, problem));
         for (n, v) in [
             ("capacitance_f", self.capacitance_f),
             ("voltage_min_v", self.voltage_min_v),
@@ -141,25 +135,25 @@ impl Dcdc {
     /// Checks the figures.
     pub fn check(&self) -> Result<(), BadFigure> {
         if !(self.efficiency > 0.0 && self.efficiency <= 1.0) {
-            return Err(BadFigure {
-                name: "efficiency",
-                value: self.efficiency,
-                problem: "must lie in (0, 1]",
-            });
+            return Err(BadFigure::new(
+                "efficiency",
+                self.efficiency,
+                "must lie in (0, 1]",
+            ));
         }
         if !(self.conduction_resistance_ohm.is_finite() && self.conduction_resistance_ohm >= 0.0) {
-            return Err(BadFigure {
-                name: "conduction_resistance_ohm",
-                value: self.conduction_resistance_ohm,
-                problem: "must be ≥ 0",
-            });
+            return Err(BadFigure::new(
+                "conduction_resistance_ohm",
+                self.conduction_resistance_ohm,
+                "must be ≥ 0",
+            ));
         }
         if !(self.current_max_a.is_finite() && self.current_max_a >= 0.0) {
-            return Err(BadFigure {
-                name: "current_max_a",
-                value: self.current_max_a,
-                problem: "must be ≥ 0",
-            });
+            return Err(BadFigure::new(
+                "current_max_a",
+                self.current_max_a,
+                "must be ≥ 0",
+            ));
         }
         Ok(())
     }

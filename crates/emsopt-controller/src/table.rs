@@ -20,6 +20,14 @@ impl Uniform {
             last: n.saturating_sub(2).min(i32::MAX as usize) as f64,
         }
     }
+
+    /// Segment index and fraction of `x` (see [`AxisRef::locate`]); no division.
+    #[inline(always)]
+    fn locate(&self, x: f64) -> (usize, f64) {
+        let f = (x - self.x0) * self.inv_dx;
+        let (i, i_f) = segment_index(f, self.last);
+        (i, f - i_f)
+    }
 }
 
 /// A strictly increasing axis over borrowed nodes (validated by whoever built it).
@@ -85,12 +93,7 @@ impl AxisRef<'_> {
     #[inline(always)]
     fn locate_extrapolating(&self, x: f64) -> (usize, f64) {
         match self.uniform {
-            Some(u) => {
-                // Even spacing: the fraction follows from the index without a division.
-                let f = (x - u.x0) * u.inv_dx;
-                let (i, i_f) = segment_index(f, u.last);
-                (i, f - i_f)
-            }
+            Some(u) => u.locate(x),
             None => {
                 let n = self.nodes.len();
                 let i = self.nodes[1..n - 1]
@@ -283,9 +286,8 @@ impl EvenCut<'_> {
     /// Value at `x`, clamped to the axis: [`Cut::at`].
     #[inline(always)]
     pub fn at(&self, x: f64) -> f64 {
-        let f = (hold(x, self.lo, self.hi) - self.u.x0) * self.u.inv_dx;
-        let (i, i_f) = segment_index(f, self.u.last);
-        lerp(self.values, i, f - i_f)
+        let (i, t) = self.u.locate(hold(x, self.lo, self.hi));
+        lerp(self.values, i, t)
     }
 }
 

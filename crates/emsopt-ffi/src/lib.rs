@@ -18,7 +18,6 @@ use emsopt_controller::single::{Factors, Infeasible, Point1};
 use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
 use emsopt_controller::strategy::{Controller1, Rt1};
 use emsopt_controller::strategy2::{Controller2, Rt2};
-use emsopt_controller::table::Cut;
 use emsopt_io::scenario::{Scenario, Setup};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr};
@@ -133,24 +132,6 @@ pub struct EmsoptController {
     initial: (f64, f64),
 }
 
-/// The step `now` with its map cuts, on `setup`'s axes.
-fn view<'a>(setup: &'a Setup, now: &'a DriveStep, fuel: &'a [f64], eta: &'a [f64]) -> StepView<'a> {
-    let pt = setup.powertrain.as_ref();
-    StepView {
-        step: now,
-        fuel: Cut {
-            axis: pt.fuel.y,
-            values: fuel,
-        },
-        eta: Cut {
-            axis: pt.alt_efficiency.y,
-            values: eta,
-        },
-        lhv: setup.powertrain.engine.lhv_j_per_kg,
-        rho: pt.pulley_ratio,
-    }
-}
-
 thread_local! {
     static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
 }
@@ -186,7 +167,7 @@ impl EmsoptController {
         let eta_cut = vec![0.0; pt.alternator.efficiency.y_axis().len()];
         let law = Self::law(
             &setup,
-            view(&setup, &now, &fuel_cut, &eta_cut),
+            setup.powertrain.as_ref().view(&now, &fuel_cut, &eta_cut),
             case,
             initial,
         )?;
@@ -304,7 +285,7 @@ impl EmsoptController {
         let sc = &self.setup.scenario;
         let soc = m.battery_soc;
         let (bat, limits) = (self.setup.battery.at(soc), self.setup.battery.limits());
-        let view = view(&self.setup, &self.now, &self.fuel_cut, &self.eta_cut);
+        let view = pt.view(&self.now, &self.fuel_cut, &self.eta_cut);
         match &mut self.law {
             Law::One(rt) => {
                 // `emsopt run` searches with cached torque factors; here each step is
@@ -350,7 +331,11 @@ impl EmsoptController {
             Law::One(_) => 1,
             Law::Two(_) => 2,
         };
-        let view = view(&self.setup, &self.now, &self.fuel_cut, &self.eta_cut);
+        let view = self
+            .setup
+            .powertrain
+            .as_ref()
+            .view(&self.now, &self.fuel_cut, &self.eta_cut);
         if let Ok(l) = Self::law(&self.setup, view, case, self.initial) {
             self.law = l;
         }
