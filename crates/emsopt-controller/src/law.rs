@@ -44,17 +44,41 @@ impl Rt1Law {
 }
 
 /// RT2's law: one PI loop on SOC for λ1, one on the supercapacitor state SOC_sc for λ2,
-/// `λ̃2 = −s̃2·U_c(0)·C_sc`.
+/// `λ̃2 = −s̃2·U_c(0)·C_sc`, with an optional one-sided reserve term on s̃2:
+///
+/// `s̃2 = s0 + K_p·e + K_i·∫e dτ + K_r·max(0, SOC_sc,r − SOC_sc)`,
+///
+/// so that a soft loop, which leaves the refilling to the braking phases, still refills
+/// while fuelled once the supercapacitor falls below the energy the next eSC burst needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rt2Law {
     /// Loop on the battery SOC (s1).
     pub battery: LambdaControl,
     /// Loop on SOC_sc (s2).
     pub supercap: LambdaControl,
+    /// The reserve term on s2 (`gain` 0: off).
+    pub reserve: ReserveTerm,
     /// `U_oc(SOC_sp)·Q_bat`, J.
     pub scale1: f64,
     /// `U_c(0)·C_sc`, J/V.
     pub scale2: f64,
+}
+
+/// The reserve term `K_r·max(0, SOC_sc,r − SOC_sc)` of RT2's supercapacitor loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReserveTerm {
+    /// SOC_sc,r, the state below which the term acts, fraction of the usable band.
+    pub soc_sc: f64,
+    /// K_r, per unit of SOC_sc.
+    pub gain: f64,
+}
+
+impl ReserveTerm {
+    /// The term's share of s̃2 at measured SOC_sc.
+    #[inline]
+    pub fn estimate(&self, soc_sc: f64) -> f64 {
+        self.gain * (self.soc_sc - soc_sc).max(0.0)
+    }
 }
 
 /// What [`Rt2Law::costates`] gives: the equivalence factors and co-states.
@@ -75,7 +99,7 @@ impl Rt2Law {
     #[inline]
     pub fn costates(&self, soc: f64, soc_sc: f64) -> Costates2Estimate {
         let s1 = self.battery.estimate(soc);
-        let s2 = self.supercap.estimate(soc_sc);
+        let s2 = self.supercap.estimate(soc_sc) + self.reserve.estimate(soc_sc);
         Costates2Estimate {
             s1,
             s2,
@@ -95,5 +119,37 @@ impl Rt2Law {
     pub fn reset(&mut self) {
         self.battery.reset();
         self.supercap.reset();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reserve_acts_only_below_its_state() {
+        let r = ReserveTerm {
+            soc_sc: 0.6,
+            gain: 5.0,
+        };
+        assert_eq!(r.estimate(0.6), 0.0);
+        assert_eq!(r.estimate(0.9), 0.0);
+        assert!((r.estimate(0.4) - 1.0).abs() < 1e-12);
+        let g = PiGains {
+            s0: 2.0,
+            kp: 0.0,
+            ki: 0.0,
+        };
+        let law = Rt2Law {
+            battery: LambdaControl::new(g, 0.8),
+            supercap: LambdaControl::new(g, 0.5),
+            reserve: r,
+            scale1: 1.0,
+            scale2: 10.0,
+        };
+        let e = law.costates(0.8, 0.4);
+        assert!((e.s2 - 3.0).abs() < 1e-12);
+        assert!((e.lambda2 + 30.0).abs() < 1e-12);
+        assert_eq!(law.costates(0.8, 0.7).s2, 2.0);
     }
 }

@@ -9,7 +9,7 @@
 use crate::dual::{Flows2, Point2};
 use crate::hamiltonian::Costates2;
 use crate::lambda_control::{LambdaControl, PiGains};
-use crate::law::Rt2Law;
+use crate::law::{ReserveTerm, Rt2Law};
 use crate::minimiser::SearchGrid2;
 use crate::search::minimise2;
 use crate::single::Infeasible;
@@ -196,12 +196,36 @@ pub struct Rt2Gains {
     pub battery: PiGains,
     /// Supercapacitor loop (on s2, state SOC_sc).
     pub supercap: PiGains,
+    /// The reserve term added to the supercapacitor loop.
+    pub reserve: Reserve,
+}
+
+/// RT2's supercapacitor reserve: below `voltage_v` the loop's s2 rises by
+/// `kp·(SOC_sc(voltage_v) − SOC_sc)`, on top of the PI estimate (`kp` 0: off).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct Reserve {
+    /// Supercapacitor voltage below which the reserve term acts, V.
+    pub voltage_v: f64,
+    /// Gain K_r, per unit of SOC_sc (fraction of the usable band).
+    pub kp: f64,
+}
+
+impl Default for Reserve {
+    fn default() -> Self {
+        Reserve {
+            voltage_v: 15.0,
+            kp: 0.0,
+        }
+    }
 }
 
 impl Default for Rt2Gains {
-    /// Battery loop as RT1's defaults; supercapacitor loop tuned on WLTC 3b, NEDC, UDDS,
-    /// HWFET and Artemis Urban, never on the Artemis Rural Road
-    /// (`cargo run --release -p emsopt-io --example tune_rt2`).
+    /// Battery loop as RT1's defaults; supercapacitor loop and reserve tuned on WLTC 3b,
+    /// NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis Rural Road, as the best set
+    /// that takes at least half of its DC/DC energy while the fuel is cut and survives a
+    /// 250 F module (`cargo run --release -p emsopt-io --example tune_rt2`).
     fn default() -> Self {
         Rt2Gains {
             battery: PiGains {
@@ -210,9 +234,13 @@ impl Default for Rt2Gains {
                 ki: 0.1,
             },
             supercap: PiGains {
-                s0: 2.4,
-                kp: 20.0,
-                ki: 0.05,
+                s0: 1.6,
+                kp: 5.0,
+                ki: 0.002,
+            },
+            reserve: Reserve {
+                voltage_v: 15.0,
+                kp: 5.0,
             },
         }
     }
@@ -227,6 +255,10 @@ impl Rt2 {
             law: Rt2Law {
                 battery: LambdaControl::new(gains.battery, start.soc),
                 supercap: LambdaControl::new(gains.supercap, sc.soc(start.u_c)),
+                reserve: ReserveTerm {
+                    soc_sc: sc.soc(gains.reserve.voltage_v),
+                    gain: gains.reserve.kp,
+                },
                 scale1: start.bat.u_oc * start.limits.capacity_as,
                 scale2: start.u_c * sc.capacitance_f,
             },

@@ -17,13 +17,15 @@
 //! What a controller in the car runs (a step's limits and map cuts, both plants at one
 //! step, the searches, the λ-control loops, the strategies) lives in the no_std
 //! `emsopt-controller` crate; the modules above re-export it and add the drive-wide parts.
-//! - the global reference: [`dp`] (DP1, backward dynamic programming);
+//! - the global references: [`dp`] (DP1 and DP2, backward dynamic programming) and
+//!   [`dp_rate`] (DP1 with the alternator current as a state, under a rate limit);
 //! - the closed loop and its books: [`simulate`]; how far long work has got: [`progress`].
 
 pub mod alternator;
 pub mod battery;
 pub mod cycle;
 pub mod dp;
+pub mod dp_rate;
 pub mod drive;
 pub mod dual;
 pub mod engine;

@@ -461,23 +461,37 @@ pub unsafe extern "C" fn emsopt_controller_from_params(
             ki: p.battery_ki,
         };
         s.strategies.rt2.battery = s.strategies.rt1;
-        s.strategies.rt2.supercap = emsopt_core::lambda_control::PiGains {
-            s0: p.supercap_s0,
-            kp: p.supercap_kp,
-            ki: p.supercap_ki,
-        };
-        for (name, v) in [
-            ("battery_s0", p.battery_s0),
-            ("battery_kp", p.battery_kp),
-            ("battery_ki", p.battery_ki),
-            ("supercap_s0", p.supercap_s0),
-            ("supercap_kp", p.supercap_kp),
-            ("supercap_ki", p.supercap_ki),
-        ] {
-            if !v.is_finite() {
+        // Case 1 has no supercapacitor loop: its fields are not read (and may be left 0).
+        if p.case_study == 2 {
+            s.strategies.rt2.supercap = emsopt_core::lambda_control::PiGains {
+                s0: p.supercap_s0,
+                kp: p.supercap_kp,
+                ki: p.supercap_ki,
+            };
+        }
+        let supercap_fields = [
+            ("supercap_s0", p.supercap_s0, true),
+            ("supercap_kp", p.supercap_kp, false),
+            ("supercap_ki", p.supercap_ki, false),
+        ];
+        for (name, v, is_s0) in [
+            ("battery_s0", p.battery_s0, true),
+            ("battery_kp", p.battery_kp, false),
+            ("battery_ki", p.battery_ki, false),
+        ]
+        .into_iter()
+        .chain(supercap_fields.into_iter().filter(|_| p.case_study == 2))
+        {
+            // s0 > 0: electricity has a positive fuel price; a negative K_p or K_i drives
+            // the state away from its set point.
+            let ok = v.is_finite() && if is_s0 { v > 0.0 } else { v >= 0.0 };
+            if !ok {
                 return fail(
                     EmsoptStatus::InvalidArgument,
-                    format!("{name} = {v}: must be finite"),
+                    format!(
+                        "{name} = {v}: must be finite and {}",
+                        if is_s0 { "> 0" } else { "≥ 0" }
+                    ),
                 );
             }
         }

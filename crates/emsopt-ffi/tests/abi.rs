@@ -138,6 +138,35 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         unsafe { emsopt_controller_from_scenario(std::ptr::null(), 1, std::ptr::null_mut()) },
         EmsoptStatus::NullPointer
     );
+    for (field, bad) in [
+        (
+            "battery_s0 = -3",
+            EmsoptParams {
+                case_study: 1,
+                battery_s0: -3.0,
+                soc_set_point: 0.8,
+                ..Default::default()
+            },
+        ),
+        (
+            "supercap_kp = -1",
+            EmsoptParams {
+                case_study: 2,
+                battery_s0: 3.0,
+                supercap_s0: 2.0,
+                supercap_kp: -1.0,
+                soc_set_point: 0.8,
+                supercap_set_point_v: 15.0,
+                ..Default::default()
+            },
+        ),
+    ] {
+        assert_eq!(
+            unsafe { emsopt_controller_from_params(&bad, &mut ctl) },
+            EmsoptStatus::InvalidArgument
+        );
+        assert!(message().contains(field), "{}", message());
+    }
     let p = EmsoptParams {
         case_study: 1,
         battery_s0: 3.0,

@@ -1,17 +1,17 @@
-//! How the default gains of RT2's supercapacitor loop were chosen: a grid search on cycles
-//! other than the Artemis Rural Road the default scenario evaluates. The battery loop keeps
-//! RT1's gains.
+//! How the default gains of RT2's supercapacitor loop and its reserve were chosen: a grid
+//! search on cycles other than the Artemis Rural Road the default scenario evaluates. The
+//! battery loop keeps RT1's gains.
 //!
 //! Objective per gain set: mean over the training cycles of the fuel corrected for both
 //! stores' energy change (priced at OPTI1's equivalence factor on that cycle), plus 0.1 g
-//! per % of mean |ΔSOC_sc| (of the band) as a light charge-sustaining penalty: the
-//! correction already prices the supercapacitor's energy, and a stiff loop on U_c(0)
-//! refills the supercapacitor while fuelled instead of from braking. The default gains are
-//! the best set. Printed beside it for comparison: the best set that takes at least half
-//! of its DC/DC energy (over the training cycles) while the fuel is cut and also runs on
-//! every training cycle with a module of half the capacitance (250 F). That softer loop
-//! saves more on the training cycles but lets a 250 F module run dry before a burst on the
-//! Artemis Rural Road, so it is not the default (docs/model.md).
+//! per % of mean |ΔSOC_sc| (of the band) as a light charge-sustaining penalty. The default
+//! is the best set that fills the supercapacitor mainly from braking, as the paper's RT2
+//! does: at least half of its DC/DC energy (over the training cycles) taken while the fuel
+//! is cut, and it must also run on every training cycle with a module of half the
+//! capacitance (250 F). Such a soft loop needs the reserve term (refill while fuelled
+//! below a voltage); without it a soft loop runs a small module dry before a burst. Printed
+//! beside it for comparison: the best set by the objective alone, which refills while
+//! fuelled after each burst.
 //!
 //! Run: `cargo run --release -p emsopt-io --example tune_rt2`
 
@@ -20,7 +20,7 @@ use emsopt_core::lambda_control::PiGains;
 use emsopt_core::opti::solve_opti1;
 use emsopt_core::simulate::simulate2;
 use emsopt_core::single::Single;
-use emsopt_core::strategy2::{Rt2, Rt2Gains};
+use emsopt_core::strategy2::{Reserve, Rt2, Rt2Gains};
 use emsopt_io::scenario::{CycleSection, Scenario};
 use std::path::Path;
 
@@ -55,80 +55,96 @@ fn main() {
                 .s1
         })
         .collect();
-    let mut best: Option<(f64, PiGains, f64, f64, f64)> = None;
-    let mut free: Option<(f64, PiGains, f64, f64, f64)> = None;
+    type Found = (f64, Rt2Gains, f64, f64, f64);
+    let mut best: Option<Found> = None;
+    let mut free: Option<Found> = None;
+    let mut sets = Vec::new();
     for s0 in [2.0, 2.4, 2.8, 3.2, 3.6, 4.0] {
         for kp in [0.0, 5.0, 20.0, 80.0, 320.0] {
             for ki in [0.0, 0.002, 0.01, 0.05, 0.2] {
-                let gains = Rt2Gains {
-                    battery: base.strategies.rt2.battery,
-                    supercap: PiGains { s0, kp, ki },
-                };
-                let (mut fuel, mut dsc, mut ok) = (0.0, 0.0, true);
-                let (mut dc_cut, mut dc_all) = (0.0, 0.0);
-                for (s, &price) in setups.iter().zip(&prices) {
-                    let net = Dual {
-                        drive: &s.drive,
-                        battery: &s.battery,
-                        supercap: &base.supercap,
-                        dcdc: &base.dcdc,
-                    };
-                    let mut c =
-                        Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
-                    match simulate2(net, &mut c, soc2, u0, false, "RT2") {
-                        Ok(r) => {
-                            fuel += r.totals.corrected_fuel_kg(price, s.drive.lhv_j_per_kg) * 1e3;
-                            dsc += (base.supercap.soc(r.u_c_end) - base.supercap.soc(u0)).abs()
-                                * 100.0;
-                            dc_cut += r.totals.dcdc_in_cut_j;
-                            dc_all += r.totals.dcdc_in_j;
-                        }
-                        Err(_) => ok = false,
+                sets.push((PiGains { s0, kp, ki }, Reserve::default()));
+            }
+        }
+    }
+    // The soft loops that leave the refilling to braking, each with a reserve below which
+    // it refills while fuelled.
+    for s0 in [1.6, 2.0, 2.4] {
+        for kp in [0.0, 5.0] {
+            for ki in [0.0, 0.002] {
+                for voltage_v in [14.6, 15.0, 15.4] {
+                    for rkp in [5.0, 20.0, 80.0] {
+                        sets.push((PiGains { s0, kp, ki }, Reserve { voltage_v, kp: rkp }));
                     }
-                }
-                // A half-size module must survive the same gains (checked for the sets that
-                // would be chosen only: it doubles the cost).
-                let survives_half = || {
-                    let half = emsopt_core::supercap::Supercap {
-                        capacitance_f: 0.5 * base.supercap.capacitance_f,
-                        ..base.supercap.clone()
-                    };
-                    setups.iter().all(|s| {
-                        let net = Dual {
-                            drive: &s.drive,
-                            battery: &s.battery,
-                            supercap: &half,
-                            dcdc: &base.dcdc,
-                        };
-                        let mut c =
-                            Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
-                        simulate2(net, &mut c, soc2, u0, false, "RT2").is_ok()
-                    })
-                };
-                if !ok {
-                    continue;
-                }
-                let n = setups.len() as f64;
-                let score = fuel / n + 0.1 * dsc / n;
-                let share = dc_cut / dc_all.max(1e-9) * 100.0;
-                let this = (score, PiGains { s0, kp, ki }, fuel / n, dsc / n, share);
-                if free.is_none_or(|b| score < b.0) {
-                    free = Some(this);
-                }
-                if share >= 50.0 && best.is_none_or(|b| score < b.0) && survives_half() {
-                    best = Some(this);
                 }
             }
         }
     }
+    for (supercap, reserve) in sets {
+        let gains = Rt2Gains {
+            battery: base.strategies.rt2.battery,
+            supercap,
+            reserve,
+        };
+        let (mut fuel, mut dsc, mut ok) = (0.0, 0.0, true);
+        let (mut dc_cut, mut dc_all) = (0.0, 0.0);
+        for (s, &price) in setups.iter().zip(&prices) {
+            let net = Dual {
+                drive: &s.drive,
+                battery: &s.battery,
+                supercap: &base.supercap,
+                dcdc: &base.dcdc,
+            };
+            let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
+            match simulate2(net, &mut c, soc2, u0, false, "RT2") {
+                Ok(r) => {
+                    fuel += r.totals.corrected_fuel_kg(price, s.drive.lhv_j_per_kg) * 1e3;
+                    dsc += (base.supercap.soc(r.u_c_end) - base.supercap.soc(u0)).abs() * 100.0;
+                    dc_cut += r.totals.dcdc_in_cut_j;
+                    dc_all += r.totals.dcdc_in_j;
+                }
+                Err(_) => ok = false,
+            }
+        }
+        // A half-size module must survive the same gains (checked for the sets that would be
+        // chosen only: it doubles the cost).
+        let survives_half = || {
+            let half = emsopt_core::supercap::Supercap {
+                capacitance_f: 0.5 * base.supercap.capacitance_f,
+                ..base.supercap.clone()
+            };
+            setups.iter().all(|s| {
+                let net = Dual {
+                    drive: &s.drive,
+                    battery: &s.battery,
+                    supercap: &half,
+                    dcdc: &base.dcdc,
+                };
+                let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
+                simulate2(net, &mut c, soc2, u0, false, "RT2").is_ok()
+            })
+        };
+        if !ok {
+            continue;
+        }
+        let n = setups.len() as f64;
+        let score = fuel / n + 0.1 * dsc / n;
+        let share = dc_cut / dc_all.max(1e-9) * 100.0;
+        let this = (score, gains, fuel / n, dsc / n, share);
+        if free.is_none_or(|b| score < b.0) {
+            free = Some(this);
+        }
+        if share >= 50.0 && best.is_none_or(|b| score < b.0) && survives_half() {
+            best = Some(this);
+        }
+    }
     for (what, found) in [
-        ("best unconstrained", free),
-        ("best filling mainly from braking (for comparison)", best),
+        ("default (best filling mainly from braking)", best),
+        ("best by the objective alone (for comparison)", free),
     ] {
         match found {
             Some((score, g, fuel, dsc, share)) => println!(
-                "{what} supercapacitor loop: s0 = {}, kp = {}, ki = {}: mean corrected fuel {fuel:.3} g, mean |ΔSOC_sc| {dsc:.3} %, DC/DC energy while the fuel is cut {share:.1} %, score {score:.3}",
-                g.s0, g.kp, g.ki
+                "{what} supercapacitor loop: s0 = {}, kp = {}, ki = {}, reserve below {} V with kp {}: mean corrected fuel {fuel:.3} g, mean |ΔSOC_sc| {dsc:.3} %, DC/DC energy while the fuel is cut {share:.1} %, score {score:.3}",
+                g.supercap.s0, g.supercap.kp, g.supercap.ki, g.reserve.voltage_v, g.reserve.kp
             ),
             None => println!("{what}: no gain set qualifies on every training cycle"),
         }

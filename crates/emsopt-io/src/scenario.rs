@@ -391,6 +391,8 @@ pub struct StrategiesSection {
     pub dp: emsopt_core::dp::DpSettings,
     /// DP2 grids (`DP2` in `run`, or `--with-dp` when a case-2 strategy runs).
     pub dp2: emsopt_core::dp::Dp2Settings,
+    /// DP1's grids when the alternator has a rate limit (SOC × previous current).
+    pub dp_rate: emsopt_core::dp_rate::DpRateSettings,
 }
 
 /// `[strategies.opti2]`.
@@ -456,6 +458,7 @@ impl Default for StrategiesSection {
             opti2: Opti2Section::default(),
             dp: emsopt_core::dp::DpSettings::default(),
             dp2: emsopt_core::dp::Dp2Settings::default(),
+            dp_rate: emsopt_core::dp_rate::DpRateSettings::default(),
         }
     }
 }
@@ -674,7 +677,7 @@ impl Scenario {
             .map_err(Error::model(format!("{label}: alternator")))?;
         if let Some(r) = a.current_rate_limit_a_per_s {
             provenance.push(format!(
-                "alternator current rate limit: rises of at most {r} A/s, falls free (alternator.current_rate_limit_a_per_s; ASSUMED load-response control, no public figure): every strategy respects it; OPTI with a constant co-state is then no longer exact, and DP does not model it"
+                "alternator current rate limit: rises of at most {r} A/s, falls free (alternator.current_rate_limit_a_per_s; ASSUMED load-response control, no public figure): every strategy respects it; OPTI with a constant co-state is then no longer exact; DP1 runs over SOC × current ([strategies.dp_rate]) as the reference, DP2 does not model it"
             ));
         }
 
@@ -883,6 +886,7 @@ impl Scenario {
         for check in [
             self.strategies.dp.validate(),
             self.strategies.dp2.validate(),
+            self.strategies.dp_rate.validate_for(drive.len()),
         ] {
             check.map_err(Error::model(label.to_string()))?;
         }
@@ -899,12 +903,38 @@ impl Scenario {
                 ),
             });
         }
-        if self
-            .strategies
-            .run
-            .iter()
-            .any(|s| s.eq_ignore_ascii_case("BL2") || s.eq_ignore_ascii_case("RT2"))
-        {
+        for (key, g) in [
+            ("strategies.rt1", self.strategies.rt1),
+            ("strategies.rt2.battery", self.strategies.rt2.battery),
+            ("strategies.rt2.supercap", self.strategies.rt2.supercap),
+        ] {
+            check_gains(label, key, g)?;
+        }
+        let r = self.strategies.rt2.reserve;
+        let sc = &self.supercap;
+        if !(r.kp >= 0.0 && r.kp.is_finite()) {
+            return Err(Error::Scenario {
+                path: label.into(),
+                problem: format!(
+                    "strategies.rt2.reserve.kp = {}: must be a finite gain ≥ 0 (0 turns the reserve off)",
+                    r.kp
+                ),
+            });
+        }
+        if !(r.voltage_v > sc.hard_min_v && r.voltage_v <= sc.hard_max_v) {
+            return Err(Error::Scenario {
+                path: label.into(),
+                problem: format!(
+                    "strategies.rt2.reserve.voltage_v = {}: must lie within the supercapacitor's hard limits ({}..{} V]",
+                    r.voltage_v, sc.hard_min_v, sc.hard_max_v
+                ),
+            });
+        }
+        if self.strategies.run.iter().any(|s| {
+            ["BL2", "OPTI2", "RT2", "DP2"]
+                .iter()
+                .any(|c| s.eq_ignore_ascii_case(c))
+        }) {
             provenance.push(format!(
                 "case 2: supercapacitor {:.0} F, {:.1} mΩ (Maxwell BMOD0500 P016 datasheet), operating band {}–{} V and hard limits {}–{} V (assumed); DC/DC η {} (CO2MPAS default), conduction {} Ω (assumed), {} A max (ADVISOR)",
                 self.supercap.capacitance_f,
@@ -987,6 +1017,24 @@ fn load_series(t: Vec<f64>, v: Vec<f64>, drawn: Drawn) -> LoadProfile {
     }
 }
 
+/// A λ-control loop's gains are meaningful only with s0 > 0 (electricity has a positive
+/// price) and K_p, K_i ≥ 0 (a negative gain drives the state away from its set point).
+fn check_gains(label: &str, key: &str, g: PiGains) -> Result<()> {
+    for (name, v, ok, rule) in [
+        ("s0", g.s0, g.s0 > 0.0, "> 0"),
+        ("kp", g.kp, g.kp >= 0.0, "≥ 0"),
+        ("ki", g.ki, g.ki >= 0.0, "≥ 0"),
+    ] {
+        if !(ok && v.is_finite()) {
+            return Err(Error::Scenario {
+                path: label.into(),
+                problem: format!("{key}.{name} = {v}: must be finite and {rule}"),
+            });
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1042,5 +1090,35 @@ mod tests {
             e.contains("artemis_rural_road") && e.contains("artemis_rurall"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn meaningless_gains_and_reserves_are_named() {
+        for (text, needle) in [
+            (
+                "[strategies.rt1]\ns0 = -3.0\nkp = 1.0\nki = 0.0\n",
+                "strategies.rt1.s0 = -3",
+            ),
+            (
+                "[strategies.rt2.supercap]\ns0 = 2.0\nkp = -5.0\nki = 0.0\n",
+                "strategies.rt2.supercap.kp = -5",
+            ),
+            (
+                "[strategies.rt2.reserve]\nvoltage_v = 20.0\n",
+                "strategies.rt2.reserve.voltage_v = 20",
+            ),
+            (
+                "[strategies.rt2.reserve]\nkp = -1.0\n",
+                "strategies.rt2.reserve.kp = -1",
+            ),
+            (
+                "[strategies.dp_rate]\nsoc_points = 100000\ncurrent_points = 1000\n",
+                "GiB",
+            ),
+        ] {
+            let s = Scenario::parse("s.toml", text).unwrap();
+            let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains("s.toml"), "{e}");
+        }
     }
 }

@@ -130,7 +130,7 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
     if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() {
         return Err(Error::Scenario {
             path: setup.label.clone(),
-            problem: "--dp-convergence: DP does not model the alternator's rate limit; leave alternator.current_rate_limit_a_per_s out".into(),
+            problem: "--dp-convergence measures DP1 over SOC only; with alternator.current_rate_limit_a_per_s DP1 runs over SOC × current ([strategies.dp_rate]): leave the flag out and compare two dp_rate grids by hand (docs/model.md)".into(),
         });
     }
     let sc = &setup.scenario;
@@ -243,12 +243,21 @@ pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -
                     ..StrategyResult::new("RT1", 1, Run::One(run))
                 }
             }
-            "DP1" | "DP2" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
+            "DP1" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
+                // The previous current is a state: DP over SOC × current.
+                let st = sc.strategies.dp_rate;
+                st.validate_for(setup.drive.len())
+                    .map_err(Error::model(setup.label.clone()))?;
+                let plain = Single::new(&setup.drive, &setup.battery);
+                let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
+                let run = simulate1(plain, &mut dp.policy(), soc0, true, "DP1")
+                    .map_err(Error::model(ctx("DP1")))?;
+                StrategyResult::new("DP1", 1, Run::One(run))
+            }
+            "DP2" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
                 return Err(Error::Scenario {
                     path: setup.label.clone(),
-                    problem: format!(
-                        "{name}: DP does not model the alternator's rate limit (its current would be a second state); leave alternator.current_rate_limit_a_per_s out, or DP out of the run"
-                    ),
+                    problem: "DP2: DP2 does not model the alternator's rate limit (its current would be a third state; DP1 does, over SOC × current); leave alternator.current_rate_limit_a_per_s out, or DP2 out of the run".into(),
                 });
             }
             "DP1" => {

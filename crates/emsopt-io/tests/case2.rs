@@ -117,13 +117,49 @@ fn bl2_and_rt2_books_close_and_limits_hold() {
     assert!(rt.totals.fuel_kg < bl.totals.fuel_kg);
     assert!(rt.delta_soc().abs() < 0.005);
     assert!(rt.delta_u_c().abs() < 0.3, "{}", rt.delta_u_c());
-    // RT2 fills the supercapacitor from braking far more than BL2's hysteresis does.
+    // RT2 fills the supercapacitor mainly from braking (more than half of the DC/DC energy
+    // while the fuel is cut), as in the paper, far more than BL2's hysteresis does.
     let braking = |t: &emsopt_core::simulate::Totals| t.dcdc_in_cut_j / t.dcdc_in_j;
     assert!(
-        braking(&rt.totals) > 1.5 * braking(&bl.totals),
+        braking(&rt.totals) > 0.5 && braking(&rt.totals) > 2.0 * braking(&bl.totals),
         "RT2 {} vs BL2 {}",
         braking(&rt.totals),
         braking(&bl.totals)
+    );
+}
+
+#[test]
+fn rt2_reserve_keeps_a_half_size_module_alive() {
+    // Without the reserve term the soft default loop lets a 250 F module run dry before a
+    // burst on this cycle; with it RT2 refills while fuelled when U_c falls below the
+    // reserve voltage and finishes the cycle.
+    let s = setup();
+    let sc = &s.scenario;
+    let half = emsopt_core::supercap::Supercap {
+        capacitance_f: 0.5 * sc.supercap.capacitance_f,
+        ..sc.supercap.clone()
+    };
+    let n = Dual {
+        drive: &s.drive,
+        battery: &s.battery,
+        supercap: &half,
+        dcdc: &sc.dcdc,
+    };
+    let (soc0, u0) = (
+        sc.initial.soc_case2_pct / 100.0,
+        sc.initial.supercap_voltage_v,
+    );
+    let run = |gains: emsopt_core::strategy2::Rt2Gains| {
+        let mut c = Rt2::new(gains, &n.point(0, soc0, u0), 0.0, sc.strategies.grid2);
+        simulate2(n, &mut c, soc0, u0, false, "RT2")
+    };
+    let with = run(sc.strategies.rt2).expect("RT2 with its reserve runs 250 F");
+    assert!(with.u_c_end > half.hard_min_v);
+    let mut off = sc.strategies.rt2;
+    off.reserve.kp = 0.0;
+    assert!(
+        run(off).is_err(),
+        "the reserve should be what keeps 250 F alive"
     );
 }
 

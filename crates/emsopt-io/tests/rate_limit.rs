@@ -1,6 +1,7 @@
 //! The optional alternator rate limit (load-response control): every strategy of both
 //! case studies raises the alternator current by at most `rate·Δt` per step (a fall is
-//! free), it binds on the default scenario, it costs fuel, and DP refuses to run with it.
+//! free), it binds on the default scenario, it costs fuel; DP1 over SOC × current is the reference
+//! under it, and DP2 refuses to run with it.
 
 use emsopt_core::drive::{Drive, LoadProfile};
 use emsopt_io::scenario::{Scenario, Setup};
@@ -85,12 +86,60 @@ fn every_strategy_respects_the_rate_limit_and_it_costs_fuel() {
 }
 
 #[test]
-fn dp_refuses_the_rate_limit_and_a_bad_rate_is_named() {
+fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
     let mut s = limited();
-    s.strategies.run = vec!["DP1".into()];
+    s.strategies.run = ["OPTI1", "RT1", "DP1"].map(String::from).to_vec();
+    let setup = short(s.clone(), "limited");
+    let dt = setup.drive.steps[0].dt_s;
+    let run = study::run(&setup).unwrap();
+    let lhv = setup.drive.lhv_j_per_kg;
+    let price = run.results[0].s.unwrap();
+    let fuel = |r: &study::StrategyResult| match &r.run {
+        Run::One(x) => x.totals.corrected_fuel_kg(price, lhv),
+        Run::Two(_) => unreachable!("case 1"),
+    };
+    let (opti, rt, dp) = (&run.results[0], &run.results[1], &run.results[2]);
+    assert_eq!(dp.name, "DP1");
+    let rise = largest_rise(&currents(dp));
+    assert!(
+        rise <= RATE_A_PER_S * dt + 1e-9,
+        "DP1 rose {rise} A in a step"
+    );
+    // The global optimum of the limited problem: at or below OPTI1 (a constant co-state is
+    // no longer exact with the previous current as a hidden state) and RT1, to its grid.
+    assert!(
+        fuel(dp) <= fuel(opti) * (1.0 + 1e-5),
+        "DP {} OPTI1 {}",
+        fuel(dp),
+        fuel(opti)
+    );
+    assert!(fuel(dp) < fuel(rt));
+    // And above the free problem's optimum: a constraint cannot make it cheaper.
+    let mut free = Scenario::default();
+    free.strategies.run = vec!["DP1".into()];
+    let f = study::run(&short(free, "free")).unwrap();
+    assert!(
+        fuel(dp) > fuel(&f.results[0]),
+        "limited {} free {}",
+        fuel(dp),
+        fuel(&f.results[0])
+    );
+    // A limit too loose to bind gives DP1's answer, to the two DPs' grids.
+    let mut loose = s;
+    loose.alternator.current_rate_limit_a_per_s = Some(1e6);
+    loose.strategies.run = vec!["DP1".into()];
+    let l = study::run(&short(loose, "loose")).unwrap();
+    let (a, b) = (fuel(&l.results[0]), fuel(&f.results[0]));
+    assert!((a - b).abs() < 2e-4 * b, "loose {a} free {b}");
+}
+
+#[test]
+fn dp2_refuses_the_rate_limit_and_a_bad_rate_is_named() {
+    let mut s = limited();
+    s.strategies.run = vec!["DP2".into()];
     let setup = s.build("limited", Path::new(".")).unwrap();
     let e = study::run(&setup).unwrap_err().to_string();
-    assert!(e.contains("rate limit") && e.contains("DP1"), "{e}");
+    assert!(e.contains("rate limit") && e.contains("DP2"), "{e}");
     let mut s = Scenario::default();
     s.alternator.current_rate_limit_a_per_s = Some(-5.0);
     let e = s.build("bad", Path::new(".")).unwrap_err().to_string();
@@ -98,4 +147,97 @@ fn dp_refuses_the_rate_limit_and_a_bad_rate_is_named() {
         e.contains("alternator.current_rate_limit_a_per_s") && e.contains("-5"),
         "{e}"
     );
+}
+
+/// Exhaustive search over the same candidate sets as the rate-limited DP (the current
+/// grid's points inside each step's admissible interval, plus its floor and the rate
+/// ceiling), with exact SOC: the minimum of fuel plus DP's terminal cost.
+fn brute_force(
+    net: emsopt_core::single::Single,
+    k: usize,
+    soc: f64,
+    prev: Option<f64>,
+    grid: &[f64],
+    terminal: &dyn Fn(f64) -> f64,
+) -> f64 {
+    if k == net.len() {
+        return terminal(soc);
+    }
+    let p = net.point(k, soc);
+    let p = prev.map_or(p, |i| p.after(i));
+    let Ok((lo, hi)) = p.admissible() else {
+        return f64::INFINITY;
+    };
+    let dt = p.view.step.dt_s;
+    let mut best = f64::INFINITY;
+    for u in [lo, hi]
+        .into_iter()
+        .chain(grid.iter().copied().filter(|&u| u > lo && u < hi))
+    {
+        let Some((m, ib)) = p.lean().fuel_and_charge(u) else {
+            continue;
+        };
+        let next = soc - ib * dt / p.capacity_as();
+        best = best.min(m * dt + brute_force(net, k + 1, next, Some(u), grid, terminal));
+    }
+    best
+}
+
+#[test]
+fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
+    use emsopt_core::dp_rate::{solve_dp_rate, DpRateSettings};
+    use emsopt_core::single::Single;
+    let mut s = Scenario::default();
+    // 2 A/s: the limit binds at every rise on a 30 A current grid.
+    s.alternator.current_rate_limit_a_per_s = Some(2.0);
+    let mut setup = short(s.clone(), "tiny");
+    let mut cycle = setup.cycle.clone();
+    cycle.time_s.truncate(6);
+    cycle.speed_mps.truncate(6);
+    let aux = LoadProfile::ConstantPower(s.loads.aux.power_w.unwrap());
+    let esc = LoadProfile::Generator(s.loads.esc.generator.clone());
+    setup.drive = Drive::new(&setup.powertrain, &cycle, &aux, &esc).unwrap();
+    let net = Single::new(&setup.drive, &setup.battery);
+    let soc0 = s.initial.soc_case1_pct / 100.0;
+    let st = DpRateSettings {
+        soc_points: 4001,
+        band_pct: 0.05,
+        current_points: 6,
+        ..Default::default()
+    };
+    let dp = solve_dp_rate(net, soc0, &st, &emsopt_core::progress::Silent);
+    let i_top = setup
+        .drive
+        .steps
+        .iter()
+        .map(|x| x.i_alt_max)
+        .fold(0.0, f64::max);
+    let grid: Vec<f64> = (0..6).map(|j| i_top * j as f64 / 5.0).collect();
+    let b = &setup.battery;
+    let u_oc = b.at(soc0).u_oc;
+    let price = st.s_max * u_oc * b.capacity_as / setup.drive.lhv_j_per_kg;
+    let kappa = price / (2.0 * st.end_tolerance_pct / 100.0);
+    let terminal = |x: f64| kappa * (x - soc0) * (x - soc0);
+    let exact = brute_force(net, 0, soc0, None, &grid, &terminal);
+    assert!(exact.is_finite());
+    // The forward pass picks one of the brute force's sequences: never below it, and equal
+    // to it up to the cost-to-go's interpolation.
+    let run = emsopt_core::simulate::simulate1(net, &mut dp.policy(), soc0, true, "DP1").unwrap();
+    let followed = run.totals.fuel_kg + terminal(run.soc_end);
+    assert!(
+        followed >= exact - 1e-12,
+        "DP {followed} below the exhaustive {exact}"
+    );
+    assert!(
+        followed - exact < 1e-6 * exact,
+        "DP {followed} exhaustive {exact}"
+    );
+    assert!((dp.cost_at_start(soc0) - exact).abs() < 1e-4 * exact);
+    let rise = largest_rise(&currents_of(&run));
+    // The limit binds (the optimum rises by exactly the step allowed) and holds.
+    assert!((rise - 2.0).abs() < 1e-9, "rose {rise} A");
+}
+
+fn currents_of(r: &emsopt_core::simulate::Run1) -> Vec<f64> {
+    r.history.iter().flatten().map(|h| h.flows.i_alt).collect()
 }
