@@ -189,6 +189,11 @@ struct SweepArgs {
     /// Run only shard K of N (1-based): the points whose index is K−1 modulo N.
     #[arg(long, value_parser = emsopt_io::sweep::parse_shard)]
     shard: Option<(usize, usize)>,
+    /// Discard the results already in the output folder when they came from another sweep
+    /// (another base scenario, strategies, points, data files or emsopt version) and start
+    /// afresh; without it such a folder is refused.
+    #[arg(long)]
+    fresh: bool,
 }
 
 #[derive(Subcommand)]
@@ -311,6 +316,21 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
                     sweep::RESULTS_JSONL
                 );
             }
+            match sweep::read_manifest(d)? {
+                Some(m) if m.fingerprint == sw.manifest.fingerprint => {}
+                Some(m) => anyhow::bail!(
+                    "{}: these results come from another sweep ({} by emsopt {}): the base scenario, strategies, points, a data file or the version differ from {}; merge only the shards of one sweep",
+                    d.display(),
+                    m.sweep,
+                    m.emsopt_version,
+                    file.display()
+                ),
+                None => anyhow::bail!(
+                    "{}: no {} here, so what produced these results is unknown; rerun that shard",
+                    d.display(),
+                    sweep::MANIFEST_JSON
+                ),
+            }
             all.extend(sweep::load_records(&p, false)?);
         }
         let points: Vec<&sweep::Point> = sw.points.iter().collect();
@@ -337,7 +357,19 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
             }
         }
         create_dir(&out)?;
-        return finish_sweep(&out, &sw, &records);
+        let bound = sweep::BoundDir::open(&sw, &out, args.fresh)?;
+        finish_sweep(bound.path(), &sw, &records)?;
+        if !(missing.is_empty() && dup.is_empty() && foreign.is_empty()) {
+            anyhow::bail!(
+                "the merge is incomplete ({} missing, {} duplicate, {} not of this sweep, listed above); {} holds the {} points found",
+                missing.len(),
+                dup.len(),
+                foreign.len(),
+                out.display(),
+                records.len()
+            );
+        }
+        return Ok(());
     }
     let file = args.file.ok_or_else(|| {
         anyhow::anyhow!("emsopt sweep: give a sweep file (emsopt sweep SWEEP.toml) or `merge`")
@@ -354,8 +386,9 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
         file.with_file_name(format!("{stem}_sweep{suffix}"))
     });
     create_dir(&out)?;
+    let bound = sweep::BoundDir::open(&sw, &out, args.fresh)?;
     let t0 = std::time::Instant::now();
-    let report = sweep::run(&sw, &points, &out, bars)?;
+    let report = sweep::run(&sw, &points, &bound, bars)?;
     let secs = t0.elapsed().as_secs_f64();
     println!(
         "{} points: ran {} ({} failed), skipped {} already done; {:.1} s{}",
@@ -379,7 +412,7 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
             out.display()
         );
     }
-    finish_sweep(&out, &sw, &records)
+    finish_sweep(bound.path(), &sw, &records)
 }
 
 /// `START:END` in seconds.
@@ -455,7 +488,13 @@ fn real_main() -> Result<()> {
                     sc.strategies.run.push("DP1".into());
                 }
                 if case2 && !has(&sc, "DP2") {
-                    sc.strategies.run.push("DP2".into());
+                    if sc.alternator.current_rate_limit_a_per_s.is_some() {
+                        eprintln!(
+                            "note: --with-dp runs DP1 only: DP2 does not model the alternator's rate limit (alternator.current_rate_limit_a_per_s)"
+                        );
+                    } else {
+                        sc.strategies.run.push("DP2".into());
+                    }
                 }
             }
             let setup = sc.build(&label, &base)?;

@@ -684,6 +684,12 @@ fn shards_merge_into_the_whole_sweep_and_gaps_are_reported() {
         text.contains("merged 2 of 6 points from 2 folders; 4 missing, 2 duplicate"),
         "{text}"
     );
+    // An incomplete merge is a failure a batch pipeline can see.
+    assert!(!out.status.success());
+    must_contain(
+        &String::from_utf8_lossy(&out.stderr),
+        &["incomplete", "4 missing", "2 duplicate"],
+    );
     assert!(
         text.contains("missing: battery.capacity_ah=40;cycle.source=artemis_rural_road"),
         "{text}"
@@ -697,4 +703,88 @@ fn shards_merge_into_the_whole_sweep_and_gaps_are_reported() {
     );
     let e = fails(&["sweep", "bad.toml"], d.path());
     must_contain(&e, &["bad.toml", "battery.capacity_ah=-5"]);
+}
+
+#[test]
+fn a_sweep_folder_is_bound_to_what_produced_it() {
+    let d = tempfile::tempdir().unwrap();
+    let sweep = "base = \"base.toml\"\nstrategies = [\"BL1\", \"RT1\"]\n[axes]\n\"battery.capacity_ah\" = [50, 70]\n";
+    write(d.path(), "base.toml", "[loads.aux]\npower_w = 750.0\n");
+    write(d.path(), "s.toml", sweep);
+    succeeds(&["sweep", "s.toml"], d.path());
+    let dir = d.path().join("s_sweep");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(manifest["points"], 2);
+    let first = std::fs::read_to_string(dir.join("results.jsonl")).unwrap();
+    // Rerun unchanged: nothing to do, and the records are rewritten losslessly (sorted,
+    // every float round-trips), byte for byte.
+    let again = succeeds(&["sweep", "s.toml"], d.path());
+    must_contain(&again, &["ran 0", "skipped 2 already done"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("results.jsonl")).unwrap(),
+        first
+    );
+    let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    succeeds(
+        &["sweep", "merge", "s.toml", "s_sweep", "--out", "m"],
+        d.path(),
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.path().join("m/results.jsonl")).unwrap(),
+        first
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.path().join("m/results.csv")).unwrap(),
+        csv
+    );
+    // Edit the base scenario: the old records are not the new sweep's; refused, not reused.
+    write(d.path(), "base.toml", "[loads.aux]\npower_w = 900.0\n");
+    let e = fails(&["sweep", "s.toml"], d.path());
+    must_contain(&e, &["s_sweep", "another sweep", "--fresh"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("results.jsonl")).unwrap(),
+        first
+    );
+    // Shards of the old sweep do not merge into the new one.
+    let e = fails(
+        &["sweep", "merge", "s.toml", "s_sweep", "--out", "m2"],
+        d.path(),
+    );
+    must_contain(&e, &["s_sweep", "another sweep"]);
+    // Another strategy list is another sweep too.
+    write(d.path(), "base.toml", "[loads.aux]\npower_w = 750.0\n");
+    write(d.path(), "s.toml", &sweep.replace("\"RT1\"", "\"OPTI1\""));
+    fails(&["sweep", "s.toml"], d.path());
+    // --fresh starts afresh: every point runs again, none of the old records remain.
+    write(d.path(), "s.toml", sweep);
+    write(d.path(), "base.toml", "[loads.aux]\npower_w = 900.0\n");
+    let out = succeeds(&["sweep", "s.toml", "--fresh"], d.path());
+    must_contain(&out, &["ran 2", "skipped 0"]);
+    let fresh = std::fs::read_to_string(dir.join("results.jsonl")).unwrap();
+    assert_eq!(fresh.lines().count(), 2);
+    assert_ne!(fresh, first);
+    // A folder with results but no manifest is refused too.
+    std::fs::remove_file(dir.join("sweep.json")).unwrap();
+    let e = fails(&["sweep", "s.toml"], d.path());
+    must_contain(&e, &["sweep.json", "--fresh"]);
+}
+
+#[test]
+fn a_second_sweep_into_a_running_ones_folder_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "s.toml",
+        "strategies = [\"BL1\"]\n[axes]\n\"battery.capacity_ah\" = [50]\n",
+    );
+    std::fs::create_dir(d.path().join("s_sweep")).unwrap();
+    // Hold the lock as a running sweep does (an OS lock: released when its holder ends,
+    // however it ends, so a crash cannot leave it stuck).
+    let lock = std::fs::File::create(d.path().join("s_sweep/.sweep.lock")).unwrap();
+    lock.lock().unwrap();
+    let e = fails(&["sweep", "s.toml"], d.path());
+    must_contain(&e, &["s_sweep", "another emsopt sweep is running"]);
+    drop(lock);
+    succeeds(&["sweep", "s.toml"], d.path());
 }

@@ -23,7 +23,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             cause,
         }
     };
-    std::fs::write(&tmp, bytes).map_err(io("cannot write", &tmp))?;
+    // A failed write (a full disk) leaves no temporary file, and the error names the output.
+    std::fs::write(&tmp, bytes).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io("cannot write", path)(e)
+    })?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         io("cannot rename the temporary file into place", path)(e)

@@ -13,6 +13,13 @@
 //! ```
 //!
 //! or, instead of `[axes]`, an explicit list: `points = [{ "battery.capacity_ah" = 40 }, …]`.
+//!
+//! A results folder is bound to what produced it: `sweep.json` records a fingerprint
+//! (SHA-256) of the emsopt version, the resolved base scenario (its strategies included),
+//! every point and the contents of every data file they name. A rerun whose fingerprint
+//! differs is refused (or, with `fresh`, starts afresh); a second sweep running into the
+//! same folder is refused by an OS file lock on `.sweep.lock`, which the OS releases when
+//! the process ends, however it ends.
 
 use crate::error::{Error, Result};
 use crate::output::Summary;
@@ -30,6 +37,30 @@ pub const MAX_POINTS: usize = 1_000_000;
 pub const RESULTS_JSONL: &str = "results.jsonl";
 /// The joined table.
 pub const RESULTS_CSV: &str = "results.csv";
+/// What a results folder was produced by.
+pub const MANIFEST_JSON: &str = "sweep.json";
+/// The lock a running sweep holds on its folder.
+pub const LOCK_FILE: &str = ".sweep.lock";
+/// The files a sweep writes into its folder besides the manifest (removed by a fresh start).
+pub const OUTPUTS: &[&str] = &[RESULTS_JSONL, RESULTS_CSV, "sweep_summary.json"];
+
+/// `sweep.json`: what the records in a folder came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// SHA-256 (hex) of the version, the resolved base scenario, the points and the data
+    /// files they name.
+    pub fingerprint: String,
+    /// The emsopt version that ran it.
+    pub emsopt_version: String,
+    /// The sweep file.
+    pub sweep: String,
+    /// The strategies run at every point.
+    pub strategies: Vec<String>,
+    /// Number of points of the whole sweep.
+    pub points: usize,
+    /// Data files whose contents are in the fingerprint.
+    pub data_files: Vec<String>,
+}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -64,6 +95,8 @@ pub struct Sweep {
     pub axes: Vec<String>,
     /// Every point.
     pub points: Vec<Point>,
+    /// What a results folder of this sweep records.
+    pub manifest: Manifest,
 }
 
 /// One point's outcome, one line of `results.jsonl`.
@@ -144,12 +177,14 @@ impl Sweep {
             (Some(a), None) => factorial(label, a)?,
             (None, Some(list)) => listed(label, list)?,
         };
+        let manifest = manifest(label, &base, &base_dir, &points, &scenario.strategies.run)?;
         let sweep = Sweep {
             label: label.to_string(),
             base,
             base_dir,
             axes,
             points,
+            manifest,
         };
         // Every key must name a scenario key and every value must make a valid scenario:
         // checked now, on each distinct (key, value), not after hours of running.
@@ -402,6 +437,202 @@ fn point(index: usize, params: Vec<(String, toml::Value)>) -> Point {
     Point { index, key, params }
 }
 
+/// Every string in a TOML value, depth first.
+fn strings<'a>(v: &'a toml::Value, out: &mut Vec<&'a str>) {
+    match v {
+        toml::Value::String(s) => out.push(s),
+        toml::Value::Array(a) => a.iter().for_each(|x| strings(x, out)),
+        toml::Value::Table(t) => t.values().for_each(|x| strings(x, out)),
+        _ => {}
+    }
+}
+
+/// The manifest of a sweep: the fingerprint hashes the version, the resolved base, every
+/// point's key, and the bytes of every file that a string of the base or of a point names.
+fn manifest(
+    label: &str,
+    base: &toml::Table,
+    base_dir: &Path,
+    points: &[Point],
+    strategies: &[String],
+) -> Result<Manifest> {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    let version = env!("CARGO_PKG_VERSION");
+    h.update(format!("emsopt {version}\n"));
+    let text = toml::to_string(base)
+        .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))?;
+    h.update(&text);
+    let mut names = Vec::new();
+    let base_value = toml::Value::Table(base.clone());
+    strings(&base_value, &mut names);
+    for p in points {
+        h.update(format!("\npoint {}", p.key));
+        for (_, v) in &p.params {
+            strings(v, &mut names);
+        }
+    }
+    names.sort_unstable();
+    names.dedup();
+    let mut data_files = Vec::new();
+    for n in names {
+        let path = base_dir.join(n);
+        if path.is_file() {
+            let bytes = std::fs::read(&path).map_err(|cause| Error::Io {
+                path: path.display().to_string(),
+                action: "cannot read a data file of the sweep",
+                cause,
+            })?;
+            h.update(format!("\nfile {n} {}", Sha256::digest(&bytes).len()));
+            h.update(Sha256::digest(&bytes));
+            data_files.push(n.to_string());
+        }
+    }
+    let fingerprint = h
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect::<String>();
+    Ok(Manifest {
+        fingerprint,
+        emsopt_version: version.into(),
+        sweep: label.into(),
+        strategies: strategies.to_vec(),
+        points: points.len(),
+        data_files,
+    })
+}
+
+/// Reads a folder's `sweep.json`, `None` when there is none.
+pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>> {
+    let path = dir.join(MANIFEST_JSON);
+    match std::fs::read_to_string(&path) {
+        Ok(t) => serde_json::from_str(&t)
+            .map(Some)
+            .map_err(|e| Error::Scenario {
+                path: path.display().to_string(),
+                problem: format!(
+                    "not a sweep manifest ({e}); delete the folder's results to start afresh"
+                ),
+            }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(cause) => Err(Error::Io {
+            path: path.display().to_string(),
+            action: "cannot read the sweep manifest",
+            cause,
+        }),
+    }
+}
+
+/// Holds `dir`'s sweep lock while alive; the OS releases it when the process ends.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: std::fs::File,
+}
+
+/// Takes `dir`'s sweep lock, or says that another sweep holds it.
+pub fn lock_dir(dir: &Path) -> Result<DirLock> {
+    let path = dir.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|cause| Error::Io {
+            path: path.display().to_string(),
+            action: "cannot create the sweep lock",
+            cause,
+        })?;
+    match file.try_lock() {
+        Ok(()) => Ok(DirLock { _file: file }),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Scenario {
+            path: dir.display().to_string(),
+            problem: format!(
+                "another emsopt sweep is running into this folder (it holds {LOCK_FILE}); wait for it to finish or give another --out"
+            ),
+        }),
+        Err(std::fs::TryLockError::Error(cause)) => Err(Error::Io {
+            path: path.display().to_string(),
+            action: "cannot lock the sweep folder",
+            cause,
+        }),
+    }
+}
+
+/// A results folder locked for this process and bound to one sweep: what [`run`] and
+/// the merged outputs write into. Keep it alive until the last file is written.
+#[derive(Debug)]
+pub struct BoundDir {
+    dir: PathBuf,
+    _lock: DirLock,
+}
+
+impl BoundDir {
+    /// Locks `dir` ([`lock_dir`]) and binds it to `sweep` ([`bind_dir`]).
+    pub fn open(sweep: &Sweep, dir: &Path, fresh: bool) -> Result<BoundDir> {
+        let lock = lock_dir(dir)?;
+        bind_dir(sweep, dir, fresh)?;
+        Ok(BoundDir {
+            dir: dir.to_path_buf(),
+            _lock: lock,
+        })
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+}
+
+/// Binds `dir` to `sweep`: a folder with another sweep's results is refused unless `fresh`,
+/// which removes them; the manifest is written when absent. Call with the lock held.
+fn bind_dir(sweep: &Sweep, dir: &Path, fresh: bool) -> Result<()> {
+    let mine = &sweep.manifest;
+    let found = read_manifest(dir)?;
+    let has_results = OUTPUTS.iter().any(|f| dir.join(f).exists());
+    let conflict = match &found {
+        Some(m) if m.fingerprint == mine.fingerprint => None,
+        Some(m) => Some(format!(
+            "it holds the results of another sweep ({} by emsopt {}, fingerprint {}…; this one is {}…): the base scenario, the strategies, the points, a data file or the emsopt version differ",
+            m.sweep,
+            m.emsopt_version,
+            &m.fingerprint[..m.fingerprint.len().min(12)],
+            &mine.fingerprint[..12]
+        )),
+        None if has_results => Some(format!(
+            "it holds sweep results without a {MANIFEST_JSON}, so what produced them is unknown"
+        )),
+        None => None,
+    };
+    if let Some(why) = conflict {
+        if !fresh {
+            return Err(Error::Scenario {
+                path: dir.display().to_string(),
+                problem: format!(
+                    "{why}. Rerun with --fresh to discard them and start afresh, or give another --out"
+                ),
+            });
+        }
+        for f in OUTPUTS.iter().chain([&MANIFEST_JSON]) {
+            match std::fs::remove_file(dir.join(f)) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(Error::Io {
+                        path: dir.join(f).display().to_string(),
+                        action: "cannot remove the previous sweep's results",
+                        cause: e,
+                    })
+                }
+                _ => {}
+            }
+        }
+    }
+    if found.as_ref().map(|m| &m.fingerprint) != Some(&mine.fingerprint) {
+        let text = serde_json::to_string_pretty(mine).unwrap_or_default() + "\n";
+        crate::output::write_atomic(&dir.join(MANIFEST_JSON), text.as_bytes())?;
+    }
+    Ok(())
+}
+
 /// Reads `results.jsonl`; a last line cut short by an interruption is dropped and, with
 /// `repair`, cut off the file so that appending continues on a clean line.
 pub fn load_records(path: &Path, repair: bool) -> Result<Vec<PointRecord>> {
@@ -469,13 +700,14 @@ pub struct RunReport {
 /// Runs the `points` not yet in `dir/results.jsonl`, in parallel, appending each record as
 /// it finishes (one `write` of one line, then `fsync`), so an interruption loses at most
 /// the points in flight.
+/// The folder comes locked and bound to the sweep ([`BoundDir::open`]).
 pub fn run(
     sweep: &Sweep,
     points: &[&Point],
-    dir: &Path,
+    dir: &BoundDir,
     progress: &dyn Progress,
 ) -> Result<RunReport> {
-    let path = dir.join(RESULTS_JSONL);
+    let path = dir.path().join(RESULTS_JSONL);
     let done: std::collections::HashSet<String> = load_records(&path, true)?
         .into_iter()
         .map(|r| r.point)
@@ -830,5 +1062,29 @@ mod tests {
         std::fs::write(&p, format!("garbage\n{line}\n")).unwrap();
         let e = load_records(&p, false).unwrap_err().to_string();
         assert!(e.contains("results.jsonl:1"), "{e}");
+    }
+
+    #[test]
+    fn records_round_trip_their_floats_exactly() {
+        // serde_json's default float parser may land 1 ULP off; with `float_roundtrip`
+        // a record read back and written again is the same bytes.
+        let mut x = 0.123_456_789_f64;
+        let values: Vec<serde_json::Value> = (0..5000)
+            .map(|i| {
+                x = (x * 3.987_654_321 + 0.1).fract() * 10f64.powi(i % 9 - 4);
+                serde_json::json!(x)
+            })
+            .collect();
+        let rec = PointRecord {
+            point_index: 0,
+            point: "k=1".into(),
+            params: Default::default(),
+            strategies: vec![serde_json::Value::Array(values.clone())],
+            error: None,
+        };
+        let text = serde_json::to_string(&rec).unwrap();
+        let back: PointRecord = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, rec);
+        assert_eq!(serde_json::to_string(&back).unwrap(), text);
     }
 }
