@@ -788,3 +788,64 @@ fn a_second_sweep_into_a_running_ones_folder_is_refused() {
     drop(lock);
     succeeds(&["sweep", "s.toml"], d.path());
 }
+
+#[test]
+fn nonsense_and_oversized_settings_are_errors_naming_the_key() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "bat10.csv",
+        "soc,voc_V,r_dis_ohm,r_chg_ohm\n0,11.8,0.02,0.02\n10,12.8,0.01,0.01\n",
+    );
+    for (toml, parts) in [
+        (
+            "[strategies.grid]\npoints = 1000000000\n",
+            &["strategies.grid.points = 1000000000", "10001"][..],
+        ),
+        ("[strategies.grid]\npoints = 1\n", &["strategies.grid.points = 1", "2..="][..]),
+        (
+            "[strategies.grid2]\nalt_points = 100000\n",
+            &["strategies.grid2.alt_points = 100000", "256"][..],
+        ),
+        (
+            "[strategies.dp]\nsoc_points = 10000000\n",
+            &["strategies.dp.soc_points", "GiB"][..],
+        ),
+        (
+            "[strategies.dp]\nsoc_points = 100000\ncontrol_points = 10001\n",
+            &["strategies.dp.soc_points × control_points", "min"][..],
+        ),
+        (
+            "[strategies.dp2]\nalt_points = 400\ndc_points = 400\n",
+            &["strategies.dp2", "stage evaluations"][..],
+        ),
+        (
+            "[strategies.opti1]\nmax_evaluations = 100000\n",
+            &["strategies.opti1.max_evaluations = 100000"][..],
+        ),
+        ("time_step_s = 5000\n", &["time_step_s = 5000", "0.000 km", "17.272 km"][..]),
+        (
+            "vehicle_file = \"v.toml\"\n[vehicle]\nmass_kg = 1200.0\n",
+            &["vehicle_file", "[vehicle]"][..],
+        ),
+        (
+            "[battery]\nsource = \"bat10.csv\"\ntable_capacity_ah = 60\ncoulombic_efficiency = 0.9\n",
+            &["bat10.csv", "soc", "10", "soc_pct"][..],
+        ),
+    ] {
+        write(d.path(), "s.toml", toml);
+        let e = fails(&["run", "s.toml"], d.path());
+        must_contain(&e, parts);
+        // Named by the file that holds the bad value (the scenario, or the data file).
+        if parts[0] != "bat10.csv" {
+            must_contain(&e, &["s.toml"]);
+        }
+    }
+    write(
+        d.path(),
+        "fast.csv",
+        "time_s,speed_kmh\n0,0\n1,1e308\n2,0\n",
+    );
+    let e = fails(&["energy", "--cycle", "fast.csv"], d.path());
+    must_contain(&e, &["fast.csv", "km/h", "unit"]);
+}

@@ -213,10 +213,11 @@ pub struct Reserve {
 }
 
 impl Default for Reserve {
+    /// RT2's default reserve (tuned with its loop, [`Rt2Gains::default`]).
     fn default() -> Self {
         Reserve {
             voltage_v: 15.0,
-            kp: 0.0,
+            kp: 5.0,
         }
     }
 }
@@ -238,10 +239,7 @@ impl Default for Rt2Gains {
                 kp: 5.0,
                 ki: 0.002,
             },
-            reserve: Reserve {
-                voltage_v: 15.0,
-                kp: 5.0,
-            },
+            reserve: Reserve::default(),
         }
     }
 }

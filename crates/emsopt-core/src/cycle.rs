@@ -7,6 +7,9 @@ pub const MAX_GEAR: u8 = 5;
 
 /// Most samples a resampled cycle may have (ten days at 0.1 s).
 pub const MAX_SAMPLES: usize = 10_000_000;
+/// Fastest speed a cycle may ask for, m/s (400 km/h): above it the data is in the wrong unit
+/// or broken, and the powertrain's figures would overflow.
+pub const MAX_SPEED_MPS: f64 = 400.0 / 3.6;
 
 /// A validated drive cycle, SI units: time in s, speed in m/s, grade as a fraction
 /// (rise over run, 0.05 = 5 %).
@@ -55,6 +58,13 @@ impl Cycle {
                     "sample {i} (t = {t} s): speed {v} m/s; speeds must be finite and non-negative"
                 )));
             }
+            if v > MAX_SPEED_MPS {
+                return Err(bad(format!(
+                    "sample {i} (t = {t} s): speed {v} m/s ({:.4e} km/h) is above {MAX_SPEED_MPS} m/s ({} km/h), no road car's; is the column in the right unit?",
+                    v * 3.6,
+                    MAX_SPEED_MPS * 3.6
+                )));
+            }
             if i > 0 && t <= time_s[i - 1] {
                 return Err(bad(format!(
                     "sample {i}: time {t} s does not increase (previous {} s)",
@@ -101,6 +111,15 @@ impl Cycle {
     /// Always false: a cycle has at least two samples.
     pub fn is_empty(&self) -> bool {
         false
+    }
+
+    /// Distance by the trapezoid rule, m.
+    pub fn distance_m(&self) -> f64 {
+        self.time_s
+            .windows(2)
+            .zip(self.speed_mps.windows(2))
+            .map(|(t, v)| 0.5 * (v[0] + v[1]) * (t[1] - t[0]))
+            .sum()
     }
 
     /// Duration, s.

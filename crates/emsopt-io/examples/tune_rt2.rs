@@ -62,7 +62,13 @@ fn main() {
     for s0 in [2.0, 2.4, 2.8, 3.2, 3.6, 4.0] {
         for kp in [0.0, 5.0, 20.0, 80.0, 320.0] {
             for ki in [0.0, 0.002, 0.01, 0.05, 0.2] {
-                sets.push((PiGains { s0, kp, ki }, Reserve::default()));
+                sets.push((
+                    PiGains { s0, kp, ki },
+                    Reserve {
+                        kp: 0.0,
+                        ..Reserve::default()
+                    },
+                ));
             }
         }
     }

@@ -237,7 +237,24 @@ pub fn battery_tables(csv: &CsvFile) -> Result<(Table1, Table1, Table1)> {
     let c = csv.require(&["soc", "soc_pct"])?;
     let soc = csv.numbers(c)?;
     increasing(csv, c, &soc)?;
-    let soc = if csv.header(c).eq_ignore_ascii_case("soc_pct") {
+    let pct = csv.header(c).eq_ignore_ascii_case("soc_pct");
+    let top = if pct { 100.0 } else { 1.0 };
+    if let Some(r) = soc.iter().position(|&x| !(0.0..=top).contains(&x)) {
+        return Err(csv.error_at(
+            r,
+            format!(
+                "column '{}': {} is outside 0..{top}; {}",
+                csv.header(c),
+                soc[r],
+                if pct {
+                    "SOC in percent runs from 0 to 100"
+                } else {
+                    "'soc' is a fraction from 0 to 1 (name the column soc_pct if the values are percent)"
+                }
+            ),
+        ));
+    }
+    let soc = if pct {
         soc.into_iter().map(|p| p / 100.0).collect()
     } else {
         soc

@@ -519,11 +519,40 @@ pub struct Setup {
 
 impl Scenario {
     /// Parses scenario text; `label` names it in errors.
+    ///
+    /// Any key of any section may be left out and takes the default scenario's value at that
+    /// place: a section given in part (`[strategies.rt1]` with only `kp`) is completed from
+    /// the default, not from a type-wide default. A file that sets both `vehicle_file` and
+    /// a `[vehicle]` section is refused (the file would silently replace the section).
     pub fn parse(label: &str, text: &str) -> Result<Scenario> {
-        toml::from_str(text).map_err(|e| Error::Scenario {
+        let bad = |e: toml::de::Error| Error::Scenario {
             path: label.to_string(),
             problem: e.to_string().trim_end().to_string(),
-        })
+        };
+        let user: toml::Table = toml::from_str(text).map_err(bad)?;
+        if user.contains_key("vehicle_file") && user.contains_key("vehicle") {
+            return Err(Error::Scenario {
+                path: label.to_string(),
+                problem: "both vehicle_file and a [vehicle] section: the file replaces the whole section, so the section's values would be ignored; keep one (put the values in the file, or drop vehicle_file)".into(),
+            });
+        }
+        // Complete the user's sections from the default scenario's values at their place (a
+        // serde default would take the type's default, which differs where one type serves
+        // two places). If that fails, the direct parse's error names the line.
+        let mut merged =
+            toml::Table::try_from(Scenario::default()).map_err(|e| Error::Scenario {
+                path: label.to_string(),
+                problem: format!("cannot represent the default scenario: {e}"),
+            })?;
+        merge_onto(&mut merged, &user, "");
+        toml::Value::Table(merged)
+            .try_into()
+            .map_err(
+                |e: toml::de::Error| match toml::from_str::<Scenario>(text) {
+                    Err(direct) => bad(direct),
+                    Ok(_) => bad(e),
+                },
+            )
     }
 
     /// Reads a scenario file.
@@ -596,8 +625,28 @@ impl Scenario {
         {
             raw
         } else {
-            raw.resample(self.time_step_s)
-                .map_err(Error::model(format!("{label}: time_step_s")))?
+            let c = raw
+                .resample(self.time_step_s)
+                .map_err(Error::model(format!("{label}: time_step_s")))?;
+            // A step too coarse for the cycle loses it (5000 s on a 1081 s cycle keeps its
+            // two ends, standing still): refuse rather than report a trip that was not driven.
+            let (d0, d1) = (raw.distance_m(), c.distance_m());
+            if (d1 - d0).abs() > 0.01 * d0 {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!(
+                        "time_step_s = {}: the resampled cycle covers {:.3} km of the cycle's {:.3} km (more than 1 % lost); choose a step that resolves the cycle (its samples are {:.3} s apart at the finest)",
+                        self.time_step_s,
+                        d1 / 1e3,
+                        d0 / 1e3,
+                        raw.time_s
+                            .windows(2)
+                            .map(|w| w[1] - w[0])
+                            .fold(f64::INFINITY, f64::min)
+                    ),
+                });
+            }
+            c
         };
 
         // Engine.
@@ -883,6 +932,7 @@ impl Scenario {
         self.supercap
             .validate()
             .map_err(Error::model(label.to_string()))?;
+        check_sizes(label, &self.strategies, drive.len())?;
         for check in [
             self.strategies.dp.validate(),
             self.strategies.dp2.validate(),
@@ -1017,6 +1067,174 @@ fn load_series(t: Vec<f64>, v: Vec<f64>, drawn: Drawn) -> LoadProfile {
     }
 }
 
+/// Most candidates of the 1-D search and of DP1's control grid: 10 001 (0.015 A steps over
+/// 150 A); the per-step cost grows linearly (about 15 µs a step at this bound).
+pub const MAX_GRID_POINTS: usize = 10_001;
+/// Most golden-section refinements of the 1-D search (60 already reach machine precision).
+pub const MAX_REFINE_ITERATIONS: usize = 200;
+/// Most shooting trials (each is one pass over the cycle).
+pub const MAX_SHOOTING_EVALUATIONS: usize = 1_000;
+/// Largest DP cost-to-go table, bytes (4 GiB).
+pub const MAX_DP_TABLE_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
+/// Most DP stage evaluations (about 15 ns each on one core: 1e11 is about 25 min).
+pub const MAX_DP_EVALUATIONS: f64 = 1e11;
+/// Largest search cache (per step and candidate, 8 B), bytes (1 GiB).
+pub const MAX_CACHE_BYTES: f64 = (1u64 << 30) as f64;
+
+/// Every size a user can set, checked against its bound before anything is allocated; the
+/// error names the key, the value, the bound and what the value would cost.
+fn check_sizes(label: &str, st: &StrategiesSection, steps: usize) -> Result<()> {
+    let err = |problem: String| {
+        Err(Error::Scenario {
+            path: label.into(),
+            problem,
+        })
+    };
+    let n = steps as f64;
+    let range = |key: &str, v: usize, lo: usize, hi: usize, what: &str| -> Result<()> {
+        if v < lo || v > hi {
+            return err(format!("{key} = {v}: must lie within {lo}..={hi} ({what})"));
+        }
+        Ok(())
+    };
+    let g = st.grid.points;
+    range(
+        "strategies.grid.points",
+        g,
+        2,
+        MAX_GRID_POINTS,
+        "candidate currents per step, both bounds included",
+    )?;
+    let cache = n * g as f64 * 8.0;
+    if cache > MAX_CACHE_BYTES {
+        return err(format!(
+            "strategies.grid.points = {g}: its search cache would take {:.2} GiB for {steps} steps (at most 1 GiB); use fewer points or a coarser time_step_s",
+            cache / (1u64 << 30) as f64
+        ));
+    }
+    range(
+        "strategies.grid.refine_iterations",
+        st.grid.refine_iterations,
+        0,
+        MAX_REFINE_ITERATIONS,
+        "60 reach machine precision",
+    )?;
+    for (key, v) in [
+        ("strategies.grid2.alt_points", st.grid2.alt_points),
+        ("strategies.grid2.dc_points", st.grid2.dc_points),
+    ] {
+        range(
+            key,
+            v,
+            2,
+            emsopt_core::minimiser::MAX_AXIS_POINTS,
+            "the 2-D search's per-step tables live on the stack",
+        )?;
+    }
+    for (key, v) in [
+        ("strategies.opti1.max_evaluations", st.opti1.max_evaluations),
+        (
+            "strategies.opti2.max_s1_evaluations",
+            st.opti2.max_s1_evaluations,
+        ),
+        (
+            "strategies.opti2.max_s2_evaluations",
+            st.opti2.max_s2_evaluations,
+        ),
+    ] {
+        range(
+            key,
+            v,
+            1,
+            MAX_SHOOTING_EVALUATIONS,
+            "each trial is a pass over the cycle",
+        )?;
+    }
+    let dp = &st.dp;
+    range(
+        "strategies.dp.soc_points",
+        dp.soc_points,
+        3,
+        usize::MAX,
+        "SOC grid points",
+    )?;
+    range(
+        "strategies.dp.control_points",
+        dp.control_points,
+        2,
+        MAX_GRID_POINTS,
+        "candidate currents per step",
+    )?;
+    let d2 = &st.dp2;
+    for (key, v, lo) in [
+        ("strategies.dp2.soc_points", d2.soc_points, 3),
+        ("strategies.dp2.u_c_points", d2.u_c_points, 3),
+        ("strategies.dp2.alt_points", d2.alt_points, 2),
+        ("strategies.dp2.dc_points", d2.dc_points, 2),
+    ] {
+        range(key, v, lo, usize::MAX, "grid points")?;
+    }
+    let gib = |b: f64| b / (1u64 << 30) as f64;
+    for (keys, states, controls) in [
+        (
+            "strategies.dp.soc_points × control_points",
+            dp.soc_points as f64,
+            dp.control_points as f64,
+        ),
+        (
+            "strategies.dp2.soc_points × u_c_points × alt_points × dc_points",
+            (d2.soc_points * d2.u_c_points) as f64,
+            (d2.alt_points * d2.dc_points) as f64,
+        ),
+    ] {
+        let bytes = (n + 1.0) * states * 8.0;
+        let evaluations = n * states * controls;
+        if bytes > MAX_DP_TABLE_BYTES {
+            return err(format!(
+                "{keys}: the cost-to-go table would take {:.1} GiB for {steps} steps (at most {:.0} GiB); use a coarser grid",
+                gib(bytes),
+                gib(MAX_DP_TABLE_BYTES)
+            ));
+        }
+        if evaluations > MAX_DP_EVALUATIONS {
+            return err(format!(
+                "{keys}: {evaluations:.2e} stage evaluations for {steps} steps, about {:.0} min (at most {MAX_DP_EVALUATIONS:.0e}, about 25 min); use a coarser grid",
+                evaluations * 15e-9 / 60.0
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Deep-merges `user` onto `base` (tables recursively, every other value replaced); a
+/// user value for one of a set of [`ALTERNATIVE_KEYS`] removes the base's other choices.
+fn merge_onto(base: &mut toml::Table, user: &toml::Table, prefix: &str) {
+    for (k, v) in user {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(u)) => merge_onto(b, u, &key),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+        for group in ALTERNATIVE_KEYS {
+            if group.contains(&key.as_str()) {
+                for other in group.iter().filter(|o| **o != key) {
+                    if let Some((_, name)) = other.rsplit_once('.') {
+                        if !user.contains_key(name) {
+                            base.remove(name);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// A λ-control loop's gains are meaningful only with s0 > 0 (electricity has a positive
 /// price) and K_p, K_i ≥ 0 (a negative gain drives the state away from its set point).
 fn check_gains(label: &str, key: &str, g: PiGains) -> Result<()> {
@@ -1120,5 +1338,83 @@ mod tests {
             let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
             assert!(e.contains(needle) && e.contains("s.toml"), "{e}");
         }
+    }
+
+    #[test]
+    fn any_single_key_of_any_section_may_be_given_alone() {
+        // For every leaf of the default scenario: a file with only that key (at its default
+        // value) is the default scenario. Covers a partial section of every kind.
+        fn leaves(
+            t: &toml::Table,
+            prefix: &mut Vec<String>,
+            out: &mut Vec<(Vec<String>, toml::Value)>,
+        ) {
+            for (k, v) in t {
+                prefix.push(k.clone());
+                match v {
+                    toml::Value::Table(sub) => leaves(sub, prefix, out),
+                    _ => out.push((prefix.clone(), v.clone())),
+                }
+                prefix.pop();
+            }
+        }
+        let default = Scenario::default();
+        let table = toml::Table::try_from(&default).unwrap();
+        let mut all = Vec::new();
+        leaves(&table, &mut Vec::new(), &mut all);
+        assert!(all.len() > 100, "{} leaves", all.len());
+        for (path, v) in all {
+            let mut t = toml::Table::new();
+            let mut cur = &mut t;
+            for p in &path[..path.len() - 1] {
+                cur = cur
+                    .entry(p.clone())
+                    .or_insert(toml::Value::Table(Default::default()))
+                    .as_table_mut()
+                    .unwrap();
+            }
+            cur.insert(path[path.len() - 1].clone(), v);
+            let text = toml::to_string(&t).unwrap();
+            let s = Scenario::parse("one.toml", &text)
+                .unwrap_or_else(|e| panic!("{}: {e}\n{text}", path.join(".")));
+            assert_eq!(s, default, "{}", path.join("."));
+        }
+        // A partial section takes the default of its own place, not a type-wide one.
+        let s = Scenario::parse("p.toml", "[strategies.rt2.supercap]\nkp = 7.0\n").unwrap();
+        assert_eq!(s.strategies.rt2.supercap.kp, 7.0);
+        assert_eq!(
+            s.strategies.rt2.supercap.s0,
+            default.strategies.rt2.supercap.s0
+        );
+        assert_eq!(s.strategies.rt2.battery, default.strategies.rt2.battery);
+        // Another of a set of alternatives replaces the default's choice.
+        let s = Scenario::parse(
+            "a.toml",
+            "[loads.aux]\ncurrent_a = 50.0\n[strategies.rt1]\nkp = 1.0\n",
+        )
+        .unwrap();
+        assert_eq!(
+            (s.loads.aux.current_a, s.loads.aux.power_w),
+            (Some(50.0), None)
+        );
+        // And an unknown key is still named with its line.
+        let e = Scenario::parse("u.toml", "[strategies.rt1]\nkp = 1.0\nkpp = 2.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("kpp") && e.contains("line 3"), "{e}");
+    }
+
+    #[test]
+    fn vehicle_file_and_a_vehicle_section_are_not_both_taken() {
+        let e = Scenario::parse(
+            "v.toml",
+            "vehicle_file = \"car.toml\"\n[vehicle]\nmass_kg = 1200.0\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("vehicle_file") && e.contains("[vehicle]") && e.contains("v.toml"),
+            "{e}"
+        );
     }
 }
