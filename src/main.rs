@@ -475,9 +475,12 @@ fn real_main() -> Result<()> {
             zoom,
             no_report,
         } => {
-            if let Some(dir) = &out {
-                prepare_dir(dir)?;
-            }
+            // Created (with parents) and checked before any work; the run's files are staged
+            // inside and moved in together at the end.
+            let staged = out
+                .as_deref()
+                .map(emsopt_io::output::RunOutput::begin)
+                .transpose()?;
             let (mut sc, label, base) = load(scenario.as_deref())?;
             if with_dp {
                 let has = |sc: &Scenario, n: &str| {
@@ -504,13 +507,15 @@ fn real_main() -> Result<()> {
                 let price = emsopt_io::output::correction_price(&study, 1).0;
                 summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
             }
-            if let Some(dir) = &out {
+            if let Some(staged) = staged {
+                let dir = staged.path();
                 let series = write_all(dir, &setup, &study, &summary)?;
                 if !no_report {
                     let mut resolved = sc.clone();
                     resolved.resolve_vehicle(&base)?;
                     emsopt_report::write_report(dir, &summary, &resolved.to_toml(), &series, zoom)?;
                 }
+                staged.commit()?;
             }
             if json {
                 println!("{}", summary.to_json());
@@ -519,6 +524,16 @@ fn real_main() -> Result<()> {
                 if let Some(dir) = &out {
                     println!("Results written to {}", dir.display());
                 }
+            }
+            if !study.failures.is_empty() {
+                let names: Vec<&str> = study.failures.iter().map(|f| f.name.as_str()).collect();
+                anyhow::bail!(
+                    "{} of {} strategies failed ({}); the others' results are above{}",
+                    names.len(),
+                    names.len() + study.results.len(),
+                    names.join(", "),
+                    if out.is_some() { " and written" } else { "" }
+                );
             }
         }
         Command::Energy {

@@ -347,12 +347,88 @@ fn unknown_bundled_name_and_missing_file() {
 #[test]
 fn output_folder_problems_are_reported_before_any_work() {
     let d = tempfile::tempdir().unwrap();
-    let e = fails(&["run", "--out", "missing"], d.path());
-    must_contain(&e, &["missing", "does not exist"]);
     write(d.path(), "file.txt", "x");
     let e = fails(&["run", "--out", "file.txt"], d.path());
-    must_contain(&e, &["file.txt", "not a folder"]);
-    assert!(!d.path().join("missing").exists());
+    must_contain(&e, &["file.txt", "output folder"]);
+    let e = fails(&["run", "--out", "file.txt/sub"], d.path());
+    must_contain(&e, &["file.txt/sub", "cannot create the output folder"]);
+}
+
+#[test]
+fn a_run_writes_its_outputs_together_and_only_its_own() {
+    let d = tempfile::tempdir().unwrap();
+    // --out creates the folder, parents too.
+    write(
+        d.path(),
+        "two.toml",
+        "[strategies]\nrun = [\"BL1\", \"RT1\"]\n",
+    );
+    succeeds(
+        &["run", "two.toml", "--out", "a/b/out", "--no-report"],
+        d.path(),
+    );
+    let out = d.path().join("a/b/out");
+    assert!(out.join("timeseries_RT1.csv").exists() && out.join("summary.json").exists());
+    write(&out, "mine.txt", "a user's own file");
+    // A second run into the same folder with fewer strategies: the previous run's RT1
+    // series goes (it would pass for this run's), the user's file stays.
+    write(d.path(), "one.toml", "[strategies]\nrun = [\"BL1\"]\n");
+    succeeds(
+        &["run", "one.toml", "--out", "a/b/out", "--no-report"],
+        d.path(),
+    );
+    assert!(!out.join("timeseries_RT1.csv").exists());
+    assert!(out.join("timeseries_BL1.csv").exists() && out.join("mine.txt").exists());
+    // A run that fails before its end leaves the folder as it was, and no staging behind.
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    write(d.path(), "bad.toml", "[battery]\ncapacity_ah = -1\n");
+    fails(&["run", "bad.toml", "--out", "a/b/out"], d.path());
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(
+            !name.contains("staging") && !name.contains(".tmp"),
+            "{name} left behind"
+        );
+    }
+}
+
+#[test]
+fn one_strategy_failing_keeps_the_others_results() {
+    let d = tempfile::tempdir().unwrap();
+    // DP2 refuses the alternator rate limit; BL1 and RT1 run and are written.
+    write(
+        d.path(),
+        "s.toml",
+        "[alternator]\ncurrent_rate_limit_a_per_s = 10.0\n[strategies]\nrun = [\"BL1\", \"DP2\", \"RT1\"]\n",
+    );
+    let out = emsopt(
+        &["run", "s.toml", "--out", "o", "--no-report", "--json"],
+        d.path(),
+    );
+    assert!(!out.status.success(), "a failed strategy must fail the run");
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names: Vec<&str> = j["strategies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["BL1", "RT1"]);
+    assert_eq!(j["failed"][0]["name"], "DP2");
+    assert!(j["failed"][0]["error"]
+        .as_str()
+        .unwrap()
+        .contains("rate limit"));
+    must_contain(
+        &String::from_utf8_lossy(&out.stderr),
+        &["1 of 3 strategies failed", "DP2"],
+    );
+    assert!(d.path().join("o/timeseries_RT1.csv").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path().join("o/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["failed"][0]["name"], "DP2");
 }
 
 #[test]

@@ -7,7 +7,7 @@ use crate::scenario::Setup;
 use crate::study::{Run, StrategyResult, Study};
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -61,6 +61,123 @@ pub fn prepare_dir(dir: &Path) -> Result<()> {
     std::fs::write(&probe, b"").map_err(|e| fail("the output folder is not writable", e))?;
     let _ = std::fs::remove_file(probe);
     Ok(())
+}
+
+/// The list of files the last run wrote into an output folder (so that the next run removes
+/// the ones it does not write again, and nothing else).
+pub const OUTPUTS_LIST: &str = ".emsopt-outputs";
+
+/// A run's output folder, written as a whole: every file goes into a hidden staging folder
+/// inside it, and [`RunOutput::commit`] moves them in (`summary.json` last, so its presence
+/// means the set is complete) and removes what an earlier run wrote that this one did not
+/// (the time series and figures of strategies not run this time). Dropped without a commit
+/// (an error), the staging folder is removed and the folder keeps its previous outputs.
+#[derive(Debug)]
+pub struct RunOutput {
+    dir: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+impl RunOutput {
+    /// Creates `dir` (with its parents) if needed, checks that it is a writable folder and
+    /// opens a staging folder in it. Staging folders of runs no longer alive are removed.
+    pub fn begin(dir: &Path) -> Result<RunOutput> {
+        std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
+            path: dir.display().to_string(),
+            action: "cannot create the output folder",
+            cause,
+        })?;
+        prepare_dir(dir)?;
+        if let Ok(entries) = std::fs::read_dir(dir) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if let Some(pid) = name.strip_prefix(".emsopt-staging-") {
+                    let alive = Path::new("/proc").join(pid).exists();
+                    if !alive {
+                        let _ = std::fs::remove_dir_all(e.path());
+                    }
+                }
+            }
+        }
+        let staging = dir.join(format!(".emsopt-staging-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&staging);
+        std::fs::create_dir(&staging).map_err(|cause| Error::Io {
+            path: staging.display().to_string(),
+            action: "cannot create the staging folder inside the output folder",
+            cause,
+        })?;
+        Ok(RunOutput {
+            dir: dir.to_path_buf(),
+            staging,
+            committed: false,
+        })
+    }
+
+    /// Where to write the run's files.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// The output folder itself.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Moves the staged files into the folder and removes the previous run's files that
+    /// were not written again; returns the names written.
+    pub fn commit(mut self) -> Result<Vec<String>> {
+        let io = |action: &'static str, p: &Path| {
+            let p = p.display().to_string();
+            move |cause| Error::Io {
+                path: p,
+                action,
+                cause,
+            }
+        };
+        let mut names: Vec<String> = std::fs::read_dir(&self.staging)
+            .map_err(io("cannot list the staged outputs", &self.staging))?
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        // summary.json last: when it is there, so is everything it describes.
+        names.sort_by_key(|n| n == "summary.json");
+        let list = self.dir.join(OUTPUTS_LIST);
+        let previous = std::fs::read_to_string(&list).unwrap_or_default();
+        for old in previous.lines().filter(|l| !l.is_empty()) {
+            let stale = !names.iter().any(|n| n == old);
+            // Only plain names this tool wrote; never a path out of the folder.
+            if stale && !old.contains('/') && !old.contains('\\') && !old.starts_with('.') {
+                match std::fs::remove_file(self.dir.join(old)) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(io(
+                            "cannot remove a previous run's output",
+                            &self.dir.join(old),
+                        )(e))
+                    }
+                    _ => {}
+                }
+            }
+        }
+        for n in &names {
+            let to = self.dir.join(n);
+            std::fs::rename(self.staging.join(n), &to)
+                .map_err(io("cannot move the output into place", &to))?;
+        }
+        write_atomic(&list, (names.join("\n") + "\n").as_bytes())?;
+        let _ = std::fs::remove_dir(&self.staging);
+        self.committed = true;
+        Ok(names)
+    }
+}
+
+impl Drop for RunOutput {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
 }
 
 /// One strategy in the summary.
@@ -147,6 +264,9 @@ pub struct Summary {
     pub dp_convergence: Option<crate::study::DpConvergence>,
     /// Per strategy.
     pub strategies: Vec<StrategySummary>,
+    /// The strategies that failed, with why (absent when none did).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub failed: Vec<crate::study::Failure>,
 }
 
 /// Method of the stored-energy correction, as said in every summary.
@@ -308,6 +428,7 @@ impl Summary {
                 m
             },
             strategies,
+            failed: study.failures.clone(),
         }
     }
 
@@ -356,6 +477,9 @@ impl Summary {
                 opt(r.s, 4),
                 r.solve_time_ms
             );
+        }
+        for f in &self.failed {
+            let _ = writeln!(s, "{:<7} FAILED: {}", f.name, f.error);
         }
         if self.strategies.iter().any(|r| r.gap_to_dp_pct.is_some()) {
             let _ = writeln!(
@@ -599,6 +723,7 @@ mod tests {
                 r("BL2", 2, None, None),
                 r("OPTI2", 2, Some(9.9), Some(false)),
             ],
+            failures: Vec::new(),
         };
         assert_eq!(correction_price(&study, 1).0, 3.3);
         assert_eq!(
@@ -611,10 +736,12 @@ mod tests {
                 r("BL2", 2, None, None),
                 r("OPTI2", 2, Some(3.5), Some(true)),
             ],
+            failures: Vec::new(),
         };
         assert_eq!(correction_price(&study, 2).0, 3.5);
         let study = Study {
             results: vec![r("BL1", 1, None, None)],
+            failures: Vec::new(),
         };
         let (s, why) = correction_price(&study, 1);
         assert!(s > 1.0 && why.contains("baseline"));

@@ -87,8 +87,19 @@ impl StrategyResult {
 /// All results of a study.
 #[derive(Clone, Debug)]
 pub struct Study {
-    /// Per strategy, in the scenario's order.
+    /// Per strategy that ran, in the scenario's order.
     pub results: Vec<StrategyResult>,
+    /// The strategies that failed, with why; the others' results are kept.
+    pub failures: Vec<Failure>,
+}
+
+/// A strategy that could not be run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Failure {
+    /// Strategy name.
+    pub name: String,
+    /// Why.
+    pub error: String,
 }
 
 /// DP1 at one grid resolution.
@@ -205,138 +216,154 @@ pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -
     let u_c0 = sc.initial.supercap_voltage_v;
     let ctx = |name: &str| format!("{}: strategy {name}", setup.label);
     let mut results = Vec::new();
+    let mut failures = Vec::new();
     for name in &sc.strategies.run {
         let t0 = Instant::now();
-        let r = match name.to_ascii_uppercase().as_str() {
-            "BL1" => {
-                let run = simulate1(net, &mut Bl1, soc0, true, "BL1")
-                    .map_err(Error::model(ctx("BL1")))?;
-                StrategyResult::new("BL1", 1, Run::One(run))
-            }
-            "OPTI1" => {
-                let o = solve_opti1_with(net, soc0, &sc.opti1_settings(), progress)
-                    .map_err(Error::model(ctx("OPTI1")))?;
-                StrategyResult {
-                    lambda: Some(o.lambda1),
-                    s: Some(o.s1),
-                    iterations: Some(o.iterations),
-                    other_side: o.other_side,
-                    converged: Some(o.other_side.is_none()),
-                    ..StrategyResult::new("OPTI1", 1, Run::One(o.run))
+        // One strategy's failure (a shooting that finds no admissible trial, DP refusing a
+        // rate limit) ends that strategy only.
+        let outcome = (|| -> Result<StrategyResult> {
+            Ok(match name.to_ascii_uppercase().as_str() {
+                "BL1" => {
+                    let run = simulate1(net, &mut Bl1, soc0, true, "BL1")
+                        .map_err(Error::model(ctx("BL1")))?;
+                    StrategyResult::new("BL1", 1, Run::One(run))
                 }
-            }
-            "RT1" => {
-                let u_oc = setup.battery.at(soc0).u_oc;
-                let mut c = Rt1::new(
-                    sc.strategies.rt1,
-                    soc0,
-                    u_oc,
-                    setup.battery.capacity_as,
-                    sc.strategies.grid,
-                );
-                let run =
-                    simulate1(net, &mut c, soc0, true, "RT1").map_err(Error::model(ctx("RT1")))?;
-                let s_end = c.law.control.estimate(run.soc_end);
-                StrategyResult {
-                    lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
-                    s: Some(s_end),
-                    ..StrategyResult::new("RT1", 1, Run::One(run))
+                "OPTI1" => {
+                    let o = solve_opti1_with(net, soc0, &sc.opti1_settings(), progress)
+                        .map_err(Error::model(ctx("OPTI1")))?;
+                    StrategyResult {
+                        lambda: Some(o.lambda1),
+                        s: Some(o.s1),
+                        iterations: Some(o.iterations),
+                        other_side: o.other_side,
+                        converged: Some(o.other_side.is_none()),
+                        ..StrategyResult::new("OPTI1", 1, Run::One(o.run))
+                    }
                 }
-            }
-            "DP1" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
-                // The previous current is a state: DP over SOC × current.
-                let st = sc.strategies.dp_rate;
-                st.validate_for(setup.drive.len())
-                    .map_err(Error::model(setup.label.clone()))?;
-                let plain = Single::new(&setup.drive, &setup.battery);
-                let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
-                let run = simulate1(plain, &mut dp.policy(), soc0, true, "DP1")
-                    .map_err(Error::model(ctx("DP1")))?;
-                StrategyResult::new("DP1", 1, Run::One(run))
-            }
-            "DP2" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
-                return Err(Error::Scenario {
+                "RT1" => {
+                    let u_oc = setup.battery.at(soc0).u_oc;
+                    let mut c = Rt1::new(
+                        sc.strategies.rt1,
+                        soc0,
+                        u_oc,
+                        setup.battery.capacity_as,
+                        sc.strategies.grid,
+                    );
+                    let run = simulate1(net, &mut c, soc0, true, "RT1")
+                        .map_err(Error::model(ctx("RT1")))?;
+                    let s_end = c.law.control.estimate(run.soc_end);
+                    StrategyResult {
+                        lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
+                        s: Some(s_end),
+                        ..StrategyResult::new("RT1", 1, Run::One(run))
+                    }
+                }
+                "DP1" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
+                    // The previous current is a state: DP over SOC × current.
+                    let st = sc.strategies.dp_rate;
+                    st.validate_for(setup.drive.len())
+                        .map_err(Error::model(setup.label.clone()))?;
+                    let plain = Single::new(&setup.drive, &setup.battery);
+                    let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
+                    let run = simulate1(plain, &mut dp.policy(), soc0, true, "DP1")
+                        .map_err(Error::model(ctx("DP1")))?;
+                    StrategyResult::new("DP1", 1, Run::One(run))
+                }
+                "DP2" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
+                    return Err(Error::Scenario {
                     path: setup.label.clone(),
                     problem: "DP2: DP2 does not model the alternator's rate limit (its current would be a third state; DP1 does, over SOC × current); leave alternator.current_rate_limit_a_per_s out, or DP2 out of the run".into(),
                 });
-            }
-            "DP1" => {
-                let st = sc.strategies.dp;
-                let own;
-                let dnet = if st.control_points == sc.strategies.grid.points {
-                    net
-                } else {
-                    own = SearchCache1::new(&setup.drive, st.control_points);
-                    Single::new(&setup.drive, &setup.battery).with_cache(&own)
-                };
-                let dp = emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress);
-                let run = simulate1(dnet, &mut dp.policy(), soc0, true, "DP1")
-                    .map_err(Error::model(ctx("DP1")))?;
-                StrategyResult::new("DP1", 1, Run::One(run))
-            }
-            "DP2" => {
-                let dp =
-                    emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress);
-                let run = simulate2(dual, &mut dp.policy(), soc2, u_c0, true, "DP2")
-                    .map_err(Error::model(ctx("DP2")))?;
-                StrategyResult::new("DP2", 2, Run::Two(run))
-            }
-            "BL2" => {
-                let run = simulate2(
-                    dual,
-                    &mut Bl2::new(sc.strategies.bl2),
-                    soc2,
-                    u_c0,
-                    true,
-                    "BL2",
-                )
-                .map_err(Error::model(ctx("BL2")))?;
-                StrategyResult::new("BL2", 2, Run::Two(run))
-            }
-            "OPTI2" => {
-                let o = emsopt_core::opti::solve_opti2_with(
-                    dual,
-                    soc2,
-                    u_c0,
-                    &sc.opti2_settings(),
-                    progress,
-                )
-                .map_err(Error::model(ctx("OPTI2")))?;
-                StrategyResult {
-                    lambda: Some(o.lambda1),
-                    s: Some(o.s.0),
-                    iterations: Some(o.iterations),
-                    converged: Some(o.converged),
-                    ..StrategyResult::new("OPTI2", 2, Run::Two(o.run))
                 }
-            }
-            "RT2" => {
-                let mut c = Rt2::new(
-                    sc.strategies.rt2,
-                    &dual.point(0, soc2, u_c0),
-                    0.0,
-                    sc.strategies.grid2,
-                );
-                let run = simulate2(dual, &mut c, soc2, u_c0, true, "RT2")
-                    .map_err(Error::model(ctx("RT2")))?;
-                let s_end = c.law.battery.estimate(run.soc_end);
-                StrategyResult {
-                    lambda: Some(-s_end * c.law.scale1),
-                    s: Some(s_end),
-                    ..StrategyResult::new("RT2", 2, Run::Two(run))
+                "DP1" => {
+                    let st = sc.strategies.dp;
+                    let own;
+                    let dnet = if st.control_points == sc.strategies.grid.points {
+                        net
+                    } else {
+                        own = SearchCache1::new(&setup.drive, st.control_points);
+                        Single::new(&setup.drive, &setup.battery).with_cache(&own)
+                    };
+                    let dp = emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress);
+                    let run = simulate1(dnet, &mut dp.policy(), soc0, true, "DP1")
+                        .map_err(Error::model(ctx("DP1")))?;
+                    StrategyResult::new("DP1", 1, Run::One(run))
                 }
-            }
-            other => {
-                return Err(Error::Scenario {
-                    path: setup.label.clone(),
-                    problem: format!("strategies.run: unknown strategy '{other}'"),
-                })
-            }
-        };
-        results.push(StrategyResult {
-            solve_time_ms: t0.elapsed().as_secs_f64() * 1e3,
-            ..r
-        });
+                "DP2" => {
+                    let dp = emsopt_core::dp::solve_dp2_with(
+                        dual,
+                        soc2,
+                        u_c0,
+                        &sc.strategies.dp2,
+                        progress,
+                    );
+                    let run = simulate2(dual, &mut dp.policy(), soc2, u_c0, true, "DP2")
+                        .map_err(Error::model(ctx("DP2")))?;
+                    StrategyResult::new("DP2", 2, Run::Two(run))
+                }
+                "BL2" => {
+                    let run = simulate2(
+                        dual,
+                        &mut Bl2::new(sc.strategies.bl2),
+                        soc2,
+                        u_c0,
+                        true,
+                        "BL2",
+                    )
+                    .map_err(Error::model(ctx("BL2")))?;
+                    StrategyResult::new("BL2", 2, Run::Two(run))
+                }
+                "OPTI2" => {
+                    let o = emsopt_core::opti::solve_opti2_with(
+                        dual,
+                        soc2,
+                        u_c0,
+                        &sc.opti2_settings(),
+                        progress,
+                    )
+                    .map_err(Error::model(ctx("OPTI2")))?;
+                    StrategyResult {
+                        lambda: Some(o.lambda1),
+                        s: Some(o.s.0),
+                        iterations: Some(o.iterations),
+                        converged: Some(o.converged),
+                        ..StrategyResult::new("OPTI2", 2, Run::Two(o.run))
+                    }
+                }
+                "RT2" => {
+                    let mut c = Rt2::new(
+                        sc.strategies.rt2,
+                        &dual.point(0, soc2, u_c0),
+                        0.0,
+                        sc.strategies.grid2,
+                    );
+                    let run = simulate2(dual, &mut c, soc2, u_c0, true, "RT2")
+                        .map_err(Error::model(ctx("RT2")))?;
+                    let s_end = c.law.battery.estimate(run.soc_end);
+                    StrategyResult {
+                        lambda: Some(-s_end * c.law.scale1),
+                        s: Some(s_end),
+                        ..StrategyResult::new("RT2", 2, Run::Two(run))
+                    }
+                }
+                other => {
+                    return Err(Error::Scenario {
+                        path: setup.label.clone(),
+                        problem: format!("strategies.run: unknown strategy '{other}'"),
+                    })
+                }
+            })
+        })();
+        match outcome {
+            Ok(r) => results.push(StrategyResult {
+                solve_time_ms: t0.elapsed().as_secs_f64() * 1e3,
+                ..r
+            }),
+            Err(e) => failures.push(Failure {
+                name: name.clone(),
+                error: e.to_string(),
+            }),
+        }
     }
-    Ok(Study { results })
+    Ok(Study { results, failures })
 }

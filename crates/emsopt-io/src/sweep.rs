@@ -260,7 +260,15 @@ impl Sweep {
                 point: p.key.clone(),
                 params,
                 strategies: rows(&summary),
-                error: None,
+                // A strategy that failed fails the point; the others' rows are kept.
+                error: (!summary.failed.is_empty()).then(|| {
+                    summary
+                        .failed
+                        .iter()
+                        .map(|f| format!("{}: {}", f.name, f.error))
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                }),
             },
             Err(e) => PointRecord {
                 point_index: p.index,

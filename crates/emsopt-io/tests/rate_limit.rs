@@ -138,8 +138,10 @@ fn dp2_refuses_the_rate_limit_and_a_bad_rate_is_named() {
     let mut s = limited();
     s.strategies.run = vec!["DP2".into()];
     let setup = s.build("limited", Path::new(".")).unwrap();
-    let e = study::run(&setup).unwrap_err().to_string();
-    assert!(e.contains("rate limit") && e.contains("DP2"), "{e}");
+    let run = study::run(&setup).unwrap();
+    assert!(run.results.is_empty());
+    let e = &run.failures[0];
+    assert!(e.name == "DP2" && e.error.contains("rate limit"), "{e:?}");
     let mut s = Scenario::default();
     s.alternator.current_rate_limit_a_per_s = Some(-5.0);
     let e = s.build("bad", Path::new(".")).unwrap_err().to_string();

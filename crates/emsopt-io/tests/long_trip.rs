@@ -1,0 +1,50 @@
+//! A three-hour trip (the bundled Artemis Rural Road driven ten times back to back): OPTI1's
+//! shooting must treat trials that hit the SOC limits as bounds and converge, and every
+//! case-1 strategy must finish, charge sustaining where it should be.
+
+use emsopt_core::cycle::Cycle;
+use emsopt_core::drive::{Drive, LoadProfile};
+use emsopt_io::scenario::Scenario;
+use emsopt_io::study::{self, Run};
+use std::path::Path;
+
+#[test]
+fn a_three_hour_trip_runs_every_case1_strategy() {
+    let mut s = Scenario::default();
+    s.strategies.run = ["BL1", "OPTI1", "RT1"].map(String::from).to_vec();
+    let mut setup = s.build("long", Path::new(".")).unwrap();
+    let one = &setup.cycle;
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    let span = one.duration_s();
+    for k in 0..10 {
+        for (i, (&ti, &vi)) in one.time_s.iter().zip(&one.speed_mps).enumerate() {
+            if k > 0 && i == 0 {
+                continue; // the seam: the last sample of one lap is the first of the next
+            }
+            t.push(ti + k as f64 * span);
+            v.push(vi);
+        }
+    }
+    let cycle = Cycle::new("artemis_rural_road_x10", t, v, None, None, u8::MAX).unwrap();
+    assert!(cycle.duration_s() > 3.0 * 3600.0);
+    let aux = LoadProfile::ConstantPower(s.loads.aux.power_w.unwrap());
+    let esc = LoadProfile::Generator(s.loads.esc.generator.clone());
+    setup.drive = Drive::new(&setup.powertrain, &cycle, &aux, &esc).unwrap();
+    setup.cycle = cycle;
+    let run = study::run(&setup).unwrap();
+    assert!(run.failures.is_empty(), "{:?}", run.failures);
+    let names: Vec<&str> = run.results.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["BL1", "OPTI1", "RT1"]);
+    let opti = &run.results[1];
+    assert_eq!(opti.converged, Some(true));
+    let dsoc = |r: &study::StrategyResult| match &r.run {
+        Run::One(x) => x.delta_soc(),
+        Run::Two(x) => x.delta_soc(),
+    };
+    assert!(dsoc(opti).abs() <= 1e-4, "OPTI1 ΔSOC {}", dsoc(opti));
+    assert!(
+        dsoc(&run.results[2]).abs() < 0.01,
+        "RT1 ΔSOC {}",
+        dsoc(&run.results[2])
+    );
+}
