@@ -271,6 +271,15 @@ impl Point2<'_> {
     pub fn dc_range(&self) -> Result<(f64, f64), Infeasible> {
         let s = self.view.step;
         let sc = self.supercap;
+        if self.u_c > sc.hard_max_v + 1e-9 {
+            // Already beyond the hard limit: no DC/DC current (it can only charge) makes
+            // this state admissible.
+            return Err(Infeasible::SupercapVoltage {
+                u_v: self.u_c,
+                min_v: sc.hard_min_v,
+                max_v: sc.hard_max_v,
+            });
+        }
         let c_dt = sc.capacitance_f / s.dt_s;
         let lo = 0f64
             .max(self.dc_for_supercap(((self.u_c - self.u_c_floor) * c_dt).min(sc.current_max_a)));
@@ -279,13 +288,6 @@ impl Point2<'_> {
             .current_max_a
             .min(self.dc_for_supercap(((self.u_c - sc.hard_max_v) * c_dt).max(-sc.current_max_a)));
         if lo > hi + 1e-9 {
-            if self.u_c > sc.hard_max_v {
-                return Err(Infeasible::SupercapVoltage {
-                    u_v: self.u_c,
-                    min_v: self.u_c_floor,
-                    max_v: sc.hard_max_v,
-                });
-            }
             let i_dc = hi.clamp(0.0, self.dcdc.current_max_a);
             return Err(match self.sc_side(i_dc) {
                 None => self.supercap_power(i_dc),

@@ -53,6 +53,8 @@ pub struct BadFigure {
     pub value: f64,
     /// What it must be.
     pub problem: &'static str,
+    /// The bound it broke, in the field's unit, when there is one.
+    pub limit: Option<f64>,
 }
 
 impl BadFigure {
@@ -62,6 +64,15 @@ impl BadFigure {
             name,
             value,
             problem,
+            limit: None,
+        }
+    }
+
+    /// The same, naming the bound broken.
+    pub const fn with_limit(self, limit: f64) -> Self {
+        BadFigure {
+            limit: Some(limit),
+            ..self
         }
     }
 }

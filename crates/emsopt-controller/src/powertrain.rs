@@ -8,6 +8,12 @@ use crate::table::Cut;
 use crate::table::{Table1Ref, Table2Ref};
 use crate::BadFigure;
 
+/// Longest step a measurement may describe, s ([`PowertrainRef::measured_step`]).
+pub const MAX_STEP_S: f64 = 10.0;
+/// Margin on the engine's speed and full-load limits before a measurement is refused as
+/// impossible, fraction.
+pub const LIMIT_MARGIN: f64 = 0.05;
+
 /// The powertrain's tables and figures, borrowed (from owned tables or from flash).
 #[derive(Clone, Copy, Debug)]
 pub struct PowertrainRef<'a> {
@@ -142,12 +148,54 @@ impl<'a> PowertrainRef<'a> {
         if m.dt_s <= 0.0 {
             return Err(bad("dt_s", m.dt_s, "must be > 0 s"));
         }
+        if m.dt_s > MAX_STEP_S {
+            return Err(bad(
+                "dt_s",
+                m.dt_s,
+                "longer than a step of the quasi-static model may be (s)",
+            )
+            .with_limit(MAX_STEP_S));
+        }
         if m.omega_ice <= 0.0 {
             return Err(bad(
                 "engine_speed_radps",
                 m.omega_ice,
                 "the engine must turn (> 0 rad/s)",
             ));
+        }
+        let nodes = self.max_torque.x.nodes;
+        let omega_max = nodes[nodes.len() - 1];
+        if m.omega_ice > omega_max * (1.0 + LIMIT_MARGIN) {
+            return Err(bad(
+                "engine_speed_radps",
+                m.omega_ice,
+                "above the engine's maximum speed (its full-load curve's last speed, rad/s) by more than 5 %",
+            )
+            .with_limit(omega_max));
+        }
+        if m.gear > 0 {
+            // With a gear in, the engine delivers the shaft torque: at most its full load,
+            // and a braking demand at most twice its peak torque below its drag (the
+            // brakes take the rest; about 1 g in first gear for the default car).
+            let full = self.max_torque.eval(m.omega_ice);
+            if m.t_ps > full * (1.0 + LIMIT_MARGIN) + 1.0 {
+                return Err(bad(
+                    "primary_shaft_torque_nm",
+                    m.t_ps,
+                    "above the engine's full-load torque at this speed (N·m) by more than 5 %",
+                )
+                .with_limit(full));
+            }
+            let peak = self.max_torque.y.iter().copied().fold(0.0, f64::max);
+            let floor = self.min_torque.eval(m.omega_ice) - 2.0 * peak;
+            if m.t_ps < floor {
+                return Err(bad(
+                    "primary_shaft_torque_nm",
+                    m.t_ps,
+                    "a braking demand below the closed-throttle torque by more than twice the engine's peak torque (N·m): no car decelerates so",
+                )
+                .with_limit(floor));
+            }
         }
         for (name, v) in [
             ("aux_current_a", m.i_aux),

@@ -282,7 +282,10 @@ impl EmsoptController {
                 emsopt_core::Error::Parameter {
                     name: format!("measurement {}", b.name),
                     value: b.value,
-                    problem: b.problem.into(),
+                    problem: match b.limit {
+                        Some(l) => format!("{} (limit {l})", b.problem),
+                        None => b.problem.into(),
+                    },
                 }
                 .to_string(),
             )
@@ -322,6 +325,12 @@ impl EmsoptController {
                 if !u_c.is_finite() || u_c <= 0.0 {
                     return Err(invalid(format!(
                         "supercap_voltage_v = {u_c}: must be a positive voltage"
+                    )));
+                }
+                let (lo, hi) = (sc.supercap.hard_min_v, sc.supercap.hard_max_v);
+                if !(lo..=hi).contains(&u_c) {
+                    return Err(invalid(format!(
+                        "supercap_voltage_v = {u_c}: outside the supercapacitor's hard limits [{lo}, {hi}] V, a state no control makes admissible (the one-way DC/DC can only charge it, only the eSC discharges it); check the measurement or supercap.hard_min_v/hard_max_v"
                     )));
                 }
                 let p = Point2::new(0, view, soc, u_c, bat, limits, &sc.supercap, &sc.dcdc);

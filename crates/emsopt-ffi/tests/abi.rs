@@ -221,6 +221,32 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         (EmsoptMeasurements { clutch: 7, ..good }, "clutch = 7"),
         (EmsoptMeasurements { gear: 9, ..good }, "gear"),
         (EmsoptMeasurements { dt_s: 0.0, ..good }, "dt_s"),
+        // Physically impossible figures, each named with the bound it breaks.
+        (
+            EmsoptMeasurements { dt_s: 1e9, ..good },
+            "dt_s' = 1000000000: longer",
+        ),
+        (
+            EmsoptMeasurements {
+                engine_speed_radps: 5000.0,
+                ..good
+            },
+            "engine_speed_radps' = 5000: above the engine's maximum speed",
+        ),
+        (
+            EmsoptMeasurements {
+                primary_shaft_torque_nm: -500.0,
+                ..good
+            },
+            "primary_shaft_torque_nm' = -500: a braking demand",
+        ),
+        (
+            EmsoptMeasurements {
+                primary_shaft_torque_nm: 900.0,
+                ..good
+            },
+            "primary_shaft_torque_nm' = 900: above the engine's full-load torque",
+        ),
     ] {
         assert_eq!(
             unsafe { emsopt_controller_step(ctl, &bad, &mut u) },
@@ -228,11 +254,32 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         );
         assert!(message().contains(what), "{what}: {}", message());
     }
+    assert!(message().contains("(limit "), "{}", message());
     assert_eq!(
         unsafe { emsopt_controller_step(ctl, std::ptr::null(), &mut u) },
         EmsoptStatus::NullPointer
     );
     unsafe { emsopt_controller_free(ctl) };
+    // RT2 given a supercapacitor above its hard limit says so, not a DC/DC current.
+    let mut ctl2 = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { emsopt_controller_from_scenario(std::ptr::null(), 2, &mut ctl2) },
+        EmsoptStatus::Ok
+    );
+    let over = EmsoptMeasurements {
+        supercap_voltage_v: 17.0,
+        ..good
+    };
+    assert_eq!(
+        unsafe { emsopt_controller_step(ctl2, &over, &mut u) },
+        EmsoptStatus::InvalidArgument
+    );
+    assert!(
+        message().contains("supercap_voltage_v = 17") && message().contains("hard limits"),
+        "{}",
+        message()
+    );
+    unsafe { emsopt_controller_free(ctl2) };
     unsafe { emsopt_controller_free(std::ptr::null_mut()) };
     assert!(emsopt_controller_state_size(1) > 0);
 }
