@@ -220,24 +220,145 @@ enum ScenarioCommand {
     },
 }
 
-/// The FMU's shared library: $EMSOPT_FMU_LIBRARY, else libemsopt_fmu.so beside this
-/// program (where cargo builds it).
+/// The FMU's shared library: $EMSOPT_FMU_LIBRARY, else libemsopt_fmu.so beside this program
+/// (where cargo builds it) or in `../lib/emsopt/` (where `install.sh` puts it).
 fn fmu_library() -> Result<PathBuf> {
     if let Some(p) = std::env::var_os("EMSOPT_FMU_LIBRARY") {
         return Ok(PathBuf::from(p));
     }
     let exe = std::env::current_exe().context("cannot locate this program")?;
     let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
-    for d in [dir.clone(), dir.join("..")] {
-        let p = d.join("libemsopt_fmu.so");
+    let places = [
+        dir.join("libemsopt_fmu.so"),
+        dir.join("../lib/emsopt/libemsopt_fmu.so"),
+        dir.join("../libemsopt_fmu.so"),
+    ];
+    for p in &places {
         if p.exists() {
-            return Ok(p);
+            return Ok(p.clone());
         }
     }
     anyhow::bail!(
-        "no libemsopt_fmu.so beside {}: build it with `cargo build --release -p emsopt-fmu` (or set EMSOPT_FMU_LIBRARY to its path)",
+        "no libemsopt_fmu.so beside {} nor in its ../lib/emsopt/: install with ./install.sh (which puts it there), or build it with `cargo build --release -p emsopt-fmu`, or set EMSOPT_FMU_LIBRARY to its path",
         exe.display()
     )
+}
+
+/// Files packed into an FMU's resources: `(path inside resources/, bytes)`.
+type DataFiles = Vec<(String, Vec<u8>)>;
+
+/// The data files a scenario names by path (relative to `base`), to pack into an FMU's
+/// resources: the scenario with those values renamed `data/<k>_<file name>` (the FMU
+/// resolves them in its resources folder, wherever it is unpacked), and the files.
+fn pack_data_files(s: &Scenario, base: &Path) -> Result<(Scenario, DataFiles)> {
+    fn walk(v: &mut toml::Value, base: &Path, out: &mut DataFiles) -> Result<()> {
+        match v {
+            toml::Value::String(text) => {
+                let path = base.join(&*text);
+                if path.is_file() {
+                    let bytes = std::fs::read(&path)
+                        .with_context(|| format!("{}: cannot read a data file", path.display()))?;
+                    let name = path
+                        .file_name()
+                        .map_or("data".into(), |n| n.to_string_lossy().into_owned());
+                    let inside = match out.iter().find(|(_, b)| *b == bytes) {
+                        Some((n, _)) => n.clone(),
+                        None => {
+                            let n = format!("data/{}_{name}", out.len());
+                            out.push((n.clone(), bytes));
+                            n
+                        }
+                    };
+                    *text = inside;
+                }
+            }
+            toml::Value::Array(a) => {
+                for x in a {
+                    walk(x, base, out)?;
+                }
+            }
+            toml::Value::Table(t) => {
+                for (_, x) in t.iter_mut() {
+                    walk(x, base, out)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+    let mut table = toml::Value::try_from(s).context("cannot represent the scenario")?;
+    let mut data = Vec::new();
+    walk(&mut table, base, &mut data)?;
+    let packed: Scenario = table
+        .try_into()
+        .context("cannot represent the scenario with its packed data files")?;
+    Ok((packed, data))
+}
+
+/// Checks that `bytes` (read from `path`) are an FMU library: a 64-bit little-endian ELF
+/// shared object whose dynamic symbol table defines `fmi2Instantiate`.
+fn check_fmu_library(path: &Path, bytes: &[u8]) -> Result<()> {
+    let why = match elf_defines(bytes, b"fmi2Instantiate") {
+        Ok(true) => return Ok(()),
+        Ok(false) => "a shared object that does not define fmi2Instantiate",
+        Err(why) => why,
+    };
+    anyhow::bail!(
+        "{}: not an FMU library ({why}); give the libemsopt_fmu.so that `cargo build --release -p emsopt-fmu` builds",
+        path.display()
+    )
+}
+
+/// Whether a 64-bit little-endian ELF shared object defines the dynamic symbol `name`;
+/// `Err` says why `bytes` are not such an object. Reads with bounds checks only.
+fn elf_defines(bytes: &[u8], name: &[u8]) -> std::result::Result<bool, &'static str> {
+    let get = |at: usize, n: usize| bytes.get(at..at.checked_add(n)?);
+    let u16_at = |at| get(at, 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    let u32_at = |at| get(at, 4).map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])));
+    let u64_at = |at| get(at, 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])));
+    if get(0, 4) != Some(b"\x7fELF") {
+        return Err("not an ELF file");
+    }
+    if get(4, 2) != Some(&[2, 1]) {
+        return Err("not a 64-bit little-endian ELF file");
+    }
+    if u16_at(16) != Some(3) {
+        return Err("an ELF file but not a shared object");
+    }
+    let bad = "a damaged ELF file";
+    let shoff = u64_at(0x28).ok_or(bad)? as usize;
+    let shentsize = u16_at(0x3A).ok_or(bad)? as usize;
+    let shnum = u16_at(0x3C).ok_or(bad)? as usize;
+    let section = |k: usize| -> Option<(u32, usize, usize, u32)> {
+        let at = shoff.checked_add(k.checked_mul(shentsize)?)?;
+        // sh_type, sh_offset, sh_size, sh_link
+        Some((
+            u32_at(at + 4)?,
+            u64_at(at + 0x18)? as usize,
+            u64_at(at + 0x20)? as usize,
+            u32_at(at + 0x28)?,
+        ))
+    };
+    for k in 0..shnum {
+        let (kind, off, size, link) = section(k).ok_or(bad)?;
+        if kind != 11 {
+            continue; // SHT_DYNSYM
+        }
+        let (_, str_off, str_size, _) = section(link as usize).ok_or(bad)?;
+        let strings = get(str_off, str_size).ok_or(bad)?;
+        for sym in get(off, size).ok_or(bad)?.chunks_exact(24) {
+            let name_at = u32::from_le_bytes([sym[0], sym[1], sym[2], sym[3]]) as usize;
+            let shndx = u16::from_le_bytes([sym[6], sym[7]]);
+            let found = strings
+                .get(name_at..)
+                .and_then(|t| t.split(|&c| c == 0).next())
+                .is_some_and(|n| n == name);
+            if found && shndx != 0 {
+                return Ok(true);
+            }
+        }
+    }
+    Ok(false)
 }
 
 fn create_dir(dir: &Path) -> Result<()> {
@@ -653,6 +774,7 @@ fn real_main() -> Result<()> {
             let lib = fmu_library()?;
             let so = std::fs::read(&lib)
                 .with_context(|| format!("{}: cannot read the FMU library", lib.display()))?;
+            check_fmu_library(&lib, &so)?;
             let sc = &setup.scenario;
             let (b, soc) = if case == 2 {
                 (sc.strategies.rt2.battery, sc.initial.soc_case2_pct)
@@ -660,7 +782,7 @@ fn real_main() -> Result<()> {
                 (sc.strategies.rt1, sc.initial.soc_case1_pct)
             };
             let c = sc.strategies.rt2.supercap;
-            let starts = emsopt_fmu::package::Starts {
+            let starts = emsopt_fmu_model::package::Starts {
                 battery: (b.s0, b.kp, b.ki),
                 supercap: (c.s0, c.kp, c.ki),
                 soc: soc / 100.0,
@@ -668,8 +790,10 @@ fn real_main() -> Result<()> {
                 idle_radps: setup.powertrain.engine.idle_speed,
                 duration_s: setup.drive.duration_s(),
             };
-            let bytes = emsopt_fmu::package::write_fmu(case, &s.to_toml(), &starts, &so)
-                .context("cannot assemble the FMU")?;
+            let (packed, data) = pack_data_files(&s, &base)?;
+            let bytes =
+                emsopt_fmu_model::package::write_fmu(case, &packed.to_toml(), &starts, &so, &data)
+                    .context("cannot assemble the FMU")?;
             emsopt_io::output::write_atomic(&out, &bytes)?;
             println!(
                 "{}: RT{case} FMU, {} bytes ({} bytes of it the library {})",

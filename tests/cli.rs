@@ -900,6 +900,7 @@ fn nonsense_and_oversized_settings_are_errors_naming_the_key() {
             &["strategies.opti1.max_evaluations = 100000"][..],
         ),
         ("time_step_s = 5000\n", &["time_step_s = 5000", "0.000 km", "17.272 km"][..]),
+        ("time_step_s = 0.0005\n", &["time_step_s", "2.162e6 samples", "1000000"][..]),
         (
             "vehicle_file = \"v.toml\"\n[vehicle]\nmass_kg = 1200.0\n",
             &["vehicle_file", "[vehicle]"][..],
@@ -924,4 +925,38 @@ fn nonsense_and_oversized_settings_are_errors_naming_the_key() {
     );
     let e = fails(&["energy", "--cycle", "fast.csv"], d.path());
     must_contain(&e, &["fast.csv", "km/h", "unit"]);
+}
+
+#[test]
+fn the_fmu_packs_only_an_fmu_library() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "not_a_library.so",
+        "root:x:0:0:root:/root:/bin/bash\n",
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_emsopt"))
+        .args(["fmu", "build", "--case", "1", "--out", "x.fmu"])
+        .env("EMSOPT_FMU_LIBRARY", d.path().join("not_a_library.so"))
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    must_contain(
+        &String::from_utf8_lossy(&out.stderr),
+        &["not_a_library.so", "not an FMU library", "not an ELF file"],
+    );
+    // An ELF that is no shared object (this program itself) is refused too.
+    let out = Command::new(env!("CARGO_BIN_EXE_emsopt"))
+        .args(["fmu", "build", "--case", "1", "--out", "x.fmu"])
+        .env("EMSOPT_FMU_LIBRARY", env!("CARGO_BIN_EXE_emsopt"))
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    must_contain(
+        &String::from_utf8_lossy(&out.stderr),
+        &["not an FMU library"],
+    );
+    assert!(!d.path().join("x.fmu").exists());
 }

@@ -5,8 +5,10 @@ use crate::error::{Error, Result};
 /// Highest gear number a cycle may name (0 is neutral).
 pub const MAX_GEAR: u8 = 5;
 
-/// Most samples a resampled cycle may have (ten days at 0.1 s).
-pub const MAX_SAMPLES: usize = 10_000_000;
+/// Most samples a cycle may have, given or resampled: 1 000 000 (11.6 days at 1 s). A run
+/// keeps about 4 KB per step (drive, map cuts, search cache, histories: 47.5 MB peak for a
+/// 10 810-step trip against 8.9 MB for 1081 steps), so this is about 4 GB.
+pub const MAX_SAMPLES: usize = 1_000_000;
 /// Fastest speed a cycle may ask for, m/s (400 km/h): above it the data is in the wrong unit
 /// or broken, and the powertrain's figures would overflow.
 pub const MAX_SPEED_MPS: f64 = 400.0 / 3.6;

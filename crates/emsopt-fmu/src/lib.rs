@@ -1,7 +1,6 @@
 //! emsopt's RT1/RT2 as an FMI 2.0 co-simulation FMU.
 //!
-//! - [`variables`]: the one table of the FMU's variables and value references;
-//! - [`package`]: `modelDescription.xml`, the documentation page, and the zip;
+//! - the variables and the packer are `emsopt-fmu-model`'s (re-exported here);
 //! - the `fmi2*` functions below, exported by the cdylib that goes into
 //!   `binaries/linux64/emsopt_fmu.so`. They run `emsopt_ffi`'s controller (the same code as
 //!   `emsopt run`'s RT1/RT2), catch every panic, and report problems through the
@@ -10,8 +9,7 @@
 #![allow(non_snake_case)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
-pub mod package;
-pub mod variables;
+pub use emsopt_fmu_model::{package, variables};
 
 use emsopt_ffi::{EmsoptController, EmsoptMeasurements};
 use std::ffi::{c_char, c_void, CStr, CString};

@@ -12,6 +12,10 @@ pub struct CsvFile {
     rows: Vec<(u64, Vec<String>)>,
 }
 
+/// Largest data file read, bytes (256 MB): far above any cycle or map, checked before
+/// reading.
+pub const MAX_FILE_BYTES: u64 = 256_000_000;
+
 impl CsvFile {
     /// Parses CSV text. Lines starting with `#` are comments.
     pub fn parse(label: &str, text: &str) -> Result<Self> {
@@ -70,6 +74,19 @@ impl CsvFile {
     /// Reads and parses a file.
     pub fn read(path: &std::path::Path) -> Result<Self> {
         let label = path.display().to_string();
+        if let Ok(m) = std::fs::metadata(path) {
+            if m.len() > MAX_FILE_BYTES {
+                return Err(Error::Csv {
+                    path: label,
+                    line: 0,
+                    problem: format!(
+                        "the file has {:.0} MB; a data file may have at most {} MB (a million-row cycle takes about 20 MB)",
+                        m.len() as f64 / 1e6,
+                        MAX_FILE_BYTES / 1_000_000
+                    ),
+                });
+            }
+        }
         let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
             path: label.clone(),
             action: "cannot read",

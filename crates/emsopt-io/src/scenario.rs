@@ -649,6 +649,19 @@ impl Scenario {
             c
         };
 
+        if cycle.len() > emsopt_core::cycle::MAX_SAMPLES {
+            return Err(Error::Scenario {
+                path: label.into(),
+                problem: format!(
+                    "cycle {}: {} samples, more than {} (a run keeps about 4 KB per step: {:.1} GB); split the trip or choose a coarser time_step_s",
+                    self.cycle.source,
+                    cycle.len(),
+                    emsopt_core::cycle::MAX_SAMPLES,
+                    cycle.len() as f64 * 4e3 / 1e9
+                ),
+            });
+        }
+
         // Engine.
         let e = &self.engine;
         let spec = EngineSpecEdge {

@@ -198,11 +198,15 @@ slightly from the offline run (the λ-control loops correct it).</p>\n\
 }
 
 /// Zips an FMU.
+///
+/// `data`: files the scenario names, as `(path inside resources/, bytes)`; the scenario's
+/// values must already name them by those paths (the FMU resolves them in `resources/`).
 pub fn write_fmu(
     case: i32,
     scenario_toml: &str,
     starts: &Starts,
     shared_library: &[u8],
+    data: &[(String, Vec<u8>)],
 ) -> std::io::Result<Vec<u8>> {
     let id = guid(&format!(
         "{case}\n{}\n{scenario_toml}",
@@ -224,6 +228,10 @@ pub fn write_fmu(
     ];
     for (name, bytes) in files {
         zip.start_file(name, opts)?;
+        zip.write_all(bytes)?;
+    }
+    for (name, bytes) in data {
+        zip.start_file(format!("resources/{name}"), opts)?;
         zip.write_all(bytes)?;
     }
     Ok(zip.finish()?.into_inner())

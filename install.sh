@@ -1,0 +1,14 @@
+#!/bin/sh
+# Installs emsopt and the FMU library that `emsopt fmu build` packs:
+#   PREFIX/bin/emsopt and PREFIX/lib/emsopt/libemsopt_fmu.so
+# PREFIX defaults to cargo's install root ($CARGO_HOME, else ~/.cargo), whose bin/ is on the
+# PATH after a rustup install. Usage: ./install.sh, or PREFIX=/opt/emsopt ./install.sh
+set -eu
+cd "$(dirname "$0")"
+PREFIX="${PREFIX:-${CARGO_HOME:-$HOME/.cargo}}"
+cargo install --locked --path . --root "$PREFIX"
+cargo build --locked --release -p emsopt-fmu
+mkdir -p "$PREFIX/lib/emsopt"
+cp target/release/libemsopt_fmu.so "$PREFIX/lib/emsopt/libemsopt_fmu.so.tmp"
+mv "$PREFIX/lib/emsopt/libemsopt_fmu.so.tmp" "$PREFIX/lib/emsopt/libemsopt_fmu.so"
+echo "installed $PREFIX/bin/emsopt and $PREFIX/lib/emsopt/libemsopt_fmu.so"
