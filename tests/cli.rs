@@ -97,7 +97,7 @@ fn default_run_prints_table_1_and_writes_outputs() {
     assert!(ts2.lines().skip(1).all(|l| l.split(',').count() == ncol));
     let opti = &j["strategies"][1];
     assert!(opti["iterations"].as_u64().unwrap() > 0);
-    assert!(opti["lambda"].as_f64().unwrap() < 0.0);
+    assert!(opti["lambda_j"].as_f64().unwrap() < 0.0);
     assert!(d.path().join("res/summary.json").exists());
     let ts = std::fs::read_to_string(d.path().join("res/timeseries_OPTI1.csv")).unwrap();
     let header = ts.lines().next().unwrap();
@@ -112,7 +112,7 @@ fn default_run_prints_table_1_and_writes_outputs() {
         "battery_current_a",
         "battery_voltage_v",
         "soc_pct",
-        "lambda_w",
+        "lambda_j",
         "s",
         "fuel_rate_gps",
         "hamiltonian_w",
@@ -959,4 +959,39 @@ fn the_fmu_packs_only_an_fmu_library() {
         &["not an FMU library"],
     );
     assert!(!d.path().join("x.fmu").exists());
+}
+
+#[test]
+fn every_path_the_docs_name_exists() {
+    // A path in backticks that starts at the repository's root must be there: the map of
+    // the code stays true as files move.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let roots = [
+        "crates/",
+        "src/",
+        "tests/",
+        "docs/",
+        "data/",
+        "scenarios/",
+        "sweeps/",
+        ".ci/",
+    ];
+    let mut checked = 0;
+    for doc in ["ARCHITECTURE.md", "README.md", "docs/model.md"] {
+        let text = std::fs::read_to_string(root.join(doc)).unwrap();
+        for (i, part) in text.split('`').enumerate() {
+            let candidate = part.split_whitespace().next().unwrap_or("");
+            if i % 2 == 1
+                && roots.iter().any(|r| candidate.starts_with(r))
+                && !candidate.contains('*')
+            {
+                checked += 1;
+                assert!(
+                    root.join(candidate).exists(),
+                    "{doc} names `{candidate}`, which does not exist"
+                );
+            }
+        }
+    }
+    assert!(checked > 20, "{checked} paths checked");
 }

@@ -99,19 +99,10 @@ pub fn solve_dp1_with(
     st: &DpSettings,
     progress: &dyn crate::progress::Progress,
 ) -> Dp1 {
-    let b = net.battery;
-    // Settings are validated at the edge; the floor only keeps a bad value from dividing by 0.
-    let band = (st.band_pct / 100.0).max(1e-6);
-    let grid = Linspace::new(
-        (soc0 - band).max(b.soc_min),
-        (soc0 + band).min(b.soc_max),
-        st.soc_points.max(3),
-    );
+    let grid = soc_grid(&net, soc0, st.band_pct, st.soc_points);
     let n = grid.len();
     let steps = net.len();
-    let u_oc = b.at(soc0).u_oc;
-    let price = -lambda_from_s(st.s_max, u_oc, b.capacity_as) / net.drive.lhv_j_per_kg; // kg per unit SOC
-    let kappa = price / (2.0 * (st.end_tolerance_pct / 100.0).max(1e-12));
+    let kappa = terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
     let mut cost = vec![0.0; (steps + 1) * n];
     for (i, c) in cost[steps * n..].iter_mut().enumerate() {
         let d = grid.get(i) - soc0;
@@ -134,6 +125,29 @@ pub fn solve_dp1_with(
         points: n,
         controls: st.control_points,
     }
+}
+
+/// A DP's SOC grid: `points` even nodes over SOC(0) ± `band_pct` %, clipped to the
+/// battery's limits. Settings are validated at the edge; the floors only keep a bad value
+/// from dividing by 0.
+pub(crate) fn soc_grid(net: &Single, soc0: f64, band_pct: f64, points: usize) -> Linspace {
+    let b = net.battery;
+    let band = (band_pct / 100.0).max(1e-6);
+    Linspace::new(
+        (soc0 - band).max(b.soc_min),
+        (soc0 + band).min(b.soc_max),
+        points.max(3),
+    )
+}
+
+/// κ of the terminal cost `κ·(x − x0)²`, kg per unit SOC squared: stiff enough that stored
+/// charge priced at the equivalence factor `s_max` moves the end point by at most
+/// `end_tolerance_pct` % SOC.
+pub(crate) fn terminal_kappa(net: &Single, soc0: f64, s_max: f64, end_tolerance_pct: f64) -> f64 {
+    let b = net.battery;
+    let u_oc = b.at(soc0).u_oc;
+    let price = -lambda_from_s(s_max, u_oc, b.capacity_as) / net.drive.lhv_j_per_kg; // kg per unit SOC
+    price / (2.0 * (end_tolerance_pct / 100.0).max(1e-12))
 }
 
 /// `J(x)` interpolated on the grid; outside it, the edge value plus the infeasible cost.

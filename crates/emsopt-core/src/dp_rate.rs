@@ -21,7 +21,6 @@
 //! [`DpRateSettings::validate_for`] before anything is allocated.
 
 use crate::dp::INFEASIBLE_KG;
-use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::{ControlSet, Linspace};
 use crate::single::{Infeasible, Point1, Single};
 use crate::strategy::{Controller1, Decision1};
@@ -127,13 +126,7 @@ pub fn solve_dp_rate(
     st: &DpRateSettings,
     progress: &dyn crate::progress::Progress,
 ) -> DpRate {
-    let b = net.battery;
-    let band = st.band_pct / 100.0;
-    let soc = Linspace::new(
-        (soc0 - band).max(b.soc_min),
-        (soc0 + band).min(b.soc_max),
-        st.soc_points,
-    );
+    let soc = crate::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
     let steps = net.len();
     let i_top = (0..steps)
         .map(|k| net.point(k, soc0).view.step.i_alt_max)
@@ -141,9 +134,7 @@ pub fn solve_dp_rate(
         .max(1e-6);
     let current = Linspace::new(0.0, i_top, st.current_points);
     let (n, m) = (soc.len(), current.len());
-    let u_oc = b.at(soc0).u_oc;
-    let price = -lambda_from_s(st.s_max, u_oc, b.capacity_as) / net.drive.lhv_j_per_kg;
-    let kappa = price / (2.0 * st.end_tolerance_pct / 100.0);
+    let kappa = crate::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
     let layer = n * m;
     let mut cost = vec![0.0; (steps + 1) * layer];
     for (i, row) in cost[steps * layer..].chunks_mut(m).enumerate() {

@@ -214,8 +214,8 @@ pub struct StrategySummary {
     pub correction_factor: f64,
     /// Saving of the corrected fuel against the baseline's corrected fuel, %.
     pub corrected_saving_pct: Option<f64>,
-    /// Co-state λ1 (constant for OPTI, final estimate for RT), W.
-    pub lambda: Option<f64>,
+    /// Co-state λ1 (constant for OPTI, final estimate for RT), J (`−s·U_oc·Q_bat`).
+    pub lambda_j: Option<f64>,
     /// Equivalence factor s1 matching λ1, –.
     pub s: Option<f64>,
     /// Shooting evaluations (OPTI): full passes of the cycle.
@@ -387,7 +387,7 @@ impl Summary {
                     fuel_corrected_g: corr_g,
                     correction_factor: s_corr,
                     corrected_saving_pct: base.map(|(_, b)| (1.0 - corr_g / 1e3 / b) * 100.0),
-                    lambda: r.lambda,
+                    lambda_j: r.lambda,
                     s: r.s,
                     iterations: r.iterations,
                     converged: r.converged,
@@ -542,7 +542,7 @@ impl Summary {
 /// Columns shared by both case studies.
 const COMMON_COLUMNS: &str = "time_s,speed_kmh,accel_mps2,gear,clutch,engine_speed_rpm,primary_shaft_torque_nm,engine_torque_nm,\
 alternator_speed_rpm,alternator_current_a,alternator_max_current_a,alternator_torque_nm,alternator_efficiency,\
-battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_w,s,hamiltonian_w,\
+battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_j,s,hamiltonian_w,\
 engine_speed_radps,soc_fraction,battery_charge_limit_a,closed_throttle_torque_nm,aux_power_w,esc_power_w";
 
 /// The time series of one strategy as CSV; case 2 adds the DC/DC and supercapacitor

@@ -50,7 +50,7 @@ pub struct StrategyResult {
     pub run: Run,
     /// Wall time of the solve, ms (the only figure that varies between runs).
     pub solve_time_ms: f64,
-    /// Constant co-state (OPTI1) or final estimate (RT1), W.
+    /// Constant co-state (OPTI1) or final estimate (RT1), J.
     pub lambda: Option<f64>,
     /// The matching equivalence factor.
     pub s: Option<f64>,
