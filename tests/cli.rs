@@ -884,15 +884,15 @@ fn nonsense_and_oversized_settings_are_errors_naming_the_key() {
             &["strategies.grid2.alt_points = 100000", "256"][..],
         ),
         (
-            "[strategies.dp]\nsoc_points = 10000000\n",
+            "[strategies]\nrun = [\"DP1\"]\n[strategies.dp]\nsoc_points = 10000000\n",
             &["strategies.dp.soc_points", "GiB"][..],
         ),
         (
-            "[strategies.dp]\nsoc_points = 100000\ncontrol_points = 10001\n",
+            "[strategies]\nrun = [\"DP1\"]\n[strategies.dp]\nsoc_points = 100000\ncontrol_points = 10001\n",
             &["strategies.dp.soc_points × control_points", "min"][..],
         ),
         (
-            "[strategies.dp2]\nalt_points = 400\ndc_points = 400\n",
+            "[strategies]\nrun = [\"DP2\"]\n[strategies.dp2]\nalt_points = 400\ndc_points = 400\n",
             &["strategies.dp2", "stage evaluations"][..],
         ),
         (

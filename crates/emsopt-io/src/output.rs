@@ -145,7 +145,24 @@ impl RunOutput {
         names.sort_by_key(|n| n == "summary.json");
         let list = self.dir.join(OUTPUTS_LIST);
         let previous = std::fs::read_to_string(&list).unwrap_or_default();
-        for old in previous.lines().filter(|l| !l.is_empty()) {
+        let previous: Vec<&str> = previous.lines().filter(|l| !l.is_empty()).collect();
+        // First the list of both runs' files, so that an interruption below leaves nothing
+        // the next run would not know it wrote; then the new files, summary.json last; then
+        // the previous run's files not written again; then the list of this run's.
+        let mut both: Vec<&str> = previous.clone();
+        both.extend(
+            names
+                .iter()
+                .map(String::as_str)
+                .filter(|n| !previous.contains(n)),
+        );
+        write_atomic(&list, (both.join("\n") + "\n").as_bytes())?;
+        for n in &names {
+            let to = self.dir.join(n);
+            std::fs::rename(self.staging.join(n), &to)
+                .map_err(io("cannot move the output into place", &to))?;
+        }
+        for old in previous {
             let stale = !names.iter().any(|n| n == old);
             // Only plain names this tool wrote; never a path out of the folder.
             if stale && !old.contains('/') && !old.contains('\\') && !old.starts_with('.') {
@@ -159,11 +176,6 @@ impl RunOutput {
                     _ => {}
                 }
             }
-        }
-        for n in &names {
-            let to = self.dir.join(n);
-            std::fs::rename(self.staging.join(n), &to)
-                .map_err(io("cannot move the output into place", &to))?;
         }
         write_atomic(&list, (names.join("\n") + "\n").as_bytes())?;
         let _ = std::fs::remove_dir(&self.staging);

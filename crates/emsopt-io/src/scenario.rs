@@ -945,11 +945,22 @@ impl Scenario {
         self.supercap
             .validate()
             .map_err(Error::model(label.to_string()))?;
-        check_sizes(label, &self.strategies, drive.len())?;
+        let rate_limited = self.alternator.current_rate_limit_a_per_s.is_some();
+        check_sizes(label, &self.strategies, drive.len(), rate_limited)?;
+        let dp1_rate = rate_limited
+            && self
+                .strategies
+                .run
+                .iter()
+                .any(|s| s.eq_ignore_ascii_case("DP1"));
         for check in [
             self.strategies.dp.validate(),
             self.strategies.dp2.validate(),
-            self.strategies.dp_rate.validate_for(drive.len()),
+            if dp1_rate {
+                self.strategies.dp_rate.validate_for(drive.len())
+            } else {
+                Ok(())
+            },
         ] {
             check.map_err(Error::model(label.to_string()))?;
         }
@@ -1096,7 +1107,12 @@ pub const MAX_CACHE_BYTES: f64 = (1u64 << 30) as f64;
 
 /// Every size a user can set, checked against its bound before anything is allocated; the
 /// error names the key, the value, the bound and what the value would cost.
-fn check_sizes(label: &str, st: &StrategiesSection, steps: usize) -> Result<()> {
+pub(crate) fn check_sizes(
+    label: &str,
+    st: &StrategiesSection,
+    steps: usize,
+    rate_limited: bool,
+) -> Result<()> {
     let err = |problem: String| {
         Err(Error::Scenario {
             path: label.into(),
@@ -1118,12 +1134,28 @@ fn check_sizes(label: &str, st: &StrategiesSection, steps: usize) -> Result<()> 
         MAX_GRID_POINTS,
         "candidate currents per step, both bounds included",
     )?;
-    let cache = n * g as f64 * 8.0;
-    if cache > MAX_CACHE_BYTES {
-        return err(format!(
-            "strategies.grid.points = {g}: its search cache would take {:.2} GiB for {steps} steps (at most 1 GiB); use fewer points or a coarser time_step_s",
-            cache / (1u64 << 30) as f64
-        ));
+    range(
+        "strategies.dp.control_points",
+        st.dp.control_points,
+        2,
+        MAX_GRID_POINTS,
+        "candidate currents per step",
+    )?;
+    let dp1_cache = st.run.iter().any(|s| s.eq_ignore_ascii_case("DP1")) && !rate_limited;
+    for (key, points) in [
+        ("strategies.grid.points", g),
+        (
+            "strategies.dp.control_points",
+            if dp1_cache { st.dp.control_points } else { 0 },
+        ),
+    ] {
+        let cache = n * points as f64 * 8.0;
+        if cache > MAX_CACHE_BYTES {
+            return err(format!(
+                "{key} = {points}: its search cache would take {:.2} GiB for {steps} steps (at most 1 GiB); use fewer points or a coarser time_step_s",
+                cache / (1u64 << 30) as f64
+            ));
+        }
     }
     range(
         "strategies.grid.refine_iterations",
@@ -1171,13 +1203,6 @@ fn check_sizes(label: &str, st: &StrategiesSection, steps: usize) -> Result<()> 
         usize::MAX,
         "SOC grid points",
     )?;
-    range(
-        "strategies.dp.control_points",
-        dp.control_points,
-        2,
-        MAX_GRID_POINTS,
-        "candidate currents per step",
-    )?;
     let d2 = &st.dp2;
     for (key, v, lo) in [
         ("strategies.dp2.soc_points", d2.soc_points, 3),
@@ -1188,18 +1213,27 @@ fn check_sizes(label: &str, st: &StrategiesSection, steps: usize) -> Result<()> 
         range(key, v, lo, usize::MAX, "grid points")?;
     }
     let gib = |b: f64| b / (1u64 << 30) as f64;
-    for (keys, states, controls) in [
+    // What a DP costs is checked when it runs (a long trip without DP must not be refused
+    // for the DP grids); under a rate limit DP1 runs over SOC × current ([strategies.dp_rate],
+    // checked by its own settings).
+    let runs = |name: &str| st.run.iter().any(|s| s.eq_ignore_ascii_case(name));
+    for (keys, states, controls, active) in [
         (
             "strategies.dp.soc_points × control_points",
             dp.soc_points as f64,
             dp.control_points as f64,
+            runs("DP1") && !rate_limited,
         ),
         (
             "strategies.dp2.soc_points × u_c_points × alt_points × dc_points",
             (d2.soc_points * d2.u_c_points) as f64,
             (d2.alt_points * d2.dc_points) as f64,
+            runs("DP2"),
         ),
     ] {
+        if !active {
+            continue;
+        }
         let bytes = (n + 1.0) * states * 8.0;
         let evaluations = n * states * controls;
         if bytes > MAX_DP_TABLE_BYTES {
@@ -1343,7 +1377,7 @@ mod tests {
                 "strategies.rt2.reserve.kp = -1",
             ),
             (
-                "[strategies.dp_rate]\nsoc_points = 100000\ncurrent_points = 1000\n",
+                "[alternator]\ncurrent_rate_limit_a_per_s = 10.0\n[strategies]\nrun = [\"DP1\"]\n[strategies.dp_rate]\nsoc_points = 100000\ncurrent_points = 1000\n",
                 "GiB",
             ),
         ] {
@@ -1427,6 +1461,39 @@ mod tests {
         .to_string();
         assert!(
             e.contains("vehicle_file") && e.contains("[vehicle]") && e.contains("v.toml"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn every_search_cache_is_bounded_for_long_trips() {
+        // A million-step trip with the default strategies (no DP) is allowed.
+        let mut st = StrategiesSection::default();
+        assert!(check_sizes("s", &st, 1_000_000, false).is_ok());
+        // DP1 on it is refused for its table, and a fine DP1 control grid for its cache.
+        st.run.push("DP1".into());
+        let e = check_sizes("s", &st, 1_000_000, false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("soc_points × control_points") && e.contains("GiB"),
+            "{e}"
+        );
+        st.dp.soc_points = 3;
+        st.dp.control_points = 10_001;
+        let e = check_sizes("s", &st, 1_000_000, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("strategies.dp.control_points = 10001"), "{e}");
+        // Under a rate limit DP1 runs over SOC × current instead: its own bound applies.
+        assert!(check_sizes("s", &st, 1_000_000, true).is_ok());
+        st.run.pop();
+        st.grid.points = 10_001;
+        let e = check_sizes("s", &st, 1_000_000, false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("strategies.grid.points = 10001") && e.contains("GiB"),
             "{e}"
         );
     }

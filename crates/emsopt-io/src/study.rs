@@ -146,6 +146,19 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
     }
     let sc = &setup.scenario;
     let st = sc.strategies.dp;
+    // The largest grid of the study (four times the control grid) within DP's bounds.
+    let mut largest = sc.strategies.clone();
+    largest.run = vec!["DP1".into()];
+    largest.dp.control_points = 4 * st.control_points;
+    crate::scenario::check_sizes(
+        &format!(
+            "{} (--dp-convergence: DP1 at 4 × strategies.dp.control_points)",
+            setup.label
+        ),
+        &largest,
+        setup.drive.len(),
+        false,
+    )?;
     let soc0 = sc.initial.soc_case1_pct / 100.0;
     let one = |soc_points: usize, control_points: usize| -> Result<DpPoint> {
         let cache = SearchCache1::new(&setup.drive, control_points);
