@@ -508,6 +508,12 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     });
     create_dir(&out)?;
     let bound = sweep::BoundDir::open(&sw, &out, args.fresh)?;
+    if !bound.locked() {
+        eprintln!(
+            "note: {} is on a file system without file locks: run one sweep into it at a time",
+            out.display()
+        );
+    }
     let t0 = std::time::Instant::now();
     let report = sweep::run(&sw, &points, &bound, bars)?;
     let secs = t0.elapsed().as_secs_f64();

@@ -536,6 +536,9 @@ pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>> {
 #[derive(Debug)]
 pub struct DirLock {
     _file: std::fs::File,
+    /// False where the file system has no locks (some network file systems): the sweep
+    /// then runs unlocked, and says so.
+    pub held: bool,
 }
 
 /// Takes `dir`'s sweep lock, or says that another sweep holds it.
@@ -552,7 +555,21 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock> {
             cause,
         })?;
     match file.try_lock() {
-        Ok(()) => Ok(DirLock { _file: file }),
+        Ok(()) => Ok(DirLock {
+            _file: file,
+            held: true,
+        }),
+        // ENOLCK, ENOSYS, EOPNOTSUPP: a file system without locks (NFS without lockd,
+        // Lustre without flock). Refusing would make sweeps impossible there.
+        Err(std::fs::TryLockError::Error(e))
+            if e.kind() == std::io::ErrorKind::Unsupported
+                || matches!(e.raw_os_error(), Some(37 | 38 | 95)) =>
+        {
+            Ok(DirLock {
+                _file: file,
+                held: false,
+            })
+        }
         Err(std::fs::TryLockError::WouldBlock) => Err(Error::Scenario {
             path: dir.display().to_string(),
             problem: format!(
@@ -572,7 +589,7 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock> {
 #[derive(Debug)]
 pub struct BoundDir {
     dir: PathBuf,
-    _lock: DirLock,
+    lock: DirLock,
 }
 
 impl BoundDir {
@@ -582,13 +599,18 @@ impl BoundDir {
         bind_dir(sweep, dir, fresh)?;
         Ok(BoundDir {
             dir: dir.to_path_buf(),
-            _lock: lock,
+            lock,
         })
     }
 
     /// The folder.
     pub fn path(&self) -> &Path {
         &self.dir
+    }
+
+    /// Whether the folder is locked (false on a file system without locks).
+    pub fn locked(&self) -> bool {
+        self.lock.held
     }
 }
 
