@@ -333,10 +333,10 @@ fn elf_defines(bytes: &[u8], name: &[u8]) -> std::result::Result<bool, &'static 
         let at = shoff.checked_add(k.checked_mul(shentsize)?)?;
         // sh_type, sh_offset, sh_size, sh_link
         Some((
-            u32_at(at + 4)?,
-            u64_at(at + 0x18)? as usize,
-            u64_at(at + 0x20)? as usize,
-            u32_at(at + 0x28)?,
+            u32_at(at.checked_add(4)?)?,
+            u64_at(at.checked_add(0x18)?)? as usize,
+            u64_at(at.checked_add(0x20)?)? as usize,
+            u32_at(at.checked_add(0x28)?)?,
         ))
     };
     for k in 0..shnum {

@@ -208,6 +208,8 @@ fn fill_row(p: &Point1, soc: &Linspace, current: &Linspace, next: &[f64], row: &
     // the previous-current columns (the ceilings increase with the column too).
     let mut best = v_lo;
     let mut g = 0;
+    // Once the ceiling reaches `hi` it repeats: its value is evaluated once.
+    let mut top: Option<(f64, f64)> = None;
     for (j, out) in row.iter_mut().enumerate() {
         let ceiling = (current.get(j) + step).min(hi);
         if ceiling < lo - 1e-9 {
@@ -223,7 +225,14 @@ fn fill_row(p: &Point1, soc: &Linspace, current: &Linspace, next: &[f64], row: &
             }
             g += 1;
         }
-        let v_top = value(p, soc, current, next, ceiling.max(lo)).unwrap_or(INFEASIBLE_KG);
+        let v_top = match top {
+            Some((c, v)) if c == ceiling => v,
+            _ => {
+                let v = value(p, soc, current, next, ceiling.max(lo)).unwrap_or(INFEASIBLE_KG);
+                top = Some((ceiling, v));
+                v
+            }
+        };
         *out = best.min(v_top);
     }
 }

@@ -9,20 +9,22 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// An I/O error of `action` on `p`, for `map_err`.
+fn io(action: &'static str, p: &Path) -> impl FnOnce(std::io::Error) -> Error {
+    let p = p.display().to_string();
+    move |cause| Error::Io {
+        path: p,
+        action,
+        cause,
+    }
+}
+
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path
         .file_name()
         .map_or("out".into(), |n| n.to_string_lossy().into_owned());
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let io = |action: &'static str, p: &Path| {
-        let p = p.display().to_string();
-        move |cause| Error::Io {
-            path: p,
-            action,
-            cause,
-        }
-    };
     // A failed write (a full disk) leaves no temporary file, and the error names the output.
     std::fs::write(&tmp, bytes).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
@@ -119,22 +121,9 @@ impl RunOutput {
         &self.staging
     }
 
-    /// The output folder itself.
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     /// Moves the staged files into the folder and removes the previous run's files that
     /// were not written again; returns the names written.
     pub fn commit(mut self) -> Result<Vec<String>> {
-        let io = |action: &'static str, p: &Path| {
-            let p = p.display().to_string();
-            move |cause| Error::Io {
-                path: p,
-                action,
-                cause,
-            }
-        };
         let mut names: Vec<String> = std::fs::read_dir(&self.staging)
             .map_err(io("cannot list the staged outputs", &self.staging))?
             .flatten()

@@ -491,7 +491,7 @@ fn manifest(
                 action: "cannot read a data file of the sweep",
                 cause,
             })?;
-            h.update(format!("\nfile {n} {}", Sha256::digest(&bytes).len()));
+            h.update(format!("\nfile {n} "));
             h.update(Sha256::digest(&bytes));
             data_files.push(n.to_string());
         }
@@ -626,7 +626,7 @@ fn bind_dir(sweep: &Sweep, dir: &Path, fresh: bool) -> Result<()> {
             "it holds the results of another sweep ({} by emsopt {}, fingerprint {}…; this one is {}…): the base scenario, the strategies, the points, a data file or the emsopt version differ",
             m.sweep,
             m.emsopt_version,
-            &m.fingerprint[..m.fingerprint.len().min(12)],
+            m.fingerprint.chars().take(12).collect::<String>(),
             &mine.fingerprint[..12]
         )),
         None if has_results => Some(format!(
