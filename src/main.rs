@@ -2,9 +2,9 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use emsopt_core::strategy::Case;
 use emsopt_core::vehicle::{wheel_energy, Vehicle};
 use emsopt_io::bundled;
-use emsopt_io::csvio::CsvFile;
 use emsopt_io::output::{prepare_dir, write_all, Summary};
 use emsopt_io::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -167,8 +167,8 @@ enum FmuCommand {
         /// Scenario TOML file; the bundled default when omitted.
         scenario: Option<PathBuf>,
         /// 1: RT1 (battery only), 2: RT2 (battery and supercapacitor).
-        #[arg(long, value_parser = clap::value_parser!(i32).range(1..=2))]
-        case: i32,
+        #[arg(long, value_parser = parse_case)]
+        case: Case,
         /// The FMU file to write.
         #[arg(long)]
         out: PathBuf,
@@ -220,147 +220,6 @@ enum ScenarioCommand {
     },
 }
 
-/// The FMU's shared library: $EMSOPT_FMU_LIBRARY, else libemsopt_fmu.so beside this program
-/// (where cargo builds it) or in `../lib/emsopt/` (where `install.sh` puts it).
-fn fmu_library() -> Result<PathBuf> {
-    if let Some(p) = std::env::var_os("EMSOPT_FMU_LIBRARY") {
-        return Ok(PathBuf::from(p));
-    }
-    let exe = std::env::current_exe().context("cannot locate this program")?;
-    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
-    let places = [
-        dir.join("libemsopt_fmu.so"),
-        dir.join("../lib/emsopt/libemsopt_fmu.so"),
-        dir.join("../libemsopt_fmu.so"),
-    ];
-    for p in &places {
-        if p.exists() {
-            return Ok(p.clone());
-        }
-    }
-    anyhow::bail!(
-        "no libemsopt_fmu.so beside {} nor in its ../lib/emsopt/: install with ./install.sh (which puts it there), or build it with `cargo build --release -p emsopt-fmu`, or set EMSOPT_FMU_LIBRARY to its path",
-        exe.display()
-    )
-}
-
-/// Files packed into an FMU's resources: `(path inside resources/, bytes)`.
-type DataFiles = Vec<(String, Vec<u8>)>;
-
-/// The data files a scenario names by path (relative to `base`), to pack into an FMU's
-/// resources: the scenario with those values renamed `data/<k>_<file name>` (the FMU
-/// resolves them in its resources folder, wherever it is unpacked), and the files.
-fn pack_data_files(s: &Scenario, base: &Path) -> Result<(Scenario, DataFiles)> {
-    fn walk(v: &mut toml::Value, base: &Path, out: &mut DataFiles) -> Result<()> {
-        match v {
-            toml::Value::String(text) => {
-                let path = base.join(&*text);
-                if path.is_file() {
-                    let bytes = std::fs::read(&path)
-                        .with_context(|| format!("{}: cannot read a data file", path.display()))?;
-                    let name = path
-                        .file_name()
-                        .map_or("data".into(), |n| n.to_string_lossy().into_owned());
-                    let inside = match out.iter().find(|(_, b)| *b == bytes) {
-                        Some((n, _)) => n.clone(),
-                        None => {
-                            let n = format!("data/{}_{name}", out.len());
-                            out.push((n.clone(), bytes));
-                            n
-                        }
-                    };
-                    *text = inside;
-                }
-            }
-            toml::Value::Array(a) => {
-                for x in a {
-                    walk(x, base, out)?;
-                }
-            }
-            toml::Value::Table(t) => {
-                for (_, x) in t.iter_mut() {
-                    walk(x, base, out)?;
-                }
-            }
-            _ => {}
-        }
-        Ok(())
-    }
-    let mut table = toml::Value::try_from(s).context("cannot represent the scenario")?;
-    let mut data = Vec::new();
-    walk(&mut table, base, &mut data)?;
-    let packed: Scenario = table
-        .try_into()
-        .context("cannot represent the scenario with its packed data files")?;
-    Ok((packed, data))
-}
-
-/// Checks that `bytes` (read from `path`) are an FMU library: a 64-bit little-endian ELF
-/// shared object whose dynamic symbol table defines `fmi2Instantiate`.
-fn check_fmu_library(path: &Path, bytes: &[u8]) -> Result<()> {
-    let why = match elf_defines(bytes, b"fmi2Instantiate") {
-        Ok(true) => return Ok(()),
-        Ok(false) => "a shared object that does not define fmi2Instantiate",
-        Err(why) => why,
-    };
-    anyhow::bail!(
-        "{}: not an FMU library ({why}); give the libemsopt_fmu.so that `cargo build --release -p emsopt-fmu` builds",
-        path.display()
-    )
-}
-
-/// Whether a 64-bit little-endian ELF shared object defines the dynamic symbol `name`;
-/// `Err` says why `bytes` are not such an object. Reads with bounds checks only.
-fn elf_defines(bytes: &[u8], name: &[u8]) -> std::result::Result<bool, &'static str> {
-    let get = |at: usize, n: usize| bytes.get(at..at.checked_add(n)?);
-    let u16_at = |at| get(at, 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
-    let u32_at = |at| get(at, 4).map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])));
-    let u64_at = |at| get(at, 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])));
-    if get(0, 4) != Some(b"\x7fELF") {
-        return Err("not an ELF file");
-    }
-    if get(4, 2) != Some(&[2, 1]) {
-        return Err("not a 64-bit little-endian ELF file");
-    }
-    if u16_at(16) != Some(3) {
-        return Err("an ELF file but not a shared object");
-    }
-    let bad = "a damaged ELF file";
-    let shoff = u64_at(0x28).ok_or(bad)? as usize;
-    let shentsize = u16_at(0x3A).ok_or(bad)? as usize;
-    let shnum = u16_at(0x3C).ok_or(bad)? as usize;
-    let section = |k: usize| -> Option<(u32, usize, usize, u32)> {
-        let at = shoff.checked_add(k.checked_mul(shentsize)?)?;
-        // sh_type, sh_offset, sh_size, sh_link
-        Some((
-            u32_at(at.checked_add(4)?)?,
-            u64_at(at.checked_add(0x18)?)? as usize,
-            u64_at(at.checked_add(0x20)?)? as usize,
-            u32_at(at.checked_add(0x28)?)?,
-        ))
-    };
-    for k in 0..shnum {
-        let (kind, off, size, link) = section(k).ok_or(bad)?;
-        if kind != 11 {
-            continue; // SHT_DYNSYM
-        }
-        let (_, str_off, str_size, _) = section(link as usize).ok_or(bad)?;
-        let strings = get(str_off, str_size).ok_or(bad)?;
-        for sym in get(off, size).ok_or(bad)?.chunks_exact(24) {
-            let name_at = u32::from_le_bytes([sym[0], sym[1], sym[2], sym[3]]) as usize;
-            let shndx = u16::from_le_bytes([sym[6], sym[7]]);
-            let found = strings
-                .get(name_at..)
-                .and_then(|t| t.split(|&c| c == 0).next())
-                .is_some_and(|n| n == name);
-            if found && shndx != 0 {
-                return Ok(true);
-            }
-        }
-    }
-    Ok(false)
-}
-
 fn create_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
@@ -378,47 +237,9 @@ fn finish_sweep(
     use emsopt_io::sweep;
     sweep::write_collated(dir, &sweep.axes, records)?;
     emsopt_report::write_sweep_figures(dir, &sweep.axes, records)?;
-    let rob = sweep::robustness(records);
-    let failed: Vec<&str> = records
-        .iter()
-        .filter(|r| r.error.is_some())
-        .map(|r| r.point.as_str())
-        .collect();
-    println!("{} points, {} failed", records.len(), failed.len());
-    println!("corrected saving against the baseline [%]:");
-    println!(
-        "  {:<8} {:>6} {:>9} {:>9} {:>9}",
-        "strategy", "points", "mean", "min", "max"
-    );
-    for s in sweep::savings(records) {
-        println!(
-            "  {:<8} {:>6} {:>9.3} {:>9.3} {:>9.3}",
-            s.strategy, s.points, s.mean_pct, s.min_pct, s.max_pct
-        );
-    }
-    if !rob.is_empty() {
-        println!("RT's gap to OPTI (corrected fuel), same default gains at every point:");
-        for r in &rob {
-            println!(
-                "  {:<5} mean {:+.3} %, max {:+.3} % at {}; not charge sustaining (|ΔSOC| > 1 %) at {} of {} points",
-                r.strategy, r.mean_gap_pct, r.max_gap_pct, r.max_gap_point, r.not_sustaining, r.points
-            );
-        }
-    }
-    for f in failed.iter().take(10) {
-        println!("failed: {f}");
-    }
-    let j = serde_json::json!({
-        "sweep": sweep.label,
-        "axes": sweep.axes,
-        "points": records.len(),
-        "failed": failed,
-        "rt_robustness": rob,
-    });
-    emsopt_io::output::write_atomic(
-        &dir.join("sweep_summary.json"),
-        serde_json::to_string_pretty(&j)?.as_bytes(),
-    )?;
+    let summary = sweep::SweepSummary::new(sweep, records);
+    print!("{}", summary.to_text());
+    summary.write(dir)?;
     println!("Results in {}", dir.display());
     Ok(())
 }
@@ -427,48 +248,20 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     use emsopt_io::sweep::{self, Sweep};
     if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
         let sw = Sweep::read(&file)?;
-        let mut all = Vec::new();
-        for d in &dirs {
-            let p = d.join(sweep::RESULTS_JSONL);
-            if !p.exists() {
-                anyhow::bail!(
-                    "{}: no {} here: is it a shard's output folder?",
-                    d.display(),
-                    sweep::RESULTS_JSONL
-                );
-            }
-            match sweep::read_manifest(d)? {
-                Some(m) if m.fingerprint == sw.manifest.fingerprint => {}
-                Some(m) => anyhow::bail!(
-                    "{}: these results come from another sweep ({} by emsopt {}): the base scenario, strategies, points, a data file or the version differ from {}; merge only the shards of one sweep",
-                    d.display(),
-                    m.sweep,
-                    m.emsopt_version,
-                    file.display()
-                ),
-                None => anyhow::bail!(
-                    "{}: no {} here, so what produced these results is unknown; rerun that shard",
-                    d.display(),
-                    sweep::MANIFEST_JSON
-                ),
-            }
-            all.extend(sweep::load_records(&p, false)?);
-        }
-        let points: Vec<&sweep::Point> = sw.points.iter().collect();
-        let (records, missing, dup, foreign) = sweep::collate(&points, all);
+        let m = sweep::merge(&sw, &dirs)?;
         println!(
             "merged {} of {} points from {} folders; {} missing, {} duplicate, {} not of this sweep",
-            records.len(),
-            points.len(),
+            m.records.len(),
+            sw.points.len(),
             dirs.len(),
-            missing.len(),
-            dup.len(),
-            foreign.len()
+            m.missing.len(),
+            m.duplicate.len(),
+            m.foreign.len()
         );
         for (what, list) in [
-            ("missing", &missing),
-            ("duplicate", &dup),
-            ("not of this sweep", &foreign),
+            ("missing", &m.missing),
+            ("duplicate", &m.duplicate),
+            ("not of this sweep", &m.foreign),
         ] {
             for k in list.iter().take(20) {
                 println!("  {what}: {k}");
@@ -479,15 +272,15 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
         }
         create_dir(&out)?;
         let bound = sweep::BoundDir::open(&sw, &out, args.fresh)?;
-        finish_sweep(bound.path(), &sw, &records)?;
-        if !(missing.is_empty() && dup.is_empty() && foreign.is_empty()) {
+        finish_sweep(bound.path(), &sw, &m.records)?;
+        if !m.is_complete() {
             anyhow::bail!(
                 "the merge is incomplete ({} missing, {} duplicate, {} not of this sweep, listed above); {} holds the {} points found",
-                missing.len(),
-                dup.len(),
-                foreign.len(),
+                m.missing.len(),
+                m.duplicate.len(),
+                m.foreign.len(),
                 out.display(),
-                records.len()
+                m.records.len()
             );
         }
         return Ok(());
@@ -540,6 +333,17 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
         );
     }
     finish_sweep(bound.path(), &sw, &records)
+}
+
+/// A case study by its number, 1 or 2.
+fn parse_case(s: &str) -> std::result::Result<Case, String> {
+    s.trim()
+        .parse::<i64>()
+        .ok()
+        .and_then(Case::from_number)
+        .ok_or_else(|| {
+            format!("'{s}': expected 1 (RT1, battery only) or 2 (RT2, battery and supercapacitor)")
+        })
 }
 
 /// `START:END` in seconds.
@@ -610,37 +414,26 @@ fn real_main() -> Result<()> {
                 .transpose()?;
             let (mut sc, label, base) = load(scenario.as_deref())?;
             if with_dp {
-                let has = |sc: &Scenario, n: &str| {
-                    sc.strategies.run.iter().any(|s| s.eq_ignore_ascii_case(n))
-                };
-                let case2 = sc.strategies.run.iter().any(|s| s.ends_with('2'));
-                if !has(&sc, "DP1") {
-                    sc.strategies.run.push("DP1".into());
-                }
-                if case2 && !has(&sc, "DP2") {
-                    if sc.alternator.current_rate_limit_a_per_s.is_some() {
-                        eprintln!(
-                            "note: --with-dp runs DP1 only: DP2 does not model the alternator's rate limit (alternator.current_rate_limit_a_per_s)"
-                        );
-                    } else {
-                        sc.strategies.run.push("DP2".into());
-                    }
+                let rate_limited = sc.alternator.current_rate_limit_a_per_s.is_some();
+                for dp in sc.strategies.add_dp(rate_limited) {
+                    eprintln!(
+                        "note: --with-dp leaves {dp} out: it does not model the alternator's rate limit (alternator.current_rate_limit_a_per_s)"
+                    );
                 }
             }
             let setup = sc.build(&label, &base)?;
             let study = emsopt_io::study::run_with(&setup, &bars)?;
             let mut summary = Summary::new(&setup, &study);
             if dp_convergence {
-                let price = emsopt_io::output::correction_price(&study, 1).0;
+                let price = emsopt_io::output::correction_price(&study, Case::BatteryOnly).0;
                 summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
             }
             if let Some(staged) = staged {
                 let dir = staged.path();
                 let series = write_all(dir, &setup, &study, &summary)?;
                 if !no_report {
-                    let mut resolved = sc.clone();
-                    resolved.resolve_vehicle(&base)?;
-                    emsopt_report::write_report(dir, &summary, &resolved.to_toml(), &series, zoom)?;
+                    let toml = setup.scenario.to_toml();
+                    emsopt_report::write_report(dir, &summary, &toml, &series, zoom)?;
                 }
                 staged.commit()?;
             }
@@ -653,7 +446,7 @@ fn real_main() -> Result<()> {
                 }
             }
             if !study.failures.is_empty() {
-                let names: Vec<&str> = study.failures.iter().map(|f| f.name.as_str()).collect();
+                let names: Vec<&str> = study.failures.iter().map(|f| f.strategy.name()).collect();
                 anyhow::bail!(
                     "{} of {} strategies failed ({}); the others' results are above{}",
                     names.len(),
@@ -670,34 +463,16 @@ fn real_main() -> Result<()> {
         } => {
             let v = match &vehicle {
                 Some(p) => {
-                    let text = std::fs::read_to_string(p).with_context(|| {
-                        format!("{}: cannot read the vehicle file", p.display())
-                    })?;
-                    let v: Vehicle = toml::from_str(&text).map_err(|e| {
-                        anyhow::anyhow!("{}: {}", p.display(), e.to_string().trim_end())
-                    })?;
+                    let v = emsopt_io::scenario::read_vehicle_toml(
+                        p,
+                        "cannot read the vehicle file (--vehicle)",
+                    )?;
                     v.validate().with_context(|| p.display().to_string())?;
                     v
                 }
                 None => Vehicle::default(),
             };
-            let c = if cycle.ends_with(".csv") || cycle.contains('/') {
-                let name = Path::new(&cycle)
-                    .file_stem()
-                    .map_or(cycle.clone(), |s| s.to_string_lossy().into_owned());
-                emsopt_io::readers::cycle(&CsvFile::read(Path::new(&cycle))?, &name)?
-            } else {
-                let b = bundled::find(bundled::CYCLES, &cycle).ok_or_else(|| {
-                    anyhow::anyhow!(
-                        "--cycle: no bundled cycle named '{cycle}'; bundled ones are: {}. To use your own, give a path ending in .csv",
-                        bundled::names(bundled::CYCLES)
-                    )
-                })?;
-                emsopt_io::readers::cycle(
-                    &CsvFile::parse(&format!("bundled:{}", b.file), b.text)?,
-                    b.name,
-                )?
-            };
+            let (c, _) = emsopt_io::scenario::read_cycle(&cycle, Path::new(""), "--cycle")?;
             let e = wheel_energy(&v, &c);
             if json {
                 let j = serde_json::json!({
@@ -737,10 +512,8 @@ fn real_main() -> Result<()> {
         Command::Scenario {
             command: ScenarioCommand::Show { scenario },
         } => {
-            let (mut s, label, base) = load(scenario.as_deref())?;
-            s.build(&label, &base)?;
-            s.resolve_vehicle(&base)?;
-            print!("{}", s.to_toml());
+            let (s, label, base) = load(scenario.as_deref())?;
+            print!("{}", s.build(&label, &base)?.scenario.to_toml());
         }
         Command::Plot { files, y, x, out } => {
             let cols = files
@@ -774,39 +547,16 @@ fn real_main() -> Result<()> {
                     out,
                 },
         } => {
-            let (mut s, label, base) = load(scenario.as_deref())?;
-            let setup = s.build(&label, &base)?;
-            s.resolve_vehicle(&base)?;
-            let lib = fmu_library()?;
-            let so = std::fs::read(&lib)
-                .with_context(|| format!("{}: cannot read the FMU library", lib.display()))?;
-            check_fmu_library(&lib, &so)?;
-            let sc = &setup.scenario;
-            let (b, soc) = if case == 2 {
-                (sc.strategies.rt2.battery, sc.initial.soc_case2_pct)
-            } else {
-                (sc.strategies.rt1, sc.initial.soc_case1_pct)
-            };
-            let c = sc.strategies.rt2.supercap;
-            let starts = emsopt_fmu_model::package::Starts {
-                battery: (b.s0, b.kp, b.ki),
-                supercap: (c.s0, c.kp, c.ki),
-                soc: soc / 100.0,
-                u_c: sc.initial.supercap_voltage_v,
-                idle_radps: setup.powertrain.engine.idle_speed,
-                duration_s: setup.drive.duration_s(),
-            };
-            let (packed, data) = pack_data_files(&s, &base)?;
-            let bytes =
-                emsopt_fmu_model::package::write_fmu(case, &packed.to_toml(), &starts, &so, &data)
-                    .context("cannot assemble the FMU")?;
-            emsopt_io::output::write_atomic(&out, &bytes)?;
+            let (s, label, base) = load(scenario.as_deref())?;
+            let fmu = emsopt_fmu_model::assemble::build(&s, &label, &base, case, None)?;
+            emsopt_io::output::write_atomic(&out, &fmu.bytes)?;
             println!(
-                "{}: RT{case} FMU, {} bytes ({} bytes of it the library {})",
+                "{}: RT{} FMU, {} bytes ({} bytes of it the library {})",
                 out.display(),
-                bytes.len(),
-                so.len(),
-                lib.display()
+                case.number(),
+                fmu.bytes.len(),
+                fmu.library_bytes,
+                fmu.library.display()
             );
         }
         Command::List => {

@@ -1,6 +1,7 @@
 //! emsopt-controller: the step-wise part of emsopt's energy management that runs in a car:
 //! `#![no_std]`, no allocator, nothing but arithmetic on the caller's data.
 //!
+//! - [`case`]: the two case studies (battery only; battery and supercapacitor);
 //! - [`table`]: linear interpolation on borrowed axes and values (every emsopt table's
 //!   kernel), maps cut at one speed;
 //! - [`step`]: one step of a drive (speeds, torque demand, limits, map cuts) and the
@@ -30,6 +31,7 @@
 #![deny(unsafe_code)]
 
 pub mod battery;
+pub mod case;
 pub mod dual;
 pub mod hamiltonian;
 pub mod lambda_control;

@@ -13,6 +13,7 @@
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
+use emsopt_controller::case::Case;
 use emsopt_controller::dual::Point2;
 use emsopt_controller::single::{Factors, Infeasible, Point1};
 use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
@@ -169,7 +170,7 @@ fn guard(f: impl FnOnce() -> EmsoptStatus) -> EmsoptStatus {
 }
 
 impl EmsoptController {
-    fn new(setup: Setup, case: i32, initial: (f64, f64)) -> Result<Self, (EmsoptStatus, String)> {
+    fn new(setup: Setup, case: Case, initial: (f64, f64)) -> Self {
         let pt = &setup.powertrain;
         let now = DriveStep::default();
         let fuel_cut = vec![0.0; pt.engine.fuel.y_axis().len()];
@@ -179,8 +180,8 @@ impl EmsoptController {
             setup.powertrain.as_ref().view(&now, &fuel_cut, &eta_cut),
             case,
             initial,
-        )?;
-        Ok(EmsoptController {
+        );
+        EmsoptController {
             now,
             fuel_cut,
             eta_cut,
@@ -188,29 +189,24 @@ impl EmsoptController {
             law,
             initial,
             i_alt_prev: None,
-        })
+        }
     }
 
     /// The law of `case` from the `initial` state.
-    fn law(
-        setup: &Setup,
-        view: StepView,
-        case: i32,
-        (soc0, u_c0): (f64, f64),
-    ) -> Result<Law, (EmsoptStatus, String)> {
+    fn law(setup: &Setup, view: StepView, case: Case, (soc0, u_c0): (f64, f64)) -> Law {
         let sc = &setup.scenario;
         match case {
-            1 => {
+            Case::BatteryOnly => {
                 let u_oc = setup.battery.at(soc0).u_oc;
-                Ok(Law::One(Rt1::new(
+                Law::One(Rt1::new(
                     sc.strategies.rt1,
                     soc0,
                     u_oc,
                     setup.battery.capacity_as,
                     sc.strategies.grid,
-                )))
+                ))
             }
-            2 => {
+            Case::WithSupercap => {
                 // RT2's set points are the initial state (the step does not matter).
                 let start = Point2::new(
                     0,
@@ -222,17 +218,13 @@ impl EmsoptController {
                     &sc.supercap,
                     &sc.dcdc,
                 );
-                Ok(Law::Two(Rt2::new(
+                Law::Two(Rt2::new(
                     sc.strategies.rt2,
                     &start,
                     0.0,
                     sc.strategies.grid2,
-                )))
+                ))
             }
-            c => Err((
-                EmsoptStatus::InvalidArgument,
-                format!("case_study = {c}: must be 1 (RT1, battery only) or 2 (RT2, with supercapacitor)"),
-            )),
         }
     }
 
@@ -353,44 +345,48 @@ impl EmsoptController {
     /// Back to the state after construction.
     pub fn reset(&mut self) {
         let case = match self.law {
-            Law::One(_) => 1,
-            Law::Two(_) => 2,
+            Law::One(_) => Case::BatteryOnly,
+            Law::Two(_) => Case::WithSupercap,
         };
         let view = self
             .setup
             .powertrain
             .as_ref()
             .view(&self.now, &self.fuel_cut, &self.eta_cut);
-        if let Ok(l) = Self::law(&self.setup, view, case, self.initial) {
-            self.law = l;
-        }
+        self.law = Self::law(&self.setup, view, case, self.initial);
         self.i_alt_prev = None;
     }
 }
 
-/// A controller from a scenario (the Rust side of the constructors): `case` 1 (RT1) or 2
-/// (RT2); `initial`: set points (SOC fraction, U_c V), else the scenario's initial state;
-/// `base`: the folder the scenario's paths are relative to.
+/// The case study a C caller numbers `case_study`.
+fn case_of(case_study: i32) -> Result<Case, (EmsoptStatus, String)> {
+    Case::from_number(case_study.into()).ok_or_else(|| {
+        (
+            EmsoptStatus::InvalidArgument,
+            format!("case_study = {case_study}: must be 1 (RT1, battery only) or 2 (RT2, with supercapacitor)"),
+        )
+    })
+}
+
+/// A controller from a scenario (the Rust side of the constructors): RT1 or RT2 by `case`;
+/// `initial`: set points (SOC fraction, U_c V), else the scenario's
+/// ([`Scenario::controller_settings`]); `base`: the folder the scenario's paths are relative
+/// to.
 pub fn build(
     scenario: Scenario,
     label: &str,
     base: &Path,
-    case: i32,
+    case: Case,
     initial: Option<(f64, f64)>,
 ) -> Result<Box<EmsoptController>, (EmsoptStatus, String)> {
     let setup = scenario
         .build(label, base)
         .map_err(|e| (EmsoptStatus::Scenario, e.to_string()))?;
-    let sc = &setup.scenario;
-    let initial = initial.unwrap_or((
-        if case == 2 {
-            sc.initial.soc_case2_pct
-        } else {
-            sc.initial.soc_case1_pct
-        } / 100.0,
-        sc.initial.supercap_voltage_v,
-    ));
-    EmsoptController::new(setup, case, initial).map(Box::new)
+    let initial = initial.unwrap_or_else(|| {
+        let c = setup.scenario.controller_settings(case);
+        (c.soc, c.u_c_v)
+    });
+    Ok(Box::new(EmsoptController::new(setup, case, initial)))
 }
 
 /// Makes an RT1 (`case_study` 1) or RT2 (2) controller from a scenario TOML file (`path`
@@ -410,12 +406,16 @@ pub unsafe extern "C" fn emsopt_controller_from_scenario(
         if out.is_null() {
             return fail(EmsoptStatus::NullPointer, "out is NULL".into());
         }
+        let case = match case_of(case_study) {
+            Ok(c) => c,
+            Err((s, m)) => return fail(s, m),
+        };
         let made = if path.is_null() {
             build(
                 Scenario::default(),
                 "bundled default scenario",
                 Path::new("."),
-                case_study,
+                case,
                 None,
             )
         } else {
@@ -430,7 +430,7 @@ pub unsafe extern "C" fn emsopt_controller_from_scenario(
                     s,
                     &p.display().to_string(),
                     p.parent().unwrap_or(Path::new(".")),
-                    case_study,
+                    case,
                     None,
                 ),
                 Err(e) => Err((EmsoptStatus::Scenario, e.to_string())),
@@ -463,6 +463,11 @@ pub unsafe extern "C" fn emsopt_controller_from_params(
         }
         // SAFETY: non-null, and the caller promises an EmsoptParams.
         let p = unsafe { *params };
+        let case = match case_of(p.case_study) {
+            Ok(c) => c,
+            Err((s, m)) => return fail(s, m),
+        };
+        let two = case.has_supercap();
         let mut s = Scenario::default();
         s.strategies.rt1 = emsopt_core::lambda_control::PiGains {
             s0: p.battery_s0,
@@ -471,7 +476,7 @@ pub unsafe extern "C" fn emsopt_controller_from_params(
         };
         s.strategies.rt2.battery = s.strategies.rt1;
         // Case 1 has no supercapacitor loop: its fields are not read (and may be left 0).
-        if p.case_study == 2 {
+        if two {
             s.strategies.rt2.supercap = emsopt_core::lambda_control::PiGains {
                 s0: p.supercap_s0,
                 kp: p.supercap_kp,
@@ -489,7 +494,7 @@ pub unsafe extern "C" fn emsopt_controller_from_params(
             ("battery_ki", p.battery_ki, false),
         ]
         .into_iter()
-        .chain(supercap_fields.into_iter().filter(|_| p.case_study == 2))
+        .chain(supercap_fields.into_iter().filter(|_| two))
         {
             // s0 > 0: electricity has a positive fuel price; a negative K_p or K_i drives
             // the state away from its set point.
@@ -514,7 +519,7 @@ pub unsafe extern "C" fn emsopt_controller_from_params(
             );
         }
         let sc = &s.supercap;
-        if p.case_study == 2
+        if two
             && !(p.supercap_set_point_v > sc.hard_min_v && p.supercap_set_point_v < sc.hard_max_v)
         {
             return fail(
@@ -529,7 +534,7 @@ pub unsafe extern "C" fn emsopt_controller_from_params(
             s,
             "parameter block",
             Path::new("."),
-            p.case_study,
+            case,
             Some((p.soc_set_point, p.supercap_set_point_v)),
         ) {
             Ok(c) => {

@@ -2,6 +2,7 @@
 //! run's measurements; bad input comes back as a status with a message; the header is
 //! what cbindgen makes of the source.
 
+use emsopt_core::strategy::Strategy;
 use emsopt_ffi::*;
 use emsopt_io::output::timeseries_csv;
 use emsopt_io::scenario::Scenario;
@@ -25,7 +26,11 @@ fn column<'a>(rows: &'a [Vec<&'a str>], head: &[&str], name: &str) -> Vec<&'a st
 
 fn replay(case: i32) {
     let mut sc = Scenario::default();
-    sc.strategies.run = vec![if case == 1 { "RT1" } else { "RT2" }.into()];
+    sc.strategies.run = vec![if case == 1 {
+        Strategy::RT1
+    } else {
+        Strategy::RT2
+    }];
     let setup = sc.build("test", Path::new(".")).unwrap();
     let study = emsopt_io::study::run(&setup).unwrap();
     let csv = timeseries_csv(&setup, &study.results[0]);

@@ -8,5 +8,6 @@
 //! shared library: building `emsopt-fmu` (a cdylib) and running the binary do not rebuild
 //! each other.
 
+pub mod assemble;
 pub mod package;
 pub mod variables;

@@ -2,6 +2,7 @@
 //! page, the scenario as a resource, and the shared library, zipped.
 
 use crate::variables::{of_case, Role};
+use emsopt_controller::case::Case;
 use std::fmt::Write as _;
 use std::io::Write as _;
 
@@ -62,15 +63,15 @@ pub fn guid(text: &str) -> String {
     )
 }
 
-/// `modelDescription.xml` for case study `case` (1: RT1, 2: RT2).
-pub fn model_description(case: i32, st: &Starts, guid: &str) -> String {
+/// `modelDescription.xml` of RT1 or RT2, by `case`.
+pub fn model_description(case: Case, st: &Starts, guid: &str) -> String {
     let mut o = String::new();
-    let name = if case == 2 {
+    let name = if case.has_supercap() {
         "emsopt_rt2"
     } else {
         "emsopt_rt1"
     };
-    let what = if case == 2 {
+    let what = if case.has_supercap() {
         "RT2: causal λ-control energy management of a 14 V net with battery and supercapacitor (alternator and DC/DC currents)"
     } else {
         "RT1: causal λ-control energy management of a 14 V net with a battery (alternator current)"
@@ -163,7 +164,7 @@ pub fn model_description(case: i32, st: &Starts, guid: &str) -> String {
 }
 
 /// The FMU's documentation page.
-pub fn documentation(case: i32) -> String {
+pub fn documentation(case: Case) -> String {
     let mut rows = String::new();
     for v in of_case(case) {
         let _ = writeln!(
@@ -193,7 +194,8 @@ needs the control during the same step (as emsopt's own simulation), feed the ou
 slightly from the offline run (the λ-control loops correct it).</p>\n\
 <h2>Variables</h2><table border=\"1\"><tr><th>name</th><th>role</th><th>type</th><th>unit</th><th>description</th></tr>\n{rows}</table>\n\
 <p>Inputs are sampled (variability discrete): the FMU uses each input's value at the start of the step.</p>\n</body></html>\n",
-        if case == 2 { ", supercapacitor, DC/DC" } else { "" }
+        if case.has_supercap() { ", supercapacitor, DC/DC" } else { "" },
+        case = case.number(),
     )
 }
 
@@ -202,14 +204,15 @@ slightly from the offline run (the λ-control loops correct it).</p>\n\
 /// `data`: files the scenario names, as `(path inside resources/, bytes)`; the scenario's
 /// values must already name them by those paths (the FMU resolves them in `resources/`).
 pub fn write_fmu(
-    case: i32,
+    case: Case,
     scenario_toml: &str,
     starts: &Starts,
     shared_library: &[u8],
     data: &[(String, Vec<u8>)],
 ) -> std::io::Result<Vec<u8>> {
+    let case_n = case.number();
     let id = guid(&format!(
-        "{case}\n{}\n{scenario_toml}",
+        "{case_n}\n{}\n{scenario_toml}",
         env!("CARGO_PKG_VERSION")
     ));
     let md = model_description(case, starts, &id);
@@ -218,7 +221,7 @@ pub fn write_fmu(
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default());
     let doc = documentation(case);
-    let info = format!("case {case}\nguid {id}\n");
+    let info = format!("case {case_n}\nguid {id}\n");
     let files: [(&str, &[u8]); 5] = [
         ("modelDescription.xml", md.as_bytes()),
         ("documentation/index.html", doc.as_bytes()),

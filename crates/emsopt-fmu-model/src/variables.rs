@@ -1,6 +1,8 @@
 //! The FMU's variables: one table that both the `modelDescription.xml` writer and the fmi2
 //! functions read, so their value references cannot disagree.
 
+use emsopt_controller::case::Case;
+
 /// What a variable is to the importer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
@@ -326,6 +328,8 @@ pub const VARIABLES: &[Var] = &[
 ];
 
 /// The variables of case study `case`.
-pub fn of_case(case: i32) -> impl Iterator<Item = &'static Var> {
-    VARIABLES.iter().filter(move |v| case == 2 || !v.case2_only)
+pub fn of_case(case: Case) -> impl Iterator<Item = &'static Var> {
+    VARIABLES
+        .iter()
+        .filter(move |v| case.has_supercap() || !v.case2_only)
 }

@@ -11,6 +11,7 @@
 
 pub use emsopt_fmu_model::{package, variables};
 
+use emsopt_core::strategy::Case;
 use emsopt_ffi::{EmsoptController, EmsoptMeasurements};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -43,7 +44,7 @@ pub struct Instance {
     env: *mut c_void,
     scenario: emsopt_io::scenario::Scenario,
     base: PathBuf,
-    case: i32,
+    case: Case,
     reals: [f64; 64],
     ints: [i32; 64],
     ctl: Option<Box<EmsoptController>>,
@@ -68,17 +69,8 @@ impl Instance {
     }
 
     fn defaults(&mut self) {
-        let sc = &self.scenario;
-        let (b, s) = if self.case == 2 {
-            (sc.strategies.rt2.battery, sc.strategies.rt2.supercap)
-        } else {
-            (sc.strategies.rt1, sc.strategies.rt2.supercap)
-        };
-        let soc = if self.case == 2 {
-            sc.initial.soc_case2_pct
-        } else {
-            sc.initial.soc_case1_pct
-        } / 100.0;
+        let c = self.scenario.controller_settings(self.case);
+        let (b, s, soc) = (c.battery, c.supercap, c.soc);
         for (r, v) in [
             (vr::BATTERY_S0, b.s0),
             (vr::BATTERY_KP, b.kp),
@@ -87,9 +79,9 @@ impl Instance {
             (vr::SUPERCAP_KP, s.kp),
             (vr::SUPERCAP_KI, s.ki),
             (vr::SOC_SET_POINT, soc),
-            (vr::SUPERCAP_SET_POINT, sc.initial.supercap_voltage_v),
+            (vr::SUPERCAP_SET_POINT, c.u_c_v),
             (vr::BATTERY_SOC, soc),
-            (vr::SUPERCAP_VOLTAGE, sc.initial.supercap_voltage_v),
+            (vr::SUPERCAP_VOLTAGE, c.u_c_v),
         ] {
             self.reals[r as usize] = v;
         }
@@ -100,18 +92,16 @@ impl Instance {
     fn start(&mut self) -> Result<(), String> {
         let r = |v: u32| self.reals[v as usize];
         let mut sc = self.scenario.clone();
-        let b = emsopt_core::lambda_control::PiGains {
-            s0: r(vr::BATTERY_S0),
-            kp: r(vr::BATTERY_KP),
-            ki: r(vr::BATTERY_KI),
+        let gains = |s0, kp, ki| emsopt_core::lambda_control::PiGains {
+            s0: r(s0),
+            kp: r(kp),
+            ki: r(ki),
         };
-        sc.strategies.rt1 = b;
-        sc.strategies.rt2.battery = b;
-        sc.strategies.rt2.supercap = emsopt_core::lambda_control::PiGains {
-            s0: r(vr::SUPERCAP_S0),
-            kp: r(vr::SUPERCAP_KP),
-            ki: r(vr::SUPERCAP_KI),
-        };
+        sc.set_controller_gains(
+            self.case,
+            gains(vr::BATTERY_S0, vr::BATTERY_KP, vr::BATTERY_KI),
+            gains(vr::SUPERCAP_S0, vr::SUPERCAP_KP, vr::SUPERCAP_KI),
+        );
         let initial = (r(vr::SOC_SET_POINT), r(vr::SUPERCAP_SET_POINT));
         let c = emsopt_ffi::build(
             sc,
@@ -241,7 +231,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             env,
             scenario: emsopt_io::scenario::Scenario::default(),
             base: PathBuf::from("."),
-            case: 1,
+            case: Case::BatteryOnly,
             reals: [0.0; 64],
             ints: [0; 64],
             ctl: None,
@@ -253,9 +243,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let dir = path_of_uri(&cstr(resource_location));
         let info = std::fs::read_to_string(dir.join("fmu.txt")).unwrap_or_default();
         inst.case = if info.lines().any(|l| l.trim() == "case 2") {
-            2
+            Case::WithSupercap
         } else {
-            1
+            Case::BatteryOnly
         };
         match emsopt_io::scenario::Scenario::read(&dir.join("scenario.toml")) {
             Ok(s) => inst.scenario = s,
@@ -358,7 +348,7 @@ pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
     }
 }
 
-fn known(case: i32, v: u32, integer: bool) -> bool {
+fn known(case: Case, v: u32, integer: bool) -> bool {
     variables::of_case(case).any(|x| x.vr == v && x.integer == integer)
 }
 

@@ -5,6 +5,7 @@
 use crate::error::{Error, Result};
 use crate::scenario::Setup;
 use crate::study::{Run, StrategyResult, Study};
+use emsopt_core::strategy::{Case, Method, Strategy};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -184,10 +185,11 @@ impl Drop for RunOutput {
 /// One strategy in the summary.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct StrategySummary {
-    /// Strategy name.
-    pub name: String,
-    /// Case study.
-    pub case: u8,
+    /// The strategy (its name in the outputs).
+    #[serde(rename = "name")]
+    pub strategy: Strategy,
+    /// Case study (1 or 2 in the outputs).
+    pub case: Case,
     /// Fuel, g.
     pub fuel_g: f64,
     /// Fuel, L/100 km.
@@ -280,36 +282,37 @@ voltage, which equals it). All strategies of a case share one s: that case's OPT
 of the baseline run (the mean price along its chain).";
 
 /// The price of stored energy used for a case, and where it comes from.
-pub fn correction_price(study: &Study, case: u8) -> (f64, &'static str) {
+pub fn correction_price(study: &Study, case: Case) -> (f64, &'static str) {
     // Only a converged optimum's equivalence factor is a price.
-    let usable = |r: &&StrategyResult| !r.name.starts_with("OPTI") || r.converged != Some(false);
-    let of = |prefix: &str| {
+    let usable =
+        |r: &&StrategyResult| r.strategy.method != Method::Optimal || r.converged != Some(false);
+    let of = |method: Method| {
         study
             .results
             .iter()
             .filter(usable)
-            .find(|r| r.case == case && r.name.starts_with(prefix))
+            .find(|r| r.strategy == Strategy::new(method, case))
     };
     let any_opti = study
         .results
         .iter()
         .filter(usable)
-        .find(|r| r.name.starts_with("OPTI"))
-        .and_then(|r| r.s.map(|s| (s, r.case)));
-    if let Some(s) = of("OPTI").and_then(|r| r.s) {
+        .find(|r| r.strategy.method == Method::Optimal)
+        .and_then(|r| r.s);
+    if let Some(s) = of(Method::Optimal).and_then(|r| r.s) {
         (s, "OPTI's equivalence factor")
-    } else if let Some((s, _)) = any_opti {
+    } else if let Some(s) = any_opti {
         (
             s,
             "the other case's OPTI equivalence factor (same engine and cycle)",
         )
-    } else if let Some(b) = of("BL") {
+    } else if let Some(b) = of(Method::Baseline) {
         (
             b.totals().chain_factor(),
             "the baseline's mean chain 1/(η̄_engine·η̄_alternator)",
         )
     } else {
-        let first = study.results.iter().find(|r| r.case == case);
+        let first = study.results.iter().find(|r| r.case() == case);
         (
             first.map_or(1.0, |r| r.totals().chain_factor()),
             "the first strategy's mean chain 1/(η̄_engine·η̄_alternator)",
@@ -323,26 +326,25 @@ impl Summary {
         let lhv = setup.drive.lhv_j_per_kg;
         let density = setup.powertrain.engine.fuel_density_kg_m3;
         let dist_km = setup.drive.distance_m() / 1000.0;
-        let price = |case: u8| correction_price(study, case);
+        let price = |case: Case| correction_price(study, case);
         let sc = &setup.scenario.supercap;
-        let dp = |case: u8| {
+        let of = |method: Method, case: Case| {
             study
                 .results
                 .iter()
-                .find(|r| r.case == case && r.name.starts_with("DP"))
+                .find(move |r| r.strategy == Strategy::new(method, case))
+        };
+        let dp = |case: Case| {
+            of(Method::DynamicProgramming, case)
                 .map(|r| r.totals().corrected_fuel_kg(price(case).0, lhv) * 1e3)
         };
-        let baseline = |case: u8| {
-            study
-                .results
-                .iter()
-                .find(|r| r.case == case && r.name.starts_with("BL"))
-                .map(|r| {
-                    (
-                        r.totals().fuel_kg,
-                        r.totals().corrected_fuel_kg(price(case).0, lhv),
-                    )
-                })
+        let baseline = |case: Case| {
+            of(Method::Baseline, case).map(|r| {
+                (
+                    r.totals().fuel_kg,
+                    r.totals().corrected_fuel_kg(price(case).0, lhv),
+                )
+            })
         };
         let strategies = study
             .results
@@ -350,12 +352,12 @@ impl Summary {
             .map(|r| {
                 let t = r.totals();
                 let fuel_g = t.fuel_kg * 1e3;
-                let (s_corr, _) = price(r.case);
+                let (s_corr, _) = price(r.case());
                 let corr_g = t.corrected_fuel_kg(s_corr, lhv) * 1e3;
-                let base = baseline(r.case);
+                let base = baseline(r.case());
                 StrategySummary {
-                    name: r.name.clone(),
-                    case: r.case,
+                    strategy: r.strategy,
+                    case: r.case(),
                     fuel_g,
                     fuel_l_per_100km: t.fuel_kg / density * 1e3 / dist_km * 100.0,
                     saving_pct: base.map(|(b, _)| (1.0 - t.fuel_kg / b) * 100.0),
@@ -392,7 +394,7 @@ impl Summary {
                     s: r.s,
                     iterations: r.iterations,
                     converged: r.converged,
-                    gap_to_dp_pct: dp(r.case).map(|d| (corr_g / d - 1.0) * 100.0),
+                    gap_to_dp_pct: dp(r.case()).map(|d| (corr_g / d - 1.0) * 100.0),
                     alternator_kj: t.alternator_e_j / 1e3,
                     alternator_braking_share_pct: if t.alternator_e_j > 0.0 {
                         t.alternator_e_cut_j / t.alternator_e_j * 100.0
@@ -415,12 +417,12 @@ impl Summary {
             provenance: setup.provenance.clone(),
             dp_convergence: None,
             correction_method: {
-                let cases: Vec<u8> = study.results.iter().map(|r| r.case).collect();
                 let mut m = CORRECTION_METHOD.to_string();
-                for case in [1u8, 2] {
-                    if cases.contains(&case) {
+                for case in Case::ALL {
+                    if study.results.iter().any(|r| r.case() == case) {
                         m.push_str(&format!(
-                            " Case {case}: s = {:.4}, {}.",
+                            " Case {}: s = {:.4}, {}.",
+                            case.number(),
                             price(case).0,
                             price(case).1
                         ));
@@ -466,8 +468,8 @@ impl Summary {
             let _ = writeln!(
                 s,
                 "{:<7} {:>4} {:>10.3} {:>10.3} {:>9} {:>9.3} {:>10} {:>11.3} {:>10} {:>8} {:>9.1}",
-                r.name,
-                r.case,
+                r.strategy.name(),
+                r.case.number(),
                 r.fuel_g,
                 r.fuel_l_per_100km,
                 opt(r.saving_pct, 3),
@@ -480,16 +482,17 @@ impl Summary {
             );
         }
         for f in &self.failed {
-            let _ = writeln!(s, "{:<7} FAILED: {}", f.name, f.error);
+            let _ = writeln!(s, "{:<7} FAILED: {}", f.strategy.name(), f.error);
         }
         if self.strategies.iter().any(|r| r.gap_to_dp_pct.is_some()) {
             let _ = writeln!(
                 s,
                 "\nCorrected fuel above DP (the global optimum of the same case):"
             );
-            for r in self.strategies.iter().filter(|r| !r.name.starts_with("DP")) {
+            let not_dp = |r: &&StrategySummary| r.strategy.method != Method::DynamicProgramming;
+            for r in self.strategies.iter().filter(not_dp) {
                 if let Some(g) = r.gap_to_dp_pct {
-                    let _ = writeln!(s, "  {:<7} {:+.4} %", r.name, g);
+                    let _ = writeln!(s, "  {:<7} {:+.4} %", r.strategy.name(), g);
                 }
             }
         }
@@ -526,7 +529,7 @@ impl Summary {
             let _ = writeln!(
                 s,
                 "\nWarning: {} did not converge (ΔSOC {:+.3} %{}); see docs/model.md.",
-                r.name,
+                r.strategy.name(),
                 r.delta_soc_pct,
                 r.delta_u_c_v
                     .map_or(String::new(), |d| format!(", ΔU_c {d:+.3} V"))
@@ -658,9 +661,7 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
 #[derive(Clone, Debug)]
 pub struct TimeSeriesFile {
     /// Strategy.
-    pub name: String,
-    /// Case study.
-    pub case: u8,
+    pub strategy: Strategy,
     /// The file.
     pub path: std::path::PathBuf,
     /// Its text.
@@ -677,12 +678,11 @@ pub fn write_all(
 ) -> Result<Vec<TimeSeriesFile>> {
     let mut files = Vec::with_capacity(study.results.len());
     for r in &study.results {
-        let path = dir.join(format!("timeseries_{}.csv", r.name));
+        let path = dir.join(format!("timeseries_{}.csv", r.name()));
         let csv = timeseries_csv(setup, r);
         write_atomic(&path, csv.as_bytes())?;
         files.push(TimeSeriesFile {
-            name: r.name.clone(),
-            case: r.case,
+            strategy: r.strategy,
             path,
             csv,
         });
@@ -707,9 +707,8 @@ mod tests {
             .unwrap();
         let net = Single::new(&setup.drive, &setup.battery);
         let run = simulate1(net, &mut Bl1, 0.8, false, "BL1").unwrap();
-        let r = |name: &str, case: u8, s: Option<f64>, converged: Option<bool>| StrategyResult {
-            name: name.into(),
-            case,
+        let r = |strategy: Strategy, s: Option<f64>, converged: Option<bool>| StrategyResult {
+            strategy,
             run: Run::One(run.clone()),
             solve_time_ms: 0.0,
             lambda: None,
@@ -720,31 +719,31 @@ mod tests {
         };
         let study = Study {
             results: vec![
-                r("OPTI1", 1, Some(3.3), Some(true)),
-                r("BL2", 2, None, None),
-                r("OPTI2", 2, Some(9.9), Some(false)),
+                r(Strategy::OPTI1, Some(3.3), Some(true)),
+                r(Strategy::BL2, None, None),
+                r(Strategy::OPTI2, Some(9.9), Some(false)),
             ],
             failures: Vec::new(),
         };
-        assert_eq!(correction_price(&study, 1).0, 3.3);
+        assert_eq!(correction_price(&study, Case::BatteryOnly).0, 3.3);
         assert_eq!(
-            correction_price(&study, 2).0,
+            correction_price(&study, Case::WithSupercap).0,
             3.3,
             "the unconverged OPTI2 must not price case 2"
         );
         let study = Study {
             results: vec![
-                r("BL2", 2, None, None),
-                r("OPTI2", 2, Some(3.5), Some(true)),
+                r(Strategy::BL2, None, None),
+                r(Strategy::OPTI2, Some(3.5), Some(true)),
             ],
             failures: Vec::new(),
         };
-        assert_eq!(correction_price(&study, 2).0, 3.5);
+        assert_eq!(correction_price(&study, Case::WithSupercap).0, 3.5);
         let study = Study {
-            results: vec![r("BL1", 1, None, None)],
+            results: vec![r(Strategy::BL1, None, None)],
             failures: Vec::new(),
         };
-        let (s, why) = correction_price(&study, 1);
+        let (s, why) = correction_price(&study, Case::BatteryOnly);
         assert!(s > 1.0 && why.contains("baseline"));
     }
 }

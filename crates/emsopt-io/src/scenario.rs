@@ -19,6 +19,7 @@ use emsopt_core::loads::{Drawn, EscGenerator};
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::opti::Opti1Settings;
 use emsopt_core::shooting::ShootingSettings;
+use emsopt_core::strategy::{Case, Method, Strategy};
 use emsopt_core::strategy2::{Bl2Settings, Rt2Gains};
 use emsopt_core::supercap::{Dcdc, Supercap, Validate};
 use emsopt_core::vehicle::Vehicle;
@@ -371,8 +372,8 @@ impl Default for InitialSection {
 #[serde(deny_unknown_fields, default)]
 pub struct StrategiesSection {
     /// Which to run, in order: any of BL1, OPTI1, RT1, DP1 (case 1), BL2, OPTI2, RT2, DP2
-    /// (case 2).
-    pub run: Vec<String>,
+    /// (case 2), in any letter case.
+    pub run: Vec<Strategy>,
     /// Step-wise search grid of the PMP-based strategies.
     pub grid: SearchGrid,
     /// OPTI1 shooting.
@@ -432,16 +433,47 @@ impl Default for Opti2Section {
     }
 }
 
+impl StrategiesSection {
+    /// Whether `strategy` is in `run`.
+    pub fn runs(&self, strategy: Strategy) -> bool {
+        self.run.contains(&strategy)
+    }
+
+    /// Whether a strategy of `case` is in `run`.
+    pub fn runs_case(&self, case: Case) -> bool {
+        self.run.iter().any(|s| s.case == case)
+    }
+
+    /// Adds the DP of every case that `run` holds a strategy of (`emsopt run --with-dp`), but
+    /// DP2 under an alternator rate limit, which it does not model; returns the DPs left out
+    /// for that reason.
+    pub fn add_dp(&mut self, rate_limited: bool) -> Vec<Strategy> {
+        let mut left_out = Vec::new();
+        for case in Case::ALL {
+            let dp = Strategy::new(Method::DynamicProgramming, case);
+            if !self.runs_case(case) || self.runs(dp) {
+                continue;
+            }
+            if rate_limited && case == Case::WithSupercap {
+                left_out.push(dp);
+            } else {
+                self.run.push(dp);
+            }
+        }
+        left_out
+    }
+}
+
 impl Default for StrategiesSection {
     fn default() -> Self {
         StrategiesSection {
             run: vec![
-                "BL1".into(),
-                "OPTI1".into(),
-                "RT1".into(),
-                "BL2".into(),
-                "OPTI2".into(),
-                "RT2".into(),
+                Strategy::BL1,
+                Strategy::OPTI1,
+                Strategy::RT1,
+                Strategy::BL2,
+                Strategy::OPTI2,
+                Strategy::RT2,
             ],
             grid: SearchGrid::default(),
             opti1: Opti1Section::default(),
@@ -486,17 +518,93 @@ impl Default for Opti1Section {
     }
 }
 
-/// Names of the strategies this build knows, with their case study.
-pub const STRATEGIES: &[(&str, u8)] = &[
-    ("BL1", 1),
-    ("OPTI1", 1),
-    ("RT1", 1),
-    ("DP1", 1),
-    ("BL2", 2),
-    ("OPTI2", 2),
-    ("RT2", 2),
-    ("DP2", 2),
-];
+/// A reference to data in a scenario: a bundled item's name, or a file's path (relative to
+/// the scenario file). A path ends in `.csv` or holds a `/` or `\\`; anything else is a
+/// name. The one rule of `emsopt run`, `emsopt energy`, sweeps and the FMU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DataRef<'a> {
+    /// A bundled item (`emsopt list`).
+    Bundled(&'a str),
+    /// A file.
+    File(&'a str),
+}
+
+impl<'a> DataRef<'a> {
+    /// What `s` refers to.
+    pub fn parse(s: &'a str) -> Self {
+        if s.ends_with(".csv") || s.contains('/') || s.contains('\\') {
+            DataRef::File(s)
+        } else {
+            DataRef::Bundled(s)
+        }
+    }
+}
+
+/// A drive cycle from `source` (a bundled name, or a CSV path relative to `base`) and its
+/// provenance line; `field` names where `source` was given, for errors.
+pub fn read_cycle(source: &str, base: &Path, field: &str) -> Result<(Cycle, String)> {
+    match DataRef::parse(source) {
+        DataRef::File(f) => {
+            let csv = CsvFile::read(&base.join(f))?;
+            let name = Path::new(f)
+                .file_stem()
+                .map_or(f.to_string(), |s| s.to_string_lossy().into_owned());
+            Ok((
+                readers::cycle(&csv, &name)?,
+                format!("cycle: {f} (user file)"),
+            ))
+        }
+        DataRef::Bundled(n) => {
+            let b = lookup(bundled::CYCLES, n, field, "cycle", ".csv")?;
+            let c = readers::cycle(
+                &CsvFile::parse(&format!("bundled:{}", b.file), b.text)?,
+                b.name,
+            )?;
+            Ok((
+                c,
+                format!("cycle: {} — public data, {}", b.name, b.provenance),
+            ))
+        }
+    }
+}
+
+/// A vehicle TOML file (the keys of `[vehicle]`), not yet validated; `action` says what
+/// could not be read when it cannot (and names the option that gave it).
+pub fn read_vehicle_toml(path: &Path, action: &'static str) -> Result<Vehicle> {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
+        path: path.display().to_string(),
+        action,
+        cause,
+    })?;
+    toml::from_str(&text).map_err(|e| Error::Scenario {
+        path: path.display().to_string(),
+        problem: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Calls `f` on every string in a TOML value, depth first.
+pub fn for_each_string(v: &mut toml::Value, f: &mut impl FnMut(&mut String)) {
+    match v {
+        toml::Value::String(s) => f(s),
+        toml::Value::Array(a) => a.iter_mut().for_each(|x| for_each_string(x, f)),
+        toml::Value::Table(t) => t.iter_mut().for_each(|(_, x)| for_each_string(x, f)),
+        _ => {}
+    }
+}
+
+/// A causal controller's gains and set points, as [`Scenario::controller_settings`] gives
+/// them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerSettings {
+    /// The battery loop on s1 (RT1's, or RT2's battery loop).
+    pub battery: PiGains,
+    /// RT2's supercapacitor loop on s2 (unused by RT1).
+    pub supercap: PiGains,
+    /// SOC set point and initial SOC, fraction.
+    pub soc: f64,
+    /// Supercapacitor voltage set point and initial voltage, V (unused by RT1).
+    pub u_c_v: f64,
+}
 
 /// A scenario resolved into model objects.
 #[derive(Clone, Debug)]
@@ -575,17 +683,42 @@ impl Scenario {
         let Some(f) = self.vehicle_file.take() else {
             return Ok(());
         };
-        let path = base.join(&f);
-        let text = std::fs::read_to_string(&path).map_err(|cause| Error::Io {
-            path: path.display().to_string(),
-            action: "cannot read the vehicle file (vehicle_file)",
-            cause,
-        })?;
-        self.vehicle = toml::from_str(&text).map_err(|e| Error::Scenario {
-            path: path.display().to_string(),
-            problem: e.to_string().trim_end().to_string(),
-        })?;
+        self.vehicle = read_vehicle_toml(
+            &base.join(&f),
+            "cannot read the vehicle file (vehicle_file)",
+        )?;
         Ok(())
+    }
+
+    /// The scenario with every string value that names an existing file (relative to `base`:
+    /// a data file given by its path) replaced by `rename(that path)`; the rule by which the
+    /// FMU packs a scenario's data files and a sweep's fingerprint hashes them.
+    pub fn map_data_paths<E: From<Error>>(
+        &self,
+        base: &Path,
+        mut rename: impl FnMut(&Path) -> std::result::Result<String, E>,
+    ) -> std::result::Result<Scenario, E> {
+        let bad = |e: String| Error::Scenario {
+            path: self.name.clone(),
+            problem: format!("cannot represent the scenario: {e}"),
+        };
+        let mut table = toml::Value::try_from(self).map_err(|e| bad(e.to_string()))?;
+        let mut failed = None;
+        for_each_string(&mut table, &mut |text| {
+            let path = base.join(&*text);
+            if failed.is_none() && path.is_file() {
+                match rename(&path) {
+                    Ok(t) => *text = t,
+                    Err(e) => failed = Some(e),
+                }
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        Ok(table
+            .try_into()
+            .map_err(|e: toml::de::Error| bad(e.to_string()))?)
     }
 
     /// Resolves data references (paths relative to `base`) and builds the model.
@@ -598,25 +731,11 @@ impl Scenario {
             .map_err(Error::model(format!("{label}: vehicle")))?;
         let mut provenance = Vec::new();
         let path = |p: &str| -> PathBuf { base.join(p) };
-        let is_path = |s: &str| s.ends_with(".csv") || s.contains('/') || s.contains('\\');
+        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
 
         // Cycle.
-        let src = &self.cycle.source;
-        let raw = if is_path(src) {
-            provenance.push(format!("cycle: {src} (user file)"));
-            let csv = CsvFile::read(&path(src))?;
-            let name = Path::new(src)
-                .file_stem()
-                .map_or(src.clone(), |s| s.to_string_lossy().into_owned());
-            readers::cycle(&csv, &name)?
-        } else {
-            let b = lookup(bundled::CYCLES, src, "cycle.source", "cycle", ".csv")?;
-            provenance.push(format!("cycle: {} — public data, {}", b.name, b.provenance));
-            readers::cycle(
-                &CsvFile::parse(&format!("bundled:{}", b.file), b.text)?,
-                b.name,
-            )?
-        };
+        let (raw, from) = read_cycle(&self.cycle.source, base, "cycle.source")?;
+        provenance.push(from);
         let cycle = if (self.time_step_s - 1.0).abs() < 1e-12
             && raw
                 .time_s
@@ -912,21 +1031,6 @@ impl Scenario {
         }
         let drive = Drive::new(&powertrain, &cycle, &aux, &esc)
             .map_err(Error::model(format!("{label}: cycle '{}'", cycle.name)))?;
-        for s in &self.strategies.run {
-            if !STRATEGIES.iter().any(|(n, _)| n.eq_ignore_ascii_case(s)) {
-                return Err(Error::Scenario {
-                    path: label.into(),
-                    problem: format!(
-                        "strategies.run: unknown strategy '{s}'; known: {}",
-                        STRATEGIES
-                            .iter()
-                            .map(|(n, _)| *n)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                });
-            }
-        }
         for (key, pct) in [
             ("soc_case1_pct", self.initial.soc_case1_pct),
             ("soc_case2_pct", self.initial.soc_case2_pct),
@@ -947,12 +1051,7 @@ impl Scenario {
             .map_err(Error::model(label.to_string()))?;
         let rate_limited = self.alternator.current_rate_limit_a_per_s.is_some();
         check_sizes(label, &self.strategies, drive.len(), rate_limited)?;
-        let dp1_rate = rate_limited
-            && self
-                .strategies
-                .run
-                .iter()
-                .any(|s| s.eq_ignore_ascii_case("DP1"));
+        let dp1_rate = rate_limited && self.strategies.runs(Strategy::DP1);
         for check in [
             self.strategies.dp.validate(),
             self.strategies.dp2.validate(),
@@ -1004,11 +1103,7 @@ impl Scenario {
                 ),
             });
         }
-        if self.strategies.run.iter().any(|s| {
-            ["BL2", "OPTI2", "RT2", "DP2"]
-                .iter()
-                .any(|c| s.eq_ignore_ascii_case(c))
-        }) {
+        if self.strategies.runs_case(Case::WithSupercap) {
             provenance.push(format!(
                 "case 2: supercapacitor {:.0} F, {:.1} mΩ (Maxwell BMOD0500 P016 datasheet), operating band {}–{} V and hard limits {}–{} V (assumed); DC/DC η {} (CO2MPAS default), conduction {} Ω (assumed), {} A max (ADVISOR)",
                 self.supercap.capacitance_f,
@@ -1051,6 +1146,35 @@ impl Scenario {
             },
             s1_warm_half_width: o.s1_warm_half_width,
         }
+    }
+
+    /// What the causal controller of `case` (RT1 or RT2) starts from: its gains and, as set
+    /// points, the case's initial SOC and supercapacitor voltage. One rule for `emsopt run`,
+    /// the C ABI and the FMU.
+    pub fn controller_settings(&self, case: Case) -> ControllerSettings {
+        let st = &self.strategies;
+        ControllerSettings {
+            battery: match case {
+                Case::BatteryOnly => st.rt1,
+                Case::WithSupercap => st.rt2.battery,
+            },
+            supercap: st.rt2.supercap,
+            soc: match case {
+                Case::BatteryOnly => self.initial.soc_case1_pct,
+                Case::WithSupercap => self.initial.soc_case2_pct,
+            } / 100.0,
+            u_c_v: self.initial.supercap_voltage_v,
+        }
+    }
+
+    /// Sets the gains a [`ControllerSettings`] holds as `case`'s (the battery loop is RT1's
+    /// in case 1, RT2's battery loop in case 2).
+    pub fn set_controller_gains(&mut self, case: Case, battery: PiGains, supercap: PiGains) {
+        match case {
+            Case::BatteryOnly => self.strategies.rt1 = battery,
+            Case::WithSupercap => self.strategies.rt2.battery = battery,
+        }
+        self.strategies.rt2.supercap = supercap;
     }
 
     /// OPTI1 settings from the scenario.
@@ -1141,7 +1265,7 @@ pub(crate) fn check_sizes(
         MAX_GRID_POINTS,
         "candidate currents per step",
     )?;
-    let dp1_cache = st.run.iter().any(|s| s.eq_ignore_ascii_case("DP1")) && !rate_limited;
+    let dp1_cache = st.runs(Strategy::DP1) && !rate_limited;
     for (key, points) in [
         ("strategies.grid.points", g),
         (
@@ -1216,19 +1340,18 @@ pub(crate) fn check_sizes(
     // What a DP costs is checked when it runs (a long trip without DP must not be refused
     // for the DP grids); under a rate limit DP1 runs over SOC × current ([strategies.dp_rate],
     // checked by its own settings).
-    let runs = |name: &str| st.run.iter().any(|s| s.eq_ignore_ascii_case(name));
     for (keys, states, controls, active) in [
         (
             "strategies.dp.soc_points × control_points",
             dp.soc_points as f64,
             dp.control_points as f64,
-            runs("DP1") && !rate_limited,
+            st.runs(Strategy::DP1) && !rate_limited,
         ),
         (
             "strategies.dp2.soc_points × u_c_points × alt_points × dc_points",
             (d2.soc_points * d2.u_c_points) as f64,
             (d2.alt_points * d2.dc_points) as f64,
-            runs("DP2"),
+            st.runs(Strategy::DP2),
         ),
     ] {
         if !active {
@@ -1471,7 +1594,7 @@ mod tests {
         let mut st = StrategiesSection::default();
         assert!(check_sizes("s", &st, 1_000_000, false).is_ok());
         // DP1 on it is refused for its table, and a fine DP1 control grid for its cache.
-        st.run.push("DP1".into());
+        st.run.push(Strategy::DP1);
         let e = check_sizes("s", &st, 1_000_000, false)
             .unwrap_err()
             .to_string();

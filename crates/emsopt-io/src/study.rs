@@ -8,7 +8,7 @@ use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::opti::solve_opti1_with;
 use emsopt_core::simulate::{simulate1, simulate2, Run1, Run2, Totals};
 use emsopt_core::single::{SearchCache1, Single};
-use emsopt_core::strategy::{Bl1, Rt1};
+use emsopt_core::strategy::{Bl1, Case, Method, Rt1, Strategy};
 use emsopt_core::strategy2::{Bl2, Rt2};
 
 /// A run of either case study.
@@ -42,10 +42,8 @@ use std::time::Instant;
 /// One strategy's result.
 #[derive(Clone, Debug)]
 pub struct StrategyResult {
-    /// BL1, OPTI1, RT1.
-    pub name: String,
-    /// Case study.
-    pub case: u8,
+    /// Which strategy.
+    pub strategy: Strategy,
     /// The run, with history.
     pub run: Run,
     /// Wall time of the solve, ms (the only figure that varies between runs).
@@ -64,10 +62,9 @@ pub struct StrategyResult {
 
 impl StrategyResult {
     /// A result with no co-state, iterations or convergence flag.
-    pub fn new(name: &str, case: u8, run: Run) -> Self {
+    pub fn new(strategy: Strategy, run: Run) -> Self {
         StrategyResult {
-            name: name.into(),
-            case,
+            strategy,
             run,
             solve_time_ms: 0.0,
             lambda: None,
@@ -81,6 +78,16 @@ impl StrategyResult {
     /// Totals of the run.
     pub fn totals(&self) -> &Totals {
         self.run.totals()
+    }
+
+    /// The strategy's name (BL1, OPTI2, …).
+    pub fn name(&self) -> &'static str {
+        self.strategy.name()
+    }
+
+    /// The strategy's case study.
+    pub fn case(&self) -> Case {
+        self.strategy.case
     }
 }
 
@@ -96,8 +103,9 @@ pub struct Study {
 /// A strategy that could not be run.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Failure {
-    /// Strategy name.
-    pub name: String,
+    /// The strategy.
+    #[serde(rename = "name")]
+    pub strategy: Strategy,
     /// Why.
     pub error: String,
 }
@@ -148,7 +156,7 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
     let st = sc.strategies.dp;
     // The largest grid of the study (four times the control grid) within DP's bounds.
     let mut largest = sc.strategies.clone();
-    largest.run = vec!["DP1".into()];
+    largest.run = vec![Strategy::DP1];
     largest.dp.control_points = 4 * st.control_points;
     crate::scenario::check_sizes(
         &format!(
@@ -174,7 +182,7 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
             },
         );
         let solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let run = simulate1(net, &mut dp.policy(), soc0, false, "DP1")
+        let run = simulate1(net, &mut dp.policy(), soc0, false, Strategy::DP1.name())
             .map_err(Error::model(format!("{}: DP1", setup.label)))?;
         Ok(DpPoint {
             soc_points,
@@ -215,168 +223,170 @@ pub fn run(setup: &Setup) -> Result<Study> {
 
 /// [`run`], telling `progress` how the long solves (OPTI, DP) go.
 pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -> Result<Study> {
-    let cache = SearchCache1::new(&setup.drive, setup.scenario.strategies.grid.points);
-    let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
     let sc = &setup.scenario;
-    let soc0 = sc.initial.soc_case1_pct / 100.0;
+    let cache = SearchCache1::new(&setup.drive, sc.strategies.grid.points);
+    let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
     let dual = Dual {
         drive: &setup.drive,
         battery: &setup.battery,
         supercap: &sc.supercap,
         dcdc: &sc.dcdc,
     };
-    let soc2 = sc.initial.soc_case2_pct / 100.0;
-    let u_c0 = sc.initial.supercap_voltage_v;
-    let ctx = |name: &str| format!("{}: strategy {name}", setup.label);
     let mut results = Vec::new();
     let mut failures = Vec::new();
-    for name in &sc.strategies.run {
+    let ctx = Context {
+        setup,
+        net,
+        dual,
+        progress,
+    };
+    for &strategy in &sc.strategies.run {
         let t0 = Instant::now();
         // One strategy's failure (a shooting that finds no admissible trial, DP refusing a
         // rate limit) ends that strategy only.
-        let outcome = (|| -> Result<StrategyResult> {
-            Ok(match name.to_ascii_uppercase().as_str() {
-                "BL1" => {
-                    let run = simulate1(net, &mut Bl1, soc0, true, "BL1")
-                        .map_err(Error::model(ctx("BL1")))?;
-                    StrategyResult::new("BL1", 1, Run::One(run))
-                }
-                "OPTI1" => {
-                    let o = solve_opti1_with(net, soc0, &sc.opti1_settings(), progress)
-                        .map_err(Error::model(ctx("OPTI1")))?;
-                    StrategyResult {
-                        lambda: Some(o.lambda1),
-                        s: Some(o.s1),
-                        iterations: Some(o.iterations),
-                        other_side: o.other_side,
-                        converged: Some(o.other_side.is_none()),
-                        ..StrategyResult::new("OPTI1", 1, Run::One(o.run))
-                    }
-                }
-                "RT1" => {
-                    let u_oc = setup.battery.at(soc0).u_oc;
-                    let mut c = Rt1::new(
-                        sc.strategies.rt1,
-                        soc0,
-                        u_oc,
-                        setup.battery.capacity_as,
-                        sc.strategies.grid,
-                    );
-                    let run = simulate1(net, &mut c, soc0, true, "RT1")
-                        .map_err(Error::model(ctx("RT1")))?;
-                    let s_end = c.law.control.estimate(run.soc_end);
-                    StrategyResult {
-                        lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
-                        s: Some(s_end),
-                        ..StrategyResult::new("RT1", 1, Run::One(run))
-                    }
-                }
-                "DP1" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
-                    // The previous current is a state: DP over SOC × current.
-                    let st = sc.strategies.dp_rate;
-                    st.validate_for(setup.drive.len())
-                        .map_err(Error::model(setup.label.clone()))?;
-                    let plain = Single::new(&setup.drive, &setup.battery);
-                    let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
-                    let run = simulate1(plain, &mut dp.policy(), soc0, true, "DP1")
-                        .map_err(Error::model(ctx("DP1")))?;
-                    StrategyResult::new("DP1", 1, Run::One(run))
-                }
-                "DP2" if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => {
-                    return Err(Error::Scenario {
-                    path: setup.label.clone(),
-                    problem: "DP2: DP2 does not model the alternator's rate limit (its current would be a third state; DP1 does, over SOC × current); leave alternator.current_rate_limit_a_per_s out, or DP2 out of the run".into(),
-                });
-                }
-                "DP1" => {
-                    let st = sc.strategies.dp;
-                    let own;
-                    let dnet = if st.control_points == sc.strategies.grid.points {
-                        net
-                    } else {
-                        own = SearchCache1::new(&setup.drive, st.control_points);
-                        Single::new(&setup.drive, &setup.battery).with_cache(&own)
-                    };
-                    let dp = emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress);
-                    let run = simulate1(dnet, &mut dp.policy(), soc0, true, "DP1")
-                        .map_err(Error::model(ctx("DP1")))?;
-                    StrategyResult::new("DP1", 1, Run::One(run))
-                }
-                "DP2" => {
-                    let dp = emsopt_core::dp::solve_dp2_with(
-                        dual,
-                        soc2,
-                        u_c0,
-                        &sc.strategies.dp2,
-                        progress,
-                    );
-                    let run = simulate2(dual, &mut dp.policy(), soc2, u_c0, true, "DP2")
-                        .map_err(Error::model(ctx("DP2")))?;
-                    StrategyResult::new("DP2", 2, Run::Two(run))
-                }
-                "BL2" => {
-                    let run = simulate2(
-                        dual,
-                        &mut Bl2::new(sc.strategies.bl2),
-                        soc2,
-                        u_c0,
-                        true,
-                        "BL2",
-                    )
-                    .map_err(Error::model(ctx("BL2")))?;
-                    StrategyResult::new("BL2", 2, Run::Two(run))
-                }
-                "OPTI2" => {
-                    let o = emsopt_core::opti::solve_opti2_with(
-                        dual,
-                        soc2,
-                        u_c0,
-                        &sc.opti2_settings(),
-                        progress,
-                    )
-                    .map_err(Error::model(ctx("OPTI2")))?;
-                    StrategyResult {
-                        lambda: Some(o.lambda1),
-                        s: Some(o.s.0),
-                        iterations: Some(o.iterations),
-                        converged: Some(o.converged),
-                        ..StrategyResult::new("OPTI2", 2, Run::Two(o.run))
-                    }
-                }
-                "RT2" => {
-                    let mut c = Rt2::new(
-                        sc.strategies.rt2,
-                        &dual.point(0, soc2, u_c0),
-                        0.0,
-                        sc.strategies.grid2,
-                    );
-                    let run = simulate2(dual, &mut c, soc2, u_c0, true, "RT2")
-                        .map_err(Error::model(ctx("RT2")))?;
-                    let s_end = c.law.battery.estimate(run.soc_end);
-                    StrategyResult {
-                        lambda: Some(-s_end * c.law.scale1),
-                        s: Some(s_end),
-                        ..StrategyResult::new("RT2", 2, Run::Two(run))
-                    }
-                }
-                other => {
-                    return Err(Error::Scenario {
-                        path: setup.label.clone(),
-                        problem: format!("strategies.run: unknown strategy '{other}'"),
-                    })
-                }
-            })
-        })();
-        match outcome {
+        match ctx.run(strategy) {
             Ok(r) => results.push(StrategyResult {
                 solve_time_ms: t0.elapsed().as_secs_f64() * 1e3,
                 ..r
             }),
             Err(e) => failures.push(Failure {
-                name: name.clone(),
+                strategy,
                 error: e.to_string(),
             }),
         }
     }
     Ok(Study { results, failures })
+}
+
+/// What every strategy of a study runs on.
+struct Context<'a> {
+    setup: &'a Setup,
+    /// Case 1's net, with the search cache of `strategies.grid`.
+    net: Single<'a>,
+    /// Case 2's net.
+    dual: Dual<'a>,
+    progress: &'a dyn emsopt_core::progress::Progress,
+}
+
+impl Context<'_> {
+    /// Runs `strategy` with the scenario's settings; the result's time is not yet set.
+    fn run(&self, strategy: Strategy) -> Result<StrategyResult> {
+        let Context {
+            setup,
+            net,
+            dual,
+            progress,
+        } = *self;
+        let sc = &setup.scenario;
+        let name = strategy.name();
+        let failed = || Error::model(format!("{}: strategy {name}", setup.label));
+        let one = |run| StrategyResult::new(strategy, Run::One(run));
+        let two = |run| StrategyResult::new(strategy, Run::Two(run));
+        let soc0 = sc.initial.soc_case1_pct / 100.0;
+        let soc2 = sc.initial.soc_case2_pct / 100.0;
+        let u_c0 = sc.initial.supercap_voltage_v;
+        let rate_limited = setup.powertrain.alternator.rate_limit_a_per_s.is_finite();
+        Ok(match (strategy.method, strategy.case) {
+            (Method::Baseline, Case::BatteryOnly) => {
+                one(simulate1(net, &mut Bl1, soc0, true, name).map_err(failed())?)
+            }
+            (Method::Optimal, Case::BatteryOnly) => {
+                let o =
+                    solve_opti1_with(net, soc0, &sc.opti1_settings(), progress).map_err(failed())?;
+                StrategyResult {
+                    lambda: Some(o.lambda1),
+                    s: Some(o.s1),
+                    iterations: Some(o.iterations),
+                    other_side: o.other_side,
+                    converged: Some(o.other_side.is_none()),
+                    ..one(o.run)
+                }
+            }
+            (Method::LambdaControl, Case::BatteryOnly) => {
+                let u_oc = setup.battery.at(soc0).u_oc;
+                let mut c = Rt1::new(
+                    sc.strategies.rt1,
+                    soc0,
+                    u_oc,
+                    setup.battery.capacity_as,
+                    sc.strategies.grid,
+                );
+                let run = simulate1(net, &mut c, soc0, true, name).map_err(failed())?;
+                let s_end = c.law.control.estimate(run.soc_end);
+                StrategyResult {
+                    lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
+                    s: Some(s_end),
+                    ..one(run)
+                }
+            }
+            (Method::DynamicProgramming, Case::BatteryOnly) if rate_limited => {
+                // The previous current is a state: DP over SOC × current.
+                let st = sc.strategies.dp_rate;
+                st.validate_for(setup.drive.len())
+                    .map_err(Error::model(setup.label.clone()))?;
+                let plain = Single::new(&setup.drive, &setup.battery);
+                let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
+                one(simulate1(plain, &mut dp.policy(), soc0, true, name).map_err(failed())?)
+            }
+            (Method::DynamicProgramming, Case::BatteryOnly) => {
+                let st = sc.strategies.dp;
+                let own;
+                let dnet = if st.control_points == sc.strategies.grid.points {
+                    net
+                } else {
+                    own = SearchCache1::new(&setup.drive, st.control_points);
+                    Single::new(&setup.drive, &setup.battery).with_cache(&own)
+                };
+                let dp = emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress);
+                one(simulate1(dnet, &mut dp.policy(), soc0, true, name).map_err(failed())?)
+            }
+            (Method::DynamicProgramming, Case::WithSupercap) if rate_limited => {
+                return Err(Error::Scenario {
+                    path: setup.label.clone(),
+                    problem: "DP2: DP2 does not model the alternator's rate limit (its current would be a third state; DP1 does, over SOC × current); leave alternator.current_rate_limit_a_per_s out, or DP2 out of the run".into(),
+                });
+            }
+            (Method::DynamicProgramming, Case::WithSupercap) => {
+                let dp =
+                    emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress);
+                two(simulate2(dual, &mut dp.policy(), soc2, u_c0, true, name).map_err(failed())?)
+            }
+            (Method::Baseline, Case::WithSupercap) => {
+                let mut c = Bl2::new(sc.strategies.bl2);
+                two(simulate2(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?)
+            }
+            (Method::Optimal, Case::WithSupercap) => {
+                let o = emsopt_core::opti::solve_opti2_with(
+                    dual,
+                    soc2,
+                    u_c0,
+                    &sc.opti2_settings(),
+                    progress,
+                )
+                .map_err(failed())?;
+                StrategyResult {
+                    lambda: Some(o.lambda1),
+                    s: Some(o.s.0),
+                    iterations: Some(o.iterations),
+                    converged: Some(o.converged),
+                    ..two(o.run)
+                }
+            }
+            (Method::LambdaControl, Case::WithSupercap) => {
+                let mut c = Rt2::new(
+                    sc.strategies.rt2,
+                    &dual.point(0, soc2, u_c0),
+                    0.0,
+                    sc.strategies.grid2,
+                );
+                let run = simulate2(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?;
+                let s_end = c.law.battery.estimate(run.soc_end);
+                StrategyResult {
+                    lambda: Some(-s_end * c.law.scale1),
+                    s: Some(s_end),
+                    ..two(run)
+                }
+            }
+        })
+    }
 }

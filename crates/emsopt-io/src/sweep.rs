@@ -23,8 +23,9 @@
 
 use crate::error::{Error, Result};
 use crate::output::Summary;
-use crate::scenario::Scenario;
+use crate::scenario::{for_each_string, Scenario};
 use emsopt_core::progress::Progress;
+use emsopt_core::strategy::{Case, Method, Strategy};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -55,7 +56,7 @@ pub struct Manifest {
     /// The sweep file.
     pub sweep: String,
     /// The strategies run at every point.
-    pub strategies: Vec<String>,
+    pub strategies: Vec<Strategy>,
     /// Number of points of the whole sweep.
     pub points: usize,
     /// Data files whose contents are in the fingerprint.
@@ -66,7 +67,7 @@ pub struct Manifest {
 #[serde(deny_unknown_fields)]
 struct SweepFile {
     base: Option<String>,
-    strategies: Option<Vec<String>>,
+    strategies: Option<Vec<Strategy>>,
     axes: Option<toml::Table>,
     points: Option<Vec<toml::Table>>,
 }
@@ -265,7 +266,7 @@ impl Sweep {
                     summary
                         .failed
                         .iter()
-                        .map(|f| format!("{}: {}", f.name, f.error))
+                        .map(|f| format!("{}: {}", f.strategy, f.error))
                         .collect::<Vec<_>>()
                         .join("; ")
                 }),
@@ -283,11 +284,13 @@ impl Sweep {
 
 /// Strategy rows of a summary, with RT's gap to its case's OPTI (corrected fuel, %).
 fn rows(summary: &Summary) -> Vec<serde_json::Value> {
-    let opti = |case: u8| {
+    let opti = |case: Case| {
         summary
             .strategies
             .iter()
-            .find(|s| s.case == case && s.name.starts_with("OPTI") && s.converged == Some(true))
+            .find(|s| {
+                s.strategy == Strategy::new(Method::Optimal, case) && s.converged == Some(true)
+            })
             .map(|s| s.fuel_corrected_g)
     };
     summary
@@ -295,7 +298,7 @@ fn rows(summary: &Summary) -> Vec<serde_json::Value> {
         .iter()
         .map(|s| {
             let mut v = serde_json::to_value(s).unwrap_or(serde_json::Value::Null);
-            let gap = if s.name.starts_with("RT") {
+            let gap = if s.strategy.method == Method::LambdaControl {
                 opti(s.case).map(|o| (s.fuel_corrected_g - o) / o * 100.0)
             } else {
                 None
@@ -445,16 +448,6 @@ fn point(index: usize, params: Vec<(String, toml::Value)>) -> Point {
     Point { index, key, params }
 }
 
-/// Every string in a TOML value, depth first.
-fn strings<'a>(v: &'a toml::Value, out: &mut Vec<&'a str>) {
-    match v {
-        toml::Value::String(s) => out.push(s),
-        toml::Value::Array(a) => a.iter().for_each(|x| strings(x, out)),
-        toml::Value::Table(t) => t.values().for_each(|x| strings(x, out)),
-        _ => {}
-    }
-}
-
 /// The manifest of a sweep: the fingerprint hashes the version, the resolved base, every
 /// point's key, and the bytes of every file that a string of the base or of a point names.
 fn manifest(
@@ -462,7 +455,7 @@ fn manifest(
     base: &toml::Table,
     base_dir: &Path,
     points: &[Point],
-    strategies: &[String],
+    strategies: &[Strategy],
 ) -> Result<Manifest> {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
@@ -471,20 +464,20 @@ fn manifest(
     let text = toml::to_string(base)
         .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))?;
     h.update(&text);
-    let mut names = Vec::new();
-    let base_value = toml::Value::Table(base.clone());
-    strings(&base_value, &mut names);
+    let mut names: Vec<String> = Vec::new();
+    let mut collect = |v: &mut toml::Value| for_each_string(v, &mut |s| names.push(s.clone()));
+    collect(&mut toml::Value::Table(base.clone()));
     for p in points {
         h.update(format!("\npoint {}", p.key));
         for (_, v) in &p.params {
-            strings(v, &mut names);
+            collect(&mut v.clone());
         }
     }
     names.sort_unstable();
     names.dedup();
     let mut data_files = Vec::new();
     for n in names {
-        let path = base_dir.join(n);
+        let path = base_dir.join(&n);
         if path.is_file() {
             let bytes = std::fs::read(&path).map_err(|cause| Error::Io {
                 path: path.display().to_string(),
@@ -1117,4 +1110,147 @@ mod tests {
         assert_eq!(back, rec);
         assert_eq!(serde_json::to_string(&back).unwrap(), text);
     }
+}
+
+/// What a finished sweep (or merge) reports: `sweep_summary.json` and the printed table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepSummary {
+    /// The sweep file.
+    pub sweep: String,
+    /// The swept keys.
+    pub axes: Vec<String>,
+    /// Points collated.
+    pub points: usize,
+    /// The points that failed.
+    pub failed: Vec<String>,
+    /// Corrected saving per strategy (printed, not in the JSON file).
+    #[serde(skip)]
+    pub savings: Vec<Saving>,
+    /// RT's gap to OPTI per RT strategy.
+    pub rt_robustness: Vec<Robustness>,
+}
+
+impl SweepSummary {
+    /// The summary of `records`, the collated points of `sweep`.
+    pub fn new(sweep: &Sweep, records: &[PointRecord]) -> Self {
+        SweepSummary {
+            sweep: sweep.label.clone(),
+            axes: sweep.axes.clone(),
+            points: records.len(),
+            failed: records
+                .iter()
+                .filter(|r| r.error.is_some())
+                .map(|r| r.point.clone())
+                .collect(),
+            savings: savings(records),
+            rt_robustness: robustness(records),
+        }
+    }
+
+    /// The text `emsopt sweep` prints (the first ten failures named).
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write as _;
+        let mut o = String::new();
+        let _ = writeln!(o, "{} points, {} failed", self.points, self.failed.len());
+        let _ = writeln!(o, "corrected saving against the baseline [%]:");
+        let _ = writeln!(
+            o,
+            "  {:<8} {:>6} {:>9} {:>9} {:>9}",
+            "strategy", "points", "mean", "min", "max"
+        );
+        for s in &self.savings {
+            let _ = writeln!(
+                o,
+                "  {:<8} {:>6} {:>9.3} {:>9.3} {:>9.3}",
+                s.strategy, s.points, s.mean_pct, s.min_pct, s.max_pct
+            );
+        }
+        if !self.rt_robustness.is_empty() {
+            let _ = writeln!(
+                o,
+                "RT's gap to OPTI (corrected fuel), same default gains at every point:"
+            );
+            for r in &self.rt_robustness {
+                let _ = writeln!(
+                    o,
+                    "  {:<5} mean {:+.3} %, max {:+.3} % at {}; not charge sustaining (|ΔSOC| > 1 %) at {} of {} points",
+                    r.strategy, r.mean_gap_pct, r.max_gap_pct, r.max_gap_point, r.not_sustaining, r.points
+                );
+            }
+        }
+        for f in self.failed.iter().take(10) {
+            let _ = writeln!(o, "failed: {f}");
+        }
+        o
+    }
+
+    /// Writes `sweep_summary.json` into `dir`, atomically.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Scenario {
+            path: dir.join("sweep_summary.json").display().to_string(),
+            problem: format!("cannot represent the summary: {e}"),
+        })?;
+        crate::output::write_atomic(&dir.join("sweep_summary.json"), text.as_bytes())
+    }
+}
+
+/// The shards' records of a sweep joined: what was found, and what is wrong.
+#[derive(Clone, Debug)]
+pub struct Merged {
+    /// One record per point found, sorted by point.
+    pub records: Vec<PointRecord>,
+    /// Keys of the points no folder holds.
+    pub missing: Vec<String>,
+    /// Keys of the points held more than once.
+    pub duplicate: Vec<String>,
+    /// Keys of the records that are not points of the sweep.
+    pub foreign: Vec<String>,
+}
+
+impl Merged {
+    /// Whether every point is there once and nothing else is.
+    pub fn is_complete(&self) -> bool {
+        self.missing.is_empty() && self.duplicate.is_empty() && self.foreign.is_empty()
+    }
+}
+
+/// Joins the records in the shards' output folders `dirs` of `sweep`. Refuses a folder with
+/// no `results.jsonl`, or whose `sweep.json` is missing or belongs to another sweep.
+pub fn merge(sweep: &Sweep, dirs: &[PathBuf]) -> Result<Merged> {
+    let mut all = Vec::new();
+    for d in dirs {
+        let shown = d.display().to_string();
+        let p = d.join(RESULTS_JSONL);
+        if !p.exists() {
+            return Err(Error::Scenario {
+                path: shown,
+                problem: format!("no {RESULTS_JSONL} here: is it a shard's output folder?"),
+            });
+        }
+        match read_manifest(d)? {
+            Some(m) if m.fingerprint == sweep.manifest.fingerprint => {}
+            Some(m) => return Err(Error::Scenario {
+                path: shown,
+                problem: format!(
+                    "these results come from another sweep ({} by emsopt {}): the base scenario, strategies, points, a data file or the version differ from {}; merge only the shards of one sweep",
+                    m.sweep, m.emsopt_version, sweep.label
+                ),
+            }),
+            None => return Err(Error::Scenario {
+                path: shown,
+                problem: format!(
+                    "no {MANIFEST_JSON} here, so what produced these results is unknown; rerun that shard"
+                ),
+            }),
+        }
+        all.extend(load_records(&p, false)?);
+    }
+    let points: Vec<&Point> = sweep.points.iter().collect();
+    let (records, missing, duplicate, foreign) = collate(&points, all);
+    Ok(Merged {
+        records,
+        missing,
+        duplicate,
+        foreign,
+    })
 }

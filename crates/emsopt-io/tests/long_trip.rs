@@ -4,6 +4,7 @@
 
 use emsopt_core::cycle::Cycle;
 use emsopt_core::drive::{Drive, LoadProfile};
+use emsopt_core::strategy::Strategy;
 use emsopt_io::scenario::Scenario;
 use emsopt_io::study::{self, Run};
 use std::path::Path;
@@ -11,7 +12,7 @@ use std::path::Path;
 #[test]
 fn a_three_hour_trip_runs_every_case1_strategy() {
     let mut s = Scenario::default();
-    s.strategies.run = ["BL1", "OPTI1", "RT1"].map(String::from).to_vec();
+    s.strategies.run = vec![Strategy::BL1, Strategy::OPTI1, Strategy::RT1];
     let mut setup = s.build("long", Path::new(".")).unwrap();
     let one = &setup.cycle;
     let (mut t, mut v) = (Vec::new(), Vec::new());
@@ -33,7 +34,7 @@ fn a_three_hour_trip_runs_every_case1_strategy() {
     setup.cycle = cycle;
     let run = study::run(&setup).unwrap();
     assert!(run.failures.is_empty(), "{:?}", run.failures);
-    let names: Vec<&str> = run.results.iter().map(|r| r.name.as_str()).collect();
+    let names: Vec<&str> = run.results.iter().map(|r| r.name()).collect();
     assert_eq!(names, ["BL1", "OPTI1", "RT1"]);
     let opti = &run.results[1];
     assert_eq!(opti.converged, Some(true));

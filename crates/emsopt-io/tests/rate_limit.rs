@@ -4,6 +4,7 @@
 //! under it, and DP2 refuses to run with it.
 
 use emsopt_core::drive::{Drive, LoadProfile};
+use emsopt_core::strategy::{Method, Strategy};
 use emsopt_io::scenario::{Scenario, Setup};
 use emsopt_io::study::{self, Run};
 use std::path::Path;
@@ -51,19 +52,19 @@ fn every_strategy_respects_the_rate_limit_and_it_costs_fuel() {
     let dt = setup.drive.steps[0].dt_s;
     let run = study::run(&setup).unwrap();
     for (r, f) in run.results.iter().zip(&free.results) {
-        assert_eq!(r.name, f.name);
+        assert_eq!(r.strategy, f.strategy);
         let rise = largest_rise(&currents(r));
         assert!(
             rise <= RATE_A_PER_S * dt + 1e-9,
             "{}: the alternator current rose {rise} A in one step",
-            r.name
+            r.name()
         );
-        if r.name.starts_with("OPTI") || r.name.starts_with("RT") {
+        if matches!(r.strategy.method, Method::Optimal | Method::LambdaControl) {
             // Free, the optimum switches far faster than 10 A/s: the limit binds.
             assert!(
                 largest_rise(&currents(f)) > 2.0 * RATE_A_PER_S * dt,
                 "{}",
-                f.name
+                f.name()
             );
         }
     }
@@ -71,7 +72,7 @@ fn every_strategy_respects_the_rate_limit_and_it_costs_fuel() {
     // stored energy).
     let lhv = setup.drive.lhv_j_per_kg;
     let (a, b) = (&run.results[1], &free.results[1]);
-    assert_eq!(a.name, "OPTI1");
+    assert_eq!(a.strategy, Strategy::OPTI1);
     let s = b.s.unwrap();
     let (ta, tb) = match (&a.run, &b.run) {
         (Run::One(x), Run::One(y)) => (x.totals, y.totals),
@@ -88,7 +89,7 @@ fn every_strategy_respects_the_rate_limit_and_it_costs_fuel() {
 #[test]
 fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
     let mut s = limited();
-    s.strategies.run = ["OPTI1", "RT1", "DP1"].map(String::from).to_vec();
+    s.strategies.run = vec![Strategy::OPTI1, Strategy::RT1, Strategy::DP1];
     let setup = short(s.clone(), "limited");
     let dt = setup.drive.steps[0].dt_s;
     let run = study::run(&setup).unwrap();
@@ -99,7 +100,7 @@ fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
         Run::Two(_) => unreachable!("case 1"),
     };
     let (opti, rt, dp) = (&run.results[0], &run.results[1], &run.results[2]);
-    assert_eq!(dp.name, "DP1");
+    assert_eq!(dp.strategy, Strategy::DP1);
     let rise = largest_rise(&currents(dp));
     assert!(
         rise <= RATE_A_PER_S * dt + 1e-9,
@@ -116,7 +117,7 @@ fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
     assert!(fuel(dp) < fuel(rt));
     // And above the free problem's optimum: a constraint cannot make it cheaper.
     let mut free = Scenario::default();
-    free.strategies.run = vec!["DP1".into()];
+    free.strategies.run = vec![Strategy::DP1];
     let f = study::run(&short(free, "free")).unwrap();
     assert!(
         fuel(dp) > fuel(&f.results[0]),
@@ -127,7 +128,7 @@ fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
     // A limit too loose to bind gives DP1's answer, to the two DPs' grids.
     let mut loose = s;
     loose.alternator.current_rate_limit_a_per_s = Some(1e6);
-    loose.strategies.run = vec!["DP1".into()];
+    loose.strategies.run = vec![Strategy::DP1];
     let l = study::run(&short(loose, "loose")).unwrap();
     let (a, b) = (fuel(&l.results[0]), fuel(&f.results[0]));
     assert!((a - b).abs() < 2e-4 * b, "loose {a} free {b}");
@@ -136,12 +137,15 @@ fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
 #[test]
 fn dp2_refuses_the_rate_limit_and_a_bad_rate_is_named() {
     let mut s = limited();
-    s.strategies.run = vec!["DP2".into()];
+    s.strategies.run = vec![Strategy::DP2];
     let setup = s.build("limited", Path::new(".")).unwrap();
     let run = study::run(&setup).unwrap();
     assert!(run.results.is_empty());
     let e = &run.failures[0];
-    assert!(e.name == "DP2" && e.error.contains("rate limit"), "{e:?}");
+    assert!(
+        e.strategy == Strategy::DP2 && e.error.contains("rate limit"),
+        "{e:?}"
+    );
     let mut s = Scenario::default();
     s.alternator.current_rate_limit_a_per_s = Some(-5.0);
     let e = s.build("bad", Path::new(".")).unwrap_err().to_string();

@@ -86,12 +86,13 @@ pub struct Figure {
 
 /// Strategy colours, the same in every figure.
 pub fn strategy_color(name: &str) -> Rgb {
-    match name.trim_end_matches(['1', '2']) {
-        "BL" => (90, 90, 90),
-        "OPTI" => (31, 119, 180),
-        "RT" => (230, 110, 0),
-        "DP" => (44, 160, 44),
-        _ => (148, 103, 189),
+    use emsopt_core::strategy::{Method, Strategy};
+    match Strategy::from_name(name).map(|s| s.method) {
+        Some(Method::Baseline) => (90, 90, 90),
+        Some(Method::Optimal) => (31, 119, 180),
+        Some(Method::LambdaControl) => (230, 110, 0),
+        Some(Method::DynamicProgramming) => (44, 160, 44),
+        None => (148, 103, 189),
     }
 }
 

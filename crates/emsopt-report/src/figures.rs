@@ -5,14 +5,13 @@
 use crate::columns::Columns;
 use crate::error::Result;
 use crate::figure::{strategy_color, Body, Figure, Line, Panel, PALETTE};
+use emsopt_core::strategy::{Case, Method, Strategy};
 
 /// One strategy's time series.
 #[derive(Clone, Debug)]
 pub struct RunSeries {
-    /// BL1, OPTI1, …
-    pub name: String,
-    /// Case study.
-    pub case: u8,
+    /// Which strategy ran.
+    pub strategy: Strategy,
     /// Its `timeseries_<NAME>.csv`.
     pub columns: Columns,
 }
@@ -55,10 +54,10 @@ fn xy(c: &Columns, y: &str) -> Result<Vec<(f64, f64)>> {
 
 fn line(r: &RunSeries, y: &str) -> Result<Line> {
     Ok(Line {
-        label: r.name.clone(),
+        label: r.strategy.name().into(),
         points: xy(&r.columns, y)?,
-        color: strategy_color(&r.name),
-        dashed: r.name.starts_with("OPTI") && y == "s",
+        color: strategy_color(r.strategy.name()),
+        dashed: r.strategy.method == Method::Optimal && y == "s",
         markers: false,
     })
 }
@@ -73,7 +72,7 @@ fn while_fuel_cut(r: &RunSeries) -> Result<Line> {
         .map(|((t, i), &m)| (t, if m == 0.0 { i } else { 0.0 }))
         .collect();
     Ok(Line {
-        label: format!("{} while the fuel is cut", r.name),
+        label: format!("{} while the fuel is cut", r.strategy),
         points,
         color: PALETTE[2],
         dashed: false,
@@ -121,8 +120,8 @@ pub fn paper_figures(
     let Some(first) = runs.first() else {
         return Ok(out);
     };
-    let case = |c: u8| runs.iter().filter(move |r| r.case == c);
-    let cases: Vec<u8> = [1, 2]
+    let case = |c: Case| runs.iter().filter(move |r| r.strategy.case == c);
+    let cases: Vec<Case> = Case::ALL
         .into_iter()
         .filter(|&c| case(c).count() > 0)
         .collect();
@@ -152,8 +151,8 @@ pub fn paper_figures(
             .map(|r| Ok(panel("T_alt [N·m]", vec![line(r, "alternator_torque_nm")?])))
             .collect::<Result<Vec<_>>>()?;
         out.push(figure(
-            &format!("alternator_torque_case{c}"),
-            &format!("Alternator torque on the engine, case study {c}"),
+            &format!("alternator_torque_case{}", c.number()),
+            &format!("Alternator torque on the engine, {c}"),
             None,
             panels,
         ));
@@ -164,7 +163,7 @@ pub fn paper_figures(
             .iter()
             .map(|&c| {
                 Ok(panel(
-                    &format!("T_alt [N·m], case {c}"),
+                    &format!("T_alt [N·m], case {}", c.number()),
                     lines(case(c), "alternator_torque_nm")?,
                 ))
             })
@@ -180,7 +179,7 @@ pub fn paper_figures(
         .iter()
         .map(|&c| {
             Ok(panel(
-                &format!("SOC [%], case {c}"),
+                &format!("SOC [%], case {}", c.number()),
                 lines(case(c), "soc_pct")?,
             ))
         })
@@ -188,9 +187,15 @@ pub fn paper_figures(
     out.push(figure("soc", "Battery state of charge", None, panels));
     let mut costate = Vec::new();
     for &c in &cases {
-        costate.push(panel(&format!("s1 [–], case {c}"), lines(case(c), "s")?));
+        costate.push(panel(
+            &format!("s1 [–], case {}", c.number()),
+            lines(case(c), "s")?,
+        ));
     }
-    costate.push(panel("s2 [–], case 2", lines(case(2), "s2")?));
+    costate.push(panel(
+        "s2 [–], case 2",
+        lines(case(Case::WithSupercap), "s2")?,
+    ));
     costate.retain(|p| !p.lines.is_empty());
     if !costate.is_empty() {
         out.push(figure(
@@ -200,17 +205,23 @@ pub fn paper_figures(
             costate,
         ));
     }
-    if cases.contains(&2) {
+    if cases.contains(&Case::WithSupercap) {
         out.push(figure(
             "voltages",
             "Supercapacitor and battery voltage, case study 2",
             None,
             vec![
-                panel("U_c [V]", lines(case(2), "supercap_voltage_v")?),
-                panel("U_bat [V]", lines(case(2), "battery_voltage_v")?),
+                panel(
+                    "U_c [V]",
+                    lines(case(Case::WithSupercap), "supercap_voltage_v")?,
+                ),
+                panel(
+                    "U_bat [V]",
+                    lines(case(Case::WithSupercap), "battery_voltage_v")?,
+                ),
             ],
         ));
-        let panels = case(2)
+        let panels = case(Case::WithSupercap)
             .map(|r| {
                 let mut lines = vec![line(r, "dcdc_current_a")?];
                 if r.columns.has("fuel_rate_gps") {

@@ -35,8 +35,7 @@ pub fn write_report(
         .iter()
         .map(|f| {
             Ok(figures::RunSeries {
-                name: f.name.clone(),
-                case: f.case,
+                strategy: f.strategy,
                 columns: columns::Columns::parse(&f.path.display().to_string(), &f.csv)?,
             })
         })
@@ -45,7 +44,7 @@ pub fn write_report(
         .strategies
         .iter()
         .map(|s| figures::FuelBar {
-            name: s.name.clone(),
+            name: s.strategy.name().into(),
             fuel_g: s.fuel_g,
             fuel_corrected_g: s.fuel_corrected_g,
         })

@@ -4,6 +4,7 @@
 use crate::error::Result;
 use crate::figure::Figure;
 use base64::Engine;
+use emsopt_core::strategy::Case;
 use emsopt_io::output::{StrategySummary, Summary};
 use std::fmt::Write;
 
@@ -31,12 +32,12 @@ const TABLE_NAMES: [&str; 2] = [
     "Table 2 — case study 2: battery and supercapacitor behind a one-way DC/DC",
 ];
 
-fn table(out: &mut String, case: u8, rows: &[&StrategySummary]) {
-    let two = case == 2;
+fn table(out: &mut String, case: Case, rows: &[&StrategySummary]) {
+    let two = case.has_supercap();
     let _ = writeln!(
         out,
         "<h3>{}</h3>\n<table>\n<tr>",
-        TABLE_NAMES[case as usize - 1]
+        TABLE_NAMES[usize::from(case.number()) - 1]
     );
     let mut head = vec![
         "strategy",
@@ -68,7 +69,7 @@ fn table(out: &mut String, case: u8, rows: &[&StrategySummary]) {
         let _ = write!(
             out,
             "<tr><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{}</td><td>{:+.3}</td>",
-            escape(&r.name),
+            escape(r.strategy.name()),
             r.fuel_g,
             r.fuel_l_per_100km,
             num(r.saving_pct, 3),
@@ -132,7 +133,7 @@ pub fn report_html(
         env!("CARGO_PKG_VERSION")
     );
     o.push_str("<h2>Results</h2>\n");
-    for case in [1u8, 2] {
+    for case in Case::ALL {
         let rows: Vec<&StrategySummary> = summary
             .strategies
             .iter()
@@ -150,7 +151,7 @@ pub fn report_html(
         let _ = writeln!(
             o,
             "<p class=\"warn\">{} did not meet its shooting tolerances: the closest run found is shown.</p>",
-            escape(&r.name)
+            escape(r.strategy.name())
         );
     }
     let _ = writeln!(

@@ -12,7 +12,7 @@ use std::path::Path;
 fn scenario() -> Scenario {
     let mut s = Scenario::default();
     s.strategies.run = ["BL1", "OPTI1", "RT1", "BL2", "RT2"]
-        .map(String::from)
+        .map(|n| n.parse().unwrap())
         .to_vec();
     s
 }
@@ -114,7 +114,7 @@ fn the_default_report_renders_into_valid_files() {
         assert!(
             html.contains(&format!("{:.3}", r.fuel_g)),
             "{} fuel",
-            r.name
+            r.strategy
         );
     }
 }
@@ -127,8 +127,7 @@ fn a_plot_shows_exactly_its_time_series() {
     let runs: Vec<RunSeries> = series
         .iter()
         .map(|f| RunSeries {
-            name: f.name.clone(),
-            case: f.case,
+            strategy: f.strategy,
             columns: Columns::read(&f.path).unwrap(),
         })
         .collect();
@@ -136,7 +135,7 @@ fn a_plot_shows_exactly_its_time_series() {
         .strategies
         .iter()
         .map(|s| FuelBar {
-            name: s.name.clone(),
+            name: s.strategy.name().into(),
             fuel_g: s.fuel_g,
             fuel_corrected_g: s.fuel_corrected_g,
         })
@@ -153,7 +152,7 @@ fn a_plot_shows_exactly_its_time_series() {
         let (lo, hi) = soc.y_span(i).unwrap();
         let (mut lo_data, mut hi_data) = (f64::INFINITY, f64::NEG_INFINITY);
         for l in &p.lines {
-            let r = runs.iter().find(|r| r.name == l.label).unwrap();
+            let r = runs.iter().find(|r| r.strategy.name() == l.label).unwrap();
             let col = r.columns.get("soc_pct").unwrap();
             let ys: Vec<f64> = l.points.iter().map(|q| q.1).collect();
             assert_eq!(ys, col, "{} SOC", l.label);
