@@ -7,7 +7,8 @@
 //! charging), so `λ1·dSOC/dt = −(λ1/Q_bat)·I_stored`.
 //! - the equivalence factor `s1 = −λ1/(U_oc·Q_bat)` (45).
 
-use crate::dual::Flows2;
+use crate::case1::Flows1;
+use crate::case2::Flows2;
 
 /// `H = Q_lhv·ṁ − (λ1/Q)·I_stored`, W, from the fuel rate (kg/s), the current that moves
 /// the stored charge (A, positive discharging: `I_bat`, or `η_coul·I_bat` charging) and
@@ -15,6 +16,12 @@ use crate::dual::Flows2;
 #[inline(always)]
 pub fn h1(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
     lhv * fuel_rate - lambda_per_q * i_bat
+}
+
+/// Case 1's `H = Q_lhv·ṁ_fuel − λ1·I_stored/Q_bat` of a step's flows, W.
+#[inline]
+pub fn hamiltonian1(flows: &Flows1, lambda1: f64, lhv: f64, capacity_as: f64) -> f64 {
+    h1(flows.fuel_rate, flows.i_stored, lambda1 / capacity_as, lhv)
 }
 
 /// `H_a` of case 2, W: `l1q = λ1/Q_bat` (V), `l2c = λ2/C_sc` (V), `pen = λd·Θ(U_c)` (W).

@@ -1,6 +1,8 @@
 //! emsopt-controller: the step-wise part of emsopt's energy management that runs in a car:
 //! `#![no_std]`, no allocator, nothing but arithmetic on the caller's data.
 //!
+//! Shared by both case studies:
+//!
 //! - [`case`]: the two case studies (battery only; battery and supercapacitor);
 //! - [`table`]: linear interpolation on borrowed axes and values (every emsopt table's
 //!   kernel), maps cut at one speed;
@@ -9,19 +11,17 @@
 //! - [`powertrain`]: the powertrain's tables, borrowed: a step's limits and map cuts from
 //!   its speeds (of a cycle or measured);
 //! - [`battery`]: the battery's figures at one SOC, its limits;
-//! - [`single`]: case study 1's plant at one step: flows of a control or the limit it
-//!   breaks, the admissible interval;
 //! - [`supercap`]: the supercapacitor and the one-way DC/DC converter;
-//! - [`dual`]: case study 2's plant at one step: flows of a control pair or the limit
-//!   it breaks, the admissible DC/DC range, the co-state dynamics;
-//! - [`search`]: the step-wise minimisations of the Hamiltonians over a grid;
-//! - [`strategy`], [`strategy2`]: the strategies that decide a step's controls (BL1, PMP,
-//!   RT1; BL2, PMP2, RT2), each a `Controller1`/`Controller2`;
-//! - [`lambda_control`]: the PI law estimating an equivalence factor from a state error;
-//! - [`law`]: RT1's and RT2's co-state laws built on it;
+//! - [`flows`]: the flows both nets share at a step, the limits an operating point breaks;
 //! - [`hamiltonian`]: the Hamiltonians' arithmetic and `λ ↔ s`;
-//! - [`minimiser`]: exhaustive search over a grid of candidate controls (1-D or 2-D),
-//!   golden-section refinement;
+//! - [`minimiser`]: the candidate grid, golden-section refinement, the search grids;
+//! - [`lambda_control`]: the PI law estimating an equivalence factor from a state error;
+//! - [`law`]: RT1's and RT2's co-state laws built on it.
+//!
+//! Per case study, each with its plant at one step, its search and its strategies:
+//!
+//! - [`case1`]: battery only (BL1, PMP, RT1);
+//! - [`case2`]: battery and supercapacitor (BL2, PMP2, RT2).
 //!
 //! `emsopt-core` runs every strategy through these modules, and the C ABI and the FMU
 //! step them: there is one implementation. One `unsafe` block, in [`table`]'s even-axis
@@ -32,17 +32,15 @@
 
 pub mod battery;
 pub mod case;
-pub mod dual;
+pub mod case1;
+pub mod case2;
+pub mod flows;
 pub mod hamiltonian;
 pub mod lambda_control;
 pub mod law;
 pub mod minimiser;
 pub mod powertrain;
-pub mod search;
-pub mod single;
 pub mod step;
-pub mod strategy;
-pub mod strategy2;
 pub mod supercap;
 pub mod table;
 

@@ -1,24 +1,9 @@
-//! Step-wise minimisation by exhaustive search over a grid of candidate controls, with an
-//! optional golden-section refinement around the best node. Generic over the control
-//! space ([`ControlSet`]): one alternator current in case 1, (alternator, DC/DC) currents
-//! in case 2. Allocates nothing.
+//! The pieces of the step-wise searches: the candidate grid ([`Linspace`]), the best node
+//! ([`Best`]), the golden-section refinement around it ([`refine_1d`]), and the search
+//! grids' settings. The searches themselves are in [`crate::case1::search`] and [`crate::case2::search`]. Allocates nothing.
 
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
-
-/// A finite set of candidate controls, indexed `0..len()`.
-pub trait ControlSet {
-    /// One control.
-    type Control: Copy;
-    /// Number of candidates.
-    fn len(&self) -> usize;
-    /// True when empty.
-    fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    /// Candidate `i`.
-    fn get(&self, i: usize) -> Self::Control;
-}
 
 /// `n ≥ 2` evenly spaced points from `lo` to `hi`, both included (one point if equal).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,7 +39,7 @@ impl Linspace {
         self.step
     }
 
-    /// Fills `out` with points `start, start + 1, …`: exactly [`ControlSet::get`]'s values,
+    /// Fills `out` with points `start, start + 1, …`: exactly [`Linspace::get`]'s values,
     /// the index counted in floats (exact below 2^53) instead of converted from an integer
     /// for each point, which costs several instructions on x86-64.
     #[inline(always)]
@@ -72,38 +57,25 @@ impl Linspace {
     }
 }
 
-impl ControlSet for Linspace {
-    type Control = f64;
-    fn len(&self) -> usize {
+impl Linspace {
+    /// Number of points.
+    pub fn len(&self) -> usize {
         self.n
     }
+
+    /// Never: a grid has at least one point.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Point `i` (the last is `hi` exactly).
     #[inline]
-    fn get(&self, i: usize) -> f64 {
+    pub fn get(&self, i: usize) -> f64 {
         if i + 1 == self.n {
             self.hi
         } else {
             self.lo + i as f64 * self.step
         }
-    }
-}
-
-/// The product of two grids, first index slowest: `(a_i, b_j)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Grid2 {
-    /// First control.
-    pub a: Linspace,
-    /// Second control.
-    pub b: Linspace,
-}
-
-impl ControlSet for Grid2 {
-    type Control = [f64; 2];
-    fn len(&self) -> usize {
-        self.a.n * self.b.n
-    }
-    #[inline]
-    fn get(&self, i: usize) -> [f64; 2] {
-        [self.a.get(i / self.b.n), self.b.get(i % self.b.n)]
     }
 }
 
@@ -116,39 +88,6 @@ pub struct Best<C> {
     pub value: f64,
     /// Its index in the set.
     pub index: usize,
-}
-
-/// Exhaustive search: the candidate with the lowest finite `cost`; `None` marks an
-/// inadmissible candidate. Ties keep the first (lowest index) candidate, so the result does
-/// not depend on floating-point noise in the order of evaluation.
-#[inline(always)]
-pub fn argmin<S: ControlSet>(
-    set: &S,
-    mut cost: impl FnMut(S::Control) -> Option<f64>,
-) -> Option<Best<S::Control>> {
-    argmin_indexed(set, |_, u| cost(u))
-}
-
-/// [`argmin`] with the candidate's index passed to `cost` too (for per-candidate tables).
-#[inline(always)]
-pub fn argmin_indexed<S: ControlSet>(
-    set: &S,
-    mut cost: impl FnMut(usize, S::Control) -> Option<f64>,
-) -> Option<Best<S::Control>> {
-    // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
-    let mut best_v = f64::INFINITY;
-    let mut best_i = usize::MAX;
-    for i in 0..set.len() {
-        let v = cost(i, set.get(i)).unwrap_or(f64::INFINITY);
-        let better = v < best_v;
-        best_v = if better { v } else { best_v };
-        best_i = if better { i } else { best_i };
-    }
-    (best_i != usize::MAX).then(|| Best {
-        control: set.get(best_i),
-        value: best_v,
-        index: best_i,
-    })
 }
 
 /// Golden-section refinement of a 1-D minimum in `[lo, hi]` starting from `best`;
@@ -242,7 +181,6 @@ pub const MAX_AXIS_POINTS: usize = 256;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use proptest::prelude::*;
 
     #[test]
     fn fill_gives_the_points_of_get() {
@@ -274,38 +212,18 @@ mod tests {
         assert_eq!(g.get(0), 0.0);
         assert_eq!(g.get(10), 10.0);
         assert_eq!(Linspace::new(3.0, 3.0, 50).len(), 1);
-        let g2 = Grid2 {
-            a: Linspace::new(0.0, 1.0, 3),
-            b: Linspace::new(0.0, 2.0, 2),
-        };
-        assert_eq!(g2.len(), 6);
-        assert_eq!(g2.get(5), [1.0, 2.0]);
     }
 
     #[test]
     fn refinement_finds_the_vertex() {
         let f = |x: f64| Some((x - 0.3).powi(2));
-        let g = Linspace::new(0.0, 1.0, 3);
-        let b = argmin(&g, f).unwrap();
-        assert_eq!(b.control, 0.5);
+        // The best node of the grid 0, 0.5, 1.
+        let b = Best {
+            control: 0.5,
+            value: 0.04,
+            index: 1,
+        };
         let r = refine_1d(b, 0.0, 1.0, 60, f);
         assert!((r.control - 0.3).abs() < 1e-6);
-    }
-
-    proptest! {
-        #[test]
-        fn argmin_is_below_every_candidate(vals in prop::collection::vec(prop::option::of(-1e3f64..1e3), 1..60)) {
-            let g = Linspace::new(0.0, (vals.len() - 1) as f64, vals.len());
-            let cost = |u: f64| vals[u.round() as usize];
-            match argmin(&g, cost) {
-                Some(b) => {
-                    for v in vals.iter().flatten() {
-                        prop_assert!(b.value <= *v);
-                    }
-                    prop_assert_eq!(Some(b.value), vals[b.index]);
-                }
-                None => prop_assert!(vals.iter().all(|v| v.is_none())),
-            }
-        }
     }
 }

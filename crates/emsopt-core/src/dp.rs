@@ -18,10 +18,12 @@
 //! (rayon); each state is computed independently, so the result does not depend on the
 //! number of threads.
 
+use crate::case1::{Controller1, Decision1};
+use crate::case1::{Factors, Point1};
+use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
-use crate::minimiser::{ControlSet, Linspace};
-use crate::single::{Factors, Infeasible, Point1, Single};
-use crate::strategy::{Controller1, Decision1};
+use crate::minimiser::Linspace;
+use crate::single::Single;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -319,7 +321,7 @@ fn interp2(gx: &Linspace, gy: &Linspace, j: &[f64], x: f64, y: f64) -> f64 {
 
 /// The control pair minimising stage fuel plus cost-to-go at one step, with its value.
 fn best_control2(
-    p: &crate::dual::Point2,
+    p: &crate::case2::Point2,
     gs: &Linspace,
     gu: &Linspace,
     next: &[f64],
@@ -332,7 +334,7 @@ fn best_control2(
     let dt = s.dt_s;
     let q = p.limits.capacity_as;
     // The alternator's efficiency depends on its current only: once per step, not per pair.
-    let mut etas = [1.0; crate::hamiltonian::MAX_AXIS_POINTS];
+    let mut etas = [1.0; crate::minimiser::MAX_AXIS_POINTS];
     let na = alt.len().min(etas.len());
     for (ja, e) in etas.iter_mut().enumerate().take(na) {
         *e = p.view.alt_efficiency_or_one(alt.get(ja));
@@ -432,11 +434,8 @@ pub struct Dp2Policy<'a> {
     dp: &'a Dp2,
 }
 
-impl crate::strategy2::Controller2 for Dp2Policy<'_> {
-    fn decide(
-        &mut self,
-        p: &crate::dual::Point2,
-    ) -> Result<crate::strategy2::Decision2, Infeasible> {
+impl crate::case2::Controller2 for Dp2Policy<'_> {
+    fn decide(&mut self, p: &crate::case2::Point2) -> Result<crate::case2::Decision2, Infeasible> {
         let per = self.dp.soc.len() * self.dp.u_c.len();
         let next = &self.dp.cost[(p.k + 1) * per..(p.k + 2) * per];
         match best_control2(p, &self.dp.soc, &self.dp.u_c, next, &self.dp.settings) {
@@ -445,7 +444,7 @@ impl crate::strategy2::Controller2 for Dp2Policy<'_> {
                 min: self.dp.soc.lo,
                 max: self.dp.soc.hi,
             }),
-            Some((u, _)) => Ok(crate::strategy2::Decision2 {
+            Some((u, _)) => Ok(crate::case2::Decision2 {
                 i_alt: u[0],
                 i_dc: u[1],
                 ..Default::default()

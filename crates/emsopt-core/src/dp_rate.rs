@@ -20,10 +20,12 @@
 //! forward pass are DP1's ([`crate::dp`]); the table is `(N+1)·n_soc·n_i` values, bounded by
 //! [`DpRateSettings::validate_for`] before anything is allocated.
 
+use crate::case1::Point1;
+use crate::case1::{Controller1, Decision1};
 use crate::dp::INFEASIBLE_KG;
-use crate::minimiser::{ControlSet, Linspace};
-use crate::single::{Infeasible, Point1, Single};
-use crate::strategy::{Controller1, Decision1};
+use crate::flows::Infeasible;
+use crate::minimiser::Linspace;
+use crate::single::Single;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

@@ -1,12 +1,12 @@
 //! Case study 2, the dual-storage structure (spec (14)(15)): the plant at one step
 //! ([`Point2`]: flows of a control pair or the limit it breaks, the admissible DC/DC range,
-//! the co-state dynamics) is `emsopt_controller::dual`'s, re-exported here; [`Dual`] makes
+//! the co-state dynamics) is `emsopt_controller::case2`'s, re-exported here; [`Dual`] makes
 //! it for each step of a drive.
 
 use crate::battery::Battery;
+use crate::case2::Point2;
 use crate::drive::Drive;
 use crate::supercap::{Dcdc, Supercap};
-pub use emsopt_controller::dual::{BatSide, Flows2, Point2, ScSide};
 
 /// The dual-storage plant over a drive.
 #[derive(Clone, Copy, Debug)]

@@ -31,7 +31,6 @@ pub mod dual;
 pub mod engine;
 pub mod error;
 pub mod gearbox;
-pub mod hamiltonian;
 pub mod loads;
 pub mod opti;
 pub mod progress;
@@ -39,10 +38,11 @@ pub mod shooting;
 pub mod simulate;
 pub mod single;
 pub mod strategy;
-pub mod strategy2;
 pub mod supercap;
 pub mod table;
 pub mod vehicle;
 
-pub use emsopt_controller::{lambda_control, minimiser};
+pub use emsopt_controller::{
+    case, case1, case2, flows, hamiltonian, lambda_control, law, minimiser, powertrain, step,
+};
 pub use error::{Error, Result};

@@ -1,13 +1,13 @@
 //! OPTI1: the offline PMP optimum of case study 1. The constant co-state λ1 is found by
 //! shooting on the equivalence factor `s1 = −λ1/(U_oc(SOC0)·Q_bat)` so that ΔSOC = 0.
 
+use crate::case1::Pmp1;
 use crate::error::Result;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::SearchGrid;
 use crate::shooting::{shoot, shoot_safeguarded, Outcome, ShootingSettings};
 use crate::simulate::{simulate1, Run1};
 use crate::single::{SearchCache1, Single};
-use crate::strategy::Pmp1;
 use serde::{Deserialize, Serialize};
 
 /// Settings of OPTI1.
@@ -134,7 +134,7 @@ pub fn solve_opti1_with(
 #[serde(deny_unknown_fields)]
 pub struct Opti2Settings {
     /// 2-D search grid.
-    pub grid: crate::hamiltonian::SearchGrid2,
+    pub grid: crate::minimiser::SearchGrid2,
     /// Penalty weight λd, W/V² (fixed).
     pub lambda_d: f64,
     /// Outer shooting on s1 for ΔSOC; tolerance on SOC as a fraction.
@@ -184,9 +184,9 @@ pub fn pmp2_for(
     u_c0: f64,
     s: (f64, f64),
     st: &Opti2Settings,
-) -> crate::strategy2::Pmp2 {
+) -> crate::case2::Pmp2 {
     let u_oc = net.battery.at(soc0).u_oc;
-    crate::strategy2::Pmp2 {
+    crate::case2::Pmp2 {
         costates: crate::hamiltonian::Costates2 {
             lambda1: lambda_from_s(s.0, u_oc, net.battery.capacity_as),
             lambda2: -s.1 * u_c0 * net.supercap.capacitance_f,
@@ -202,7 +202,7 @@ pub fn pmp2_for(
 #[derive(Clone, Debug)]
 pub struct Pmp2Segments {
     /// The controller.
-    pub pmp: crate::strategy2::Pmp2,
+    pub pmp: crate::case2::Pmp2,
     /// `(first step, λ2 there)`, by increasing step.
     pub starts: Vec<(usize, f64)>,
     next: usize,
@@ -210,7 +210,7 @@ pub struct Pmp2Segments {
 
 impl Pmp2Segments {
     /// A controller following `starts` (sorted by step).
-    pub fn new(pmp: crate::strategy2::Pmp2, starts: Vec<(usize, f64)>) -> Self {
+    pub fn new(pmp: crate::case2::Pmp2, starts: Vec<(usize, f64)>) -> Self {
         Pmp2Segments {
             pmp,
             starts,
@@ -219,11 +219,11 @@ impl Pmp2Segments {
     }
 }
 
-impl crate::strategy2::Controller2 for Pmp2Segments {
+impl crate::case2::Controller2 for Pmp2Segments {
     fn decide(
         &mut self,
-        p: &crate::dual::Point2,
-    ) -> std::result::Result<crate::strategy2::Decision2, crate::single::Infeasible> {
+        p: &crate::case2::Point2,
+    ) -> std::result::Result<crate::case2::Decision2, crate::flows::Infeasible> {
         while self.next < self.starts.len() && self.starts[self.next].0 <= p.k {
             self.pmp.costates.lambda2 = self.starts[self.next].1;
             self.next += 1;
@@ -231,7 +231,7 @@ impl crate::strategy2::Controller2 for Pmp2Segments {
         self.pmp.decide(p)
     }
 
-    fn advance(&mut self, p: &crate::dual::Point2, f: &crate::dual::Flows2, dt: f64) {
+    fn advance(&mut self, p: &crate::case2::Point2, f: &crate::case2::Flows2, dt: f64) {
         self.pmp.advance(p, f, dt);
     }
 }
@@ -274,7 +274,7 @@ struct Segments<'a> {
 
 impl Segments<'_> {
     fn controller(&self, starts: Vec<(usize, f64)>) -> Pmp2Segments {
-        let pmp = crate::strategy2::Pmp2 {
+        let pmp = crate::case2::Pmp2 {
             costates: crate::hamiltonian::Costates2 {
                 lambda1: self.lambda1,
                 lambda2: starts.first().map_or(0.0, |s| s.1),
@@ -329,7 +329,7 @@ impl Segments<'_> {
 
     /// The voltage U_c must have at step `k` for the eSC burst there, with the battery near
     /// SOC `soc`: the step's floor (the hard minimum or the battery's highest voltage plus
-    /// the margin, [`crate::dual::Point2::u_c_floor`]) plus what the DC/DC cannot supply
+    /// the margin, [`crate::case2::Point2::u_c_floor`]) plus what the DC/DC cannot supply
     /// during the step, plus 20 mV (the SOC, hence the floor, moves a little by then).
     fn need(&self, k: usize, soc: f64) -> f64 {
         let p = self.net.point(k, soc, self.net.supercap.voltage_max_v);

@@ -4,12 +4,14 @@
 //! The loop allocates nothing when no history is kept (the history vector is sized once
 //! before the loop when it is).
 
+use crate::case1::Flows1;
+use crate::case1::{Controller1, Decision1};
+use crate::case2::Flows2;
+use crate::case2::{Controller2, Decision2};
 use crate::drive::DriveStep;
-use crate::dual::{Dual, Flows2};
+use crate::dual::Dual;
 use crate::error::{Error, Result};
-use crate::single::{Flows1, Single};
-use crate::strategy::{Controller1, Decision1};
-use crate::strategy2::{Controller2, Decision2};
+use crate::single::Single;
 use serde::Serialize;
 
 /// Energies over a run, J, and the figures derived from them.
@@ -136,7 +138,7 @@ impl Totals {
         self.wheel_j += s.wheel_power_w * dt;
     }
 
-    fn add_bus(&mut self, s: &DriveStep, f: &crate::single::BusFlows, lhv: f64) {
+    fn add_bus(&mut self, s: &DriveStep, f: &crate::flows::BusFlows, lhv: f64) {
         let dt = s.dt_s;
         self.add_drivetrain(s, f.t_ice, f.fuel_rate, lhv);
         self.brake_j += f.p_brake * dt;
@@ -220,7 +222,7 @@ pub fn simulate1<C: Controller1 + ?Sized>(
         let p = net.point(k, soc);
         let p = i_prev.map_or(p, |i| p.after(i));
         let s = p.view.step;
-        let fail = |e: crate::single::Infeasible| Error::NoAdmissibleControl {
+        let fail = |e: crate::flows::Infeasible| Error::NoAdmissibleControl {
             time_s: s.time_s,
             soc,
             strategy: name.to_string(),
@@ -343,7 +345,7 @@ pub fn simulate2_range<C: Controller2 + ?Sized>(
         let p = net.point(k, soc, u_c);
         let p = i_prev.map_or(p, |i| p.after(i));
         let s = p.view.step;
-        let fail = |e: crate::single::Infeasible| {
+        let fail = |e: crate::flows::Infeasible| {
             Error::NoAdmissibleControl {
             time_s: s.time_s,
             soc,

@@ -3,12 +3,12 @@
 //!
 //! [`Single::point`] prepares one step at the measured SOC; the plant at that step
 //! ([`Point1`]: flows of a control or the limit it breaks, the admissible interval) is
-//! `emsopt_controller::single`'s, re-exported here, so the library and the controller in the
+//! [`crate::case1`]'s (the controller crate's), so the library and the controller in the
 //! car evaluate the same code.
 
 use crate::battery::Battery;
+use crate::case1::{Factors, Point1};
 use crate::drive::Drive;
-pub use emsopt_controller::single::{BusFlows, Factors, Flows1, Infeasible, Point1};
 use emsopt_controller::step::torque_factor;
 
 /// The single-storage plant over a drive, optionally with the search's torque factors
@@ -67,7 +67,7 @@ impl SearchCache1 {
             let s = v.step;
             let set = crate::minimiser::Linspace::new(0.0, s.i_alt_max, n);
             for (j, a) in out.iter_mut().enumerate() {
-                let i = crate::minimiser::ControlSet::get(&set, j);
+                let i = set.get(j);
                 *a = torque_factor(&v.eta, v.rho, s.omega_alt, i);
             }
         }

@@ -1,9 +1,9 @@
 //! The strategies emsopt runs, as a type: a method ([`Method`]) applied to a case study
-//! ([`Case`]). Their step-wise deciders live in `emsopt_controller` (re-exported at this
-//! crate's root); OPTI and DP are in [`crate::opti`] and [`crate::dp`].
+//! ([`Case`]). Their step-wise deciders are [`crate::case1`]'s and [`crate::case2`]'s
+//! (the controller crate's, re-exported); OPTI and DP are in [`crate::opti`] and
+//! [`crate::dp`].
 
 pub use emsopt_controller::case::Case;
-pub use emsopt_controller::strategy::{Bl1, Controller1, Decision1, Pmp1, Rt1};
 
 /// How a strategy decides, whatever the case.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -3,6 +3,7 @@
 
 use emsopt_core::alternator::ClawPoleModel;
 use emsopt_core::battery::Battery;
+use emsopt_core::case1::{Bl1, Controller1, Decision1};
 use emsopt_core::cycle::{Cycle, MAX_GEAR};
 use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
 use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
@@ -13,7 +14,6 @@ use emsopt_core::opti::{pmp_for, solve_opti1, Opti1Settings};
 use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::simulate::simulate1;
 use emsopt_core::single::Single;
-use emsopt_core::strategy::{Bl1, Controller1, Decision1};
 use emsopt_core::table::{OutOfRange, Table1};
 use emsopt_core::vehicle::Vehicle;
 
@@ -115,13 +115,13 @@ struct Replay<'a> {
 impl Controller1 for Replay<'_> {
     fn decide(
         &mut self,
-        p: &emsopt_core::single::Point1,
-    ) -> Result<Decision1, emsopt_core::single::Infeasible> {
+        p: &emsopt_core::case1::Point1,
+    ) -> Result<Decision1, emsopt_core::flows::Infeasible> {
         let (lo, hi) = p.admissible()?;
         let g = Linspace::new(lo, hi, self.points);
         let i = self.idx[p.k].min(g.n - 1);
         Ok(Decision1 {
-            i_alt: emsopt_core::minimiser::ControlSet::get(&g, i),
+            i_alt: g.get(i),
             ..Default::default()
         })
     }
@@ -235,8 +235,8 @@ fn opti1_is_charge_sustaining_and_beats_the_baseline() {
 
 #[test]
 fn hamiltonian_minimum_is_below_every_candidate() {
-    use emsopt_core::hamiltonian::{hamiltonian1, minimise1};
-    use emsopt_core::minimiser::ControlSet;
+    use emsopt_core::case1::minimise1;
+    use emsopt_core::hamiltonian::hamiltonian1;
     let d = drive(&[0.0, 10.0, 25.0, 40.0, 50.0, 50.0, 35.0, 20.0, 5.0, 0.0, 0.0]);
     let b = battery(60.0);
     let net = Single::new(&d, &b);
@@ -354,17 +354,16 @@ struct Replay2<'a> {
     points: (usize, usize),
 }
 
-impl emsopt_core::strategy2::Controller2 for Replay2<'_> {
+impl emsopt_core::case2::Controller2 for Replay2<'_> {
     fn decide(
         &mut self,
-        p: &emsopt_core::dual::Point2,
-    ) -> Result<emsopt_core::strategy2::Decision2, emsopt_core::single::Infeasible> {
-        use emsopt_core::minimiser::ControlSet;
+        p: &emsopt_core::case2::Point2,
+    ) -> Result<emsopt_core::case2::Decision2, emsopt_core::flows::Infeasible> {
         let (lo, hi) = p.dc_range()?;
         let alt = Linspace::new(0.0, p.view.step.i_alt_max, self.points.0);
         let dc = Linspace::new(lo, hi, self.points.1);
         let (a, d) = self.idx[p.k];
-        Ok(emsopt_core::strategy2::Decision2 {
+        Ok(emsopt_core::case2::Decision2 {
             i_alt: alt.get(a.min(alt.n - 1)),
             i_dc: dc.get(d.min(dc.n - 1)),
             ..Default::default()
@@ -546,7 +545,7 @@ fn cheapest_dominating(all: &[(f64, f64, f64)], ds: f64, du: f64) -> f64 {
 #[test]
 fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     use emsopt_core::dual::Dual;
-    use emsopt_core::hamiltonian::SearchGrid2;
+    use emsopt_core::minimiser::SearchGrid2;
     use emsopt_core::opti::{pmp2_for, solve_opti2, Opti2Settings};
     use emsopt_core::simulate::simulate2;
     use emsopt_core::supercap::{Dcdc, Supercap};

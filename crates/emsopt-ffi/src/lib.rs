@@ -14,11 +14,12 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use emsopt_controller::case::Case;
-use emsopt_controller::dual::Point2;
-use emsopt_controller::single::{Factors, Infeasible, Point1};
+use emsopt_controller::case1::{Controller1, Rt1};
+use emsopt_controller::case1::{Factors, Point1};
+use emsopt_controller::case2::Point2;
+use emsopt_controller::case2::{Controller2, Rt2};
+use emsopt_controller::flows::Infeasible;
 use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
-use emsopt_controller::strategy::{Controller1, Rt1};
-use emsopt_controller::strategy2::{Controller2, Rt2};
 use emsopt_io::scenario::{Scenario, Setup};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr};

@@ -2,12 +2,13 @@
 //! one step's minimisation, one PMP pass, the OPTI1 solve, the RT1 run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use emsopt_core::hamiltonian::{lambda_from_s, minimise1};
+use emsopt_core::case1::minimise1;
+use emsopt_core::case1::{Bl1, Rt1};
+use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::opti::{pmp_for, solve_opti1};
 use emsopt_core::simulate::simulate1;
 use emsopt_core::single::{SearchCache1, Single};
-use emsopt_core::strategy::{Bl1, Rt1};
 use emsopt_io::scenario::Scenario;
 use std::path::Path;
 

@@ -1,10 +1,11 @@
 //! Case study 2 on the bundled default scenario: one 2-D minimisation, BL2, DP2, OPTI2, RT2.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use emsopt_core::case2::minimise2;
+use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::dual::Dual;
-use emsopt_core::hamiltonian::{minimise2, Costates2};
+use emsopt_core::hamiltonian::Costates2;
 use emsopt_core::simulate::simulate2;
-use emsopt_core::strategy2::{Bl2, Rt2};
 use emsopt_io::scenario::Scenario;
 use std::path::Path;
 

@@ -15,12 +15,12 @@
 //!
 //! Run: `cargo run --release -p emsopt-io --example tune_rt2`
 
+use emsopt_core::case2::{Reserve, Rt2, Rt2Gains};
 use emsopt_core::dual::Dual;
 use emsopt_core::lambda_control::PiGains;
 use emsopt_core::opti::solve_opti1;
 use emsopt_core::simulate::simulate2;
 use emsopt_core::single::Single;
-use emsopt_core::strategy2::{Reserve, Rt2, Rt2Gains};
 use emsopt_io::scenario::{CycleSection, Scenario};
 use std::path::Path;
 

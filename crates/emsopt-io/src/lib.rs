@@ -5,9 +5,11 @@
 //! - [`scenario`]: the scenario TOML and its resolution into a model ([`scenario::Setup`]);
 //! - [`study`]: runs the strategies a scenario names;
 //! - [`output`]: summary JSON, time-series CSV, written atomically;
+//! - [`columns`]: the time series' columns, one table of name, unit and value;
 //! - [`sweep`]: design sweeps over scenario keys, resumable and shardable.
 
 pub mod bundled;
+pub mod columns;
 pub mod csvio;
 pub mod error;
 pub mod output;

@@ -543,114 +543,64 @@ impl Summary {
     }
 }
 
-/// Columns shared by both case studies.
-const COMMON_COLUMNS: &str = "time_s,speed_kmh,accel_mps2,gear,clutch,engine_speed_rpm,primary_shaft_torque_nm,engine_torque_nm,\
-alternator_speed_rpm,alternator_current_a,alternator_max_current_a,alternator_torque_nm,alternator_efficiency,\
-battery_current_a,battery_voltage_v,soc_pct,aux_current_a,esc_current_a,fuel_rate_gps,brake_power_kw,lambda_j,s,hamiltonian_w,\
-engine_speed_radps,soc_fraction,battery_charge_limit_a,closed_throttle_torque_nm,aux_power_w,esc_power_w";
-
-/// The time series of one strategy as CSV; case 2 adds the DC/DC and supercapacitor
-/// columns.
+/// The time series of one strategy as CSV, the columns of [`crate::columns::COLUMNS`];
+/// case 2 adds the DC/DC and supercapacitor columns.
 pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
+    use crate::columns::{Cell, Row, SupercapRow, COLUMNS};
+    let two = matches!(r.run, Run::Two(_));
+    let columns: Vec<_> = COLUMNS.iter().filter(|c| two || !c.case2_only).collect();
     let mut out = String::with_capacity(320 * setup.drive.len());
-    out.push_str(COMMON_COLUMNS);
-    if let Run::Two(_) = r.run {
-        out.push_str(",dcdc_current_a,dcdc_input_power_w,supercap_voltage_v,supercap_current_a,soc_sc_pct,lambda2_j_per_v,s2");
-    }
+    let names: Vec<&str> = columns.iter().map(|c| c.name).collect();
+    out.push_str(&names.join(","));
     out.push('\n');
-    let rpm = 30.0 / std::f64::consts::PI;
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-    let common = |out: &mut String,
-                  s: &emsopt_core::drive::DriveStep,
-                  soc: f64,
-                  f: &emsopt_core::single::BusFlows,
-                  lambda: Option<f64>,
-                  sv: Option<f64>,
-                  h: Option<f64>,
-                  u_esc: f64| {
-        // A load draws `I + P/U` at its bus voltage: a current-defined load's current and a
-        // power-defined load's power are written as given, bit for bit.
-        let (u_aux, aux_i, esc_i) = (f.u_bat, s.i_aux, s.i_esc);
-        let aux_a = aux_i + s.p_aux_w / u_aux;
-        let esc_a = esc_i + s.p_esc_w / u_esc;
-        let aux_w = s.p_aux_w + u_aux * aux_i;
-        let esc_w = s.p_esc_w + u_esc * esc_i;
-        let _ = write!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.time_s,
-            s.speed_mps * 3.6,
-            s.accel_mps2,
-            s.gear,
-            s.clutch.as_str(),
-            s.omega_ice * rpm,
-            s.t_ps,
-            f.t_ice,
-            s.omega_alt * rpm,
-            f.i_alt,
-            s.i_alt_max,
-            f.t_alt,
-            f.eta_alt,
-            f.i_bat,
-            f.u_bat,
-            soc * 100.0,
-            aux_a,
-            esc_a,
-            f.fuel_rate * 1e3,
-            f.p_brake / 1e3,
-            opt(lambda),
-            opt(sv),
-            opt(h),
-            s.omega_ice,
-            soc,
-            f.charge_limit_a,
-            s.t_ice_min,
-            aux_w,
-            esc_w,
-        );
+    let mut write_row = |row: &Row| {
+        for (k, c) in columns.iter().enumerate() {
+            if k > 0 {
+                out.push(',');
+            }
+            let _ = write!(out, "{}", (c.get)(row).unwrap_or(Cell::Maybe(None)));
+        }
+        out.push('\n');
     };
+    let steps = setup.drive.steps.iter();
     match &r.run {
         Run::One(run) => {
-            for (s, rec) in setup.drive.steps.iter().zip(run.history.iter().flatten()) {
+            for (s, rec) in steps.zip(run.history.iter().flatten()) {
                 let d = &rec.decision;
-                common(
-                    &mut out,
-                    s,
-                    rec.soc,
-                    &rec.flows.bus(),
-                    d.lambda1,
-                    d.s1,
-                    d.hamiltonian,
-                    rec.flows.u_bat,
-                );
-                out.push('\n');
+                write_row(&Row {
+                    step: s,
+                    soc: rec.soc,
+                    bus: rec.flows.bus(),
+                    lambda1: d.lambda1,
+                    s1: d.s1,
+                    hamiltonian: d.hamiltonian,
+                    u_esc: rec.flows.u_bat,
+                    supercap: None,
+                });
             }
         }
         Run::Two(run) => {
             let sc = &setup.scenario.supercap;
-            for (s, rec) in setup.drive.steps.iter().zip(run.history.iter().flatten()) {
+            for (s, rec) in steps.zip(run.history.iter().flatten()) {
                 let (f, d) = (&rec.flows, &rec.decision);
-                common(
-                    &mut out,
-                    s,
-                    rec.soc,
-                    &f.bus(),
-                    d.lambda1,
-                    d.s1,
-                    d.hamiltonian,
-                    f.u_sc,
-                );
-                let _ = writeln!(
-                    out,
-                    ",{},{},{},{},{},{},{}",
-                    f.i_dc_out,
-                    f.p_dc_in,
-                    rec.u_c,
-                    f.i_sc,
-                    sc.soc(rec.u_c) * 100.0,
-                    opt(d.lambda2),
-                    opt(d.s2)
-                );
+                write_row(&Row {
+                    step: s,
+                    soc: rec.soc,
+                    bus: f.bus(),
+                    lambda1: d.lambda1,
+                    s1: d.s1,
+                    hamiltonian: d.hamiltonian,
+                    u_esc: f.u_sc,
+                    supercap: Some(SupercapRow {
+                        i_dc_out: f.i_dc_out,
+                        p_dc_in: f.p_dc_in,
+                        u_c: rec.u_c,
+                        i_sc: f.i_sc,
+                        soc_sc: sc.soc(rec.u_c),
+                        lambda2: d.lambda2,
+                        s2: d.s2,
+                    }),
+                });
             }
         }
     }
@@ -696,9 +646,9 @@ mod tests {
     use super::*;
     use crate::scenario::Scenario;
     use crate::study::{Run, StrategyResult};
+    use emsopt_core::case1::Bl1;
     use emsopt_core::simulate::simulate1;
     use emsopt_core::single::Single;
-    use emsopt_core::strategy::Bl1;
 
     #[test]
     fn only_a_converged_optimum_prices_stored_energy() {

@@ -2,14 +2,15 @@
 
 use crate::error::{Error, Result};
 use crate::scenario::Setup;
+use emsopt_core::case1::{Bl1, Rt1};
+use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::dp::{solve_dp1, DpSettings};
 use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::opti::solve_opti1_with;
 use emsopt_core::simulate::{simulate1, simulate2, Run1, Run2, Totals};
 use emsopt_core::single::{SearchCache1, Single};
-use emsopt_core::strategy::{Bl1, Case, Method, Rt1, Strategy};
-use emsopt_core::strategy2::{Bl2, Rt2};
+use emsopt_core::strategy::{Case, Method, Strategy};
 
 /// A run of either case study.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,11 +1,11 @@
 //! Case study 1 on the bundled default scenario: books that close, limits that hold,
 //! ΔSOC(s1) monotone, RT1 causal, OPTI1 charge sustaining and below BL1.
 
+use emsopt_core::case1::{Bl1, Rt1};
 use emsopt_core::drive::Drive;
 use emsopt_core::opti::{pmp_for, solve_opti1};
 use emsopt_core::simulate::{simulate1, Run1};
 use emsopt_core::single::Single;
-use emsopt_core::strategy::{Bl1, Rt1};
 use emsopt_core::vehicle::wheel_energy;
 use emsopt_io::scenario::{Scenario, Setup};
 use std::path::Path;

@@ -1,10 +1,10 @@
 //! Case study 2 on the bundled default scenario: the dual-storage books close, limits hold,
 //! the co-state dynamics match a finite difference, RT2 is causal.
 
+use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::{hamiltonian2, Costates2};
 use emsopt_core::simulate::{simulate2, Run2};
-use emsopt_core::strategy2::{Bl2, Rt2};
 use emsopt_io::scenario::{Scenario, Setup};
 use std::path::Path;
 
@@ -149,7 +149,7 @@ fn rt2_reserve_keeps_a_half_size_module_alive() {
         sc.initial.soc_case2_pct / 100.0,
         sc.initial.supercap_voltage_v,
     );
-    let run = |gains: emsopt_core::strategy2::Rt2Gains| {
+    let run = |gains: emsopt_core::case2::Rt2Gains| {
         let mut c = Rt2::new(gains, &n.point(0, soc0, u0), 0.0, sc.strategies.grid2);
         simulate2(n, &mut c, soc0, u0, false, "RT2")
     };

@@ -2,7 +2,8 @@
 //! never a NaN or a silent clamp.
 
 use emsopt_core::dual::Dual;
-use emsopt_core::single::{Infeasible, Single};
+use emsopt_core::flows::Infeasible;
+use emsopt_core::single::Single;
 use emsopt_core::supercap::Dcdc;
 use emsopt_io::scenario::Scenario;
 use std::path::Path;

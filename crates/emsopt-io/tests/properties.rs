@@ -1,13 +1,13 @@
 //! Properties over random feasible scenarios: the books close and the limits hold for every
 //! strategy, whatever the vehicle, battery, loads and cycle.
 
+use emsopt_core::case1::{Bl1, Rt1};
+use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::cycle::{Cycle, MAX_GEAR};
 use emsopt_core::drive::{Drive, LoadProfile};
 use emsopt_core::dual::Dual;
 use emsopt_core::simulate::{simulate1, simulate2};
 use emsopt_core::single::Single;
-use emsopt_core::strategy::{Bl1, Rt1};
-use emsopt_core::strategy2::{Bl2, Rt2};
 use emsopt_io::scenario::Scenario;
 use proptest::prelude::*;
 use std::path::Path;

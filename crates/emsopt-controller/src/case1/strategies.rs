@@ -4,11 +4,12 @@
 //! - [`Pmp1`], PMP with a constant co-state λ1 (OPTI1 once λ1 comes from shooting).
 //! - [`Rt1`], the causal λ-control: PMP with λ̃1 estimated online by a PI law.
 
+use crate::case1::minimise1;
+use crate::case1::Point1;
+use crate::flows::Infeasible;
 use crate::lambda_control::PiGains;
 use crate::law::Rt1Law;
 use crate::minimiser::SearchGrid;
-use crate::search::minimise1;
-use crate::single::{Infeasible, Point1};
 
 /// What a strategy decided at one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -15,8 +15,8 @@
 //! range. Controls: `[I_alt, I_DC,o]`.
 
 use crate::battery::{max_power, source_current, BatteryAt, BatteryLimits};
+use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
 use crate::hamiltonian::Costates2;
-use crate::single::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
 use crate::step::{alternator_to_engine, drivetrain_losses, DriveStep, StepView};
 use crate::supercap::{Dcdc, Supercap};
 
@@ -180,7 +180,7 @@ pub fn highest_bus_voltage(s: &DriveStep, bat: &BatteryAt, limits: &BatteryLimit
 
 impl Point2<'_> {
     /// This point after a step whose alternator current was `i_prev`, A (see
-    /// [`crate::single::Point1::after`]).
+    /// [`crate::case1::Point1::after`]).
     #[inline]
     pub fn after(self, i_prev: f64) -> Self {
         Point2 {

@@ -6,13 +6,13 @@
 //!   (OPTI2 once λ1(0), λ2(0) come from shooting).
 //! - [`Rt2`], two λ-control loops, on the battery SOC and on the supercapacitor state.
 
-use crate::dual::{Flows2, Point2};
+use crate::case2::minimise2;
+use crate::case2::{Flows2, Point2};
+use crate::flows::Infeasible;
 use crate::hamiltonian::Costates2;
 use crate::lambda_control::{LambdaControl, PiGains};
 use crate::law::{ReserveTerm, Rt2Law};
 use crate::minimiser::SearchGrid2;
-use crate::search::minimise2;
-use crate::single::Infeasible;
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
 

@@ -1,0 +1,14 @@
+//! Case study 1, battery only: one control, the alternator current.
+//!
+//! - [`plant`]: the net at one step (`Point1::evaluate`: a control's flows or the limit it
+//!   breaks; `Lean1`, the same arithmetic for the search);
+//! - [`search`]: the step's minimisation of the Hamiltonian (`minimise1`);
+//! - [`strategies`]: BL1, PMP and RT1, each a `Controller1`.
+
+pub mod plant;
+pub mod search;
+pub mod strategies;
+
+pub use plant::*;
+pub use search::*;
+pub use strategies::*;

@@ -1,0 +1,190 @@
+//! What both electric structures share at one step: the flows on the drivetrain, the
+//! alternator and the battery bus ([`BusFlows`]), the limits an operating point can break
+//! ([`Infeasible`]), and the checks of the limits both apply.
+
+use crate::battery::{BatteryAt, BatteryLimits};
+use core::fmt;
+
+/// A limit an operating point breaks. `Copy`, so the hot path never allocates for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Infeasible {
+    /// Alternator current outside `[0, I_alt,max]`, A.
+    AlternatorCurrent { i_a: f64, max_a: f64 },
+    /// Alternator current rising from the previous step's faster than its rate limit
+    /// allows, A.
+    AlternatorRate {
+        i_a: f64,
+        prev_a: f64,
+        max_step_a: f64,
+    },
+    /// Engine torque above full load, N·m.
+    EngineTorque { t_nm: f64, max_nm: f64 },
+    /// Battery current outside its limits, A.
+    BatteryCurrent { i_a: f64, min_a: f64, max_a: f64 },
+    /// A charge current beyond what the battery accepts at its SOC, A (charge < 0).
+    ChargeAcceptance { i_a: f64, limit_a: f64, soc: f64 },
+    /// SOC after the step outside its limits, fraction.
+    Soc { soc: f64, min: f64, max: f64 },
+    /// Supercapacitor voltage outside its limits, V.
+    SupercapVoltage { u_v: f64, min_v: f64, max_v: f64 },
+    /// Supercapacitor voltage below the battery's highest voltage of the step plus the
+    /// margin, V: the one-way DC/DC from the battery bus cannot hold it there.
+    SupercapBelowBattery {
+        u_v: f64,
+        floor_v: f64,
+        margin_v: f64,
+    },
+    /// A power beyond what a storage can deliver, `P > U²/(4R)`, W.
+    StoragePower { p_w: f64, max_w: f64 },
+    /// DC/DC output current outside its limits, A.
+    DcdcCurrent { i_a: f64, max_a: f64 },
+}
+
+impl fmt::Display for Infeasible {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Infeasible::AlternatorCurrent { i_a, max_a } => {
+                write!(f, "alternator current {i_a:.2} A outside [0, {max_a:.2}] A")
+            }
+            Infeasible::AlternatorRate {
+                i_a,
+                prev_a,
+                max_step_a,
+            } => write!(
+                f,
+                "alternator current {i_a:.2} A more than {max_step_a:.2} A above the previous step's {prev_a:.2} A (its rate limit)"
+            ),
+            Infeasible::EngineTorque { t_nm, max_nm } => {
+                write!(
+                    f,
+                    "engine torque {t_nm:.2} N·m above full load {max_nm:.2} N·m"
+                )
+            }
+            Infeasible::BatteryCurrent { i_a, min_a, max_a } => {
+                write!(f, "battery current {i_a:.2} A outside [{min_a}, {max_a}] A")
+            }
+            Infeasible::ChargeAcceptance { i_a, limit_a, soc } => write!(
+                f,
+                "battery charge current {:.2} A beyond its charge acceptance {limit_a:.2} A at SOC {:.1} %",
+                -i_a,
+                soc * 100.0
+            ),
+            Infeasible::Soc { soc, min, max } => write!(
+                f,
+                "battery SOC would reach {:.3} %, outside [{:.1}, {:.1}] %",
+                soc * 100.0,
+                min * 100.0,
+                max * 100.0
+            ),
+            Infeasible::SupercapVoltage { u_v, min_v, max_v } => {
+                write!(
+                    f,
+                    "supercapacitor voltage {u_v:.3} V outside [{min_v}, {max_v}] V"
+                )
+            }
+            Infeasible::SupercapBelowBattery {
+                u_v,
+                floor_v,
+                margin_v,
+            } => write!(
+                f,
+                "supercapacitor voltage {u_v:.3} V below {floor_v:.3} V, the battery's highest voltage this step plus the {margin_v} V margin (a one-way DC/DC from the battery bus cannot hold the supercapacitor below the battery)"
+            ),
+            Infeasible::StoragePower { p_w, max_w } => {
+                write!(
+                    f,
+                    "storage power {p_w:.0} W beyond its limit U²/(4R) = {max_w:.0} W"
+                )
+            }
+            Infeasible::DcdcCurrent { i_a, max_a } => {
+                write!(f, "DC/DC output current {i_a:.2} A outside [0, {max_a}] A")
+            }
+        }
+    }
+}
+
+/// Checks that alternator current `i_alt` rises from the previous step's `prev` by no more
+/// than the step's rate limit allows.
+#[inline(always)]
+pub(crate) fn check_alternator_rise(
+    s: &crate::step::DriveStep,
+    prev: Option<f64>,
+    i_alt: f64,
+) -> Result<(), Infeasible> {
+    match prev {
+        Some(prev) if i_alt - prev > s.alt_step_a + 1e-9 => Err(Infeasible::AlternatorRate {
+            i_a: i_alt,
+            prev_a: prev,
+            max_step_a: s.alt_step_a,
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Checks a battery current against the static limits and the charge acceptance at
+/// SOC `soc` (figures `bat`).
+#[inline(always)]
+pub(crate) fn check_battery_current(
+    b: &BatteryLimits,
+    bat: &BatteryAt,
+    soc: f64,
+    i_bat: f64,
+) -> Result<(), Infeasible> {
+    let tol = 1e-9;
+    if i_bat < b.current_min_a - tol || i_bat > b.current_max_a + tol {
+        return Err(Infeasible::BatteryCurrent {
+            i_a: i_bat,
+            min_a: b.current_min_a,
+            max_a: b.current_max_a,
+        });
+    }
+    if i_bat < -bat.charge_limit_a - tol {
+        return Err(Infeasible::ChargeAcceptance {
+            i_a: i_bat,
+            limit_a: bat.charge_limit_a,
+            soc,
+        });
+    }
+    Ok(())
+}
+
+/// The flows both electric structures share: drivetrain, alternator and battery bus.
+/// Built by [`Flows1::bus`] and [`crate::case2::Flows2::bus`] for the books and the outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BusFlows {
+    /// Alternator current, A.
+    pub i_alt: f64,
+    /// Battery current (discharge > 0), A.
+    pub i_bat: f64,
+    /// The current that moves the stored charge (`I_bat` discharging, `η_coul·I_bat`
+    /// charging), A: `dSOC/dt = −i_stored/Q_bat`.
+    pub i_stored: f64,
+    /// The battery's charge acceptance at the step's SOC, A (≥ 0).
+    pub charge_limit_a: f64,
+    /// Battery open-circuit voltage, V.
+    pub u_oc: f64,
+    /// Bus voltage, V.
+    pub u_bat: f64,
+    /// Alternator efficiency.
+    pub eta_alt: f64,
+    /// Alternator electrical power, W.
+    pub p_alt_e: f64,
+    /// Alternator mechanical power, W.
+    pub p_alt_m: f64,
+    /// Alternator torque, N·m.
+    pub t_alt: f64,
+    /// Engine torque, N·m.
+    pub t_ice: f64,
+    /// Fuel rate, kg/s.
+    pub fuel_rate: f64,
+    /// Brake power, W.
+    pub p_brake: f64,
+    /// Gearbox loss, W.
+    pub p_gb_loss: f64,
+    /// Clutch loss, W.
+    pub p_clutch_loss: f64,
+    /// Battery ohmic loss, W.
+    pub p_bat_loss: f64,
+    /// Load power, W.
+    pub p_loads: f64,
+}
