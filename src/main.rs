@@ -425,7 +425,7 @@ fn real_main() -> Result<()> {
             let study = emsopt_io::study::run_with(&setup, &bars)?;
             let mut summary = Summary::new(&setup, &study);
             if dp_convergence {
-                let price = emsopt_io::output::correction_price(&study, Case::BatteryOnly).0;
+                let price = emsopt_io::output::correction_price(&study, Case::Single).0;
                 summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
             }
             if let Some(staged) = staged {

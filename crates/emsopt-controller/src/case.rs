@@ -1,40 +1,42 @@
-//! The two case studies: which electric structure the energy management drives.
+//! The two case studies: which electric structure the energy management drives. The
+//! spec's words name them: single storage (13) and dual storage (14)(15); every type of a
+//! case says which (`SingleNet`, `DualFlows`, …), and its module is `case1` or `case2`.
 
 /// A case study of the paper: the power net's storage structure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Case {
-    /// Case study 1: the battery alone buffers the alternator and the loads; one control,
+    /// Case study 1, single storage: the battery alone buffers the alternator and the loads; one control,
     /// the alternator current.
-    BatteryOnly,
-    /// Case study 2: the battery plus a supercapacitor behind a one-way DC/DC converter that
+    Single,
+    /// Case study 2, dual storage: the battery plus a supercapacitor behind a one-way DC/DC converter that
     /// feeds the eSC; two controls, the alternator and the DC/DC currents.
-    WithSupercap,
+    Dual,
 }
 
 impl Case {
     /// Both cases, in the paper's order.
-    pub const ALL: [Case; 2] = [Case::BatteryOnly, Case::WithSupercap];
+    pub const ALL: [Case; 2] = [Case::Single, Case::Dual];
 
     /// The paper's number of the case study (1 or 2), as the outputs and the C ABI give it.
     pub const fn number(self) -> u8 {
         match self {
-            Case::BatteryOnly => 1,
-            Case::WithSupercap => 2,
+            Case::Single => 1,
+            Case::Dual => 2,
         }
     }
 
     /// The case study numbered `n` (1 or 2), `None` for any other number.
     pub const fn from_number(n: i64) -> Option<Case> {
         match n {
-            1 => Some(Case::BatteryOnly),
-            2 => Some(Case::WithSupercap),
+            1 => Some(Case::Single),
+            2 => Some(Case::Dual),
             _ => None,
         }
     }
 
     /// Whether the net has the supercapacitor and the DC/DC converter.
     pub const fn has_supercap(self) -> bool {
-        matches!(self, Case::WithSupercap)
+        matches!(self, Case::Dual)
     }
 }
 
@@ -78,6 +80,6 @@ mod tests {
         for n in [0, 3, -1, 12] {
             assert_eq!(Case::from_number(n), None);
         }
-        assert!(Case::WithSupercap.has_supercap() && !Case::BatteryOnly.has_supercap());
+        assert!(Case::Dual.has_supercap() && !Case::Single.has_supercap());
     }
 }

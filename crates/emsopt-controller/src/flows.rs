@@ -149,7 +149,7 @@ pub(crate) fn check_battery_current(
 }
 
 /// The flows both electric structures share: drivetrain, alternator and battery bus.
-/// Built by [`Flows1::bus`] and [`crate::case2::Flows2::bus`] for the books and the outputs.
+/// Built by [`SingleFlows::bus`] and [`crate::case2::DualFlows::bus`] for the books and the outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BusFlows {
     /// Alternator current, A.

@@ -7,32 +7,32 @@
 //! charging), so `λ1·dSOC/dt = −(λ1/Q_bat)·I_stored`.
 //! - the equivalence factor `s1 = −λ1/(U_oc·Q_bat)` (45).
 
-use crate::case1::Flows1;
-use crate::case2::Flows2;
+use crate::case1::SingleFlows;
+use crate::case2::DualFlows;
 
 /// `H = Q_lhv·ṁ − (λ1/Q)·I_stored`, W, from the fuel rate (kg/s), the current that moves
 /// the stored charge (A, positive discharging: `I_bat`, or `η_coul·I_bat` charging) and
 /// `λ1/Q_bat` (V).
 #[inline(always)]
-pub fn h1(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
+pub fn h_single(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
     lhv * fuel_rate - lambda_per_q * i_bat
 }
 
 /// Case 1's `H = Q_lhv·ṁ_fuel − λ1·I_stored/Q_bat` of a step's flows, W.
 #[inline]
-pub fn hamiltonian1(flows: &Flows1, lambda1: f64, lhv: f64, capacity_as: f64) -> f64 {
-    h1(flows.fuel_rate, flows.i_stored, lambda1 / capacity_as, lhv)
+pub fn hamiltonian_single(flows: &SingleFlows, lambda1: f64, lhv: f64, capacity_as: f64) -> f64 {
+    h_single(flows.fuel_rate, flows.i_stored, lambda1 / capacity_as, lhv)
 }
 
 /// `H_a` of case 2, W: `l1q = λ1/Q_bat` (V), `l2c = λ2/C_sc` (V), `pen = λd·Θ(U_c)` (W).
 #[inline(always)]
-pub fn h2(fuel: f64, i_bat: f64, i_sc: f64, l1q: f64, l2c: f64, pen: f64, lhv: f64) -> f64 {
+pub fn h_dual(fuel: f64, i_bat: f64, i_sc: f64, l1q: f64, l2c: f64, pen: f64, lhv: f64) -> f64 {
     lhv * fuel - l1q * i_bat - l2c * i_sc + pen
 }
 
 /// The co-states of case study 2.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Costates2 {
+pub struct Costates {
     /// λ1 (battery), J.
     pub lambda1: f64,
     /// λ2 (supercapacitor), J/V.
@@ -44,15 +44,15 @@ pub struct Costates2 {
 /// The augmented Hamiltonian (34) of a step's flows, W:
 /// `H_a = P_fuel − λ1·I_stored/Q_bat − λ2·I_sc/C_sc + λd·Θ(U_c)`.
 #[inline]
-pub fn hamiltonian2(
-    f: &Flows2,
-    c: &Costates2,
+pub fn hamiltonian_dual(
+    f: &DualFlows,
+    c: &Costates,
     lhv: f64,
     capacity_as: f64,
     capacitance_f: f64,
     theta: f64,
 ) -> f64 {
-    h2(
+    h_dual(
         f.fuel_rate,
         f.i_stored,
         f.i_sc,
@@ -84,8 +84,8 @@ mod tests {
         let l = lambda_from_s(3.2, 12.8, 70.0 * 3600.0);
         assert!((s_from_lambda(l, 12.8, 70.0 * 3600.0) - 3.2).abs() < 1e-12);
         // H = P_fuel + s·U_oc·I_bat: discharging 10 A at s = 3 costs 3·12.8·10 W.
-        let h = h1(0.0, 10.0, l / (70.0 * 3600.0), 43e6);
+        let h = h_single(0.0, 10.0, l / (70.0 * 3600.0), 43e6);
         assert!((h - 3.2 * 12.8 * 10.0).abs() < 1e-9);
-        assert_eq!(h2(1e-3, 0.0, 0.0, 0.0, 0.0, 5.0, 43e6), 43e3 + 5.0);
+        assert_eq!(h_dual(1e-3, 0.0, 0.0, 0.0, 0.0, 5.0, 43e6), 43e3 + 5.0);
     }
 }

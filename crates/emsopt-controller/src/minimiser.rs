@@ -158,16 +158,16 @@ impl Default for SearchGrid {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
-pub struct SearchGrid2 {
+pub struct DualSearchGrid {
     /// Alternator currents per step, both bounds included (2..=256).
     pub alt_points: usize,
     /// DC/DC output currents per step, both bounds included (2..=256).
     pub dc_points: usize,
 }
 
-impl Default for SearchGrid2 {
+impl Default for DualSearchGrid {
     fn default() -> Self {
-        SearchGrid2 {
+        DualSearchGrid {
             alt_points: 31,
             dc_points: 16,
         }

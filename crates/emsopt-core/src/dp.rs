@@ -12,14 +12,14 @@
 //! `s_max`) moves the end point by at most `δ` (default 0.005 % SOC). The result is also
 //! reported corrected for its small ΔSOC, like every strategy.
 //!
-//! **Forward pass.** [`DpPolicy`] is a [`Controller1`]: at the actual SOC it minimises the
+//! **Forward pass.** [`DpPolicy`] is a [`SingleController`]: at the actual SOC it minimises the
 //! same stage cost plus interpolated cost-to-go, so the trajectory is simulated by the same
 //! forward simulation as every other strategy. The state grid is swept in parallel
 //! (rayon); each state is computed independently, so the result does not depend on the
 //! number of threads.
 
-use crate::case1::{Controller1, Decision1};
-use crate::case1::{Factors, Point1};
+use crate::case1::{Factors, SingleNet};
+use crate::case1::{SingleController, SingleDecision};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::Linspace;
@@ -166,7 +166,12 @@ fn interp(grid: &Linspace, j: &[f64], x: f64) -> f64 {
 }
 
 /// The control minimising stage fuel plus cost-to-go at one step, with its value.
-fn best_control(p: &Point1, grid: &Linspace, next: &[f64], controls: usize) -> Option<(f64, f64)> {
+fn best_control(
+    p: &SingleNet,
+    grid: &Linspace,
+    next: &[f64],
+    controls: usize,
+) -> Option<(f64, f64)> {
     let (lo, hi) = p.admissible().ok()?;
     let set = Linspace::new(lo, hi, controls);
     let dt = p.view.step.dt_s;
@@ -214,8 +219,8 @@ pub struct DpPolicy<'a> {
     dp: &'a Dp1,
 }
 
-impl Controller1 for DpPolicy<'_> {
-    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
+impl SingleController for DpPolicy<'_> {
+    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
         let n = self.dp.points;
         let next = &self.dp.cost[(p.k + 1) * n..(p.k + 2) * n];
         match best_control(p, &self.dp.grid, next, self.dp.controls) {
@@ -225,7 +230,7 @@ impl Controller1 for DpPolicy<'_> {
                 min: self.dp.grid.lo,
                 max: self.dp.grid.hi,
             }),
-            Some((i, _)) => Ok(Decision1 {
+            Some((i, _)) => Ok(SingleDecision {
                 i_alt: i,
                 ..Default::default()
             }),
@@ -321,7 +326,7 @@ fn interp2(gx: &Linspace, gy: &Linspace, j: &[f64], x: f64, y: f64) -> f64 {
 
 /// The control pair minimising stage fuel plus cost-to-go at one step, with its value.
 fn best_control2(
-    p: &crate::case2::Point2,
+    p: &crate::case2::DualNet,
     gs: &Linspace,
     gu: &Linspace,
     next: &[f64],
@@ -434,8 +439,11 @@ pub struct Dp2Policy<'a> {
     dp: &'a Dp2,
 }
 
-impl crate::case2::Controller2 for Dp2Policy<'_> {
-    fn decide(&mut self, p: &crate::case2::Point2) -> Result<crate::case2::Decision2, Infeasible> {
+impl crate::case2::DualController for Dp2Policy<'_> {
+    fn decide(
+        &mut self,
+        p: &crate::case2::DualNet,
+    ) -> Result<crate::case2::DualDecision, Infeasible> {
         let per = self.dp.soc.len() * self.dp.u_c.len();
         let next = &self.dp.cost[(p.k + 1) * per..(p.k + 2) * per];
         match best_control2(p, &self.dp.soc, &self.dp.u_c, next, &self.dp.settings) {
@@ -444,7 +452,7 @@ impl crate::case2::Controller2 for Dp2Policy<'_> {
                 min: self.dp.soc.lo,
                 max: self.dp.soc.hi,
             }),
-            Some((u, _)) => Ok(crate::case2::Decision2 {
+            Some((u, _)) => Ok(crate::case2::DualDecision {
                 i_alt: u[0],
                 i_dc: u[1],
                 ..Default::default()

@@ -20,8 +20,8 @@
 //! forward pass are DP1's ([`crate::dp`]); the table is `(N+1)·n_soc·n_i` values, bounded by
 //! [`DpRateSettings::validate_for`] before anything is allocated.
 
-use crate::case1::Point1;
-use crate::case1::{Controller1, Decision1};
+use crate::case1::SingleNet;
+use crate::case1::{SingleController, SingleDecision};
 use crate::dp::INFEASIBLE_KG;
 use crate::flows::Infeasible;
 use crate::minimiser::Linspace;
@@ -192,14 +192,14 @@ fn column(current: &Linspace, row: &[f64], u: f64) -> f64 {
 
 /// Stage fuel plus cost-to-go of control `u` at `p`, kg; `None` above full load.
 #[inline]
-fn value(p: &Point1, soc: &Linspace, current: &Linspace, next: &[f64], u: f64) -> Option<f64> {
+fn value(p: &SingleNet, soc: &Linspace, current: &Linspace, next: &[f64], u: f64) -> Option<f64> {
     let (m, ib) = p.lean().fuel_and_charge(u)?;
     let dt = p.view.step.dt_s;
     Some(m * dt + interp2(soc, current, next, p.soc - ib * dt / p.capacity_as(), u))
 }
 
 /// `J_k(x, ·)` for every previous current on the grid.
-fn fill_row(p: &Point1, soc: &Linspace, current: &Linspace, next: &[f64], row: &mut [f64]) {
+fn fill_row(p: &SingleNet, soc: &Linspace, current: &Linspace, next: &[f64], row: &mut [f64]) {
     let Ok((lo, hi)) = p.admissible() else {
         row.fill(INFEASIBLE_KG);
         return;
@@ -264,15 +264,15 @@ impl DpRate {
 }
 
 /// The forward pass of the rate-limited DP1 as a controller: at the actual SOC and previous
-/// current (the simulation's [`Point1::after`]) it minimises stage fuel plus the next
+/// current (the simulation's [`SingleNet::after`]) it minimises stage fuel plus the next
 /// step's interpolated cost-to-go over the same candidates as the backward pass.
 #[derive(Clone, Copy, Debug)]
 pub struct DpRatePolicy<'a> {
     dp: &'a DpRate,
 }
 
-impl Controller1 for DpRatePolicy<'_> {
-    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
+impl SingleController for DpRatePolicy<'_> {
+    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
         let dp = self.dp;
         let layer = dp.soc.len() * dp.current.len();
         let next = &dp.cost[(p.k + 1) * layer..(p.k + 2) * layer];
@@ -299,7 +299,7 @@ impl Controller1 for DpRatePolicy<'_> {
                 min: dp.soc.lo,
                 max: dp.soc.hi,
             }),
-            Some((u, _)) => Ok(Decision1 {
+            Some((u, _)) => Ok(SingleDecision {
                 i_alt: u,
                 ..Default::default()
             }),

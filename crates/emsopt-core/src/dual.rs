@@ -1,10 +1,10 @@
 //! Case study 2, the dual-storage structure (spec (14)(15)): the plant at one step
-//! ([`Point2`]: flows of a control pair or the limit it breaks, the admissible DC/DC range,
+//! ([`DualNet`]: flows of a control pair or the limit it breaks, the admissible DC/DC range,
 //! the co-state dynamics) is `emsopt_controller::case2`'s, re-exported here; [`Dual`] makes
 //! it for each step of a drive.
 
 use crate::battery::Battery;
-use crate::case2::Point2;
+use crate::case2::DualNet;
 use crate::drive::Drive;
 use crate::supercap::{Dcdc, Supercap};
 
@@ -34,8 +34,8 @@ impl<'a> Dual<'a> {
 
     /// Step `k` at `soc` and `u_c`.
     #[inline]
-    pub fn point(&self, k: usize, soc: f64, u_c: f64) -> Point2<'a> {
-        Point2::new(
+    pub fn point(&self, k: usize, soc: f64, u_c: f64) -> DualNet<'a> {
+        DualNet::new(
             k,
             self.drive.view(k),
             soc,

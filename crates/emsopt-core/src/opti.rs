@@ -1,13 +1,13 @@
 //! OPTI1: the offline PMP optimum of case study 1. The constant co-state λ1 is found by
 //! shooting on the equivalence factor `s1 = −λ1/(U_oc(SOC0)·Q_bat)` so that ΔSOC = 0.
 
-use crate::case1::Pmp1;
+use crate::case1::SinglePmp;
 use crate::error::Result;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::SearchGrid;
 use crate::shooting::{shoot, shoot_safeguarded, Outcome, ShootingSettings};
-use crate::simulate::{simulate1, Run1};
-use crate::single::{SearchCache1, Single};
+use crate::simulate::{simulate_single, SingleRun};
+use crate::single::{Single, TorqueFactorCache};
 use serde::{Deserialize, Serialize};
 
 /// Settings of OPTI1.
@@ -37,7 +37,7 @@ impl Default for Opti1Settings {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Opti1 {
     /// The chosen run, with history.
-    pub run: Run1,
+    pub run: SingleRun,
     /// λ1, J.
     pub lambda1: f64,
     /// s1, –.
@@ -49,16 +49,16 @@ pub struct Opti1 {
 }
 
 /// The PMP controller for a given `s1`.
-pub fn pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> Pmp1 {
+pub fn pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> SinglePmp {
     let u_oc = net.battery.at(soc0).u_oc;
-    Pmp1 {
+    SinglePmp {
         lambda1: lambda_from_s(s1, u_oc, net.battery.capacity_as),
         s1,
         grid,
     }
 }
 
-/// Solves OPTI1 from `soc0`. Builds a [`SearchCache1`] for its passes unless `net` has one.
+/// Solves OPTI1 from `soc0`. Builds a [`TorqueFactorCache`] for its passes unless `net` has one.
 pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<Opti1> {
     solve_opti1_with(net, soc0, settings, &crate::progress::Silent)
 }
@@ -74,7 +74,7 @@ pub fn solve_opti1_with(
     let net = if net.has_cache(settings.grid.points) {
         net
     } else {
-        own = SearchCache1::new(net.drive, settings.grid.points);
+        own = TorqueFactorCache::new(net.drive, settings.grid.points);
         net.with_cache(&own)
     };
     // Every pass keeps its history, so the chosen one needs no extra pass.
@@ -82,7 +82,7 @@ pub fn solve_opti1_with(
     let tol = settings.shooting.tolerance;
     let sh = shoot(&settings.shooting, |s1| {
         let mut c = pmp_for(&net, soc0, s1, settings.grid);
-        let r = simulate1(net, &mut c, soc0, true, "OPTI1");
+        let r = simulate_single(net, &mut c, soc0, true, "OPTI1");
         progress.advance(1);
         match r {
             Ok(r) => Ok((r.delta_soc(), Ok(r))),
@@ -134,7 +134,7 @@ pub fn solve_opti1_with(
 #[serde(deny_unknown_fields)]
 pub struct Opti2Settings {
     /// 2-D search grid.
-    pub grid: crate::minimiser::SearchGrid2,
+    pub grid: crate::minimiser::DualSearchGrid,
     /// Penalty weight λd, W/V² (fixed).
     pub lambda_d: f64,
     /// Outer shooting on s1 for ΔSOC; tolerance on SOC as a fraction.
@@ -162,7 +162,7 @@ fn case1_guess(net: crate::dual::Dual, soc0: f64, st: &Opti2Settings) -> Option<
 #[derive(Clone, Debug, PartialEq)]
 pub struct Opti2 {
     /// The chosen run, with history.
-    pub run: crate::simulate::Run2,
+    pub run: crate::simulate::DualRun,
     /// λ1, J.
     pub lambda1: f64,
     /// λ2(0), J/V.
@@ -184,10 +184,10 @@ pub fn pmp2_for(
     u_c0: f64,
     s: (f64, f64),
     st: &Opti2Settings,
-) -> crate::case2::Pmp2 {
+) -> crate::case2::DualPmp {
     let u_oc = net.battery.at(soc0).u_oc;
-    crate::case2::Pmp2 {
-        costates: crate::hamiltonian::Costates2 {
+    crate::case2::DualPmp {
+        costates: crate::hamiltonian::Costates {
             lambda1: lambda_from_s(s.0, u_oc, net.battery.capacity_as),
             lambda2: -s.1 * u_c0 * net.supercap.capacitance_f,
             lambda_d: st.lambda_d,
@@ -202,7 +202,7 @@ pub fn pmp2_for(
 #[derive(Clone, Debug)]
 pub struct Pmp2Segments {
     /// The controller.
-    pub pmp: crate::case2::Pmp2,
+    pub pmp: crate::case2::DualPmp,
     /// `(first step, λ2 there)`, by increasing step.
     pub starts: Vec<(usize, f64)>,
     next: usize,
@@ -210,7 +210,7 @@ pub struct Pmp2Segments {
 
 impl Pmp2Segments {
     /// A controller following `starts` (sorted by step).
-    pub fn new(pmp: crate::case2::Pmp2, starts: Vec<(usize, f64)>) -> Self {
+    pub fn new(pmp: crate::case2::DualPmp, starts: Vec<(usize, f64)>) -> Self {
         Pmp2Segments {
             pmp,
             starts,
@@ -219,11 +219,11 @@ impl Pmp2Segments {
     }
 }
 
-impl crate::case2::Controller2 for Pmp2Segments {
+impl crate::case2::DualController for Pmp2Segments {
     fn decide(
         &mut self,
-        p: &crate::case2::Point2,
-    ) -> std::result::Result<crate::case2::Decision2, crate::flows::Infeasible> {
+        p: &crate::case2::DualNet,
+    ) -> std::result::Result<crate::case2::DualDecision, crate::flows::Infeasible> {
         while self.next < self.starts.len() && self.starts[self.next].0 <= p.k {
             self.pmp.costates.lambda2 = self.starts[self.next].1;
             self.next += 1;
@@ -231,7 +231,7 @@ impl crate::case2::Controller2 for Pmp2Segments {
         self.pmp.decide(p)
     }
 
-    fn advance(&mut self, p: &crate::case2::Point2, f: &crate::case2::Flows2, dt: f64) {
+    fn advance(&mut self, p: &crate::case2::DualNet, f: &crate::case2::DualFlows, dt: f64) {
         self.pmp.advance(p, f, dt);
     }
 }
@@ -274,8 +274,8 @@ struct Segments<'a> {
 
 impl Segments<'_> {
     fn controller(&self, starts: Vec<(usize, f64)>) -> Pmp2Segments {
-        let pmp = crate::case2::Pmp2 {
-            costates: crate::hamiltonian::Costates2 {
+        let pmp = crate::case2::DualPmp {
+            costates: crate::hamiltonian::Costates {
                 lambda1: self.lambda1,
                 lambda2: starts.first().map_or(0.0, |s| s.1),
                 lambda_d: self.st.lambda_d,
@@ -294,7 +294,7 @@ impl Segments<'_> {
     ) -> Result<Trial> {
         self.passes.set(self.passes.get() + 1);
         let mut c = self.controller(plan);
-        match crate::simulate::simulate2_range(self.net, &mut c, range, start, false, "OPTI2") {
+        match crate::simulate::simulate_dual_range(self.net, &mut c, range, start, false, "OPTI2") {
             Ok(r) => Ok(Trial::Ran((r.soc_end, r.u_c_end, r.i_alt_end))),
             Err(crate::Error::NoAdmissibleControl { time_s, .. }) => {
                 let k = self
@@ -329,7 +329,7 @@ impl Segments<'_> {
 
     /// The voltage U_c must have at step `k` for the eSC burst there, with the battery near
     /// SOC `soc`: the step's floor (the hard minimum or the battery's highest voltage plus
-    /// the margin, [`crate::case2::Point2::u_c_floor`]) plus what the DC/DC cannot supply
+    /// the margin, [`crate::case2::DualNet::u_c_floor`]) plus what the DC/DC cannot supply
     /// during the step, plus 20 mV (the SOC, hence the floor, moves a little by then).
     fn need(&self, k: usize, soc: f64) -> f64 {
         let p = self.net.point(k, soc, self.net.supercap.voltage_max_v);
@@ -504,7 +504,7 @@ pub fn solve_opti2_with(
             None => seg.solve(0, n, (soc0, u_c0, None), u_c0, 0)?,
         };
         let mut c = seg.controller(plan.starts.clone());
-        let run = crate::simulate::simulate2(net, &mut c, soc0, u_c0, true, "OPTI2")?;
+        let run = crate::simulate::simulate_dual(net, &mut c, soc0, u_c0, true, "OPTI2")?;
         let history = run.history.as_deref().unwrap_or(&[]);
         *hint.borrow_mut() = plan
             .starts

@@ -4,10 +4,10 @@
 //! The loop allocates nothing when no history is kept (the history vector is sized once
 //! before the loop when it is).
 
-use crate::case1::Flows1;
-use crate::case1::{Controller1, Decision1};
-use crate::case2::Flows2;
-use crate::case2::{Controller2, Decision2};
+use crate::case1::SingleFlows;
+use crate::case1::{SingleController, SingleDecision};
+use crate::case2::DualFlows;
+use crate::case2::{DualController, DualDecision};
 use crate::drive::DriveStep;
 use crate::dual::Dual;
 use crate::error::{Error, Result};
@@ -156,11 +156,11 @@ impl Totals {
         self.battery_charge_lost_as += (f.i_stored - f.i_bat) * dt;
     }
 
-    fn add1(&mut self, s: &DriveStep, f: &Flows1, lhv: f64) {
+    fn add1(&mut self, s: &DriveStep, f: &SingleFlows, lhv: f64) {
         self.add_bus(s, &f.bus(), lhv);
     }
 
-    fn add2(&mut self, s: &DriveStep, f: &Flows2, lhv: f64) {
+    fn add2(&mut self, s: &DriveStep, f: &DualFlows, lhv: f64) {
         let dt = s.dt_s;
         self.add_bus(s, &f.bus(), lhv);
         // The mid-step voltage: exactly ½·C·(U_c,next² − U_c²) for the step's constant current.
@@ -175,18 +175,18 @@ impl Totals {
 
 /// One recorded step of a case-1 run.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Record1 {
+pub struct SingleRecord {
     /// SOC at the start of the step.
     pub soc: f64,
     /// The strategy's decision.
-    pub decision: Decision1,
+    pub decision: SingleDecision,
     /// The plant's flows.
-    pub flows: Flows1,
+    pub flows: SingleFlows,
 }
 
 /// A finished case-1 run.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Run1 {
+pub struct SingleRun {
     /// Totals.
     pub totals: Totals,
     /// Initial SOC, fraction.
@@ -194,10 +194,10 @@ pub struct Run1 {
     /// Final SOC, fraction.
     pub soc_end: f64,
     /// Per-step records, when kept.
-    pub history: Option<Vec<Record1>>,
+    pub history: Option<Vec<SingleRecord>>,
 }
 
-impl Run1 {
+impl SingleRun {
     /// `SOC(T) − SOC(0)`, fraction.
     pub fn delta_soc(&self) -> f64 {
         self.soc_end - self.soc_start
@@ -205,13 +205,13 @@ impl Run1 {
 }
 
 /// Runs `ctrl` over the drive from `soc0`. `name` only labels errors.
-pub fn simulate1<C: Controller1 + ?Sized>(
+pub fn simulate_single<C: SingleController + ?Sized>(
     net: Single,
     ctrl: &mut C,
     soc0: f64,
     keep_history: bool,
     name: &str,
-) -> Result<Run1> {
+) -> Result<SingleRun> {
     let lhv = net.drive.lhv_j_per_kg;
     let mut history = keep_history.then(|| Vec::with_capacity(net.len()));
     let mut totals = Totals::default();
@@ -238,7 +238,7 @@ pub fn simulate1<C: Controller1 + ?Sized>(
         let f = p.evaluate(d.i_alt).map_err(fail)?;
         totals.add1(s, &f, lhv);
         if let Some(h) = history.as_mut() {
-            h.push(Record1 {
+            h.push(SingleRecord {
                 soc,
                 decision: d,
                 flows: f,
@@ -248,7 +248,7 @@ pub fn simulate1<C: Controller1 + ?Sized>(
         soc = f.soc_next;
         i_prev = Some(f.i_alt);
     }
-    Ok(Run1 {
+    Ok(SingleRun {
         totals,
         soc_start: soc0,
         soc_end: soc,
@@ -258,20 +258,20 @@ pub fn simulate1<C: Controller1 + ?Sized>(
 
 /// One recorded step of a case-2 run.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Record2 {
+pub struct DualRecord {
     /// SOC at the start of the step.
     pub soc: f64,
     /// U_c at the start of the step, V.
     pub u_c: f64,
     /// The strategy's decision.
-    pub decision: Decision2,
+    pub decision: DualDecision,
     /// The plant's flows.
-    pub flows: Flows2,
+    pub flows: DualFlows,
 }
 
 /// A finished case-2 run.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Run2 {
+pub struct DualRun {
     /// Totals (with the supercapacitor terms).
     pub totals: Totals,
     /// Initial SOC, fraction.
@@ -287,10 +287,10 @@ pub struct Run2 {
     /// Time with U_c at or outside the operating band's limits (within 1 mV), s.
     pub time_at_limits_s: f64,
     /// Per-step records, when kept.
-    pub history: Option<Vec<Record2>>,
+    pub history: Option<Vec<DualRecord>>,
 }
 
-impl Run2 {
+impl DualRun {
     /// `SOC(T) − SOC(0)`, fraction.
     pub fn delta_soc(&self) -> f64 {
         self.soc_end - self.soc_start
@@ -303,15 +303,15 @@ impl Run2 {
 }
 
 /// Runs a case-2 strategy from `soc0` and `u_c0`. `name` only labels errors.
-pub fn simulate2<C: Controller2 + ?Sized>(
+pub fn simulate_dual<C: DualController + ?Sized>(
     net: Dual,
     ctrl: &mut C,
     soc0: f64,
     u_c0: f64,
     keep_history: bool,
     name: &str,
-) -> Result<Run2> {
-    simulate2_range(
+) -> Result<DualRun> {
+    simulate_dual_range(
         net,
         ctrl,
         0..net.len(),
@@ -321,17 +321,17 @@ pub fn simulate2<C: Controller2 + ?Sized>(
     )
 }
 
-/// [`simulate2`] over the steps `range` only, starting there from `(SOC, U_c, the previous
+/// [`simulate_dual`] over the steps `range` only, starting there from `(SOC, U_c, the previous
 /// step's alternator current)` (`None`: free, as at the cycle's start; it matters only
 /// with a rate limit).
-pub fn simulate2_range<C: Controller2 + ?Sized>(
+pub fn simulate_dual_range<C: DualController + ?Sized>(
     net: Dual,
     ctrl: &mut C,
     range: std::ops::Range<usize>,
     start: (f64, f64, Option<f64>),
     keep_history: bool,
     name: &str,
-) -> Result<Run2> {
+) -> Result<DualRun> {
     let (soc0, u_c0, i_alt_prev) = start;
     let lhv = net.drive.lhv_j_per_kg;
     let mut history = keep_history.then(|| Vec::with_capacity(range.len()));
@@ -369,7 +369,7 @@ pub fn simulate2_range<C: Controller2 + ?Sized>(
             at_limits += s.dt_s;
         }
         if let Some(h) = history.as_mut() {
-            h.push(Record2 {
+            h.push(DualRecord {
                 soc,
                 u_c,
                 decision: d,
@@ -381,7 +381,7 @@ pub fn simulate2_range<C: Controller2 + ?Sized>(
         i_prev = Some(f.i_alt);
         u_c = f.u_c_next;
     }
-    Ok(Run2 {
+    Ok(DualRun {
         totals,
         soc_start: soc0,
         soc_end: soc,

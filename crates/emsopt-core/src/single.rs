@@ -2,17 +2,17 @@
 //! `I_bat = I_aux + I_eSC − I_alt`.
 //!
 //! [`Single::point`] prepares one step at the measured SOC; the plant at that step
-//! ([`Point1`]: flows of a control or the limit it breaks, the admissible interval) is
+//! ([`SingleNet`]: flows of a control or the limit it breaks, the admissible interval) is
 //! [`crate::case1`]'s (the controller crate's), so the library and the controller in the
 //! car evaluate the same code.
 
 use crate::battery::Battery;
-use crate::case1::{Factors, Point1};
+use crate::case1::{Factors, SingleNet};
 use crate::drive::Drive;
 use emsopt_controller::step::torque_factor;
 
 /// The single-storage plant over a drive, optionally with the search's torque factors
-/// (from a [`SearchCache1`] or computed as it goes).
+/// (from a [`TorqueFactorCache`] or computed as it goes).
 #[derive(Clone, Copy, Debug)]
 pub struct Single<'a> {
     /// The drive.
@@ -25,7 +25,7 @@ pub struct Single<'a> {
 #[derive(Clone, Copy, Debug)]
 enum FactorSource<'a> {
     Map,
-    Cache(&'a SearchCache1),
+    Cache(&'a TorqueFactorCache),
     Computed(usize),
 }
 
@@ -36,16 +36,16 @@ enum FactorSource<'a> {
 /// battery or the SOC, so one cache serves every pass of a shooting and every battery
 /// size of a sweep on the same drive.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SearchCache1 {
+pub struct TorqueFactorCache {
     points: usize,
     a: Vec<f64>,
 }
 
-impl SearchCache1 {
+impl TorqueFactorCache {
     /// Builds the cache of `points` candidates per step.
     pub fn new(drive: &Drive, points: usize) -> Self {
         let n = points.max(2);
-        let mut c = SearchCache1 {
+        let mut c = TorqueFactorCache {
             points: n,
             a: vec![0.0; n * drive.len()],
         };
@@ -85,7 +85,7 @@ impl<'a> Single<'a> {
     }
 
     /// The same plant using `cache` (built for this drive) in the step-wise search.
-    pub fn with_cache(self, cache: &'a SearchCache1) -> Self {
+    pub fn with_cache(self, cache: &'a TorqueFactorCache) -> Self {
         let fits = cache.a.len() == cache.points * self.drive.len();
         Single {
             factors: if fits {
@@ -124,8 +124,8 @@ impl<'a> Single<'a> {
 
     /// Step `k` at SOC `soc`.
     #[inline]
-    pub fn point(&self, k: usize, soc: f64) -> Point1<'a> {
-        Point1::new(
+    pub fn point(&self, k: usize, soc: f64) -> SingleNet<'a> {
+        SingleNet::new(
             k,
             self.drive.view(k),
             soc,

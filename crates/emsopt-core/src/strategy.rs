@@ -31,21 +31,21 @@ pub struct Strategy {
 
 impl Strategy {
     /// BL1.
-    pub const BL1: Strategy = Strategy::new(Method::Baseline, Case::BatteryOnly);
+    pub const BL1: Strategy = Strategy::new(Method::Baseline, Case::Single);
     /// OPTI1.
-    pub const OPTI1: Strategy = Strategy::new(Method::Optimal, Case::BatteryOnly);
+    pub const OPTI1: Strategy = Strategy::new(Method::Optimal, Case::Single);
     /// RT1.
-    pub const RT1: Strategy = Strategy::new(Method::LambdaControl, Case::BatteryOnly);
+    pub const RT1: Strategy = Strategy::new(Method::LambdaControl, Case::Single);
     /// DP1.
-    pub const DP1: Strategy = Strategy::new(Method::DynamicProgramming, Case::BatteryOnly);
+    pub const DP1: Strategy = Strategy::new(Method::DynamicProgramming, Case::Single);
     /// BL2.
-    pub const BL2: Strategy = Strategy::new(Method::Baseline, Case::WithSupercap);
+    pub const BL2: Strategy = Strategy::new(Method::Baseline, Case::Dual);
     /// OPTI2.
-    pub const OPTI2: Strategy = Strategy::new(Method::Optimal, Case::WithSupercap);
+    pub const OPTI2: Strategy = Strategy::new(Method::Optimal, Case::Dual);
     /// RT2.
-    pub const RT2: Strategy = Strategy::new(Method::LambdaControl, Case::WithSupercap);
+    pub const RT2: Strategy = Strategy::new(Method::LambdaControl, Case::Dual);
     /// DP2.
-    pub const DP2: Strategy = Strategy::new(Method::DynamicProgramming, Case::WithSupercap);
+    pub const DP2: Strategy = Strategy::new(Method::DynamicProgramming, Case::Dual);
 
     /// Every strategy, case 1's first.
     pub const ALL: [Strategy; 8] = [
@@ -67,14 +67,14 @@ impl Strategy {
     /// The paper's name: BL1, OPTI2, ….
     pub const fn name(self) -> &'static str {
         match (self.method, self.case) {
-            (Method::Baseline, Case::BatteryOnly) => "BL1",
-            (Method::Optimal, Case::BatteryOnly) => "OPTI1",
-            (Method::LambdaControl, Case::BatteryOnly) => "RT1",
-            (Method::DynamicProgramming, Case::BatteryOnly) => "DP1",
-            (Method::Baseline, Case::WithSupercap) => "BL2",
-            (Method::Optimal, Case::WithSupercap) => "OPTI2",
-            (Method::LambdaControl, Case::WithSupercap) => "RT2",
-            (Method::DynamicProgramming, Case::WithSupercap) => "DP2",
+            (Method::Baseline, Case::Single) => "BL1",
+            (Method::Optimal, Case::Single) => "OPTI1",
+            (Method::LambdaControl, Case::Single) => "RT1",
+            (Method::DynamicProgramming, Case::Single) => "DP1",
+            (Method::Baseline, Case::Dual) => "BL2",
+            (Method::Optimal, Case::Dual) => "OPTI2",
+            (Method::LambdaControl, Case::Dual) => "RT2",
+            (Method::DynamicProgramming, Case::Dual) => "DP2",
         }
     }
 

@@ -3,7 +3,7 @@
 
 use emsopt_core::alternator::ClawPoleModel;
 use emsopt_core::battery::Battery;
-use emsopt_core::case1::{Bl1, Controller1, Decision1};
+use emsopt_core::case1::{Bl1, SingleController, SingleDecision};
 use emsopt_core::cycle::{Cycle, MAX_GEAR};
 use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
 use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
@@ -12,7 +12,7 @@ use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::minimiser::{Linspace, SearchGrid};
 use emsopt_core::opti::{pmp_for, solve_opti1, Opti1Settings};
 use emsopt_core::shooting::ShootingSettings;
-use emsopt_core::simulate::simulate1;
+use emsopt_core::simulate::simulate_single;
 use emsopt_core::single::Single;
 use emsopt_core::table::{OutOfRange, Table1};
 use emsopt_core::vehicle::Vehicle;
@@ -112,15 +112,15 @@ struct Replay<'a> {
     points: usize,
 }
 
-impl Controller1 for Replay<'_> {
+impl SingleController for Replay<'_> {
     fn decide(
         &mut self,
-        p: &emsopt_core::case1::Point1,
-    ) -> Result<Decision1, emsopt_core::flows::Infeasible> {
+        p: &emsopt_core::case1::SingleNet,
+    ) -> Result<SingleDecision, emsopt_core::flows::Infeasible> {
         let (lo, hi) = p.admissible()?;
         let g = Linspace::new(lo, hi, self.points);
         let i = self.idx[p.k].min(g.n - 1);
-        Ok(Decision1 {
+        Ok(SingleDecision {
             i_alt: g.get(i),
             ..Default::default()
         })
@@ -144,7 +144,7 @@ fn pmp_equals_brute_force_on_a_tiny_problem() {
     let mut idx = vec![0usize; n];
     loop {
         let mut c = Replay { idx: &idx, points };
-        if let Ok(r) = simulate1(net, &mut c, soc0, false, "replay") {
+        if let Ok(r) = simulate_single(net, &mut c, soc0, false, "replay") {
             fuel_soc.push((r.totals.fuel_kg, r.delta_soc()));
         }
         let mut k = 0;
@@ -175,7 +175,7 @@ fn pmp_equals_brute_force_on_a_tiny_problem() {
     let mut last = f64::NAN;
     for s in (0..16).map(|j| j as f64 * 0.125) {
         let mut c = pmp_for(&net, soc0, s, grid);
-        let r = simulate1(net, &mut c, soc0, false, "PMP").unwrap();
+        let r = simulate_single(net, &mut c, soc0, false, "PMP").unwrap();
         let best = fuel_soc
             .iter()
             .filter(|(_, ds)| *ds >= r.delta_soc() - 1e-15)
@@ -224,7 +224,7 @@ fn opti1_is_charge_sustaining_and_beats_the_baseline() {
         },
     };
     let o = solve_opti1(net, 0.6, &st).unwrap();
-    let bl = simulate1(net, &mut Bl1, 0.6, false, "BL1").unwrap();
+    let bl = simulate_single(net, &mut Bl1, 0.6, false, "BL1").unwrap();
     assert!(o.run.delta_soc().abs() <= 1e-5 || o.other_side.is_some());
     let lhv = d.lhv_j_per_kg;
     let price = o.s1;
@@ -235,8 +235,8 @@ fn opti1_is_charge_sustaining_and_beats_the_baseline() {
 
 #[test]
 fn hamiltonian_minimum_is_below_every_candidate() {
-    use emsopt_core::case1::minimise1;
-    use emsopt_core::hamiltonian::hamiltonian1;
+    use emsopt_core::case1::minimise_single;
+    use emsopt_core::hamiltonian::hamiltonian_single;
     let d = drive(&[0.0, 10.0, 25.0, 40.0, 50.0, 50.0, 35.0, 20.0, 5.0, 0.0, 0.0]);
     let b = battery(60.0);
     let net = Single::new(&d, &b);
@@ -248,9 +248,9 @@ fn hamiltonian_minimum_is_below_every_candidate() {
             let h = |i: f64| {
                 p.evaluate(i)
                     .ok()
-                    .map(|f| hamiltonian1(&f, lambda, d.lhv_j_per_kg, b.capacity_as))
+                    .map(|f| hamiltonian_single(&f, lambda, d.lhv_j_per_kg, b.capacity_as))
             };
-            let plain = minimise1(
+            let plain = minimise_single(
                 &p,
                 lambda,
                 &SearchGrid {
@@ -270,7 +270,7 @@ fn hamiltonian_minimum_is_below_every_candidate() {
                 }
             }
             assert_eq!(h(plain.control), Some(plain.value));
-            let refined = minimise1(
+            let refined = minimise_single(
                 &p,
                 lambda,
                 &SearchGrid {
@@ -308,7 +308,7 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
     let mut idx = vec![0usize; n];
     loop {
         let mut c = Replay { idx: &idx, points };
-        let r = simulate1(net, &mut c, soc0, false, "replay").unwrap();
+        let r = simulate_single(net, &mut c, soc0, false, "replay").unwrap();
         best = best.min(r.totals.fuel_kg + kappa * r.delta_soc().powi(2));
         let mut k = 0;
         while k < n {
@@ -324,7 +324,7 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
         }
     }
     let dp = solve_dp1(net, soc0, &st);
-    let r = simulate1(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
+    let r = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
     let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
     assert!(
         total >= best - 1e-12 * best,
@@ -354,16 +354,16 @@ struct Replay2<'a> {
     points: (usize, usize),
 }
 
-impl emsopt_core::case2::Controller2 for Replay2<'_> {
+impl emsopt_core::case2::DualController for Replay2<'_> {
     fn decide(
         &mut self,
-        p: &emsopt_core::case2::Point2,
-    ) -> Result<emsopt_core::case2::Decision2, emsopt_core::flows::Infeasible> {
+        p: &emsopt_core::case2::DualNet,
+    ) -> Result<emsopt_core::case2::DualDecision, emsopt_core::flows::Infeasible> {
         let (lo, hi) = p.dc_range()?;
         let alt = Linspace::new(0.0, p.view.step.i_alt_max, self.points.0);
         let dc = Linspace::new(lo, hi, self.points.1);
         let (a, d) = self.idx[p.k];
-        Ok(emsopt_core::case2::Decision2 {
+        Ok(emsopt_core::case2::DualDecision {
             i_alt: alt.get(a.min(alt.n - 1)),
             i_dc: dc.get(d.min(dc.n - 1)),
             ..Default::default()
@@ -392,7 +392,7 @@ fn tiny_dual_drive() -> Drive {
 fn dp2_equals_brute_force_on_a_tiny_problem() {
     use emsopt_core::dp::{solve_dp2, Dp2Settings};
     use emsopt_core::dual::Dual;
-    use emsopt_core::simulate::simulate2;
+    use emsopt_core::simulate::simulate_dual;
     use emsopt_core::supercap::{Dcdc, Supercap};
     let d = tiny_dual_drive();
     let b = roomy_battery(0.5);
@@ -432,7 +432,7 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
         .fold(f64::INFINITY, f64::min);
     assert_eq!(count, 9usize.pow(n as u32));
     let dp = solve_dp2(net, soc0, u0, &st);
-    let r = simulate2(net, &mut dp.policy(), soc0, u0, false, "DP2").unwrap();
+    let r = simulate_dual(net, &mut dp.policy(), soc0, u0, false, "DP2").unwrap();
     let total = r.totals.fuel_kg + k1 * r.delta_soc().powi(2) + k2 * r.delta_u_c().powi(2);
     assert!(
         total >= best * (1.0 - 1e-12),
@@ -459,10 +459,10 @@ mod dp_property {
             let st = DpSettings { soc_points: 4001, band_pct: 45.0, control_points: 4, s_max: 3.0, end_tolerance_pct: 2.0 };
             let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
             let dp = solve_dp1(net, 0.5, &st);
-            let r = simulate1(net, &mut dp.policy(), 0.5, false, "DP1").unwrap();
+            let r = simulate_single(net, &mut dp.policy(), 0.5, false, "DP1").unwrap();
             let dp_total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
             let mut c = Replay { idx: &idx, points: 4 };
-            let q = simulate1(net, &mut c, 0.5, false, "random").unwrap();
+            let q = simulate_single(net, &mut c, 0.5, false, "random").unwrap();
             let total = q.totals.fuel_kg + kappa * q.delta_soc().powi(2);
             prop_assert!(dp_total <= total * (1.0 + 1e-9), "DP {dp_total} vs policy {total}");
         }
@@ -494,7 +494,7 @@ mod monotone_property {
             let grid = SearchGrid::default();
             let run = |s: f64| {
                 let mut c = pmp_for(&net, 0.6, s, grid);
-                simulate1(net, &mut c, 0.6, false, "PMP").unwrap().delta_soc()
+                simulate_single(net, &mut c, 0.6, false, "PMP").unwrap().delta_soc()
             };
             prop_assert!(run(lo) <= run(hi) + 1e-12, "ΔSOC({lo}) > ΔSOC({hi})");
         }
@@ -503,7 +503,7 @@ mod monotone_property {
 
 /// Every 3 × 3-control sequence of the tiny dual-storage problem: `(fuel kg, ΔSOC, ΔU_c V)`.
 fn dual_outcomes(net: emsopt_core::dual::Dual, soc0: f64, u0: f64) -> Vec<(f64, f64, f64)> {
-    use emsopt_core::simulate::simulate2;
+    use emsopt_core::simulate::simulate_dual;
     let n = net.len();
     let mut out = Vec::new();
     let mut idx = vec![(0usize, 0usize); n];
@@ -512,7 +512,7 @@ fn dual_outcomes(net: emsopt_core::dual::Dual, soc0: f64, u0: f64) -> Vec<(f64, 
             idx: &idx,
             points: (3, 3),
         };
-        if let Ok(r) = simulate2(net, &mut ctl, soc0, u0, false, "replay") {
+        if let Ok(r) = simulate_dual(net, &mut ctl, soc0, u0, false, "replay") {
             out.push((r.totals.fuel_kg, r.delta_soc(), r.delta_u_c()));
         }
         let mut k = 0;
@@ -545,9 +545,9 @@ fn cheapest_dominating(all: &[(f64, f64, f64)], ds: f64, du: f64) -> f64 {
 #[test]
 fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     use emsopt_core::dual::Dual;
-    use emsopt_core::minimiser::SearchGrid2;
+    use emsopt_core::minimiser::DualSearchGrid;
     use emsopt_core::opti::{pmp2_for, solve_opti2, Opti2Settings};
-    use emsopt_core::simulate::simulate2;
+    use emsopt_core::simulate::simulate_dual;
     use emsopt_core::supercap::{Dcdc, Supercap};
     let d = tiny_dual_drive();
     let b = roomy_battery(0.5);
@@ -565,7 +565,7 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     let (soc0, u0) = (0.5, 14.8);
     let all = dual_outcomes(net, soc0, u0);
     assert_eq!(all.len(), 9usize.pow(d.len() as u32));
-    let grid = SearchGrid2 {
+    let grid = DualSearchGrid {
         alt_points: 3,
         dc_points: 3,
     };
@@ -593,7 +593,7 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     for s1 in [0.0, 1.0, 2.0, 3.0, 4.0, 6.0] {
         for s2 in [0.0, 2.0, 3.0, 4.0, 6.0] {
             let mut ctl = pmp2_for(&net, soc0, u0, (s1, s2), &st);
-            let r = simulate2(net, &mut ctl, soc0, u0, false, "PMP2").unwrap();
+            let r = simulate_dual(net, &mut ctl, soc0, u0, false, "PMP2").unwrap();
             let best = cheapest_dominating(&all, r.delta_soc(), r.delta_u_c());
             assert_eq!(
                 r.time_at_limits_s, 0.0,

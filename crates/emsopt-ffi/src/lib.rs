@@ -4,7 +4,7 @@
 //! parameter block on the bundled default model; it is stepped with what the car measures
 //! and returns the controls. A step runs on `emsopt_controller` alone, the code `emsopt
 //! run`'s RT1 and RT2 run (the measured step and its map cuts by
-//! `PowertrainRef::measured_step`, the plant `Point1`/`Point2`, `Rt1`/`Rt2`), so the same
+//! `PowertrainRef::measured_step`, the plant `SingleNet`/`DualNet`, `Rt1`/`Rt2`), so the same
 //! measurements give the same controls, bit for bit.
 //!
 //! Every function returns an [`EmsoptStatus`]; on an error [`emsopt_last_error`] gives the
@@ -14,10 +14,10 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use emsopt_controller::case::Case;
-use emsopt_controller::case1::{Controller1, Rt1};
-use emsopt_controller::case1::{Factors, Point1};
-use emsopt_controller::case2::Point2;
-use emsopt_controller::case2::{Controller2, Rt2};
+use emsopt_controller::case1::{Factors, SingleNet};
+use emsopt_controller::case1::{Rt1, SingleController};
+use emsopt_controller::case2::DualNet;
+use emsopt_controller::case2::{DualController, Rt2};
 use emsopt_controller::flows::Infeasible;
 use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
 use emsopt_io::scenario::{Scenario, Setup};
@@ -125,8 +125,8 @@ pub struct EmsoptParams {
 }
 
 enum Law {
-    One(Rt1),
-    Two(Rt2),
+    Single(Rt1),
+    Dual(Rt2),
 }
 
 /// An RT1 or RT2 controller with its model (opaque to C).
@@ -197,9 +197,9 @@ impl EmsoptController {
     fn law(setup: &Setup, view: StepView, case: Case, (soc0, u_c0): (f64, f64)) -> Law {
         let sc = &setup.scenario;
         match case {
-            Case::BatteryOnly => {
+            Case::Single => {
                 let u_oc = setup.battery.at(soc0).u_oc;
-                Law::One(Rt1::new(
+                Law::Single(Rt1::new(
                     sc.strategies.rt1,
                     soc0,
                     u_oc,
@@ -207,9 +207,9 @@ impl EmsoptController {
                     sc.strategies.grid,
                 ))
             }
-            Case::WithSupercap => {
+            Case::Dual => {
                 // RT2's set points are the initial state (the step does not matter).
-                let start = Point2::new(
+                let start = DualNet::new(
                     0,
                     view,
                     soc0,
@@ -219,7 +219,7 @@ impl EmsoptController {
                     &sc.supercap,
                     &sc.dcdc,
                 );
-                Law::Two(Rt2::new(
+                Law::Dual(Rt2::new(
                     sc.strategies.rt2,
                     &start,
                     0.0,
@@ -295,11 +295,11 @@ impl EmsoptController {
         let (bat, limits) = (self.setup.battery.at(soc), self.setup.battery.limits());
         let view = pt.view(&self.now, &self.fuel_cut, &self.eta_cut);
         match &mut self.law {
-            Law::One(rt) => {
+            Law::Single(rt) => {
                 // `emsopt run` searches with cached torque factors; here each step is
                 // searched once, so they are computed as the search goes: the same bits.
                 let factors = Factors::Computed(sc.strategies.grid.points.max(2));
-                let p = Point1::new(0, view, soc, bat, limits, factors);
+                let p = SingleNet::new(0, view, soc, bat, limits, factors);
                 let p = self.i_alt_prev.map_or(p, |i| p.after(i));
                 let d = rt.decide(&p).map_err(infeasible)?;
                 let f = p.evaluate(d.i_alt).map_err(infeasible)?;
@@ -313,7 +313,7 @@ impl EmsoptController {
                     s2: 0.0,
                 })
             }
-            Law::Two(rt) => {
+            Law::Dual(rt) => {
                 let u_c = m.supercap_voltage_v;
                 if !u_c.is_finite() || u_c <= 0.0 {
                     return Err(invalid(format!(
@@ -326,7 +326,7 @@ impl EmsoptController {
                         "supercap_voltage_v = {u_c}: outside the supercapacitor's hard limits [{lo}, {hi}] V, a state no control makes admissible (the one-way DC/DC can only charge it, only the eSC discharges it); check the measurement or supercap.hard_min_v/hard_max_v"
                     )));
                 }
-                let p = Point2::new(0, view, soc, u_c, bat, limits, &sc.supercap, &sc.dcdc);
+                let p = DualNet::new(0, view, soc, u_c, bat, limits, &sc.supercap, &sc.dcdc);
                 let p = self.i_alt_prev.map_or(p, |i| p.after(i));
                 let d = rt.decide(&p).map_err(infeasible)?;
                 let f = p.evaluate([d.i_alt, d.i_dc]).map_err(infeasible)?;
@@ -346,8 +346,8 @@ impl EmsoptController {
     /// Back to the state after construction.
     pub fn reset(&mut self) {
         let case = match self.law {
-            Law::One(_) => Case::BatteryOnly,
-            Law::Two(_) => Case::WithSupercap,
+            Law::Single(_) => Case::Single,
+            Law::Dual(_) => Case::Dual,
         };
         let view = self
             .setup

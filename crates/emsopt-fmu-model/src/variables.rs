@@ -30,7 +30,7 @@ pub struct Var {
     /// Description.
     pub description: &'static str,
     /// Only in case study 2.
-    pub case2_only: bool,
+    pub dual_only: bool,
 }
 
 const fn var(
@@ -40,7 +40,7 @@ const fn var(
     integer: bool,
     unit: &'static str,
     description: &'static str,
-    case2_only: bool,
+    dual_only: bool,
 ) -> Var {
     Var {
         name,
@@ -49,7 +49,7 @@ const fn var(
         integer,
         unit,
         description,
-        case2_only,
+        dual_only,
     }
 }
 
@@ -331,5 +331,5 @@ pub const VARIABLES: &[Var] = &[
 pub fn of_case(case: Case) -> impl Iterator<Item = &'static Var> {
     VARIABLES
         .iter()
-        .filter(move |v| case.has_supercap() || !v.case2_only)
+        .filter(move |v| case.has_supercap() || !v.dual_only)
 }

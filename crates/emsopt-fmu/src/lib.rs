@@ -231,7 +231,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             env,
             scenario: emsopt_io::scenario::Scenario::default(),
             base: PathBuf::from("."),
-            case: Case::BatteryOnly,
+            case: Case::Single,
             reals: [0.0; 64],
             ints: [0; 64],
             ctl: None,
@@ -243,9 +243,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let dir = path_of_uri(&cstr(resource_location));
         let info = std::fs::read_to_string(dir.join("fmu.txt")).unwrap_or_default();
         inst.case = if info.lines().any(|l| l.trim() == "case 2") {
-            Case::WithSupercap
+            Case::Dual
         } else {
-            Case::BatteryOnly
+            Case::Single
         };
         match emsopt_io::scenario::Scenario::read(&dir.join("scenario.toml")) {
             Ok(s) => inst.scenario = s,

@@ -2,13 +2,13 @@
 //! one step's minimisation, one PMP pass, the OPTI1 solve, the RT1 run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use emsopt_core::case1::minimise1;
+use emsopt_core::case1::minimise_single;
 use emsopt_core::case1::{Bl1, Rt1};
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::opti::{pmp_for, solve_opti1};
-use emsopt_core::simulate::simulate1;
-use emsopt_core::single::{SearchCache1, Single};
+use emsopt_core::simulate::simulate_single;
+use emsopt_core::single::{Single, TorqueFactorCache};
 use emsopt_io::scenario::Scenario;
 use std::path::Path;
 
@@ -18,7 +18,7 @@ fn benches(c: &mut Criterion) {
         .expect("default builds");
     let sc = &setup.scenario;
     let plain = Single::new(&setup.drive, &setup.battery);
-    let cache = SearchCache1::new(&setup.drive, sc.strategies.grid.points);
+    let cache = TorqueFactorCache::new(&setup.drive, sc.strategies.grid.points);
     let net = plain.with_cache(&cache);
     let soc0 = sc.initial.soc_case1_pct / 100.0;
     let grid = SearchGrid {
@@ -35,37 +35,37 @@ fn benches(c: &mut Criterion) {
         .iter()
         .position(|s| s.time_s >= 300.0)
         .unwrap_or(0);
-    c.bench_function("minimise1: one step, 100 candidates, no cache", |b| {
+    c.bench_function("minimise_single: one step, 100 candidates, no cache", |b| {
         b.iter(|| {
             let p = plain.point(black_box(k), black_box(soc0));
-            minimise1(&p, black_box(lambda), &grid)
+            minimise_single(&p, black_box(lambda), &grid)
         })
     });
     let computed = plain.with_computed_factors(grid.points);
     c.bench_function(
-        "minimise1: one step, 100 candidates, factors computed",
+        "minimise_single: one step, 100 candidates, factors computed",
         |b| {
             b.iter(|| {
                 let p = computed.point(black_box(k), black_box(soc0));
-                minimise1(&p, black_box(lambda), &grid)
+                minimise_single(&p, black_box(lambda), &grid)
             })
         },
     );
-    let cache100 = SearchCache1::new(&setup.drive, grid.points);
+    let cache100 = TorqueFactorCache::new(&setup.drive, grid.points);
     let net100 = plain.with_cache(&cache100);
-    c.bench_function("minimise1: one step, 100 candidates, cached", |b| {
+    c.bench_function("minimise_single: one step, 100 candidates, cached", |b| {
         b.iter(|| {
             let p = net100.point(black_box(k), black_box(soc0));
-            minimise1(&p, black_box(lambda), &grid)
+            minimise_single(&p, black_box(lambda), &grid)
         })
     });
     c.bench_function("BL1 run (1081 steps)", |b| {
-        b.iter(|| simulate1(net, &mut Bl1, soc0, false, "BL1"))
+        b.iter(|| simulate_single(net, &mut Bl1, soc0, false, "BL1"))
     });
     c.bench_function("PMP pass (1081 steps, 101 candidates)", |b| {
         b.iter(|| {
             let mut ctl = pmp_for(&net, soc0, black_box(3.34), sc.strategies.grid);
-            simulate1(net, &mut ctl, soc0, false, "PMP")
+            simulate_single(net, &mut ctl, soc0, false, "PMP")
         })
     });
     c.bench_function("RT1 run (1081 steps, 101 candidates)", |b| {
@@ -77,12 +77,12 @@ fn benches(c: &mut Criterion) {
                 setup.battery.capacity_as,
                 sc.strategies.grid,
             );
-            simulate1(net, &mut ctl, soc0, false, "RT1")
+            simulate_single(net, &mut ctl, soc0, false, "RT1")
         })
     });
     c.bench_function("RT1 run, cold: search cache built in", |b| {
         b.iter(|| {
-            let cache = SearchCache1::new(&setup.drive, sc.strategies.grid.points);
+            let cache = TorqueFactorCache::new(&setup.drive, sc.strategies.grid.points);
             let net = plain.with_cache(&cache);
             let mut ctl = Rt1::new(
                 sc.strategies.rt1,
@@ -91,7 +91,7 @@ fn benches(c: &mut Criterion) {
                 setup.battery.capacity_as,
                 sc.strategies.grid,
             );
-            simulate1(net, &mut ctl, soc0, false, "RT1")
+            simulate_single(net, &mut ctl, soc0, false, "RT1")
         })
     });
     c.bench_function("RT1 run, no search cache", |b| {
@@ -103,7 +103,7 @@ fn benches(c: &mut Criterion) {
                 setup.battery.capacity_as,
                 sc.strategies.grid,
             );
-            simulate1(plain, &mut ctl, soc0, false, "RT1")
+            simulate_single(plain, &mut ctl, soc0, false, "RT1")
         })
     });
     let dp = sc.strategies.dp;

@@ -1,11 +1,11 @@
 //! Case study 2 on the bundled default scenario: one 2-D minimisation, BL2, DP2, OPTI2, RT2.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use emsopt_core::case2::minimise2;
+use emsopt_core::case2::minimise_dual;
 use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::dual::Dual;
-use emsopt_core::hamiltonian::Costates2;
-use emsopt_core::simulate::simulate2;
+use emsopt_core::hamiltonian::Costates;
+use emsopt_core::simulate::simulate_dual;
 use emsopt_io::scenario::Scenario;
 use std::path::Path;
 
@@ -30,7 +30,7 @@ fn benches(c: &mut Criterion) {
         .iter()
         .position(|s| s.time_s >= 300.0)
         .unwrap_or(0);
-    let costates = Costates2 {
+    let costates = Costates {
         lambda1: -3.3 * 12.8 * setup.battery.capacity_as,
         lambda2: -3.4 * u0 * sc.supercap.capacitance_f,
         lambda_d: 0.0,
@@ -38,19 +38,19 @@ fn benches(c: &mut Criterion) {
     let g = sc.strategies.grid2;
     c.bench_function(
         &format!(
-            "minimise2: one step, {} x {} candidates",
+            "minimise_dual: one step, {} x {} candidates",
             g.alt_points, g.dc_points
         ),
         |b| {
             b.iter(|| {
                 let p = net.point(black_box(k), black_box(soc0), black_box(u0));
-                minimise2(&p, &costates, &g)
+                minimise_dual(&p, &costates, &g)
             })
         },
     );
     c.bench_function("BL2 run (1081 steps)", |b| {
         b.iter(|| {
-            simulate2(
+            simulate_dual(
                 net,
                 &mut Bl2::new(sc.strategies.bl2),
                 soc0,
@@ -81,7 +81,7 @@ fn benches(c: &mut Criterion) {
     c.bench_function("RT2 run (1081 steps)", |b| {
         b.iter(|| {
             let mut ctl = Rt2::new(sc.strategies.rt2, &net.point(0, soc0, u0), 0.0, g);
-            simulate2(net, &mut ctl, soc0, u0, false, "RT2")
+            simulate_dual(net, &mut ctl, soc0, u0, false, "RT2")
         })
     });
 }

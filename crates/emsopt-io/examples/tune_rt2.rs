@@ -19,7 +19,7 @@ use emsopt_core::case2::{Reserve, Rt2, Rt2Gains};
 use emsopt_core::dual::Dual;
 use emsopt_core::lambda_control::PiGains;
 use emsopt_core::opti::solve_opti1;
-use emsopt_core::simulate::simulate2;
+use emsopt_core::simulate::simulate_dual;
 use emsopt_core::single::Single;
 use emsopt_io::scenario::{CycleSection, Scenario};
 use std::path::Path;
@@ -101,7 +101,7 @@ fn main() {
                 dcdc: &base.dcdc,
             };
             let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
-            match simulate2(net, &mut c, soc2, u0, false, "RT2") {
+            match simulate_dual(net, &mut c, soc2, u0, false, "RT2") {
                 Ok(r) => {
                     fuel += r.totals.corrected_fuel_kg(price, s.drive.lhv_j_per_kg) * 1e3;
                     dsc += (base.supercap.soc(r.u_c_end) - base.supercap.soc(u0)).abs() * 100.0;
@@ -126,7 +126,7 @@ fn main() {
                     dcdc: &base.dcdc,
                 };
                 let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
-                simulate2(net, &mut c, soc2, u0, false, "RT2").is_ok()
+                simulate_dual(net, &mut c, soc2, u0, false, "RT2").is_ok()
             })
         };
         if !ok {

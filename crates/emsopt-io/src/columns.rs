@@ -79,7 +79,7 @@ pub struct Column {
     /// What it is.
     pub description: &'static str,
     /// Only in case 2's files (the supercapacitor side).
-    pub case2_only: bool,
+    pub dual_only: bool,
     /// Its value in a row; `None` where the row has no such column (case 1's rows for the
     /// supercapacitor's columns).
     pub get: fn(&Row) -> Option<Cell>,
@@ -102,7 +102,7 @@ macro_rules! col {
             name: $name,
             unit: $unit,
             description: $desc,
-            case2_only: false,
+            dual_only: false,
             get: |$r: &Row| Some($v),
         }
     };
@@ -114,7 +114,7 @@ macro_rules! sc_col {
             name: $name,
             unit: $unit,
             description: $desc,
-            case2_only: true,
+            dual_only: true,
             get: |r: &Row| r.supercap.map(|$s| $v),
         }
     };

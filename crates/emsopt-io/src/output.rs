@@ -363,29 +363,29 @@ impl Summary {
                     saving_pct: base.map(|(b, _)| (1.0 - t.fuel_kg / b) * 100.0),
                     delta_soc_pct: r.run.delta_soc() * 100.0,
                     delta_soc_sc_pct: match &r.run {
-                        Run::Two(x) => Some((sc.soc(x.u_c_end) - sc.soc(x.u_c_start)) * 100.0),
-                        Run::One(_) => None,
+                        Run::Dual(x) => Some((sc.soc(x.u_c_end) - sc.soc(x.u_c_start)) * 100.0),
+                        Run::Single(_) => None,
                     },
                     delta_u_c_v: match &r.run {
-                        Run::Two(x) => Some(x.delta_u_c()),
-                        Run::One(_) => None,
+                        Run::Dual(x) => Some(x.delta_u_c()),
+                        Run::Single(_) => None,
                     },
                     time_at_supercap_limits_s: match &r.run {
-                        Run::Two(x) => Some(x.time_at_limits_s),
-                        Run::One(_) => None,
+                        Run::Dual(x) => Some(x.time_at_limits_s),
+                        Run::Single(_) => None,
                     },
                     dcdc_braking_share_pct: match &r.run {
-                        Run::Two(_) if t.dcdc_in_j > 0.0 => {
+                        Run::Dual(_) if t.dcdc_in_j > 0.0 => {
                             Some(t.dcdc_in_cut_j / t.dcdc_in_j * 100.0)
                         }
-                        Run::Two(_) => Some(0.0),
-                        Run::One(_) => None,
+                        Run::Dual(_) => Some(0.0),
+                        Run::Single(_) => None,
                     },
                     supercap_energy_residual_j: match &r.run {
-                        Run::Two(x) => {
+                        Run::Dual(x) => {
                             Some(t.supercap_j - (sc.energy_j(x.u_c_end) - sc.energy_j(x.u_c_start)))
                         }
-                        Run::One(_) => None,
+                        Run::Single(_) => None,
                     },
                     fuel_corrected_g: corr_g,
                     correction_factor: s_corr,
@@ -547,8 +547,8 @@ impl Summary {
 /// case 2 adds the DC/DC and supercapacitor columns.
 pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
     use crate::columns::{Cell, Row, SupercapRow, COLUMNS};
-    let two = matches!(r.run, Run::Two(_));
-    let columns: Vec<_> = COLUMNS.iter().filter(|c| two || !c.case2_only).collect();
+    let two = matches!(r.run, Run::Dual(_));
+    let columns: Vec<_> = COLUMNS.iter().filter(|c| two || !c.dual_only).collect();
     let mut out = String::with_capacity(320 * setup.drive.len());
     let names: Vec<&str> = columns.iter().map(|c| c.name).collect();
     out.push_str(&names.join(","));
@@ -564,7 +564,7 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
     };
     let steps = setup.drive.steps.iter();
     match &r.run {
-        Run::One(run) => {
+        Run::Single(run) => {
             for (s, rec) in steps.zip(run.history.iter().flatten()) {
                 let d = &rec.decision;
                 write_row(&Row {
@@ -579,7 +579,7 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
                 });
             }
         }
-        Run::Two(run) => {
+        Run::Dual(run) => {
             let sc = &setup.scenario.supercap;
             for (s, rec) in steps.zip(run.history.iter().flatten()) {
                 let (f, d) = (&rec.flows, &rec.decision);
@@ -647,7 +647,7 @@ mod tests {
     use crate::scenario::Scenario;
     use crate::study::{Run, StrategyResult};
     use emsopt_core::case1::Bl1;
-    use emsopt_core::simulate::simulate1;
+    use emsopt_core::simulate::simulate_single;
     use emsopt_core::single::Single;
 
     #[test]
@@ -656,10 +656,10 @@ mod tests {
             .build("d", std::path::Path::new("."))
             .unwrap();
         let net = Single::new(&setup.drive, &setup.battery);
-        let run = simulate1(net, &mut Bl1, 0.8, false, "BL1").unwrap();
+        let run = simulate_single(net, &mut Bl1, 0.8, false, "BL1").unwrap();
         let r = |strategy: Strategy, s: Option<f64>, converged: Option<bool>| StrategyResult {
             strategy,
-            run: Run::One(run.clone()),
+            run: Run::Single(run.clone()),
             solve_time_ms: 0.0,
             lambda: None,
             s,
@@ -675,9 +675,9 @@ mod tests {
             ],
             failures: Vec::new(),
         };
-        assert_eq!(correction_price(&study, Case::BatteryOnly).0, 3.3);
+        assert_eq!(correction_price(&study, Case::Single).0, 3.3);
         assert_eq!(
-            correction_price(&study, Case::WithSupercap).0,
+            correction_price(&study, Case::Dual).0,
             3.3,
             "the unconverged OPTI2 must not price case 2"
         );
@@ -688,12 +688,12 @@ mod tests {
             ],
             failures: Vec::new(),
         };
-        assert_eq!(correction_price(&study, Case::WithSupercap).0, 3.5);
+        assert_eq!(correction_price(&study, Case::Dual).0, 3.5);
         let study = Study {
             results: vec![r(Strategy::BL1, None, None)],
             failures: Vec::new(),
         };
-        let (s, why) = correction_price(&study, Case::BatteryOnly);
+        let (s, why) = correction_price(&study, Case::Single);
         assert!(s > 1.0 && why.contains("baseline"));
     }
 }

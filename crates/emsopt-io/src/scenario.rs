@@ -16,8 +16,8 @@ use emsopt_core::engine::{Engine, FuelCutRule};
 use emsopt_core::gearbox::{Gearbox, ShiftRule};
 use emsopt_core::lambda_control::PiGains;
 use emsopt_core::loads::{Drawn, EscGenerator};
+use emsopt_core::minimiser::DualSearchGrid;
 use emsopt_core::minimiser::SearchGrid;
-use emsopt_core::minimiser::SearchGrid2;
 use emsopt_core::opti::Opti1Settings;
 use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::strategy::{Case, Method, Strategy};
@@ -383,7 +383,7 @@ pub struct StrategiesSection {
     /// BL2 hysteresis rule.
     pub bl2: Bl2Settings,
     /// 2-D search grid of the case-2 PMP strategies.
-    pub grid2: SearchGrid2,
+    pub grid2: DualSearchGrid,
     /// RT2 gains: the battery loop on s1 and the supercapacitor loop on s2.
     pub rt2: Rt2Gains,
     /// OPTI2 shooting (about 2.6 s on the default scenario).
@@ -454,7 +454,7 @@ impl StrategiesSection {
             if !self.runs_case(case) || self.runs(dp) {
                 continue;
             }
-            if rate_limited && case == Case::WithSupercap {
+            if rate_limited && case == Case::Dual {
                 left_out.push(dp);
             } else {
                 self.run.push(dp);
@@ -485,7 +485,7 @@ impl Default for StrategiesSection {
                 ki: 0.1,
             },
             bl2: Bl2Settings::default(),
-            grid2: SearchGrid2::default(),
+            grid2: DualSearchGrid::default(),
             rt2: Rt2Gains::default(),
             opti2: Opti2Section::default(),
             dp: emsopt_core::dp::DpSettings::default(),
@@ -1103,7 +1103,7 @@ impl Scenario {
                 ),
             });
         }
-        if self.strategies.runs_case(Case::WithSupercap) {
+        if self.strategies.runs_case(Case::Dual) {
             provenance.push(format!(
                 "case 2: supercapacitor {:.0} F, {:.1} mΩ (Maxwell BMOD0500 P016 datasheet), operating band {}–{} V and hard limits {}–{} V (assumed); DC/DC η {} (CO2MPAS default), conduction {} Ω (assumed), {} A max (ADVISOR)",
                 self.supercap.capacitance_f,
@@ -1155,13 +1155,13 @@ impl Scenario {
         let st = &self.strategies;
         ControllerSettings {
             battery: match case {
-                Case::BatteryOnly => st.rt1,
-                Case::WithSupercap => st.rt2.battery,
+                Case::Single => st.rt1,
+                Case::Dual => st.rt2.battery,
             },
             supercap: st.rt2.supercap,
             soc: match case {
-                Case::BatteryOnly => self.initial.soc_case1_pct,
-                Case::WithSupercap => self.initial.soc_case2_pct,
+                Case::Single => self.initial.soc_case1_pct,
+                Case::Dual => self.initial.soc_case2_pct,
             } / 100.0,
             u_c_v: self.initial.supercap_voltage_v,
         }
@@ -1171,8 +1171,8 @@ impl Scenario {
     /// in case 1, RT2's battery loop in case 2).
     pub fn set_controller_gains(&mut self, case: Case, battery: PiGains, supercap: PiGains) {
         match case {
-            Case::BatteryOnly => self.strategies.rt1 = battery,
-            Case::WithSupercap => self.strategies.rt2.battery = battery,
+            Case::Single => self.strategies.rt1 = battery,
+            Case::Dual => self.strategies.rt2.battery = battery,
         }
         self.strategies.rt2.supercap = supercap;
     }

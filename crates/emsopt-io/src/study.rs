@@ -8,33 +8,33 @@ use emsopt_core::dp::{solve_dp1, DpSettings};
 use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::opti::solve_opti1_with;
-use emsopt_core::simulate::{simulate1, simulate2, Run1, Run2, Totals};
-use emsopt_core::single::{SearchCache1, Single};
+use emsopt_core::simulate::{simulate_dual, simulate_single, DualRun, SingleRun, Totals};
+use emsopt_core::single::{Single, TorqueFactorCache};
 use emsopt_core::strategy::{Case, Method, Strategy};
 
 /// A run of either case study.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Run {
     /// Case study 1.
-    One(Run1),
+    Single(SingleRun),
     /// Case study 2.
-    Two(Run2),
+    Dual(DualRun),
 }
 
 impl Run {
     /// Totals.
     pub fn totals(&self) -> &Totals {
         match self {
-            Run::One(r) => &r.totals,
-            Run::Two(r) => &r.totals,
+            Run::Single(r) => &r.totals,
+            Run::Dual(r) => &r.totals,
         }
     }
 
     /// `SOC(T) − SOC(0)`, fraction.
     pub fn delta_soc(&self) -> f64 {
         match self {
-            Run::One(r) => r.delta_soc(),
-            Run::Two(r) => r.delta_soc(),
+            Run::Single(r) => r.delta_soc(),
+            Run::Dual(r) => r.delta_soc(),
         }
     }
 }
@@ -170,7 +170,7 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
     )?;
     let soc0 = sc.initial.soc_case1_pct / 100.0;
     let one = |soc_points: usize, control_points: usize| -> Result<DpPoint> {
-        let cache = SearchCache1::new(&setup.drive, control_points);
+        let cache = TorqueFactorCache::new(&setup.drive, control_points);
         let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
         let t0 = Instant::now();
         let dp = solve_dp1(
@@ -183,7 +183,7 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
             },
         );
         let solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let run = simulate1(net, &mut dp.policy(), soc0, false, Strategy::DP1.name())
+        let run = simulate_single(net, &mut dp.policy(), soc0, false, Strategy::DP1.name())
             .map_err(Error::model(format!("{}: DP1", setup.label)))?;
         Ok(DpPoint {
             soc_points,
@@ -225,7 +225,7 @@ pub fn run(setup: &Setup) -> Result<Study> {
 /// [`run`], telling `progress` how the long solves (OPTI, DP) go.
 pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -> Result<Study> {
     let sc = &setup.scenario;
-    let cache = SearchCache1::new(&setup.drive, sc.strategies.grid.points);
+    let cache = TorqueFactorCache::new(&setup.drive, sc.strategies.grid.points);
     let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
     let dual = Dual {
         drive: &setup.drive,
@@ -281,17 +281,17 @@ impl Context<'_> {
         let sc = &setup.scenario;
         let name = strategy.name();
         let failed = || Error::model(format!("{}: strategy {name}", setup.label));
-        let one = |run| StrategyResult::new(strategy, Run::One(run));
-        let two = |run| StrategyResult::new(strategy, Run::Two(run));
+        let one = |run| StrategyResult::new(strategy, Run::Single(run));
+        let two = |run| StrategyResult::new(strategy, Run::Dual(run));
         let soc0 = sc.initial.soc_case1_pct / 100.0;
         let soc2 = sc.initial.soc_case2_pct / 100.0;
         let u_c0 = sc.initial.supercap_voltage_v;
         let rate_limited = setup.powertrain.alternator.rate_limit_a_per_s.is_finite();
         Ok(match (strategy.method, strategy.case) {
-            (Method::Baseline, Case::BatteryOnly) => {
-                one(simulate1(net, &mut Bl1, soc0, true, name).map_err(failed())?)
+            (Method::Baseline, Case::Single) => {
+                one(simulate_single(net, &mut Bl1, soc0, true, name).map_err(failed())?)
             }
-            (Method::Optimal, Case::BatteryOnly) => {
+            (Method::Optimal, Case::Single) => {
                 let o =
                     solve_opti1_with(net, soc0, &sc.opti1_settings(), progress).map_err(failed())?;
                 StrategyResult {
@@ -303,7 +303,7 @@ impl Context<'_> {
                     ..one(o.run)
                 }
             }
-            (Method::LambdaControl, Case::BatteryOnly) => {
+            (Method::LambdaControl, Case::Single) => {
                 let u_oc = setup.battery.at(soc0).u_oc;
                 let mut c = Rt1::new(
                     sc.strategies.rt1,
@@ -312,7 +312,7 @@ impl Context<'_> {
                     setup.battery.capacity_as,
                     sc.strategies.grid,
                 );
-                let run = simulate1(net, &mut c, soc0, true, name).map_err(failed())?;
+                let run = simulate_single(net, &mut c, soc0, true, name).map_err(failed())?;
                 let s_end = c.law.control.estimate(run.soc_end);
                 StrategyResult {
                     lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
@@ -320,43 +320,46 @@ impl Context<'_> {
                     ..one(run)
                 }
             }
-            (Method::DynamicProgramming, Case::BatteryOnly) if rate_limited => {
+            (Method::DynamicProgramming, Case::Single) if rate_limited => {
                 // The previous current is a state: DP over SOC × current.
                 let st = sc.strategies.dp_rate;
                 st.validate_for(setup.drive.len())
                     .map_err(Error::model(setup.label.clone()))?;
                 let plain = Single::new(&setup.drive, &setup.battery);
                 let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
-                one(simulate1(plain, &mut dp.policy(), soc0, true, name).map_err(failed())?)
+                one(simulate_single(plain, &mut dp.policy(), soc0, true, name).map_err(failed())?)
             }
-            (Method::DynamicProgramming, Case::BatteryOnly) => {
+            (Method::DynamicProgramming, Case::Single) => {
                 let st = sc.strategies.dp;
                 let own;
                 let dnet = if st.control_points == sc.strategies.grid.points {
                     net
                 } else {
-                    own = SearchCache1::new(&setup.drive, st.control_points);
+                    own = TorqueFactorCache::new(&setup.drive, st.control_points);
                     Single::new(&setup.drive, &setup.battery).with_cache(&own)
                 };
                 let dp = emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress);
-                one(simulate1(dnet, &mut dp.policy(), soc0, true, name).map_err(failed())?)
+                one(simulate_single(dnet, &mut dp.policy(), soc0, true, name).map_err(failed())?)
             }
-            (Method::DynamicProgramming, Case::WithSupercap) if rate_limited => {
+            (Method::DynamicProgramming, Case::Dual) if rate_limited => {
                 return Err(Error::Scenario {
                     path: setup.label.clone(),
                     problem: "DP2: DP2 does not model the alternator's rate limit (its current would be a third state; DP1 does, over SOC × current); leave alternator.current_rate_limit_a_per_s out, or DP2 out of the run".into(),
                 });
             }
-            (Method::DynamicProgramming, Case::WithSupercap) => {
+            (Method::DynamicProgramming, Case::Dual) => {
                 let dp =
                     emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress);
-                two(simulate2(dual, &mut dp.policy(), soc2, u_c0, true, name).map_err(failed())?)
+                two(
+                    simulate_dual(dual, &mut dp.policy(), soc2, u_c0, true, name)
+                        .map_err(failed())?,
+                )
             }
-            (Method::Baseline, Case::WithSupercap) => {
+            (Method::Baseline, Case::Dual) => {
                 let mut c = Bl2::new(sc.strategies.bl2);
-                two(simulate2(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?)
+                two(simulate_dual(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?)
             }
-            (Method::Optimal, Case::WithSupercap) => {
+            (Method::Optimal, Case::Dual) => {
                 let o = emsopt_core::opti::solve_opti2_with(
                     dual,
                     soc2,
@@ -373,14 +376,14 @@ impl Context<'_> {
                     ..two(o.run)
                 }
             }
-            (Method::LambdaControl, Case::WithSupercap) => {
+            (Method::LambdaControl, Case::Dual) => {
                 let mut c = Rt2::new(
                     sc.strategies.rt2,
                     &dual.point(0, soc2, u_c0),
                     0.0,
                     sc.strategies.grid2,
                 );
-                let run = simulate2(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?;
+                let run = simulate_dual(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?;
                 let s_end = c.law.battery.estimate(run.soc_end);
                 StrategyResult {
                     lambda: Some(-s_end * c.law.scale1),

@@ -4,7 +4,7 @@
 use emsopt_core::case1::{Bl1, Rt1};
 use emsopt_core::drive::Drive;
 use emsopt_core::opti::{pmp_for, solve_opti1};
-use emsopt_core::simulate::{simulate1, Run1};
+use emsopt_core::simulate::{simulate_single, SingleRun};
 use emsopt_core::single::Single;
 use emsopt_core::vehicle::wheel_energy;
 use emsopt_io::scenario::{Scenario, Setup};
@@ -16,7 +16,7 @@ fn setup() -> Setup {
         .unwrap()
 }
 
-fn check_books(s: &Setup, r: &Run1) {
+fn check_books(s: &Setup, r: &SingleRun) {
     let t = &r.totals;
     // 1. The chain from engine shaft to loads and storage closes.
     assert!(
@@ -77,7 +77,7 @@ fn check_books(s: &Setup, r: &Run1) {
     assert!(t.alternator_m_j >= t.alternator_e_j);
 }
 
-fn check_limits(s: &Setup, r: &Run1) {
+fn check_limits(s: &Setup, r: &SingleRun) {
     let b = &s.battery;
     for (st, rec) in s.drive.steps.iter().zip(r.history.as_ref().unwrap()) {
         let f = &rec.flows;
@@ -118,7 +118,7 @@ fn check_limits(s: &Setup, r: &Run1) {
 fn bl1_books_close_and_limits_hold() {
     let s = setup();
     let net = Single::new(&s.drive, &s.battery);
-    let r = simulate1(net, &mut Bl1, 0.8, true, "BL1").unwrap();
+    let r = simulate_single(net, &mut Bl1, 0.8, true, "BL1").unwrap();
     check_books(&s, &r);
     check_limits(&s, &r);
     // BL1 takes from the battery only what the alternator cannot give: the loads' current
@@ -143,7 +143,7 @@ fn opti1_and_rt1_books_close_limits_hold_and_shape_matches() {
         "ΔSOC {}",
         o.run.delta_soc()
     );
-    let bl = simulate1(net, &mut Bl1, soc0, false, "BL1").unwrap();
+    let bl = simulate_single(net, &mut Bl1, soc0, false, "BL1").unwrap();
     let lhv = s.drive.lhv_j_per_kg;
     let price = o.s1;
     assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));
@@ -163,7 +163,7 @@ fn opti1_and_rt1_books_close_limits_hold_and_shape_matches() {
         s.battery.capacity_as,
         s.scenario.strategies.grid,
     );
-    let rt = simulate1(net, &mut c, soc0, true, "RT1").unwrap();
+    let rt = simulate_single(net, &mut c, soc0, true, "RT1").unwrap();
     check_books(&s, &rt);
     check_limits(&s, &rt);
 }
@@ -176,7 +176,7 @@ fn delta_soc_increases_with_the_equivalence_factor() {
     for j in 0..=24 {
         let s1 = 1.0 + 0.25 * j as f64;
         let mut c = pmp_for(&net, 0.8, s1, s.scenario.strategies.grid);
-        let r = simulate1(net, &mut c, 0.8, false, "PMP").unwrap();
+        let r = simulate_single(net, &mut c, 0.8, false, "PMP").unwrap();
         assert!(
             r.delta_soc() >= last - 1e-12,
             "s1 {s1}: {} < {last}",
@@ -200,7 +200,7 @@ fn rt1_is_causal() {
             s.battery.capacity_as,
             s.scenario.strategies.grid,
         );
-        simulate1(net, &mut c, soc0, true, "RT1")
+        simulate_single(net, &mut c, soc0, true, "RT1")
             .unwrap()
             .history
             .unwrap()
@@ -238,14 +238,14 @@ fn runs_are_deterministic() {
 fn the_search_cache_changes_nothing() {
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::single::SearchCache1::new(&s.drive, grid.points);
+    let cache = emsopt_core::single::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let cached = plain.with_cache(&cache);
     assert!(cached.has_cache(grid.points) && !plain.has_cache(grid.points));
     for s1 in [2.5, 3.34, 4.0] {
         let run = |net: Single| {
             let mut c = pmp_for(&net, 0.8, s1, grid);
-            simulate1(net, &mut c, 0.8, true, "PMP").unwrap()
+            simulate_single(net, &mut c, 0.8, true, "PMP").unwrap()
         };
         let (a, b) = (run(plain), run(cached));
         let (ha, hb) = (a.history.unwrap(), b.history.unwrap());
@@ -284,7 +284,7 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
         ..Default::default()
     };
     let coarse = solve_dp1(net, soc0, &st);
-    let r = simulate1(net, &mut coarse.policy(), soc0, true, "DP1").unwrap();
+    let r = simulate_single(net, &mut coarse.policy(), soc0, true, "DP1").unwrap();
     check_books(&s, &r);
     check_limits(&s, &r);
     let dp = r.totals.corrected_fuel_kg(price, lhv);
@@ -302,11 +302,11 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
 fn computed_torque_factors_are_the_cached_ones_bit_for_bit() {
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::single::SearchCache1::new(&s.drive, grid.points);
+    let cache = emsopt_core::single::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let run = |net: Single| {
         let mut c = pmp_for(&net, 0.8, 3.34, grid);
-        simulate1(net, &mut c, 0.8, true, "PMP").unwrap()
+        simulate_single(net, &mut c, 0.8, true, "PMP").unwrap()
     };
     let cached = run(plain.with_cache(&cache));
     let computed = run(plain.with_computed_factors(grid.points));

@@ -3,8 +3,8 @@
 
 use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::dual::Dual;
-use emsopt_core::hamiltonian::{hamiltonian2, Costates2};
-use emsopt_core::simulate::{simulate2, Run2};
+use emsopt_core::hamiltonian::{hamiltonian_dual, Costates};
+use emsopt_core::simulate::{simulate_dual, DualRun};
 use emsopt_io::scenario::{Scenario, Setup};
 use std::path::Path;
 
@@ -23,7 +23,7 @@ fn net(s: &Setup) -> Dual<'_> {
     }
 }
 
-fn check(s: &Setup, r: &Run2) {
+fn check(s: &Setup, r: &DualRun) {
     let t = &r.totals;
     assert!(
         t.balance_residual_j().abs() < 1e-9 * t.fuel_j,
@@ -101,7 +101,7 @@ fn bl2_and_rt2_books_close_and_limits_hold() {
         sc.initial.soc_case2_pct / 100.0,
         sc.initial.supercap_voltage_v,
     );
-    let bl = simulate2(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, true, "BL2").unwrap();
+    let bl = simulate_dual(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, true, "BL2").unwrap();
     check(&s, &bl);
     let mut c = Rt2::new(
         sc.strategies.rt2,
@@ -109,7 +109,7 @@ fn bl2_and_rt2_books_close_and_limits_hold() {
         0.0,
         sc.strategies.grid2,
     );
-    let rt = simulate2(n, &mut c, soc0, u0, true, "RT2").unwrap();
+    let rt = simulate_dual(n, &mut c, soc0, u0, true, "RT2").unwrap();
     check(&s, &rt);
     // The shape of the paper's Table 2: RT2 below BL2 and charge sustaining on both stores
     // (the supercapacitor loop is soft: it lets U_c float by tenths of a volt, 0.04 g of
@@ -151,7 +151,7 @@ fn rt2_reserve_keeps_a_half_size_module_alive() {
     );
     let run = |gains: emsopt_core::case2::Rt2Gains| {
         let mut c = Rt2::new(gains, &n.point(0, soc0, u0), 0.0, sc.strategies.grid2);
-        simulate2(n, &mut c, soc0, u0, false, "RT2")
+        simulate_dual(n, &mut c, soc0, u0, false, "RT2")
     };
     let with = run(sc.strategies.rt2).expect("RT2 with its reserve runs 250 F");
     assert!(with.u_c_end > half.hard_min_v);
@@ -169,7 +169,7 @@ fn co_state_dynamics_match_a_finite_difference() {
     let n = net(&s);
     let sc = &s.scenario.supercap;
     let lhv = s.drive.lhv_j_per_kg;
-    let c = Costates2 {
+    let c = Costates {
         lambda1: -3.3 * 12.7 * s.battery.capacity_as,
         lambda2: -3.5 * 15.0 * sc.capacitance_f,
         lambda_d: 2e4,
@@ -183,7 +183,7 @@ fn co_state_dynamics_match_a_finite_difference() {
                 let h = |uc: f64| {
                     let q = n.point(k, 0.9, uc);
                     q.evaluate(u).ok().map(|g| {
-                        hamiltonian2(
+                        hamiltonian_dual(
                             &g,
                             &c,
                             lhv,
@@ -240,7 +240,7 @@ fn rt2_is_causal() {
             0.0,
             sc.strategies.grid2,
         );
-        simulate2(n, &mut c, soc0, u0, true, "RT2")
+        simulate_dual(n, &mut c, soc0, u0, true, "RT2")
             .unwrap()
             .history
             .unwrap()
@@ -281,7 +281,7 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
         ..Default::default()
     };
     let dp = solve_dp2(n, soc0, u0, &st);
-    let r = simulate2(n, &mut dp.policy(), soc0, u0, true, "DP2").unwrap();
+    let r = simulate_dual(n, &mut dp.policy(), soc0, u0, true, "DP2").unwrap();
     check(&s, &r);
     let mut c = Rt2::new(
         sc.strategies.rt2,
@@ -289,7 +289,7 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
         0.0,
         sc.strategies.grid2,
     );
-    let rt = simulate2(n, &mut c, soc0, u0, false, "RT2").unwrap();
+    let rt = simulate_dual(n, &mut c, soc0, u0, false, "RT2").unwrap();
     let lhv = s.drive.lhv_j_per_kg;
     let (a, b) = (
         r.totals.corrected_fuel_kg(3.34, lhv),
@@ -333,7 +333,7 @@ fn opti2_converges_on_a_short_cycle_and_beats_the_baseline() {
         o.run.delta_soc().abs() <= st.battery.tolerance
             && o.run.delta_u_c().abs() <= st.supercap.tolerance
     );
-    let bl = simulate2(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, false, "BL2").unwrap();
+    let bl = simulate_dual(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, false, "BL2").unwrap();
     let lhv = drive.lhv_j_per_kg;
     let price = o.s.0;
     assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));

@@ -39,8 +39,8 @@ fn a_three_hour_trip_runs_every_case1_strategy() {
     let opti = &run.results[1];
     assert_eq!(opti.converged, Some(true));
     let dsoc = |r: &study::StrategyResult| match &r.run {
-        Run::One(x) => x.delta_soc(),
-        Run::Two(x) => x.delta_soc(),
+        Run::Single(x) => x.delta_soc(),
+        Run::Dual(x) => x.delta_soc(),
     };
     assert!(dsoc(opti).abs() <= 1e-4, "OPTI1 ΔSOC {}", dsoc(opti));
     assert!(

@@ -6,7 +6,7 @@ use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::cycle::{Cycle, MAX_GEAR};
 use emsopt_core::drive::{Drive, LoadProfile};
 use emsopt_core::dual::Dual;
-use emsopt_core::simulate::{simulate1, simulate2};
+use emsopt_core::simulate::{simulate_dual, simulate_single};
 use emsopt_core::single::Single;
 use emsopt_io::scenario::Scenario;
 use proptest::prelude::*;
@@ -54,7 +54,7 @@ proptest! {
         let net = Single::new(&drive, &s.battery);
         let u = s.battery.at(0.8).u_oc;
         let mut rt = Rt1::new(sc.strategies.rt1, 0.8, u, s.battery.capacity_as, sc.strategies.grid);
-        for r in [simulate1(net, &mut Bl1, 0.8, true, "BL1").unwrap(), simulate1(net, &mut rt, 0.8, true, "RT1").unwrap()] {
+        for r in [simulate_single(net, &mut Bl1, 0.8, true, "BL1").unwrap(), simulate_single(net, &mut rt, 0.8, true, "RT1").unwrap()] {
             let t = &r.totals;
             prop_assert!(t.balance_residual_j().abs() <= 1e-9 * t.fuel_j.max(1.0), "residual {}", t.balance_residual_j());
             for (st, rec) in drive.steps.iter().zip(r.history.as_ref().unwrap()) {
@@ -65,8 +65,8 @@ proptest! {
         }
         let dual = Dual { drive: &drive, battery: &s.battery, supercap: &sc.supercap, dcdc: &sc.dcdc };
         let mut rt2 = Rt2::new(sc.strategies.rt2, &dual.point(0, 0.9, 15.0), 0.0, sc.strategies.grid2);
-        let runs = [simulate2(dual, &mut Bl2::new(sc.strategies.bl2), 0.9, 15.0, false, "BL2"),
-                    simulate2(dual, &mut rt2, 0.9, 15.0, false, "RT2")];
+        let runs = [simulate_dual(dual, &mut Bl2::new(sc.strategies.bl2), 0.9, 15.0, false, "BL2"),
+                    simulate_dual(dual, &mut rt2, 0.9, 15.0, false, "RT2")];
         for r in runs.into_iter().flatten() {
             let t = &r.totals;
             prop_assert!(t.balance_residual_j().abs() <= 1e-9 * t.fuel_j.max(1.0));

@@ -35,8 +35,8 @@ fn short(s: Scenario, label: &str) -> Setup {
 /// The alternator currents of a result's steps.
 fn currents(r: &study::StrategyResult) -> Vec<f64> {
     match &r.run {
-        Run::One(x) => x.history.iter().flatten().map(|h| h.flows.i_alt).collect(),
-        Run::Two(x) => x.history.iter().flatten().map(|h| h.flows.i_alt).collect(),
+        Run::Single(x) => x.history.iter().flatten().map(|h| h.flows.i_alt).collect(),
+        Run::Dual(x) => x.history.iter().flatten().map(|h| h.flows.i_alt).collect(),
     }
 }
 
@@ -75,7 +75,7 @@ fn every_strategy_respects_the_rate_limit_and_it_costs_fuel() {
     assert_eq!(a.strategy, Strategy::OPTI1);
     let s = b.s.unwrap();
     let (ta, tb) = match (&a.run, &b.run) {
-        (Run::One(x), Run::One(y)) => (x.totals, y.totals),
+        (Run::Single(x), Run::Single(y)) => (x.totals, y.totals),
         _ => unreachable!("OPTI1 is case 1"),
     };
     assert!(
@@ -96,8 +96,8 @@ fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
     let lhv = setup.drive.lhv_j_per_kg;
     let price = run.results[0].s.unwrap();
     let fuel = |r: &study::StrategyResult| match &r.run {
-        Run::One(x) => x.totals.corrected_fuel_kg(price, lhv),
-        Run::Two(_) => unreachable!("case 1"),
+        Run::Single(x) => x.totals.corrected_fuel_kg(price, lhv),
+        Run::Dual(_) => unreachable!("case 1"),
     };
     let (opti, rt, dp) = (&run.results[0], &run.results[1], &run.results[2]);
     assert_eq!(dp.strategy, Strategy::DP1);
@@ -228,7 +228,8 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     assert!(exact.is_finite());
     // The forward pass picks one of the brute force's sequences: never below it, and equal
     // to it up to the cost-to-go's interpolation.
-    let run = emsopt_core::simulate::simulate1(net, &mut dp.policy(), soc0, true, "DP1").unwrap();
+    let run =
+        emsopt_core::simulate::simulate_single(net, &mut dp.policy(), soc0, true, "DP1").unwrap();
     let followed = run.totals.fuel_kg + terminal(run.soc_end);
     assert!(
         followed >= exact - 1e-12,
@@ -244,6 +245,6 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     assert!((rise - 2.0).abs() < 1e-9, "rose {rise} A");
 }
 
-fn currents_of(r: &emsopt_core::simulate::Run1) -> Vec<f64> {
+fn currents_of(r: &emsopt_core::simulate::SingleRun) -> Vec<f64> {
     r.history.iter().flatten().map(|h| h.flows.i_alt).collect()
 }

@@ -192,10 +192,7 @@ pub fn paper_figures(
             lines(case(c), "s")?,
         ));
     }
-    costate.push(panel(
-        "s2 [–], case 2",
-        lines(case(Case::WithSupercap), "s2")?,
-    ));
+    costate.push(panel("s2 [–], case 2", lines(case(Case::Dual), "s2")?));
     costate.retain(|p| !p.lines.is_empty());
     if !costate.is_empty() {
         out.push(figure(
@@ -205,23 +202,17 @@ pub fn paper_figures(
             costate,
         ));
     }
-    if cases.contains(&Case::WithSupercap) {
+    if cases.contains(&Case::Dual) {
         out.push(figure(
             "voltages",
             "Supercapacitor and battery voltage, case study 2",
             None,
             vec![
-                panel(
-                    "U_c [V]",
-                    lines(case(Case::WithSupercap), "supercap_voltage_v")?,
-                ),
-                panel(
-                    "U_bat [V]",
-                    lines(case(Case::WithSupercap), "battery_voltage_v")?,
-                ),
+                panel("U_c [V]", lines(case(Case::Dual), "supercap_voltage_v")?),
+                panel("U_bat [V]", lines(case(Case::Dual), "battery_voltage_v")?),
             ],
         ));
-        let panels = case(Case::WithSupercap)
+        let panels = case(Case::Dual)
             .map(|r| {
                 let mut lines = vec![line(r, "dcdc_current_a")?];
                 if r.columns.has("fuel_rate_gps") {

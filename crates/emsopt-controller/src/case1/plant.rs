@@ -3,8 +3,8 @@
 //! and powers `P` drawn at the bus voltage) and `U_bat = U_oc − R·I_bat`, solved together
 //! in closed form ([`crate::battery::BatteryAt::bus_current`]).
 //!
-//! A [`Point1`] is one step prepared at the measured SOC (what all candidate controls
-//! share); [`Point1::evaluate`] gives every power flow for one alternator current, or the
+//! A [`SingleNet`] is one step prepared at the measured SOC (what all candidate controls
+//! share); [`SingleNet::evaluate`] gives every power flow for one alternator current, or the
 //! limit it breaks. Strategies, the minimiser and the simulation all go through it, so
 //! they all see the same plant.
 
@@ -18,21 +18,21 @@ use crate::table::{Curve, EvenCut, PreparedCut};
 /// Every flow of one step under one control: the shared [`BusFlows`] (reached through
 /// `Deref`, so `flows.t_ice` reads as before) and the SOC after the step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Flows1 {
+pub struct SingleFlows {
     /// Drivetrain, alternator and battery-bus flows.
     pub bus: BusFlows,
     /// SOC at the end of the step.
     pub soc_next: f64,
 }
 
-impl core::ops::Deref for Flows1 {
+impl core::ops::Deref for SingleFlows {
     type Target = BusFlows;
     fn deref(&self) -> &BusFlows {
         &self.bus
     }
 }
 
-impl Flows1 {
+impl SingleFlows {
     /// The shared part.
     pub fn bus(&self) -> BusFlows {
         self.bus
@@ -44,7 +44,7 @@ impl Flows1 {
 /// `I_j = j·I_alt,max/(n−1)` over the whole `[0, I_alt,max]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Factors<'a> {
-    /// None: the search evaluates each candidate with [`Point1::evaluate`]'s arithmetic.
+    /// None: the search evaluates each candidate with [`SingleNet::evaluate`]'s arithmetic.
     Map,
     /// Read from a cache of `n` factors, computed before the run.
     Cached(&'a [f64]),
@@ -56,7 +56,7 @@ pub enum Factors<'a> {
 
 /// One step prepared at a measured SOC.
 #[derive(Clone, Copy, Debug)]
-pub struct Point1<'a> {
+pub struct SingleNet<'a> {
     /// Step index.
     pub k: usize,
     /// The step and its map cuts.
@@ -74,7 +74,7 @@ pub struct Point1<'a> {
     /// The lowest battery current at this SOC (static limit or charge acceptance), A.
     pub i_bat_min: f64,
     /// The alternator current of the previous step, A, when a rate limit applies
-    /// ([`Point1::after`]).
+    /// ([`SingleNet::after`]).
     pub i_alt_prev: Option<f64>,
     inv_omega_alt: f64,
     dt_over_q: f64,
@@ -94,7 +94,7 @@ struct Chain {
     p_brake: f64,
 }
 
-impl<'a> Point1<'a> {
+impl<'a> SingleNet<'a> {
     /// Step `k` of `view` at SOC `soc` (fraction) of a battery with figures `bat` at that
     /// SOC and `limits`. `factors` says where the search's torque factors come from when
     /// its grid is that of the factors.
@@ -107,7 +107,7 @@ impl<'a> Point1<'a> {
         limits: BatteryLimits,
         factors: Factors<'a>,
     ) -> Self {
-        Point1 {
+        SingleNet {
             k,
             view,
             soc,
@@ -124,14 +124,14 @@ impl<'a> Point1<'a> {
     }
 }
 
-impl Point1<'_> {
+impl SingleNet<'_> {
     /// This point after a step whose alternator current was `i_prev`, A: with a rate limit
     /// (a finite `alt_step_a`), the alternator current may rise by at most that much. A
     /// fall is free: load-response control ramps the field up, and the field decays within
     /// a step (a full-load demand sheds the alternator at once).
     #[inline]
     pub fn after(self, i_prev: f64) -> Self {
-        Point1 {
+        SingleNet {
             i_alt_prev: self.view.step.alt_step_a.is_finite().then_some(i_prev),
             ..self
         }
@@ -185,7 +185,7 @@ impl Point1<'_> {
 
     /// The electrical-to-mechanical chain for alternator current `i_alt` (assumed within
     /// `[0, I_alt,max]`) and its battery current `i_bat` through `r`: bus voltage, alternator powers and torque, engine
-    /// torque and brake power, for [`Point1::evaluate`]. The search's [`Lean1`] repeats this
+    /// torque and brake power, for [`SingleNet::evaluate`]. The search's [`SingleSearchNet`] repeats this
     /// arithmetic in the same order with the per-step parts done once; a test holds the
     /// two to the same bits.
     #[inline(always)]
@@ -227,7 +227,7 @@ impl Point1<'_> {
 
     /// All flows for alternator current `i_alt`, or the first limit it breaks.
     #[inline]
-    pub fn evaluate(&self, i_alt: f64) -> Result<Flows1, Infeasible> {
+    pub fn evaluate(&self, i_alt: f64) -> Result<SingleFlows, Infeasible> {
         let s = self.view.step;
         let b = &self.limits;
         let tol = 1e-9;
@@ -260,7 +260,7 @@ impl Point1<'_> {
             });
         }
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, c.t_ice - self.view.rho * c.t_alt);
-        Ok(Flows1 {
+        Ok(SingleFlows {
             bus: BusFlows {
                 i_alt,
                 i_bat,
@@ -336,10 +336,10 @@ impl Point1<'_> {
 }
 
 /// A step's plant reduced to what the search's inner loop needs, every per-step quantity
-/// computed once: the same arithmetic as [`Point1::evaluate`] in the same order (a test
+/// computed once: the same arithmetic as [`SingleNet::evaluate`] in the same order (a test
 /// holds them to the same bits), laid out so the loop keeps it in registers.
 #[derive(Clone, Copy, Debug)]
-pub struct Lean1<C> {
+pub struct SingleSearchNet<C> {
     i_loads: f64,
     p_loads: f64,
     u_alt_map: f64,
@@ -362,17 +362,17 @@ pub struct Lean1<C> {
     eta: C,
 }
 
-impl<'a> Point1<'a> {
+impl<'a> SingleNet<'a> {
     /// The lean form of this step for the search.
     #[inline(always)]
-    pub fn lean(&self) -> Lean1<PreparedCut<'a>> {
+    pub fn lean(&self) -> SingleSearchNet<PreparedCut<'a>> {
         self.lean_with(self.view.fuel.prepared(), self.view.eta.prepared())
     }
 
     /// The lean form on [`EvenCut`]s when both maps' axes are evenly spaced: the search's
     /// loops then skip the test of the axis's kind at every look-up.
     #[inline(always)]
-    pub fn lean_even(&self) -> Option<Lean1<EvenCut<'a>>> {
+    pub fn lean_even(&self) -> Option<SingleSearchNet<EvenCut<'a>>> {
         Some(self.lean_with(
             self.view.fuel.prepared().even()?,
             self.view.eta.prepared().even()?,
@@ -380,10 +380,10 @@ impl<'a> Point1<'a> {
     }
 
     #[inline(always)]
-    fn lean_with<C: Curve>(&self, fuel: C, eta: C) -> Lean1<C> {
+    fn lean_with<C: Curve>(&self, fuel: C, eta: C) -> SingleSearchNet<C> {
         let s = self.view.step;
         let tol = 1e-9;
-        Lean1 {
+        SingleSearchNet {
             i_loads: self.i_loads,
             p_loads: self.p_loads,
             u_alt_map: self.view.u_alt_map,
@@ -408,7 +408,7 @@ impl<'a> Point1<'a> {
     }
 }
 
-impl<C: Curve> Lean1<C> {
+impl<C: Curve> SingleSearchNet<C> {
     /// `T_ice` for an alternator load `rho_t_alt` at the engine shaft (see
     /// [`crate::step::shaft`]).
     #[inline(always)]
@@ -473,8 +473,8 @@ impl<C: Curve> Lean1<C> {
         torque_factor(&self.eta, self.rho, self.omega_alt, i_alt)
     }
 
-    /// [`Lean1::torque`] with the alternator's torque factor `a = ρ·I/(η(I)·ω_alt)` at
-    /// `i_alt` given (cached or from [`Lean1::factor`]): `ρ·T_alt = ρ·P_drag/ω + a·U_map +
+    /// [`SingleSearchNet::torque`] with the alternator's torque factor `a = ρ·I/(η(I)·ω_alt)` at
+    /// `i_alt` given (cached or from [`SingleSearchNet::factor`]): `ρ·T_alt = ρ·P_drag/ω + a·U_map +
     /// (ρ/ω)·I·(U_bat − U_map)`.
     #[inline(always)]
     pub fn torque_cached(&self, i_alt: f64, a: f64) -> (f64, f64) {
@@ -579,7 +579,7 @@ mod tests {
                 u_alt_map: 14.3,
             };
             let bat = BatteryAt { u_oc: 12.7, r_dis: 0.012, r_chg: 0.015, charge_limit_a: 1e4 };
-            let p = Point1::new(0, view, 0.8, bat, limits(), Factors::Map);
+            let p = SingleNet::new(0, view, 0.8, bat, limits(), Factors::Map);
             let lean = p.lean();
             let got = lean.fuel_and_charge(i);
             // On even axes the search runs the `EvenCut` form: the same bits.
@@ -639,7 +639,7 @@ mod tests {
             r_chg: 0.015,
             charge_limit_a: 24.5,
         };
-        let p = Point1::new(0, even_view(&s), 0.8, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&s), 0.8, bat, limits(), Factors::Map);
         let (lo, hi) = p.admissible().unwrap();
         assert_eq!(lo, 0.0);
         assert_eq!(hi, 50.0 + 24.5, "loads plus the accepted charge");
@@ -657,10 +657,10 @@ mod tests {
         let f = p.evaluate(10.0).unwrap();
         assert_eq!((f.i_bat, f.i_stored), (40.0, 40.0));
         // Near full charge the SOC ceiling binds through η_coul: (0.95 − 0.9499)·Q/(η·Δt).
-        let p = Point1::new(0, even_view(&s), 0.94995, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&s), 0.94995, bat, limits(), Factors::Map);
         let mut l = limits();
         l.soc_max = 0.95;
-        let p = Point1 { limits: l, ..p };
+        let p = SingleNet { limits: l, ..p };
         let (_, hi) = p.admissible().unwrap();
         let room = (0.95 - 0.94995) * 70.0 * 3600.0 / 0.9;
         assert!(room < 24.5, "the SOC ceiling binds before the acceptance");
@@ -684,7 +684,7 @@ mod tests {
             r_chg: 0.009,
             charge_limit_a: 24.5,
         };
-        let p = Point1::new(0, even_view(&s), 0.8, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&s), 0.8, bat, limits(), Factors::Map);
         for i_alt in [0.0, 60.0, 100.0] {
             let f = p.evaluate(i_alt).unwrap_or_else(|e| panic!("{i_alt}: {e}"));
             // I_bat = P/U_bat − I_alt, and the loads draw their 1000 W at U_bat.
@@ -715,7 +715,7 @@ mod tests {
             p_aux_w: 1.0e4,
             ..s
         };
-        let p = Point1::new(0, even_view(&big), 0.8, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&big), 0.8, bat, limits(), Factors::Map);
         assert!(matches!(
             p.evaluate(0.0),
             Err(Infeasible::StoragePower { .. })

@@ -1,9 +1,9 @@
 //! Case 1's step-wise search (spec (23)): the alternator current that minimises the step's
 //! Hamiltonian over a grid of candidates, on [`super::plant`]'s lean form.
 
-use super::plant::{Factors, Lean1, Point1};
+use super::plant::{Factors, SingleNet, SingleSearchNet};
 use crate::flows::Infeasible;
-use crate::hamiltonian::h1;
+use crate::hamiltonian::h_single;
 use crate::minimiser::{refine_1d, Best, Linspace, SearchGrid};
 use crate::table::Curve;
 
@@ -14,11 +14,11 @@ const CHUNK: usize = 32;
 /// time in three short passes (efficiencies, engine torques, costs), so that the
 /// processor overlaps many candidates' long chains of dependent operations (two table
 /// look-ups and a division each). The same values and the same tie rule (lowest index)
-/// as [`crate::minimiser::argmin`] over [`Lean1::fuel_and_charge`]; `factors` other than
+/// as [`crate::minimiser::argmin`] over [`SingleSearchNet::fuel_and_charge`]; `factors` other than
 /// [`Factors::Map`] give the candidates' engine torques by their torque factors.
 #[inline(always)]
 fn lean_argmin<C: Curve>(
-    lean: &Lean1<C>,
+    lean: &SingleSearchNet<C>,
     set: &Linspace,
     factors: Factors,
     lq: f64,
@@ -62,7 +62,7 @@ fn lean_argmin<C: Curve>(
         for k in 0..m {
             let v = lean
                 .fuel(t[k])
-                .map_or(f64::INFINITY, |fuel| h1(fuel, i_bat[k], lq, lhv));
+                .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat[k], lq, lhv));
             let better = v < best_v;
             best_v = if better { v } else { best_v };
             best_j = if better { start + k } else { best_j };
@@ -79,9 +79,9 @@ fn lean_argmin<C: Curve>(
 /// `H` at current `i` inside the admissible interval, `None` above full load. Always
 /// inlined so that each search loop gets its own straight-line copy.
 #[inline(always)]
-fn h_at<C: Curve>(p: &Lean1<C>, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
+fn h_at<C: Curve>(p: &SingleSearchNet<C>, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f64> {
     p.fuel_and_charge(i)
-        .map(|(m, ib)| h1(m, ib, lambda_per_q, lhv))
+        .map(|(m, ib)| h_single(m, ib, lambda_per_q, lhv))
 }
 
 /// The alternator current minimising `H` at one step: exhaustive search over `grid.points`
@@ -90,7 +90,11 @@ fn h_at<C: Curve>(p: &Lean1<C>, i: f64, lambda_per_q: f64, lhv: f64) -> Option<f
 /// [`Factors`] for a grid of the same size and the whole `[0, I_alt,max]` admissible, the
 /// candidates' engine torques come from their factors.
 #[inline]
-pub fn minimise1(p: &Point1, lambda1: f64, grid: &SearchGrid) -> Result<Best<f64>, Infeasible> {
+pub fn minimise_single(
+    p: &SingleNet,
+    lambda1: f64,
+    grid: &SearchGrid,
+) -> Result<Best<f64>, Infeasible> {
     let (lo, hi) = p.admissible()?;
     let set = Linspace::new(lo, hi, grid.points);
     let lhv = p.view.lhv;

@@ -1,11 +1,11 @@
 //! Strategies for case study 1: what sets the alternator current at each step.
 //!
 //! - [`Bl1`], the baseline: the alternator supplies the loads as they come.
-//! - [`Pmp1`], PMP with a constant co-state λ1 (OPTI1 once λ1 comes from shooting).
+//! - [`SinglePmp`], PMP with a constant co-state λ1 (OPTI1 once λ1 comes from shooting).
 //! - [`Rt1`], the causal λ-control: PMP with λ̃1 estimated online by a PI law.
 
-use crate::case1::minimise1;
-use crate::case1::Point1;
+use crate::case1::minimise_single;
+use crate::case1::SingleNet;
 use crate::flows::Infeasible;
 use crate::lambda_control::PiGains;
 use crate::law::Rt1Law;
@@ -13,7 +13,7 @@ use crate::minimiser::SearchGrid;
 
 /// What a strategy decided at one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Decision1 {
+pub struct SingleDecision {
     /// Alternator current, A.
     pub i_alt: f64,
     /// Co-state λ1 used, J, when the strategy has one.
@@ -25,11 +25,11 @@ pub struct Decision1 {
 }
 
 /// A case-1 strategy. `decide` sees only the present step and the measured SOC.
-pub trait Controller1 {
+pub trait SingleController {
     /// Chooses the alternator current at step `p.k`.
-    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible>;
+    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible>;
     /// Told after each step, with the step's length.
-    fn advance(&mut self, _p: &Point1, _dt: f64) {}
+    fn advance(&mut self, _p: &SingleNet, _dt: f64) {}
 }
 
 /// BL1: `I_alt = min(I_loads, I_alt,max)` within the admissible interval, `I_loads` the
@@ -37,10 +37,10 @@ pub trait Controller1 {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Bl1;
 
-impl Controller1 for Bl1 {
-    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
+impl SingleController for Bl1 {
+    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
         let (lo, hi) = p.admissible()?;
-        Ok(Decision1 {
+        Ok(SingleDecision {
             i_alt: p.alt_for_battery(0.0).clamp(lo, hi),
             ..Default::default()
         })
@@ -49,7 +49,7 @@ impl Controller1 for Bl1 {
 
 /// PMP with a constant co-state: minimises H at every step.
 #[derive(Clone, Copy, Debug)]
-pub struct Pmp1 {
+pub struct SinglePmp {
     /// λ1, J.
     pub lambda1: f64,
     /// s1 reported alongside (λ1 over U_oc(SOC0)·Q).
@@ -58,11 +58,11 @@ pub struct Pmp1 {
     pub grid: SearchGrid,
 }
 
-impl Controller1 for Pmp1 {
+impl SingleController for SinglePmp {
     #[inline]
-    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
-        let b = minimise1(p, self.lambda1, &self.grid)?;
-        Ok(Decision1 {
+    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
+        let b = minimise_single(p, self.lambda1, &self.grid)?;
+        Ok(SingleDecision {
             i_alt: b.control,
             lambda1: Some(self.lambda1),
             s1: Some(self.s1),
@@ -91,12 +91,12 @@ impl Rt1 {
     }
 }
 
-impl Controller1 for Rt1 {
+impl SingleController for Rt1 {
     #[inline]
-    fn decide(&mut self, p: &Point1) -> Result<Decision1, Infeasible> {
+    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
         let (s, lambda1) = self.law.costate(p.soc);
-        let b = minimise1(p, lambda1, &self.grid)?;
-        Ok(Decision1 {
+        let b = minimise_single(p, lambda1, &self.grid)?;
+        Ok(SingleDecision {
             i_alt: b.control,
             lambda1: Some(lambda1),
             s1: Some(s),
@@ -104,7 +104,7 @@ impl Controller1 for Rt1 {
         })
     }
 
-    fn advance(&mut self, p: &Point1, dt: f64) {
+    fn advance(&mut self, p: &SingleNet, dt: f64) {
         self.law.advance(p.soc, dt);
     }
 }

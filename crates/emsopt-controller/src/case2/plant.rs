@@ -11,12 +11,12 @@
 //! the mid-step voltage `U_sc = U_c − (R_sc + Δt/(2C))·I_sc` ([`crate::supercap`]). No real
 //! root: that store cannot deliver that power. The supercapacitor stays above the battery:
 //! `U_c` after the step is at least the highest bus voltage the step allows plus a margin
-//! ([`Point2::u_c_floor`]), a bound independent of the controls and so part of the DC/DC
+//! ([`DualNet::u_c_floor`]), a bound independent of the controls and so part of the DC/DC
 //! range. Controls: `[I_alt, I_DC,o]`.
 
 use crate::battery::{max_power, source_current, BatteryAt, BatteryLimits};
 use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
-use crate::hamiltonian::Costates2;
+use crate::hamiltonian::Costates;
 use crate::step::{alternator_to_engine, drivetrain_losses, DriveStep, StepView};
 use crate::supercap::{Dcdc, Supercap};
 
@@ -24,7 +24,7 @@ use crate::supercap::{Dcdc, Supercap};
 /// loads include the eSC at the supercapacitor) and the DC/DC and supercapacitor side.
 /// SI units; powers in W.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Flows2 {
+pub struct DualFlows {
     /// Drivetrain, alternator and battery-bus flows.
     pub bus: BusFlows,
     /// DC/DC output current, A.
@@ -49,14 +49,14 @@ pub struct Flows2 {
     pub u_c_next: f64,
 }
 
-impl core::ops::Deref for Flows2 {
+impl core::ops::Deref for DualFlows {
     type Target = BusFlows;
     fn deref(&self) -> &BusFlows {
         &self.bus
     }
 }
 
-impl Flows2 {
+impl DualFlows {
     /// The part shared with case study 1.
     pub fn bus(&self) -> BusFlows {
         self.bus
@@ -65,7 +65,7 @@ impl Flows2 {
 
 /// One step prepared at measured SOC and U_c.
 #[derive(Clone, Copy, Debug)]
-pub struct Point2<'a> {
+pub struct DualNet<'a> {
     /// Step index.
     pub k: usize,
     /// The step and its map cuts.
@@ -86,7 +86,7 @@ pub struct Point2<'a> {
     /// of the step plus the margin, whichever is higher.
     pub u_c_floor: f64,
     /// The alternator current of the previous step, A, when a rate limit applies
-    /// ([`Point2::after`]).
+    /// ([`DualNet::after`]).
     pub i_alt_prev: Option<f64>,
     /// The resistance the supercapacitor's terminals see over the step, `R_sc + Δt/(2·C)`
     /// (the mid-step voltage), Ω.
@@ -132,7 +132,7 @@ pub struct BatSide {
     pub p_brake: f64,
 }
 
-impl<'a> Point2<'a> {
+impl<'a> DualNet<'a> {
     /// Step `k` of `view` at SOC `soc` (fraction) and supercapacitor voltage `u_c` (V),
     /// with the battery's figures `bat` at that SOC and its `limits`.
     #[allow(clippy::too_many_arguments)]
@@ -147,7 +147,7 @@ impl<'a> Point2<'a> {
         supercap: &'a Supercap,
         dcdc: &'a Dcdc,
     ) -> Self {
-        Point2 {
+        DualNet {
             k,
             view,
             soc,
@@ -178,12 +178,12 @@ pub fn highest_bus_voltage(s: &DriveStep, bat: &BatteryAt, limits: &BatteryLimit
     bat.u_oc + bat.r_chg * charge
 }
 
-impl Point2<'_> {
+impl DualNet<'_> {
     /// This point after a step whose alternator current was `i_prev`, A (see
-    /// [`crate::case1::Point1::after`]).
+    /// [`crate::case1::SingleNet::after`]).
     #[inline]
     pub fn after(self, i_prev: f64) -> Self {
-        Point2 {
+        DualNet {
             i_alt_prev: self.view.step.alt_step_a.is_finite().then_some(i_prev),
             ..self
         }
@@ -243,7 +243,7 @@ impl Point2<'_> {
         self.bat_side_with(i_alt, self.view.alt_efficiency_or_one(i_alt), p_dc_in)
     }
 
-    /// [`Point2::bat_side`] with the alternator efficiency at `i_alt` already looked up
+    /// [`DualNet::bat_side`] with the alternator efficiency at `i_alt` already looked up
     /// (it does not depend on the DC/DC choice).
     #[inline(always)]
     pub fn bat_side_with(&self, i_alt: f64, eta: f64, p_dc_in: f64) -> Option<BatSide> {
@@ -267,7 +267,7 @@ impl Point2<'_> {
 
     /// The admissible DC/DC output currents: converter limit, supercapacitor current limit
     /// and voltage limits after the step (the hard upper limit; below, the floor above the
-    /// battery, [`Point2::u_c_floor`]).
+    /// battery, [`DualNet::u_c_floor`]).
     pub fn dc_range(&self) -> Result<(f64, f64), Infeasible> {
         let s = self.view.step;
         let sc = self.supercap;
@@ -387,7 +387,7 @@ impl Point2<'_> {
 
     /// Fuel rate and stored-charge current ([`BusFlows::i_stored`]) for a pair inside the
     /// admissible ranges, `None` if a limit breaks: the search's path, the same physics as
-    /// [`Point2::evaluate`].
+    /// [`DualNet::evaluate`].
     #[inline(always)]
     pub fn fuel_and_charge(&self, i_alt: f64, eta: f64, side: &ScSide) -> Option<(f64, f64)> {
         let bs = self.bat_side_with(i_alt, eta, side.p_dc_in)?;
@@ -396,7 +396,7 @@ impl Point2<'_> {
     }
 
     /// All flows for `[I_alt, I_DC,o]`, or the first limit it breaks.
-    pub fn evaluate(&self, u: [f64; 2]) -> Result<Flows2, Infeasible> {
+    pub fn evaluate(&self, u: [f64; 2]) -> Result<DualFlows, Infeasible> {
         let [i_alt, i_dc] = u;
         let s = self.view.step;
         let sc = self.supercap;
@@ -438,7 +438,7 @@ impl Point2<'_> {
         let (i_stored, soc_next) = self.check(i_alt, &bs)?;
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, bs.t_ice - self.view.rho * bs.t_alt);
         let p_dc_out = side.u_sc * side.i_dc;
-        Ok(Flows2 {
+        Ok(DualFlows {
             bus: BusFlows {
                 i_alt: i_alt_c,
                 i_bat: bs.i_bat,
@@ -483,7 +483,7 @@ impl Point2<'_> {
     /// (U_bat² − R·(P_aux + P_DC,i))` (implicit derivative of `I_bat = k_b + (P_aux +
     /// P_DC,i)/U_bat`), `∂U_bat/∂U_c = −R·∂I_bat/∂U_c` and `∂T_alt/∂U_c =
     /// I_alt·(∂U_bat/∂U_c)/ω_alt` (the alternator's losses do not depend on its voltage).
-    pub fn dh_du_c(&self, f: &Flows2, c: &Costates2) -> f64 {
+    pub fn dh_du_c(&self, f: &DualFlows, c: &Costates) -> f64 {
         let s = self.view.step;
         let r = if f.i_bat > 0.0 {
             self.bat.r_dis

@@ -1,19 +1,19 @@
 //! Case 2's step-wise search (spec (34)): the (alternator, DC/DC) current pair that
 //! minimises the step's Hamiltonian over a 2-D grid, per-axis work done once per step.
 
-use super::plant::{Point2, ScSide};
+use super::plant::{DualNet, ScSide};
 use crate::flows::Infeasible;
-use crate::hamiltonian::{h2, Costates2};
-use crate::minimiser::{Best, Linspace, SearchGrid2, MAX_AXIS_POINTS};
+use crate::hamiltonian::{h_dual, Costates};
+use crate::minimiser::{Best, DualSearchGrid, Linspace, MAX_AXIS_POINTS};
 
 /// The control pair minimising `H_a` at one step: exhaustive search over the grid of
 /// alternator × DC/DC currents spanning their admissible ranges. What depends on one
 /// control only (the supercapacitor side per DC/DC current, the alternator efficiency per
 /// alternator current) is computed once per step.
-pub fn minimise2(
-    p: &Point2,
-    c: &Costates2,
-    grid: &SearchGrid2,
+pub fn minimise_dual(
+    p: &DualNet,
+    c: &Costates,
+    grid: &DualSearchGrid,
 ) -> Result<Best<[f64; 2]>, Infeasible> {
     let (dlo, dhi) = p.dc_range()?;
     let na = grid.alt_points.clamp(2, MAX_AXIS_POINTS);
@@ -39,7 +39,7 @@ pub fn minimise2(
             let v = p
                 .fuel_and_charge(ia, eta, side)
                 .map_or(f64::INFINITY, |(m, ib)| {
-                    h2(m, ib, side.i_sc, l1q, l2c, pen, lhv)
+                    h_dual(m, ib, side.i_sc, l1q, l2c, pen, lhv)
                 });
             if v < best_v {
                 best_v = v;

@@ -2,23 +2,23 @@
 //!
 //! - [`Bl2`], the baseline: the alternator supplies the battery bus as in BL1; a
 //!   hysteresis rule charges the supercapacitor at a fixed DC/DC current.
-//! - [`Pmp2`], PMP with constant λ1, λ2 following `dλ2/dt = −∂H_a/∂U_c` (44), penalty λd
+//! - [`DualPmp`], PMP with constant λ1, λ2 following `dλ2/dt = −∂H_a/∂U_c` (44), penalty λd
 //!   (OPTI2 once λ1(0), λ2(0) come from shooting).
 //! - [`Rt2`], two λ-control loops, on the battery SOC and on the supercapacitor state.
 
-use crate::case2::minimise2;
-use crate::case2::{Flows2, Point2};
+use crate::case2::minimise_dual;
+use crate::case2::{DualFlows, DualNet};
 use crate::flows::Infeasible;
-use crate::hamiltonian::Costates2;
+use crate::hamiltonian::Costates;
 use crate::lambda_control::{LambdaControl, PiGains};
 use crate::law::{ReserveTerm, Rt2Law};
-use crate::minimiser::SearchGrid2;
+use crate::minimiser::DualSearchGrid;
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
 
 /// What a case-2 strategy decided at one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Decision2 {
+pub struct DualDecision {
     /// Alternator current, A.
     pub i_alt: f64,
     /// DC/DC output current, A.
@@ -36,11 +36,11 @@ pub struct Decision2 {
 }
 
 /// A case-2 strategy: sees the present step and the measured SOC and U_c.
-pub trait Controller2 {
+pub trait DualController {
     /// Chooses the controls at step `p.k`.
-    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible>;
+    fn decide(&mut self, p: &DualNet) -> Result<DualDecision, Infeasible>;
     /// Told after each step with the decision's flows.
-    fn advance(&mut self, _p: &Point2, _f: &Flows2, _dt: f64) {}
+    fn advance(&mut self, _p: &DualNet, _f: &DualFlows, _dt: f64) {}
 }
 
 /// Settings of BL2.
@@ -84,8 +84,8 @@ impl Bl2 {
     }
 }
 
-impl Controller2 for Bl2 {
-    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
+impl DualController for Bl2 {
+    fn decide(&mut self, p: &DualNet) -> Result<DualDecision, Infeasible> {
         let st = self.settings;
         if p.u_c < st.charge_below_v {
             self.charging = true;
@@ -108,7 +108,7 @@ impl Controller2 for Bl2 {
         // As BL1: the alternator takes the bus load as far as it and the engine can.
         let (alo, ahi) = p.alt_range();
         let i_alt = p.largest_admissible_alt(demand.clamp(alo, ahi.max(alo)), i_dc);
-        Ok(Decision2 {
+        Ok(DualDecision {
             i_alt,
             i_dc,
             ..Default::default()
@@ -118,20 +118,20 @@ impl Controller2 for Bl2 {
 
 /// PMP for case 2: λ1 constant, λ2 integrated along the run, penalty weight λd.
 #[derive(Clone, Copy, Debug)]
-pub struct Pmp2 {
+pub struct DualPmp {
     /// Co-states; `lambda2` is the running value.
-    pub costates: Costates2,
+    pub costates: Costates,
     /// s1 and s2(0) reported alongside.
     pub s: (f64, f64),
     /// Search grid.
-    pub grid: SearchGrid2,
+    pub grid: DualSearchGrid,
 }
 
-impl Controller2 for Pmp2 {
-    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
-        let b = minimise2(p, &self.costates, &self.grid)?;
+impl DualController for DualPmp {
+    fn decide(&mut self, p: &DualNet) -> Result<DualDecision, Infeasible> {
+        let b = minimise_dual(p, &self.costates, &self.grid)?;
         let sc = p.supercap;
-        Ok(Decision2 {
+        Ok(DualDecision {
             i_alt: b.control[0],
             i_dc: b.control[1],
             lambda1: Some(self.costates.lambda1),
@@ -142,7 +142,7 @@ impl Controller2 for Pmp2 {
         })
     }
 
-    fn advance(&mut self, p: &Point2, f: &Flows2, dt: f64) {
+    fn advance(&mut self, p: &DualNet, f: &DualFlows, dt: f64) {
         let c = &mut self.costates;
         c.lambda2 -= dt * p.dh_du_c(f, c);
     }
@@ -156,21 +156,21 @@ pub struct Rt2 {
     /// Penalty weight λd.
     pub lambda_d: f64,
     /// Search grid.
-    pub grid: SearchGrid2,
+    pub grid: DualSearchGrid,
 }
 
-impl Controller2 for Rt2 {
-    fn decide(&mut self, p: &Point2) -> Result<Decision2, Infeasible> {
+impl DualController for Rt2 {
+    fn decide(&mut self, p: &DualNet) -> Result<DualDecision, Infeasible> {
         let sc = p.supercap;
         let e = self.law.costates(p.soc, sc.soc(p.u_c));
         let (s1, s2) = (e.s1, e.s2);
-        let c = Costates2 {
+        let c = Costates {
             lambda1: e.lambda1,
             lambda2: e.lambda2,
             lambda_d: self.lambda_d,
         };
-        let b = minimise2(p, &c, &self.grid)?;
-        Ok(Decision2 {
+        let b = minimise_dual(p, &c, &self.grid)?;
+        Ok(DualDecision {
             i_alt: b.control[0],
             i_dc: b.control[1],
             lambda1: Some(c.lambda1),
@@ -181,7 +181,7 @@ impl Controller2 for Rt2 {
         })
     }
 
-    fn advance(&mut self, p: &Point2, _f: &Flows2, dt: f64) {
+    fn advance(&mut self, p: &DualNet, _f: &DualFlows, dt: f64) {
         let sc = p.supercap;
         self.law.advance(p.soc, sc.soc(p.u_c), dt);
     }
@@ -247,7 +247,7 @@ impl Default for Rt2Gains {
 impl Rt2 {
     /// RT2 with set points SOC(0) and SOC_sc(U_c(0)), the state at `start` (the first
     /// step, at the initial SOC and supercapacitor voltage).
-    pub fn new(gains: Rt2Gains, start: &Point2, lambda_d: f64, grid: SearchGrid2) -> Self {
+    pub fn new(gains: Rt2Gains, start: &DualNet, lambda_d: f64, grid: DualSearchGrid) -> Self {
         let sc = start.supercap;
         Rt2 {
             law: Rt2Law {
