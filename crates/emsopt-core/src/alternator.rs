@@ -61,7 +61,7 @@ impl Alternator {
     ) -> Result<Self> {
         if !(map_voltage_v.is_finite() && map_voltage_v > 0.0) {
             return Err(Error::Parameter {
-                name: "alternator.map_voltage_v".into(),
+                name: "map_voltage_v".into(),
                 value: map_voltage_v,
                 problem: "must be the positive voltage (V) the efficiency map was measured at"
                     .into(),
@@ -104,7 +104,7 @@ impl Alternator {
         }
         if !(pulley_ratio.is_finite() && pulley_ratio > 0.0) {
             return Err(Error::Parameter {
-                name: "alternator.pulley_ratio".into(),
+                name: "pulley_ratio".into(),
                 value: pulley_ratio,
                 problem: "must be a positive number".into(),
             });
@@ -133,7 +133,7 @@ impl Alternator {
                 ..self
             }),
             Some(r) => Err(Error::Parameter {
-                name: "alternator.current_rate_limit_a_per_s".into(),
+                name: "current_rate_limit_a_per_s".into(),
                 value: r,
                 problem: "must be a positive rate (A/s); leave the key out for no limit".into(),
             }),
@@ -241,62 +241,22 @@ pub const ISO8854_POINTS: [(f64, f64); 4] = [
 impl ClawPoleModel {
     fn validate(&self) -> Result<()> {
         let fields = [
+            ("claw_pole.rated_current_a", self.rated_current_a, true),
+            ("claw_pole.cut_in_speed_rpm", self.cut_in_speed_rpm, true),
+            ("claw_pole.max_speed_rpm", self.max_speed_rpm, true),
+            ("claw_pole.shape_exponent", self.shape_exponent, true),
+            ("claw_pole.diode_drop_v", self.diode_drop_v, false),
             (
-                "alternator.claw_pole.rated_current_a",
-                self.rated_current_a,
-                true,
-            ),
-            (
-                "alternator.claw_pole.cut_in_speed_rpm",
-                self.cut_in_speed_rpm,
-                true,
-            ),
-            (
-                "alternator.claw_pole.max_speed_rpm",
-                self.max_speed_rpm,
-                true,
-            ),
-            (
-                "alternator.claw_pole.shape_exponent",
-                self.shape_exponent,
-                true,
-            ),
-            (
-                "alternator.claw_pole.diode_drop_v",
-                self.diode_drop_v,
-                false,
-            ),
-            (
-                "alternator.claw_pole.stator_resistance_ohm",
+                "claw_pole.stator_resistance_ohm",
                 self.stator_resistance_ohm,
                 false,
             ),
-            (
-                "alternator.claw_pole.field_power_w",
-                self.field_power_w,
-                false,
-            ),
-            ("alternator.claw_pole.iron_loss_w", self.iron_loss_w, false),
-            (
-                "alternator.claw_pole.friction_loss_w",
-                self.friction_loss_w,
-                false,
-            ),
-            (
-                "alternator.claw_pole.windage_loss_w",
-                self.windage_loss_w,
-                false,
-            ),
-            (
-                "alternator.claw_pole.nominal_voltage_v",
-                self.nominal_voltage_v,
-                true,
-            ),
-            (
-                "alternator.claw_pole.target_efficiency",
-                self.target_efficiency,
-                true,
-            ),
+            ("claw_pole.field_power_w", self.field_power_w, false),
+            ("claw_pole.iron_loss_w", self.iron_loss_w, false),
+            ("claw_pole.friction_loss_w", self.friction_loss_w, false),
+            ("claw_pole.windage_loss_w", self.windage_loss_w, false),
+            ("claw_pole.nominal_voltage_v", self.nominal_voltage_v, true),
+            ("claw_pole.target_efficiency", self.target_efficiency, true),
         ];
         for (name, v, strictly) in fields {
             if !v.is_finite() || v < 0.0 || (strictly && v == 0.0) {
@@ -314,14 +274,14 @@ impl ClawPoleModel {
         }
         if self.target_efficiency >= 1.0 {
             return Err(Error::Parameter {
-                name: "alternator.claw_pole.target_efficiency".into(),
+                name: "claw_pole.target_efficiency".into(),
                 value: self.target_efficiency,
                 problem: "must be below 1".into(),
             });
         }
         if self.cut_in_speed_rpm >= 1800.0 || self.max_speed_rpm <= 10000.0 {
             return Err(Error::Parameter {
-                name: "alternator.claw_pole.cut_in_speed_rpm / max_speed_rpm".into(),
+                name: "claw_pole.cut_in_speed_rpm / max_speed_rpm".into(),
                 value: self.cut_in_speed_rpm,
                 problem: "the ISO 8854 points 1800..10000 rpm must lie between cut-in and the highest speed".into(),
             });
@@ -383,7 +343,7 @@ impl ClawPoleModel {
         self.validate()?;
         if self.max_current(1800.0) < 0.5 * self.rated_current_a {
             return Err(Error::Parameter {
-                name: "alternator.claw_pole.shape_exponent".into(),
+                name: "claw_pole.shape_exponent".into(),
                 value: self.shape_exponent,
                 problem: format!(
                     "the maximum current at 1800 rpm ({:.1} A) is below half the rated current, so the ISO 8854 point cannot be run; raise the exponent or lower the cut-in speed",
@@ -394,7 +354,7 @@ impl ClawPoleModel {
         let target = self.target_efficiency;
         if self.weighted_efficiency(0.0) < target {
             return Err(Error::Parameter {
-                name: "alternator.claw_pole.diode_drop_v".into(),
+                name: "claw_pole.diode_drop_v".into(),
                 value: self.diode_drop_v,
                 problem: format!(
                     "the rectifier alone gives a weighted efficiency of {:.3}, below the target {target}",
@@ -407,7 +367,7 @@ impl ClawPoleModel {
             hi *= 2.0;
             if hi > 1e6 {
                 return Err(Error::Parameter {
-                    name: "alternator.claw_pole".into(),
+                    name: "claw_pole".into(),
                     value: hi,
                     problem:
                         "the loss coefficients are all zero: the target efficiency cannot be met"

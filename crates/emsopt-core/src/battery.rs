@@ -62,18 +62,14 @@ impl Battery {
             })
         };
         if !(self.capacity_as.is_finite() && self.capacity_as > 0.0) {
-            return p(
-                "battery.capacity_ah",
-                self.capacity_as / 3600.0,
-                "must be positive",
-            );
+            return p("capacity_ah", self.capacity_as / 3600.0, "must be positive");
         }
         let soc_ok = (0.0..1.0).contains(&self.soc_min)
             && self.soc_min < self.soc_max
             && self.soc_max <= 1.0;
         if !soc_ok {
             return p(
-                "battery.soc_min_pct / soc_max_pct",
+                "soc_min_pct / soc_max_pct",
                 self.soc_min * 100.0,
                 "need 0 ≤ soc_min < soc_max ≤ 100 %",
             );
@@ -84,14 +80,14 @@ impl Battery {
             && self.current_max_a >= 0.0;
         if !current_ok {
             return p(
-                "battery.current_min_a / current_max_a",
+                "current_min_a / current_max_a",
                 self.current_min_a,
                 "need current_min_a ≤ 0 ≤ current_max_a (charge is negative)",
             );
         }
         if !(self.charge_efficiency > 0.0 && self.charge_efficiency <= 1.0) {
             return p(
-                "battery.coulombic_efficiency",
+                "coulombic_efficiency",
                 self.charge_efficiency,
                 "must be in (0, 1]: the share of a charge that is stored",
             );

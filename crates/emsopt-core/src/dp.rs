@@ -18,7 +18,7 @@
 //! (rayon); each state is computed independently, so the result does not depend on the
 //! number of threads.
 
-use crate::case1::{Factors, SingleNet};
+use crate::case1::{scan, SingleNet};
 use crate::case1::{SingleController, SingleDecision};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
@@ -73,9 +73,9 @@ fn positive(name: &str, v: f64) -> crate::Result<()> {
 impl DpSettings {
     /// Checks the settings.
     pub fn validate(&self) -> crate::Result<()> {
-        positive("strategies.dp.band_pct", self.band_pct)?;
-        positive("strategies.dp.s_max", self.s_max)?;
-        positive("strategies.dp.end_tolerance_pct", self.end_tolerance_pct)
+        positive("band_pct", self.band_pct)?;
+        positive("s_max", self.s_max)?;
+        positive("end_tolerance_pct", self.end_tolerance_pct)
     }
 }
 
@@ -177,27 +177,14 @@ fn best_control(
     let dt = p.view.step.dt_s;
     let q = p.capacity_as();
     let factors = p.factors_for(set.n, lo, hi);
-    let lean = p.lean();
     let mut best: Option<(f64, f64)> = None;
-    for j in 0..set.len() {
-        let i = set.get(j);
-        let fb = match factors {
-            Factors::Cached(a) => {
-                let (t, ib) = lean.torque_cached(i, a[j]);
-                lean.fuel(t).map(|m| (m, ib))
-            }
-            Factors::Computed(_) => {
-                let (t, ib) = lean.torque_cached(i, lean.factor(i));
-                lean.fuel(t).map(|m| (m, ib))
-            }
-            Factors::Map => lean.fuel_and_charge(i),
-        };
-        let Some((m, ib)) = fb else { continue };
+    scan(&p.lean(), &set, factors, |j, fuel, ib| {
+        let Some(m) = fuel else { return };
         let v = m * dt + interp(grid, next, p.soc - ib * dt / q);
         if best.is_none_or(|(_, b)| v < b) {
-            best = Some((i, v));
+            best = Some((set.get(j), v));
         }
-    }
+    });
     best
 }
 
@@ -283,10 +270,10 @@ impl Default for Dp2Settings {
 impl Dp2Settings {
     /// Checks the settings.
     pub fn validate(&self) -> crate::Result<()> {
-        positive("strategies.dp2.band_pct", self.band_pct)?;
-        positive("strategies.dp2.s_max", self.s_max)?;
-        positive("strategies.dp2.end_tolerance_pct", self.end_tolerance_pct)?;
-        positive("strategies.dp2.end_tolerance_v", self.end_tolerance_v)
+        positive("band_pct", self.band_pct)?;
+        positive("s_max", self.s_max)?;
+        positive("end_tolerance_pct", self.end_tolerance_pct)?;
+        positive("end_tolerance_v", self.end_tolerance_v)
     }
 }
 

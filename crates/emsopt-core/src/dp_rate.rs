@@ -64,12 +64,9 @@ impl DpRateSettings {
     /// Checks the settings for a drive of `steps` steps, before anything is allocated.
     pub fn validate_for(&self, steps: usize) -> crate::Result<()> {
         for (name, v) in [
-            ("strategies.dp_rate.band_pct", self.band_pct),
-            ("strategies.dp_rate.s_max", self.s_max),
-            (
-                "strategies.dp_rate.end_tolerance_pct",
-                self.end_tolerance_pct,
-            ),
+            ("band_pct", self.band_pct),
+            ("s_max", self.s_max),
+            ("end_tolerance_pct", self.end_tolerance_pct),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(crate::Error::Parameter {
@@ -80,8 +77,8 @@ impl DpRateSettings {
             }
         }
         for (name, v) in [
-            ("strategies.dp_rate.soc_points", self.soc_points),
-            ("strategies.dp_rate.current_points", self.current_points),
+            ("soc_points", self.soc_points),
+            ("current_points", self.current_points),
         ] {
             if v < 3 {
                 return Err(crate::Error::Parameter {
@@ -97,7 +94,7 @@ impl DpRateSettings {
             .saturating_mul(8);
         if bytes > MAX_TABLE_BYTES {
             return Err(crate::Error::Parameter {
-                name: "strategies.dp_rate.soc_points × current_points".into(),
+                name: "soc_points × current_points".into(),
                 value: (self.soc_points * self.current_points) as f64,
                 problem: format!(
                     "the cost-to-go table would take {:.1} GiB for {} steps (at most {} GiB); lower soc_points or current_points",

@@ -53,5 +53,25 @@ pub enum Error {
     Shooting(String),
 }
 
+impl Error {
+    /// The error with a parameter's name put under `section` (`pulley_ratio` becomes
+    /// `alternator.pulley_ratio`): the model names the field of its own struct, the layer
+    /// that read it adds where it came from. Other errors are returned as they are.
+    pub fn in_section(self, section: &str) -> Error {
+        match self {
+            Error::Parameter {
+                name,
+                value,
+                problem,
+            } => Error::Parameter {
+                name: format!("{section}.{name}"),
+                value,
+                problem,
+            },
+            e => e,
+        }
+    }
+}
+
 /// Result with the core error.
 pub type Result<T> = std::result::Result<T, Error>;

@@ -42,7 +42,7 @@ impl Gearbox {
     pub fn validate(&self) -> Result<()> {
         if self.ratios.is_empty() || self.ratios.len() > 9 {
             return Err(Error::Parameter {
-                name: "gearbox.ratios".into(),
+                name: "ratios".into(),
                 value: self.ratios.len() as f64,
                 problem: "give between 1 and 9 gear ratios".into(),
             });
@@ -50,7 +50,7 @@ impl Gearbox {
         for (i, &r) in self.ratios.iter().enumerate() {
             if !(r.is_finite() && r > 0.0) || (i > 0 && r >= self.ratios[i - 1]) {
                 return Err(Error::Parameter {
-                    name: format!("gearbox.ratios[{i}]"),
+                    name: format!("ratios[{i}]"),
                     value: r,
                     problem: "ratios must be positive and decrease from gear 1 upwards".into(),
                 });
@@ -58,14 +58,14 @@ impl Gearbox {
         }
         if !(self.final_drive.is_finite() && self.final_drive > 0.0) {
             return Err(Error::Parameter {
-                name: "gearbox.final_drive".into(),
+                name: "final_drive".into(),
                 value: self.final_drive,
                 problem: "must be positive".into(),
             });
         }
         if !(self.efficiency > 0.0 && self.efficiency <= 1.0) {
             return Err(Error::Parameter {
-                name: "gearbox.efficiency".into(),
+                name: "efficiency".into(),
                 value: self.efficiency,
                 problem: "must lie in (0, 1]".into(),
             });
@@ -118,7 +118,7 @@ impl ShiftRule {
     pub fn validate(&self, gears: u8) -> Result<()> {
         if self.upshift_kmh.len() + 1 != gears as usize {
             return Err(Error::Parameter {
-                name: "gearbox.shift.upshift_kmh".into(),
+                name: "upshift_kmh".into(),
                 value: self.upshift_kmh.len() as f64,
                 problem: format!("a {gears}-speed gearbox needs {} upshift speeds", gears - 1),
             });
@@ -126,7 +126,7 @@ impl ShiftRule {
         for (i, &v) in self.upshift_kmh.iter().enumerate() {
             if !(v.is_finite() && v > 0.0) || (i > 0 && v <= self.upshift_kmh[i - 1]) {
                 return Err(Error::Parameter {
-                    name: format!("gearbox.shift.upshift_kmh[{i}]"),
+                    name: format!("upshift_kmh[{i}]"),
                     value: v,
                     problem: "upshift speeds must be positive and increasing".into(),
                 });
@@ -134,14 +134,14 @@ impl ShiftRule {
         }
         if !(self.hysteresis_kmh.is_finite() && self.hysteresis_kmh >= 0.0) {
             return Err(Error::Parameter {
-                name: "gearbox.shift.hysteresis_kmh".into(),
+                name: "hysteresis_kmh".into(),
                 value: self.hysteresis_kmh,
                 problem: "must be ≥ 0".into(),
             });
         }
         if !(self.min_engine_speed_rpm.is_finite() && self.min_engine_speed_rpm >= 0.0) {
             return Err(Error::Parameter {
-                name: "gearbox.shift.min_engine_speed_rpm".into(),
+                name: "min_engine_speed_rpm".into(),
                 value: self.min_engine_speed_rpm,
                 problem: "must be ≥ 0".into(),
             });

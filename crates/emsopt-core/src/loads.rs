@@ -69,16 +69,12 @@ impl EscGenerator {
     /// Checks the figures.
     pub fn validate(&self) -> Result<()> {
         let f = [
-            ("loads.esc.power_w", self.power_w, false),
-            ("loads.esc.nominal_voltage_v", self.nominal_voltage_v, true),
-            ("loads.esc.duration_s", self.duration_s, false),
-            ("loads.esc.load_threshold", self.load_threshold, false),
-            (
-                "loads.esc.max_engine_speed_rpm",
-                self.max_engine_speed_rpm,
-                false,
-            ),
-            ("loads.esc.recovery_s", self.recovery_s, false),
+            ("power_w", self.power_w, false),
+            ("nominal_voltage_v", self.nominal_voltage_v, true),
+            ("duration_s", self.duration_s, false),
+            ("load_threshold", self.load_threshold, false),
+            ("max_engine_speed_rpm", self.max_engine_speed_rpm, false),
+            ("recovery_s", self.recovery_s, false),
         ];
         for (name, v, strictly) in f {
             if !v.is_finite() || v < 0.0 || (strictly && v == 0.0) {

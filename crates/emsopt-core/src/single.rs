@@ -7,7 +7,7 @@
 //! car evaluate the same code.
 
 use crate::battery::Battery;
-use crate::case1::{Factors, SingleNet};
+use crate::case1::{SingleNet, TorqueFactors};
 use crate::drive::Drive;
 use emsopt_controller::step::torque_factor;
 
@@ -125,17 +125,19 @@ impl<'a> Single<'a> {
     /// Step `k` at SOC `soc`.
     #[inline]
     pub fn point(&self, k: usize, soc: f64) -> SingleNet<'a> {
-        SingleNet::new(
+        let p = SingleNet::new(
             k,
             self.drive.view(k),
             soc,
             self.battery.at(soc),
             self.battery.limits(),
-            match self.factors {
-                FactorSource::Map => Factors::Map,
-                FactorSource::Cache(c) => Factors::Cached(&c.a[k * c.points..(k + 1) * c.points]),
-                FactorSource::Computed(n) => Factors::Computed(n),
-            },
-        )
+        );
+        match self.factors {
+            FactorSource::Map => p,
+            FactorSource::Cache(c) => p.with_factors(TorqueFactors::cached(
+                &c.a[k * c.points..(k + 1) * c.points],
+            )),
+            FactorSource::Computed(n) => p.with_factors(TorqueFactors::computed(n)),
+        }
     }
 }

@@ -58,10 +58,10 @@ impl Vehicle {
     /// Checks every figure is finite and in its physical range.
     pub fn validate(&self) -> Result<()> {
         let positive = [
-            ("vehicle.mass_kg", self.mass_kg),
-            ("vehicle.wheel_radius_m", self.wheel_radius_m),
-            ("vehicle.air_density_kgm3", self.air_density_kgm3),
-            ("vehicle.gravity_mps2", self.gravity_mps2),
+            ("mass_kg", self.mass_kg),
+            ("wheel_radius_m", self.wheel_radius_m),
+            ("air_density_kgm3", self.air_density_kgm3),
+            ("gravity_mps2", self.gravity_mps2),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -73,10 +73,10 @@ impl Vehicle {
             }
         }
         let non_negative = [
-            ("vehicle.drag_coefficient", self.drag_coefficient),
-            ("vehicle.frontal_area_m2", self.frontal_area_m2),
-            ("vehicle.rolling_resistance", self.rolling_resistance),
-            ("vehicle.rotating_inertia_kgm2", self.rotating_inertia_kgm2),
+            ("drag_coefficient", self.drag_coefficient),
+            ("frontal_area_m2", self.frontal_area_m2),
+            ("rolling_resistance", self.rolling_resistance),
+            ("rotating_inertia_kgm2", self.rotating_inertia_kgm2),
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

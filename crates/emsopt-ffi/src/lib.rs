@@ -14,8 +14,8 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use emsopt_controller::case::Case;
-use emsopt_controller::case1::{Factors, SingleNet};
 use emsopt_controller::case1::{Rt1, SingleController};
+use emsopt_controller::case1::{SingleNet, TorqueFactors};
 use emsopt_controller::case2::DualNet;
 use emsopt_controller::case2::{DualController, Rt2};
 use emsopt_controller::flows::Infeasible;
@@ -298,8 +298,8 @@ impl EmsoptController {
             Law::Single(rt) => {
                 // `emsopt run` searches with cached torque factors; here each step is
                 // searched once, so they are computed as the search goes: the same bits.
-                let factors = Factors::Computed(sc.strategies.grid.points.max(2));
-                let p = SingleNet::new(0, view, soc, bat, limits, factors);
+                let factors = TorqueFactors::computed(sc.strategies.grid.points.max(2));
+                let p = SingleNet::new(0, view, soc, bat, limits).with_factors(factors);
                 let p = self.i_alt_prev.map_or(p, |i| p.after(i));
                 let d = rt.decide(&p).map_err(infeasible)?;
                 let f = p.evaluate(d.i_alt).map_err(infeasible)?;

@@ -343,16 +343,25 @@ mod tests {
         let readme =
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
                 .unwrap();
-        let mut at = 0;
-        for c in COLUMNS {
-            let needle = format!(" {}", c.name);
-            let found = readme[at..]
-                .find(&format!("`{}", c.name))
-                .or_else(|| readme[at..].find(&needle))
-                .unwrap_or_else(|| {
-                    panic!("README does not list {} after the column before it", c.name)
-                });
-            at += found + 1;
-        }
+        // The backticked, comma-separated list that starts with `first`.
+        let list = |first: &str| -> Vec<String> {
+            let at = readme
+                .find(&format!("`{first},"))
+                .unwrap_or_else(|| panic!("README lists no columns starting with {first}"));
+            let rest = &readme[at + 1..];
+            rest[..rest.find('`').unwrap()]
+                .split(',')
+                .map(|n| n.trim().to_string())
+                .collect()
+        };
+        let names = |dual: bool| -> Vec<String> {
+            COLUMNS
+                .iter()
+                .filter(|c| c.dual_only == dual)
+                .map(|c| c.name.to_string())
+                .collect()
+        };
+        assert_eq!(list("time_s"), names(false));
+        assert_eq!(list("dcdc_current_a"), names(true));
     }
 }

@@ -49,6 +49,30 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// A model error's parameter put under `section` of the scenario
+    /// ([`emsopt_core::Error::in_section`]); other errors unchanged.
+    pub fn in_section(self, section: &str) -> Error {
+        match self {
+            Error::Model { context, cause } => Error::Model {
+                context,
+                cause: cause.in_section(section),
+            },
+            e => e,
+        }
+    }
+
+    /// [`Error::model`] with the parameter put under `section`.
+    pub fn model_in(
+        context: impl Into<String>,
+        section: &'static str,
+    ) -> impl FnOnce(emsopt_core::Error) -> Error {
+        let context = context.into();
+        move |cause| Error::Model {
+            context,
+            cause: cause.in_section(section),
+        }
+    }
+
     /// Wraps a core error with the file or field it came from.
     pub fn model(context: impl Into<String>) -> impl FnOnce(emsopt_core::Error) -> Error {
         let context = context.into();

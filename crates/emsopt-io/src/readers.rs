@@ -329,7 +329,7 @@ pub fn battery(csv: &CsvFile, b: BatteryEdge) -> Result<Battery> {
         Some(q) => {
             return Err(Error::model("battery.capacity_ah")(
                 emsopt_core::Error::Parameter {
-                    name: "battery.capacity_ah".into(),
+                    name: "capacity_ah".into(),
                     value: q,
                     problem: "must be positive".into(),
                 },

@@ -518,6 +518,333 @@ impl Default for Opti1Section {
     }
 }
 
+/// A resolver's part, its provenance lines added to `provenance`.
+fn take<T>(provenance: &mut Vec<String>, (part, lines): (T, Vec<String>)) -> T {
+    provenance.extend(lines);
+    part
+}
+
+/// Resolves a scenario's sections into model parts: each resolver reads its section (and
+/// the files it names, relative to `base`) and returns the part with its provenance lines.
+struct Resolver<'a> {
+    /// Where the scenario came from, for errors.
+    label: &'a str,
+    /// The folder its paths are relative to.
+    base: &'a Path,
+}
+
+impl Resolver<'_> {
+    /// `[cycle]` at `time_step_s`: the cycle read, resampled when the step is not its own.
+    fn cycle(&self, section: &CycleSection, time_step_s: f64) -> Result<(Cycle, Vec<String>)> {
+        let label = self.label;
+        let mut provenance = Vec::new();
+        let (raw, from) = read_cycle(&section.source, self.base, "cycle.source")?;
+        provenance.push(from);
+        let cycle = if (time_step_s - 1.0).abs() < 1e-12
+            && raw
+                .time_s
+                .windows(2)
+                .all(|w| (w[1] - w[0] - 1.0).abs() < 1e-9)
+        {
+            raw
+        } else {
+            let c = raw
+                .resample(time_step_s)
+                .map_err(Error::model(format!("{label}: time_step_s")))?;
+            // A step too coarse for the cycle loses it (5000 s on a 1081 s cycle keeps its
+            // two ends, standing still): refuse rather than report a trip that was not driven.
+            let (d0, d1) = (raw.distance_m(), c.distance_m());
+            if (d1 - d0).abs() > 0.01 * d0 {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!(
+                        "time_step_s = {}: the resampled cycle covers {:.3} km of the cycle's {:.3} km (more than 1 % lost); choose a step that resolves the cycle (its samples are {:.3} s apart at the finest)",
+                        time_step_s,
+                        d1 / 1e3,
+                        d0 / 1e3,
+                        raw.time_s
+                            .windows(2)
+                            .map(|w| w[1] - w[0])
+                            .fold(f64::INFINITY, f64::min)
+                    ),
+                });
+            }
+            c
+        };
+
+        if cycle.len() > emsopt_core::cycle::MAX_SAMPLES {
+            return Err(Error::Scenario {
+                path: label.into(),
+                problem: format!(
+                    "cycle {}: {} samples, more than {} (a run keeps about 4 KB per step: {:.1} GB); split the trip or choose a coarser time_step_s",
+                    section.source,
+                    cycle.len(),
+                    emsopt_core::cycle::MAX_SAMPLES,
+                    cycle.len() as f64 * 4e3 / 1e9
+                ),
+            });
+        }
+        Ok((cycle, provenance))
+    }
+
+    /// `[engine]`: the maps (bundled or files) and the fuel cut-off rule.
+    fn engine(&self, section: &EngineSection) -> Result<(Engine, Vec<String>)> {
+        let label = self.label;
+        let path = |p: &str| -> PathBuf { self.base.join(p) };
+        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
+        let mut provenance = Vec::new();
+        let e = section;
+        let spec = EngineSpecEdge {
+            name: e.source.clone(),
+            idle_speed_rpm: e.idle_speed_rpm,
+            fuel_cut_speed_rpm: e.fuel_cut_speed_rpm,
+            lhv_mj_per_kg: e.lhv_mj_per_kg,
+            fuel_density_kg_per_l: e.fuel_density_kg_per_l,
+        };
+        let mut engine: Engine = if is_path(&e.source) {
+            let limits = e.torque_limits.as_ref().ok_or_else(|| Error::Scenario {
+                path: label.into(),
+                problem: "engine.torque_limits: a map file needs a torque-limits file (speed_rpm, max_torque_nm, min_torque_nm)".into(),
+            })?;
+            provenance.push(format!("engine: {} with {} (user files)", e.source, limits));
+            readers::engine(
+                &CsvFile::read(&path(&e.source))?,
+                &CsvFile::read(&path(limits))?,
+                spec,
+            )?
+        } else {
+            let names: Vec<Bundled> = bundled::ENGINES.iter().map(|(m, _)| *m).collect();
+            let m = lookup(&names, &e.source, "engine.source", "engine", ".csv")?;
+            let (map, lim) = bundled::ENGINES
+                .iter()
+                .find(|(x, _)| x.name == m.name)
+                .copied()
+                .ok_or_else(|| Error::Scenario {
+                    path: label.into(),
+                    problem: format!("engine.source: '{}' has no torque limits", m.name),
+                })?;
+            provenance.push(format!(
+                "engine: {} — public data, {}; torque below the map's lowest row and closed-throttle torque: documented extensions (see docs/model.md)",
+                map.name, map.provenance
+            ));
+            readers::engine(
+                &CsvFile::parse(&format!("bundled:{}", map.file), map.text)?,
+                &CsvFile::parse(&format!("bundled:{}", lim.file), lim.text)?,
+                spec,
+            )?
+        };
+
+        engine.fuel_cut_rule = e.fuel_cut_rule;
+        provenance.push(match e.fuel_cut_rule {
+            FuelCutRule::ClosedThrottle => "fuel cut-off: at or below the closed-throttle torque T_ice,min(ω), part throttle on the Willans line between it and zero torque (engine.fuel_cut_rule = \"closed_throttle\")".to_string(),
+            FuelCutRule::NonPositiveTorque => "fuel cut-off: at any engine torque ≤ 0, the first revision's rule that counts alternator energy in gentle decelerations as free (engine.fuel_cut_rule = \"non_positive_torque\", for comparison only)".to_string(),
+        });
+        Ok((engine, provenance))
+    }
+
+    /// `[alternator]`: a measured map, or the assumed claw-pole model; the rate limit.
+    fn alternator(&self, section: &AlternatorSection) -> Result<(Alternator, Vec<String>)> {
+        let label = self.label;
+        let path = |p: &str| -> PathBuf { self.base.join(p) };
+        let mut provenance = Vec::new();
+        let a = section;
+        let alternator: Alternator = match (&a.efficiency_map, &a.max_current) {
+            (Some(m), Some(c)) => {
+                provenance.push(format!("alternator: measured map {m} and {c} (user files)"));
+                readers::alternator(&CsvFile::read(&path(m))?, &CsvFile::read(&path(c))?, a.pulley_ratio, a.map_voltage_v)?
+            }
+            (None, None) => {
+                provenance.push(format!(
+                    "alternator: ASSUMED claw-pole loss model ({:.0} A rated, calibrated to the EU 2017/785 weighted efficiency {:.2}); no public map exists",
+                    a.claw_pole.rated_current_a, a.claw_pole.target_efficiency
+                ));
+                a.claw_pole
+                    .build(a.pulley_ratio)
+                    .map_err(Error::model(format!("{label}: alternator")))?
+            }
+            _ => {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: "alternator: give both efficiency_map and max_current, or neither (then the assumed claw-pole model is used)".into(),
+                })
+            }
+        };
+
+        let alternator = alternator
+            .with_rate_limit(a.current_rate_limit_a_per_s)
+            .map_err(Error::model(format!("{label}: alternator")))?;
+        if let Some(r) = a.current_rate_limit_a_per_s {
+            provenance.push(format!(
+                "alternator current rate limit: rises of at most {r} A/s, falls free (alternator.current_rate_limit_a_per_s; ASSUMED load-response control, no public figure): every strategy respects it; OPTI with a constant co-state is then no longer exact; DP1 runs over SOC × current ([strategies.dp_rate]) as the reference, DP2 does not model it"
+            ));
+        }
+        Ok((alternator, provenance))
+    }
+
+    /// `[battery]`: its table (bundled or a file), size, limits and charge acceptance.
+    fn battery(&self, section: &BatterySection) -> Result<(Battery, Vec<String>)> {
+        let label = self.label;
+        let path = |p: &str| -> PathBuf { self.base.join(p) };
+        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
+        let mut provenance = Vec::new();
+        let b = section;
+        let (csv, table_ah, coulombic) = if is_path(&b.source) {
+            let ah = b.table_capacity_ah.ok_or_else(|| Error::Scenario {
+                path: label.into(),
+                problem: "battery.table_capacity_ah: a battery file needs the capacity (Ah) its table belongs to".into(),
+            })?;
+            let eta = b.coulombic_efficiency.ok_or_else(|| Error::Scenario {
+                path: label.into(),
+                problem: "battery.coulombic_efficiency: a battery file needs its coulombic efficiency of charging (the share of a charge that is stored, e.g. 0.9 for ADVISOR's lead-acid batteries)".into(),
+            })?;
+            provenance.push(format!("battery: {} (user file)", b.source));
+            (CsvFile::read(&path(&b.source))?, ah, eta)
+        } else {
+            let m = lookup(
+                bundled::BATTERIES,
+                &b.source,
+                "battery.source",
+                "battery",
+                ".csv",
+            )?;
+            let scalars = CsvFile::parse(
+                "bundled:components/battery_scalars.csv",
+                bundled::BATTERY_SCALARS.text,
+            )?;
+            let ah = readers::bundled_capacity_ah(&scalars, m.file)?;
+            let (eta, eta_from) = match b.coulombic_efficiency {
+                Some(eta) => (eta, "battery.coulombic_efficiency"),
+                None => (
+                    readers::bundled_coulombic_efficiency(&scalars, m.file)?,
+                    "the data file's ess_coulombic_eff",
+                ),
+            };
+            provenance.push(format!(
+                "battery: {} — public data, {}{}; coulombic efficiency {eta} ({eta_from})",
+                m.name,
+                m.provenance,
+                b.capacity_ah.map_or(String::new(), |q| format!(
+                    "; resized to {q} Ah (assumed), resistances scaled by {ah}/{q}"
+                ))
+            ));
+            (
+                CsvFile::parse(&format!("bundled:{}", m.file), m.text)?,
+                ah,
+                eta,
+            )
+        };
+        provenance.push(if b.charge_acceptance == ChargeAcceptance::default() {
+            "battery charge acceptance: ASSUMED curve (0.8 A/Ah up to 50 % SOC, 0.5 at 70 %, 0.2 at 90 %, 0.05 full), a judgement on the EN 50342-6 dynamic charge acceptance range; no public curve for this battery".to_string()
+        } else {
+            "battery charge acceptance: battery.charge_acceptance (user values)".to_string()
+        });
+        let battery = readers::battery(
+            &csv,
+            BatteryEdge {
+                name: b.source.clone(),
+                table_capacity_ah: table_ah,
+                capacity_ah: b.capacity_ah,
+                soc_min_pct: b.soc_min_pct,
+                soc_max_pct: b.soc_max_pct,
+                current_min_a: b.current_min_a,
+                current_max_a: b.current_max_a,
+                coulombic_efficiency: coulombic,
+                acceptance_soc_pct: b.charge_acceptance.soc_pct.clone(),
+                acceptance_a_per_ah: b.charge_acceptance.a_per_ah.clone(),
+            },
+        )?;
+        Ok((battery, provenance))
+    }
+
+    /// `[loads]`: the auxiliary load and the eSC's.
+    fn loads(&self, section: &LoadsSection) -> Result<((LoadProfile, LoadProfile), Vec<String>)> {
+        let label = self.label;
+        let path = |p: &str| -> PathBuf { self.base.join(p) };
+        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
+        let mut provenance = Vec::new();
+        let la = &section.aux;
+        let bad = |key: &str, v: f64, unit: &str| Error::Scenario {
+            path: label.into(),
+            problem: format!("loads.aux.{key} = {v}: must be a finite number ≥ 0 {unit}"),
+        };
+        let aux = match (la.power_w, la.current_a, &la.file) {
+            (None, None, Some(f)) => {
+                let (t, v, drawn) = readers::load_series(&CsvFile::read(&path(f))?)?;
+                provenance.push(format!(
+                    "auxiliary load: {f} (user file, drawn as a {})",
+                    drawn.as_str()
+                ));
+                load_series(t, v, drawn)
+            }
+            (p, None, None) => {
+                let p = p.unwrap_or(DEFAULT_AUX_POWER_W);
+                if !(p.is_finite() && p >= 0.0) {
+                    return Err(bad("power_w", p, "W"));
+                }
+                provenance.push(format!(
+                    "auxiliary load: constant {p:.0} W drawn at the bus voltage (assumed; default the EU 2017/785 real-world electrical requirement of 750 W)"
+                ));
+                LoadProfile::ConstantPower(p)
+            }
+            (None, Some(i), None) => {
+                if !(i.is_finite() && i >= 0.0) {
+                    return Err(bad("current_a", i, "A"));
+                }
+                provenance.push(format!(
+                    "auxiliary load: constant {i:.2} A whatever the bus voltage (loads.aux.current_a)"
+                ));
+                LoadProfile::Constant(i)
+            }
+            _ => {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: "loads.aux: give one of power_w (W, drawn at the bus voltage), current_a (A) or file, not several".into(),
+                })
+            }
+        };
+        let esc = match section.esc.source.as_str() {
+            "generator" => {
+                let g = &section.esc.generator;
+                let drawn = match g.drawn_as {
+                    Drawn::Power => "drawn at the bus voltage".to_string(),
+                    Drawn::Current => format!(
+                        "drawn as {:.1} A whatever the voltage",
+                        g.power_w / g.nominal_voltage_v
+                    ),
+                };
+                provenance.push(format!(
+                    "eSC load: ASSUMED tip-in generator ({:.0} W {drawn}, for {:.1} s above {:.0} % load below {:.0} rpm); no public eSC trace exists",
+                    g.power_w, g.duration_s, g.load_threshold * 100.0, g.max_engine_speed_rpm
+                ));
+                g.validate()
+                    .map_err(Error::model_in(label, "loads.esc.generator"))?;
+                LoadProfile::Generator(g.clone())
+            }
+            "off" => {
+                provenance.push("eSC load: off".into());
+                LoadProfile::Constant(0.0)
+            }
+            f if is_path(f) => {
+                let (t, v, drawn) = readers::load_series(&CsvFile::read(&path(f))?)?;
+                provenance.push(format!(
+                    "eSC load: {f} (user file, drawn as a {})",
+                    drawn.as_str()
+                ));
+                load_series(t, v, drawn)
+            }
+            other => {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!(
+                        "loads.esc.source = '{other}': use \"generator\", \"off\" or a CSV path"
+                    ),
+                })
+            }
+        };
+        Ok(((aux, esc), provenance))
+    }
+}
+
 /// A reference to data in a scenario: a bundled item's name, or a file's path (relative to
 /// the scenario file). A path ends in `.csv` or holds a `/` or `\\`; anything else is a
 /// name. The one rule of `emsopt run`, `emsopt energy`, sweeps and the FMU.
@@ -728,286 +1055,21 @@ impl Scenario {
         let vehicle = this.vehicle.clone();
         vehicle
             .validate()
-            .map_err(Error::model(format!("{label}: vehicle")))?;
+            .map_err(Error::model_in(format!("{label}: vehicle"), "vehicle"))?;
+        let r = Resolver { label, base };
         let mut provenance = Vec::new();
-        let path = |p: &str| -> PathBuf { base.join(p) };
-        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
-
-        // Cycle.
-        let (raw, from) = read_cycle(&self.cycle.source, base, "cycle.source")?;
-        provenance.push(from);
-        let cycle = if (self.time_step_s - 1.0).abs() < 1e-12
-            && raw
-                .time_s
-                .windows(2)
-                .all(|w| (w[1] - w[0] - 1.0).abs() < 1e-9)
-        {
-            raw
-        } else {
-            let c = raw
-                .resample(self.time_step_s)
-                .map_err(Error::model(format!("{label}: time_step_s")))?;
-            // A step too coarse for the cycle loses it (5000 s on a 1081 s cycle keeps its
-            // two ends, standing still): refuse rather than report a trip that was not driven.
-            let (d0, d1) = (raw.distance_m(), c.distance_m());
-            if (d1 - d0).abs() > 0.01 * d0 {
-                return Err(Error::Scenario {
-                    path: label.into(),
-                    problem: format!(
-                        "time_step_s = {}: the resampled cycle covers {:.3} km of the cycle's {:.3} km (more than 1 % lost); choose a step that resolves the cycle (its samples are {:.3} s apart at the finest)",
-                        self.time_step_s,
-                        d1 / 1e3,
-                        d0 / 1e3,
-                        raw.time_s
-                            .windows(2)
-                            .map(|w| w[1] - w[0])
-                            .fold(f64::INFINITY, f64::min)
-                    ),
-                });
-            }
-            c
-        };
-
-        if cycle.len() > emsopt_core::cycle::MAX_SAMPLES {
-            return Err(Error::Scenario {
-                path: label.into(),
-                problem: format!(
-                    "cycle {}: {} samples, more than {} (a run keeps about 4 KB per step: {:.1} GB); split the trip or choose a coarser time_step_s",
-                    self.cycle.source,
-                    cycle.len(),
-                    emsopt_core::cycle::MAX_SAMPLES,
-                    cycle.len() as f64 * 4e3 / 1e9
-                ),
-            });
-        }
-
-        // Engine.
-        let e = &self.engine;
-        let spec = EngineSpecEdge {
-            name: e.source.clone(),
-            idle_speed_rpm: e.idle_speed_rpm,
-            fuel_cut_speed_rpm: e.fuel_cut_speed_rpm,
-            lhv_mj_per_kg: e.lhv_mj_per_kg,
-            fuel_density_kg_per_l: e.fuel_density_kg_per_l,
-        };
-        let mut engine: Engine = if is_path(&e.source) {
-            let limits = e.torque_limits.as_ref().ok_or_else(|| Error::Scenario {
-                path: label.into(),
-                problem: "engine.torque_limits: a map file needs a torque-limits file (speed_rpm, max_torque_nm, min_torque_nm)".into(),
-            })?;
-            provenance.push(format!("engine: {} with {} (user files)", e.source, limits));
-            readers::engine(
-                &CsvFile::read(&path(&e.source))?,
-                &CsvFile::read(&path(limits))?,
-                spec,
-            )?
-        } else {
-            let names: Vec<Bundled> = bundled::ENGINES.iter().map(|(m, _)| *m).collect();
-            let m = lookup(&names, &e.source, "engine.source", "engine", ".csv")?;
-            let (map, lim) = bundled::ENGINES
-                .iter()
-                .find(|(x, _)| x.name == m.name)
-                .copied()
-                .ok_or_else(|| Error::Scenario {
-                    path: label.into(),
-                    problem: format!("engine.source: '{}' has no torque limits", m.name),
-                })?;
-            provenance.push(format!(
-                "engine: {} — public data, {}; torque below the map's lowest row and closed-throttle torque: documented extensions (see docs/model.md)",
-                map.name, map.provenance
-            ));
-            readers::engine(
-                &CsvFile::parse(&format!("bundled:{}", map.file), map.text)?,
-                &CsvFile::parse(&format!("bundled:{}", lim.file), lim.text)?,
-                spec,
-            )?
-        };
-
-        engine.fuel_cut_rule = e.fuel_cut_rule;
-        provenance.push(match e.fuel_cut_rule {
-            FuelCutRule::ClosedThrottle => "fuel cut-off: at or below the closed-throttle torque T_ice,min(ω), part throttle on the Willans line between it and zero torque (engine.fuel_cut_rule = \"closed_throttle\")".to_string(),
-            FuelCutRule::NonPositiveTorque => "fuel cut-off: at any engine torque ≤ 0, the first revision's rule that counts alternator energy in gentle decelerations as free (engine.fuel_cut_rule = \"non_positive_torque\", for comparison only)".to_string(),
-        });
-
-        // Alternator.
-        let a = &self.alternator;
-        let alternator: Alternator = match (&a.efficiency_map, &a.max_current) {
-            (Some(m), Some(c)) => {
-                provenance.push(format!("alternator: measured map {m} and {c} (user files)"));
-                readers::alternator(&CsvFile::read(&path(m))?, &CsvFile::read(&path(c))?, a.pulley_ratio, a.map_voltage_v)?
-            }
-            (None, None) => {
-                provenance.push(format!(
-                    "alternator: ASSUMED claw-pole loss model ({:.0} A rated, calibrated to the EU 2017/785 weighted efficiency {:.2}); no public map exists",
-                    a.claw_pole.rated_current_a, a.claw_pole.target_efficiency
-                ));
-                a.claw_pole
-                    .build(a.pulley_ratio)
-                    .map_err(Error::model(format!("{label}: alternator")))?
-            }
-            _ => {
-                return Err(Error::Scenario {
-                    path: label.into(),
-                    problem: "alternator: give both efficiency_map and max_current, or neither (then the assumed claw-pole model is used)".into(),
-                })
-            }
-        };
-
-        let alternator = alternator
-            .with_rate_limit(a.current_rate_limit_a_per_s)
-            .map_err(Error::model(format!("{label}: alternator")))?;
-        if let Some(r) = a.current_rate_limit_a_per_s {
-            provenance.push(format!(
-                "alternator current rate limit: rises of at most {r} A/s, falls free (alternator.current_rate_limit_a_per_s; ASSUMED load-response control, no public figure): every strategy respects it; OPTI with a constant co-state is then no longer exact; DP1 runs over SOC × current ([strategies.dp_rate]) as the reference, DP2 does not model it"
-            ));
-        }
-
-        // Battery.
+        let p = &mut provenance;
+        let cycle = take(p, r.cycle(&self.cycle, self.time_step_s)?);
+        let section = |name: &'static str| move |e: Error| e.in_section(name);
+        let engine = take(p, r.engine(&self.engine).map_err(section("engine"))?);
+        let alternator = take(
+            p,
+            r.alternator(&self.alternator)
+                .map_err(section("alternator"))?,
+        );
+        let battery = take(p, r.battery(&self.battery).map_err(section("battery"))?);
+        let (aux, esc) = take(p, r.loads(&self.loads)?);
         let b = &self.battery;
-        let (csv, table_ah, coulombic) = if is_path(&b.source) {
-            let ah = b.table_capacity_ah.ok_or_else(|| Error::Scenario {
-                path: label.into(),
-                problem: "battery.table_capacity_ah: a battery file needs the capacity (Ah) its table belongs to".into(),
-            })?;
-            let eta = b.coulombic_efficiency.ok_or_else(|| Error::Scenario {
-                path: label.into(),
-                problem: "battery.coulombic_efficiency: a battery file needs its coulombic efficiency of charging (the share of a charge that is stored, e.g. 0.9 for ADVISOR's lead-acid batteries)".into(),
-            })?;
-            provenance.push(format!("battery: {} (user file)", b.source));
-            (CsvFile::read(&path(&b.source))?, ah, eta)
-        } else {
-            let m = lookup(
-                bundled::BATTERIES,
-                &b.source,
-                "battery.source",
-                "battery",
-                ".csv",
-            )?;
-            let scalars = CsvFile::parse(
-                "bundled:components/battery_scalars.csv",
-                bundled::BATTERY_SCALARS.text,
-            )?;
-            let ah = readers::bundled_capacity_ah(&scalars, m.file)?;
-            let (eta, eta_from) = match b.coulombic_efficiency {
-                Some(eta) => (eta, "battery.coulombic_efficiency"),
-                None => (
-                    readers::bundled_coulombic_efficiency(&scalars, m.file)?,
-                    "the data file's ess_coulombic_eff",
-                ),
-            };
-            provenance.push(format!(
-                "battery: {} — public data, {}{}; coulombic efficiency {eta} ({eta_from})",
-                m.name,
-                m.provenance,
-                b.capacity_ah.map_or(String::new(), |q| format!(
-                    "; resized to {q} Ah (assumed), resistances scaled by {ah}/{q}"
-                ))
-            ));
-            (
-                CsvFile::parse(&format!("bundled:{}", m.file), m.text)?,
-                ah,
-                eta,
-            )
-        };
-        provenance.push(if b.charge_acceptance == ChargeAcceptance::default() {
-            "battery charge acceptance: ASSUMED curve (0.8 A/Ah up to 50 % SOC, 0.5 at 70 %, 0.2 at 90 %, 0.05 full), a judgement on the EN 50342-6 dynamic charge acceptance range; no public curve for this battery".to_string()
-        } else {
-            "battery charge acceptance: battery.charge_acceptance (user values)".to_string()
-        });
-        let battery = readers::battery(
-            &csv,
-            BatteryEdge {
-                name: b.source.clone(),
-                table_capacity_ah: table_ah,
-                capacity_ah: b.capacity_ah,
-                soc_min_pct: b.soc_min_pct,
-                soc_max_pct: b.soc_max_pct,
-                current_min_a: b.current_min_a,
-                current_max_a: b.current_max_a,
-                coulombic_efficiency: coulombic,
-                acceptance_soc_pct: b.charge_acceptance.soc_pct.clone(),
-                acceptance_a_per_ah: b.charge_acceptance.a_per_ah.clone(),
-            },
-        )?;
-
-        // Loads.
-        let la = &self.loads.aux;
-        let bad = |key: &str, v: f64, unit: &str| Error::Scenario {
-            path: label.into(),
-            problem: format!("loads.aux.{key} = {v}: must be a finite number ≥ 0 {unit}"),
-        };
-        let aux = match (la.power_w, la.current_a, &la.file) {
-            (None, None, Some(f)) => {
-                let (t, v, drawn) = readers::load_series(&CsvFile::read(&path(f))?)?;
-                provenance.push(format!(
-                    "auxiliary load: {f} (user file, drawn as a {})",
-                    drawn.as_str()
-                ));
-                load_series(t, v, drawn)
-            }
-            (p, None, None) => {
-                let p = p.unwrap_or(DEFAULT_AUX_POWER_W);
-                if !(p.is_finite() && p >= 0.0) {
-                    return Err(bad("power_w", p, "W"));
-                }
-                provenance.push(format!(
-                    "auxiliary load: constant {p:.0} W drawn at the bus voltage (assumed; default the EU 2017/785 real-world electrical requirement of 750 W)"
-                ));
-                LoadProfile::ConstantPower(p)
-            }
-            (None, Some(i), None) => {
-                if !(i.is_finite() && i >= 0.0) {
-                    return Err(bad("current_a", i, "A"));
-                }
-                provenance.push(format!(
-                    "auxiliary load: constant {i:.2} A whatever the bus voltage (loads.aux.current_a)"
-                ));
-                LoadProfile::Constant(i)
-            }
-            _ => {
-                return Err(Error::Scenario {
-                    path: label.into(),
-                    problem: "loads.aux: give one of power_w (W, drawn at the bus voltage), current_a (A) or file, not several".into(),
-                })
-            }
-        };
-        let esc = match self.loads.esc.source.as_str() {
-            "generator" => {
-                let g = &self.loads.esc.generator;
-                let drawn = match g.drawn_as {
-                    Drawn::Power => "drawn at the bus voltage".to_string(),
-                    Drawn::Current => format!(
-                        "drawn as {:.1} A whatever the voltage",
-                        g.power_w / g.nominal_voltage_v
-                    ),
-                };
-                provenance.push(format!(
-                    "eSC load: ASSUMED tip-in generator ({:.0} W {drawn}, for {:.1} s above {:.0} % load below {:.0} rpm); no public eSC trace exists",
-                    g.power_w, g.duration_s, g.load_threshold * 100.0, g.max_engine_speed_rpm
-                ));
-                LoadProfile::Generator(g.clone())
-            }
-            "off" => {
-                provenance.push("eSC load: off".into());
-                LoadProfile::Constant(0.0)
-            }
-            f if is_path(f) => {
-                let (t, v, drawn) = readers::load_series(&CsvFile::read(&path(f))?)?;
-                provenance.push(format!(
-                    "eSC load: {f} (user file, drawn as a {})",
-                    drawn.as_str()
-                ));
-                load_series(t, v, drawn)
-            }
-            other => {
-                return Err(Error::Scenario {
-                    path: label.into(),
-                    problem: format!(
-                        "loads.esc.source = '{other}': use \"generator\", \"off\" or a CSV path"
-                    ),
-                })
-            }
-        };
 
         let gb = &self.gearbox;
         let powertrain = Powertrain {
@@ -1021,6 +1083,17 @@ impl Scenario {
             engine,
             alternator,
         };
+        // Checked here too (the drive checks them again) so that the error names the keys.
+        powertrain
+            .gearbox
+            .validate()
+            .map_err(Error::model_in(label, "gearbox"))?;
+        if cycle.gear.is_none() {
+            powertrain
+                .shift
+                .validate(powertrain.gearbox.gears())
+                .map_err(Error::model_in(label, "gearbox.shift"))?;
+        }
         provenance.push(
             "vehicle: ADVISOR VEH_SMCAR/WH_SMCAR figures unless overridden (or a vehicle_file); gearbox: ADVISOR TX_5SPD_SI ratios, constant efficiency (assumed)".into(),
         );
@@ -1048,24 +1121,27 @@ impl Scenario {
         }
         self.supercap
             .validate()
-            .map_err(Error::model(label.to_string()))?;
+            .map_err(Error::model_in(label, "supercap"))?;
         let rate_limited = self.alternator.current_rate_limit_a_per_s.is_some();
         check_sizes(label, &self.strategies, drive.len(), rate_limited)?;
         let dp1_rate = rate_limited && self.strategies.runs(Strategy::DP1);
-        for check in [
-            self.strategies.dp.validate(),
-            self.strategies.dp2.validate(),
-            if dp1_rate {
-                self.strategies.dp_rate.validate_for(drive.len())
-            } else {
-                Ok(())
-            },
+        for (section, check) in [
+            ("strategies.dp", self.strategies.dp.validate()),
+            ("strategies.dp2", self.strategies.dp2.validate()),
+            (
+                "strategies.dp_rate",
+                if dp1_rate {
+                    self.strategies.dp_rate.validate_for(drive.len())
+                } else {
+                    Ok(())
+                },
+            ),
         ] {
-            check.map_err(Error::model(label.to_string()))?;
+            check.map_err(Error::model_in(label, section))?;
         }
         self.dcdc
             .validate()
-            .map_err(Error::model(label.to_string()))?;
+            .map_err(Error::model_in(label, "dcdc"))?;
         let u0 = self.initial.supercap_voltage_v;
         if !(u0 >= self.supercap.hard_min_v && u0 <= self.supercap.hard_max_v) {
             return Err(Error::Scenario {
@@ -1426,6 +1502,45 @@ fn check_gains(label: &str, key: &str, g: PiGains) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A model error names the scenario key in full: the core names the field, the
+    /// resolver of its section adds the section.
+    #[test]
+    fn a_bad_figure_is_named_by_its_full_key() {
+        type Spoil = fn(&mut Scenario);
+        let cases: [(&str, Spoil); 10] = [
+            ("alternator.pulley_ratio", |s| {
+                s.alternator.pulley_ratio = -1.0
+            }),
+            ("alternator.claw_pole.diode_drop_v", |s| {
+                s.alternator.claw_pole.diode_drop_v = -1.0
+            }),
+            ("vehicle.mass_kg", |s| s.vehicle.mass_kg = -1.0),
+            ("gearbox.final_drive", |s| s.gearbox.final_drive = 0.0),
+            ("gearbox.shift.hysteresis_kmh", |s| {
+                s.gearbox.shift.hysteresis_kmh = -1.0
+            }),
+            ("loads.esc.generator.power_w", |s| {
+                s.loads.esc.generator.power_w = -1.0
+            }),
+            ("battery.coulombic_efficiency", |s| {
+                s.battery.coulombic_efficiency = Some(1.5)
+            }),
+            ("supercap.capacitance_f", |s| {
+                s.supercap.capacitance_f = -1.0
+            }),
+            ("dcdc.efficiency", |s| s.dcdc.efficiency = 2.0),
+            ("strategies.dp.band_pct", |s| {
+                s.strategies.dp.band_pct = -1.0
+            }),
+        ];
+        for (key, spoil) in cases {
+            let mut s = Scenario::default();
+            spoil(&mut s);
+            let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
+            assert!(e.contains(&format!("'{key}'")), "{key}: {e}");
+        }
+    }
 
     #[test]
     fn default_round_trips_and_builds() {

@@ -324,7 +324,7 @@ impl Context<'_> {
                 // The previous current is a state: DP over SOC × current.
                 let st = sc.strategies.dp_rate;
                 st.validate_for(setup.drive.len())
-                    .map_err(Error::model(setup.label.clone()))?;
+                    .map_err(Error::model_in(setup.label.clone(), "strategies.dp_rate"))?;
                 let plain = Single::new(&setup.drive, &setup.battery);
                 let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
                 one(simulate_single(plain, &mut dp.policy(), soc0, true, name).map_err(failed())?)

@@ -39,19 +39,37 @@ impl SingleFlows {
     }
 }
 
-/// Where the search takes each candidate's torque factor
-/// ([`crate::step::torque_factor`]) from, for a grid of candidates
-/// `I_j = j·I_alt,max/(n−1)` over the whole `[0, I_alt,max]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Factors<'a> {
-    /// None: the search evaluates each candidate with [`SingleNet::evaluate`]'s arithmetic.
+/// Where the search takes each candidate's torque factor ([`crate::step::torque_factor`])
+/// from, for a grid of candidates `I_j = j·I_alt,max/(n−1)` over the whole
+/// `[0, I_alt,max]`: a speed-up only (every source gives the bits of
+/// [`SingleNet::evaluate`]'s chain), so what it is stays inside this module and
+/// [`super::search`].
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct TorqueFactors<'a>(pub(crate) Source<'a>);
+
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub(crate) enum Source<'a> {
+    /// None: each candidate is evaluated with [`SingleNet::evaluate`]'s arithmetic.
+    #[default]
     Map,
     /// Read from a cache of `n` factors, computed before the run.
     Cached(&'a [f64]),
-    /// Computed as the search goes, for a grid of this many candidates: the bits of
-    /// [`Factors::Cached`] without a cache to keep (a controller in the car, where each
-    /// step is searched once).
+    /// Computed as the search goes, for a grid of this many candidates: the bits of a
+    /// cache without one to keep (a controller in the car, where each step is searched
+    /// once).
     Computed(usize),
+}
+
+impl<'a> TorqueFactors<'a> {
+    /// The factors of this step's candidates, computed before the run (one per candidate).
+    pub fn cached(factors: &'a [f64]) -> Self {
+        TorqueFactors(Source::Cached(factors))
+    }
+
+    /// The factors of a `points`-candidate search, computed as it goes.
+    pub fn computed(points: usize) -> Self {
+        TorqueFactors(Source::Computed(points))
+    }
 }
 
 /// One step prepared at a measured SOC.
@@ -78,7 +96,7 @@ pub struct SingleNet<'a> {
     pub i_alt_prev: Option<f64>,
     inv_omega_alt: f64,
     dt_over_q: f64,
-    factors: Factors<'a>,
+    factors: TorqueFactors<'a>,
 }
 
 /// The chain from alternator current to engine torque at one step.
@@ -96,8 +114,7 @@ struct Chain {
 
 impl<'a> SingleNet<'a> {
     /// Step `k` of `view` at SOC `soc` (fraction) of a battery with figures `bat` at that
-    /// SOC and `limits`. `factors` says where the search's torque factors come from when
-    /// its grid is that of the factors.
+    /// SOC and `limits`.
     #[inline]
     pub fn new(
         k: usize,
@@ -105,7 +122,6 @@ impl<'a> SingleNet<'a> {
         soc: f64,
         bat: BatteryAt,
         limits: BatteryLimits,
-        factors: Factors<'a>,
     ) -> Self {
         SingleNet {
             k,
@@ -119,8 +135,15 @@ impl<'a> SingleNet<'a> {
             i_alt_prev: None,
             inv_omega_alt: 1.0 / view.step.omega_alt,
             dt_over_q: view.step.dt_s / limits.capacity_as,
-            factors,
+            factors: TorqueFactors::default(),
         }
+    }
+
+    /// The same step with the search's torque factors from `factors` (used when a search's
+    /// grid is theirs).
+    #[inline]
+    pub fn with_factors(self, factors: TorqueFactors<'a>) -> Self {
+        SingleNet { factors, ..self }
     }
 }
 
@@ -206,16 +229,16 @@ impl SingleNet<'_> {
     }
 
     /// The torque factors a search of `points` candidates over `[lo, hi]` can use: this
-    /// step's [`Factors`] when their grid is that one (the whole `[0, I_alt,max]`, as many
-    /// points), else [`Factors::Map`].
+    /// step's when their grid is that one (the whole `[0, I_alt,max]`, as many points),
+    /// else none.
     #[inline]
-    pub fn factors_for(&self, points: usize, lo: f64, hi: f64) -> Factors<'_> {
+    pub fn factors_for(&self, points: usize, lo: f64, hi: f64) -> TorqueFactors<'_> {
         let whole = lo == 0.0 && hi == self.view.step.i_alt_max;
-        match self.factors {
-            Factors::Cached(a) if whole && a.len() == points => Factors::Cached(a),
-            Factors::Computed(n) if whole && n == points => Factors::Computed(n),
-            _ => Factors::Map,
-        }
+        TorqueFactors(match self.factors.0 {
+            Source::Cached(a) if whole && a.len() == points => Source::Cached(a),
+            Source::Computed(n) if whole && n == points => Source::Computed(n),
+            _ => Source::Map,
+        })
     }
 
     #[inline(always)]
@@ -579,7 +602,7 @@ mod tests {
                 u_alt_map: 14.3,
             };
             let bat = BatteryAt { u_oc: 12.7, r_dis: 0.012, r_chg: 0.015, charge_limit_a: 1e4 };
-            let p = SingleNet::new(0, view, 0.8, bat, limits(), Factors::Map);
+            let p = SingleNet::new(0, view, 0.8, bat, limits());
             let lean = p.lean();
             let got = lean.fuel_and_charge(i);
             // On even axes the search runs the `EvenCut` form: the same bits.
@@ -639,7 +662,7 @@ mod tests {
             r_chg: 0.015,
             charge_limit_a: 24.5,
         };
-        let p = SingleNet::new(0, even_view(&s), 0.8, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&s), 0.8, bat, limits());
         let (lo, hi) = p.admissible().unwrap();
         assert_eq!(lo, 0.0);
         assert_eq!(hi, 50.0 + 24.5, "loads plus the accepted charge");
@@ -657,7 +680,7 @@ mod tests {
         let f = p.evaluate(10.0).unwrap();
         assert_eq!((f.i_bat, f.i_stored), (40.0, 40.0));
         // Near full charge the SOC ceiling binds through η_coul: (0.95 − 0.9499)·Q/(η·Δt).
-        let p = SingleNet::new(0, even_view(&s), 0.94995, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&s), 0.94995, bat, limits());
         let mut l = limits();
         l.soc_max = 0.95;
         let p = SingleNet { limits: l, ..p };
@@ -684,7 +707,7 @@ mod tests {
             r_chg: 0.009,
             charge_limit_a: 24.5,
         };
-        let p = SingleNet::new(0, even_view(&s), 0.8, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&s), 0.8, bat, limits());
         for i_alt in [0.0, 60.0, 100.0] {
             let f = p.evaluate(i_alt).unwrap_or_else(|e| panic!("{i_alt}: {e}"));
             // I_bat = P/U_bat − I_alt, and the loads draw their 1000 W at U_bat.
@@ -715,7 +738,7 @@ mod tests {
             p_aux_w: 1.0e4,
             ..s
         };
-        let p = SingleNet::new(0, even_view(&big), 0.8, bat, limits(), Factors::Map);
+        let p = SingleNet::new(0, even_view(&big), 0.8, bat, limits());
         assert!(matches!(
             p.evaluate(0.0),
             Err(Infeasible::StoragePower { .. })

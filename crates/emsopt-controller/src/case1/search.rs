@@ -1,31 +1,29 @@
 //! Case 1's step-wise search (spec (23)): the alternator current that minimises the step's
 //! Hamiltonian over a grid of candidates, on [`super::plant`]'s lean form.
 
-use super::plant::{Factors, SingleNet, SingleSearchNet};
+use super::plant::{SingleNet, SingleSearchNet, Source, TorqueFactors};
 use crate::flows::Infeasible;
 use crate::hamiltonian::h_single;
 use crate::minimiser::{refine_1d, Best, Linspace, SearchGrid};
 use crate::table::Curve;
 
-/// Candidates evaluated per pass of [`lean_argmin`] (its scratch lives on the stack).
+/// Candidates evaluated per pass of [`scan`] (its scratch lives on the stack).
 const CHUNK: usize = 32;
 
-/// Exhaustive search over `set` with the plant's lean form, a chunk of candidates at a
-/// time in three short passes (efficiencies, engine torques, costs), so that the
-/// processor overlaps many candidates' long chains of dependent operations (two table
-/// look-ups and a division each). The same values and the same tie rule (lowest index)
-/// as [`crate::minimiser::argmin`] over [`SingleSearchNet::fuel_and_charge`]; `factors` other than
-/// [`Factors::Map`] give the candidates' engine torques by their torque factors.
+/// Every candidate of `set` through the step, in index order: `visit(j, fuel, i_bat)`
+/// with candidate `j`'s fuel rate (kg/s; `None` above full load) and battery current (A).
+/// The one kernel of the step-wise search and of DP1's stage cost. In short passes over
+/// chunks of [`CHUNK`] candidates, so that the processor overlaps many candidates' long
+/// chains of dependent operations (two table look-ups and a division each); `factors`
+/// other than none give the candidates' engine torques by their torque factors. The same
+/// values as [`SingleSearchNet::fuel_and_charge`] candidate by candidate.
 #[inline(always)]
-fn lean_argmin<C: Curve>(
+pub fn scan<C: Curve>(
     lean: &SingleSearchNet<C>,
     set: &Linspace,
-    factors: Factors,
-    lq: f64,
-    lhv: f64,
-) -> Option<Best<f64>> {
-    let mut best_v = f64::INFINITY;
-    let mut best_j = usize::MAX;
+    factors: TorqueFactors,
+    mut visit: impl FnMut(usize, Option<f64>, f64),
+) {
     let mut cur = [0.0; CHUNK];
     let mut t = [0.0; CHUNK];
     let mut i_bat = [0.0; CHUNK];
@@ -34,14 +32,14 @@ fn lean_argmin<C: Curve>(
     while start < set.n {
         let m = (set.n - start).min(CHUNK);
         set.fill(start, &mut cur[..m]);
-        match factors {
-            Factors::Cached(cached) => {
+        match factors.0 {
+            Source::Cached(cached) => {
                 let cached = &cached[start..start + m];
                 for k in 0..m {
                     (t[k], i_bat[k]) = lean.torque_cached(cur[k], cached[k]);
                 }
             }
-            Factors::Computed(_) => {
+            Source::Computed(_) => {
                 for k in 0..m {
                     a[k] = lean.factor(cur[k]);
                 }
@@ -49,7 +47,7 @@ fn lean_argmin<C: Curve>(
                     (t[k], i_bat[k]) = lean.torque_cached(cur[k], a[k]);
                 }
             }
-            Factors::Map => {
+            Source::Map => {
                 // `a` holds the efficiencies here.
                 for k in 0..m {
                     a[k] = lean.efficiency(cur[k]);
@@ -60,15 +58,31 @@ fn lean_argmin<C: Curve>(
             }
         }
         for k in 0..m {
-            let v = lean
-                .fuel(t[k])
-                .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat[k], lq, lhv));
-            let better = v < best_v;
-            best_v = if better { v } else { best_v };
-            best_j = if better { start + k } else { best_j };
+            visit(start + k, lean.fuel(t[k]), i_bat[k]);
         }
         start += m;
     }
+}
+
+/// The candidate of `set` with the lowest `H` (ties keep the lowest index, so the result
+/// does not depend on floating-point noise in the order of evaluation).
+#[inline(always)]
+fn lean_argmin<C: Curve>(
+    lean: &SingleSearchNet<C>,
+    set: &Linspace,
+    factors: TorqueFactors,
+    lq: f64,
+    lhv: f64,
+) -> Option<Best<f64>> {
+    // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
+    let mut best_v = f64::INFINITY;
+    let mut best_j = usize::MAX;
+    scan(lean, set, factors, |j, fuel, i_bat| {
+        let v = fuel.map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
+        let better = v < best_v;
+        best_v = if better { v } else { best_v };
+        best_j = if better { j } else { best_j };
+    });
     (best_j != usize::MAX).then(|| Best {
         control: set.get(best_j),
         value: best_v,
@@ -87,7 +101,7 @@ fn h_at<C: Curve>(p: &SingleSearchNet<C>, i: f64, lambda_per_q: f64, lhv: f64) -
 /// The alternator current minimising `H` at one step: exhaustive search over `grid.points`
 /// currents spanning the admissible interval (both bounds included), then optional
 /// golden-section refinement within one grid spacing of the best node. With torque
-/// [`Factors`] for a grid of the same size and the whole `[0, I_alt,max]` admissible, the
+/// factors for a grid of the same size and the whole `[0, I_alt,max]` admissible, the
 /// candidates' engine torques come from their factors.
 #[inline]
 pub fn minimise_single(
