@@ -86,45 +86,9 @@ impl emsopt_core::progress::Progress for Bars {
 #[derive(Subcommand)]
 enum Command {
     /// Run the strategies of a scenario (default: the bundled paper setting).
-    Run {
-        /// Scenario TOML file; the bundled default when omitted.
-        scenario: Option<PathBuf>,
-        /// Write summary.json and one time-series CSV per strategy here.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Print the summary as one JSON object instead of a table.
-        #[arg(long)]
-        json: bool,
-        /// Also run DP1 (and DP2 when a case-2 strategy runs), the global optima, and give
-        /// every strategy's gap to its case's DP.
-        #[arg(long)]
-        with_dp: bool,
-        /// Also rerun DP1 at a quarter, half and the full SOC grid and show the fuel
-        /// converging.
-        #[arg(long)]
-        dp_convergence: bool,
-        /// With --out: the alternator-torque zoom window, START:END in s (default: 120 s
-        /// from 10 s before the first eSC burst).
-        #[arg(long, value_parser = parse_window)]
-        zoom: Option<(f64, f64)>,
-        /// With --out: write no figures and no report.html.
-        #[arg(long)]
-        no_report: bool,
-    },
+    Run(RunArgs),
     /// Duration, distance and wheel energies of a cycle.
-    Energy {
-        /// Bundled cycle name or CSV path.
-        #[arg(long)]
-        cycle: String,
-        /// Vehicle TOML file (keys: mass_kg, drag_coefficient, frontal_area_m2,
-        /// rolling_resistance, wheel_radius_m, rotating_inertia_kgm2, air_density_kgm3,
-        /// gravity_mps2); the ADVISOR small car when omitted.
-        #[arg(long)]
-        vehicle: Option<PathBuf>,
-        /// Print JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Energy(EnergyArgs),
     /// Scenario files.
     Scenario {
         #[command(subcommand)]
@@ -132,21 +96,7 @@ enum Command {
     },
     /// Plot columns of time-series CSVs (as `run --out` writes them): one panel per
     /// column, one curve per file.
-    Plot {
-        /// Time-series CSV files.
-        #[arg(required = true)]
-        files: Vec<PathBuf>,
-        /// A column to plot (repeat for more panels).
-        #[arg(long = "y", required = true)]
-        y: Vec<String>,
-        /// The x column.
-        #[arg(long, default_value = "time_s")]
-        x: String,
-        /// Output file, .svg or .png; default: beside the first file, named after it and
-        /// the columns, .svg.
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Plot(PlotArgs),
     /// Design sweeps: run a sweep file (resumable: rerun the same command after an
     /// interruption), or merge the outputs of its shards.
     Sweep(SweepArgs),
@@ -157,6 +107,65 @@ enum Command {
     },
     /// List the bundled data.
     List,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scenario TOML file; the bundled default when omitted.
+    scenario: Option<PathBuf>,
+    /// Write summary.json and one time-series CSV per strategy here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the summary as one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Also run DP1 (and DP2 when a case-2 strategy runs), the global optima, and give
+    /// every strategy's gap to its case's DP.
+    #[arg(long)]
+    with_dp: bool,
+    /// Also rerun DP1 at a quarter, half and the full SOC grid and show the fuel
+    /// converging.
+    #[arg(long)]
+    dp_convergence: bool,
+    /// With --out: the alternator-torque zoom window, START:END in s (default: 120 s
+    /// from 10 s before the first eSC burst).
+    #[arg(long, value_parser = parse_window)]
+    zoom: Option<(f64, f64)>,
+    /// With --out: write no figures and no report.html.
+    #[arg(long)]
+    no_report: bool,
+}
+
+#[derive(clap::Args)]
+struct EnergyArgs {
+    /// Bundled cycle name or CSV path.
+    #[arg(long)]
+    cycle: String,
+    /// Vehicle TOML file (keys: mass_kg, drag_coefficient, frontal_area_m2,
+    /// rolling_resistance, wheel_radius_m, rotating_inertia_kgm2, air_density_kgm3,
+    /// gravity_mps2); the ADVISOR small car when omitted.
+    #[arg(long)]
+    vehicle: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+struct PlotArgs {
+    /// Time-series CSV files.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// A column to plot (repeat for more panels).
+    #[arg(long = "y", required = true)]
+    y: Vec<String>,
+    /// The x column.
+    #[arg(long, default_value = "time_s")]
+    x: String,
+    /// Output file, .svg or .png; default: beside the first file, named after it and
+    /// the columns, .svg.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -397,148 +406,17 @@ fn real_main() -> Result<()> {
     let cli = Cli::parse();
     let bars = Bars::new(cli.quiet);
     match cli.command {
-        Command::Run {
-            scenario,
-            out,
-            json,
-            with_dp,
-            dp_convergence,
-            zoom,
-            no_report,
-        } => {
-            // Created (with parents) and checked before any work; the run's files are staged
-            // inside and moved in together at the end.
-            let staged = out
-                .as_deref()
-                .map(emsopt_io::output::RunOutput::begin)
-                .transpose()?;
-            let (mut sc, label, base) = load(scenario.as_deref())?;
-            if with_dp {
-                let rate_limited = sc.alternator.current_rate_limit_a_per_s.is_some();
-                for dp in sc.strategies.add_dp(rate_limited) {
-                    eprintln!(
-                        "note: --with-dp leaves {dp} out: it does not model the alternator's rate limit (alternator.current_rate_limit_a_per_s)"
-                    );
-                }
-            }
-            let setup = sc.build(&label, &base)?;
-            let study = emsopt_io::study::run_with(&setup, &bars)?;
-            let mut summary = Summary::new(&setup, &study);
-            if dp_convergence {
-                let price = emsopt_io::output::correction_price(&study, Case::Single).0;
-                summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
-            }
-            if let Some(staged) = staged {
-                let dir = staged.path();
-                let series = write_all(dir, &setup, &study, &summary)?;
-                if !no_report {
-                    let toml = setup.scenario.to_toml();
-                    emsopt_report::write_report(dir, &summary, &toml, &series, zoom)?;
-                }
-                staged.commit()?;
-            }
-            if json {
-                println!("{}", summary.to_json());
-            } else {
-                print!("{}", summary.to_table());
-                if let Some(dir) = &out {
-                    println!("Results written to {}", dir.display());
-                }
-            }
-            if !study.failures.is_empty() {
-                let names: Vec<&str> = study.failures.iter().map(|f| f.strategy.name()).collect();
-                anyhow::bail!(
-                    "{} of {} strategies failed ({}); the others' results are above{}",
-                    names.len(),
-                    names.len() + study.results.len(),
-                    names.join(", "),
-                    if out.is_some() { " and written" } else { "" }
-                );
-            }
-        }
-        Command::Energy {
-            cycle,
-            vehicle,
-            json,
-        } => {
-            let v = match &vehicle {
-                Some(p) => {
-                    let v = emsopt_io::scenario::read_vehicle_toml(
-                        p,
-                        "cannot read the vehicle file (--vehicle)",
-                    )?;
-                    v.validate().with_context(|| p.display().to_string())?;
-                    v
-                }
-                None => Vehicle::default(),
-            };
-            let (c, _) = emsopt_io::scenario::read_cycle(&cycle, Path::new(""), "--cycle")?;
-            let e = wheel_energy(&v, &c);
-            if json {
-                let j = serde_json::json!({
-                    "cycle": c.name,
-                    "duration_s": e.duration_s,
-                    "distance_km": e.distance_m / 1000.0,
-                    "traction_kj": e.traction_j / 1000.0,
-                    "drag_kj": e.drag_j / 1000.0,
-                    "rolling_kj": e.rolling_j / 1000.0,
-                    "braking_kj": e.braking_j / 1000.0,
-                    "climbing_kj": e.climbing_j / 1000.0,
-                    "kinetic_change_kj": e.kinetic_change_j / 1000.0,
-                });
-                println!("{}", serde_json::to_string_pretty(&j)?);
-            } else {
-                println!(
-                    "cycle {}: {:.0} s, {:.3} km",
-                    c.name,
-                    e.duration_s,
-                    e.distance_m / 1000.0
-                );
-                println!(
-                    "  traction  {:>10.1} kJ (positive wheel energy)",
-                    e.traction_j / 1000.0
-                );
-                println!("  drag      {:>10.1} kJ", e.drag_j / 1000.0);
-                println!("  rolling   {:>10.1} kJ", e.rolling_j / 1000.0);
-                println!(
-                    "  braking   {:>10.1} kJ (to be taken at the wheels)",
-                    e.braking_j / 1000.0
-                );
-                if e.climbing_j != 0.0 {
-                    println!("  climbing  {:>10.1} kJ", e.climbing_j / 1000.0);
-                }
-            }
-        }
+        Command::Run(args) => run(args, &bars),
+        Command::Energy(args) => energy(args),
         Command::Scenario {
             command: ScenarioCommand::Show { scenario },
         } => {
             let (s, label, base) = load(scenario.as_deref())?;
             print!("{}", s.build(&label, &base)?.scenario.to_toml());
+            Ok(())
         }
-        Command::Plot { files, y, x, out } => {
-            let cols = files
-                .iter()
-                .map(|f| emsopt_report::columns::Columns::read(f))
-                .collect::<Result<Vec<_>, _>>()?;
-            let fig = emsopt_report::figures::quick_plot(&cols, &x, &y)?;
-            let out = out.unwrap_or_else(|| {
-                let stem = files[0]
-                    .file_stem()
-                    .map_or("plot".into(), |s| s.to_string_lossy().into_owned());
-                files[0].with_file_name(format!("{stem}_{}.svg", y.join("_")))
-            });
-            let bytes = match out.extension().and_then(|e| e.to_str()) {
-                Some(e) if e.eq_ignore_ascii_case("svg") => fig.to_svg()?.into_bytes(),
-                Some(e) if e.eq_ignore_ascii_case("png") => fig.to_png()?,
-                _ => anyhow::bail!(
-                    "--out {}: the file name must end in .svg or .png",
-                    out.display()
-                ),
-            };
-            emsopt_io::output::write_atomic(&out, &bytes)?;
-            println!("{}", out.display());
-        }
-        Command::Sweep(args) => sweep(args, &bars)?,
+        Command::Plot(args) => plot(args),
+        Command::Sweep(args) => sweep(args, &bars),
         Command::Fmu {
             command:
                 FmuCommand::Build {
@@ -546,33 +424,189 @@ fn real_main() -> Result<()> {
                     case,
                     out,
                 },
-        } => {
-            let (s, label, base) = load(scenario.as_deref())?;
-            let fmu = emsopt_fmu_model::assemble::build(&s, &label, &base, case, None)?;
-            emsopt_io::output::write_atomic(&out, &fmu.bytes)?;
-            println!(
-                "{}: RT{} FMU, {} bytes ({} bytes of it the library {})",
-                out.display(),
-                case.number(),
-                fmu.bytes.len(),
-                fmu.library_bytes,
-                fmu.library.display()
+        } => fmu_build(scenario.as_deref(), case, &out),
+        Command::List => {
+            list();
+            Ok(())
+        }
+    }
+}
+
+/// `emsopt run`.
+fn run(args: RunArgs, bars: &Bars) -> Result<()> {
+    let RunArgs {
+        scenario,
+        out,
+        json,
+        with_dp,
+        dp_convergence,
+        zoom,
+        no_report,
+    } = args;
+    // Created (with parents) and checked before any work; the run's files are staged
+    // inside and moved in together at the end.
+    let staged = out
+        .as_deref()
+        .map(emsopt_io::output::RunOutput::begin)
+        .transpose()?;
+    let (mut sc, label, base) = load(scenario.as_deref())?;
+    if with_dp {
+        let rate_limited = sc.alternator.current_rate_limit_a_per_s.is_some();
+        for dp in sc.strategies.add_dp(rate_limited) {
+            eprintln!(
+                "note: --with-dp leaves {dp} out: it does not model the alternator's rate limit (alternator.current_rate_limit_a_per_s)"
             );
         }
-        Command::List => {
-            println!("cycles:");
-            for b in bundled::CYCLES {
-                println!("  {:<22} {}", b.name, b.provenance);
-            }
-            println!("engines:");
-            for (b, _) in bundled::ENGINES {
-                println!("  {:<22} {}", b.name, b.provenance);
-            }
-            println!("batteries:");
-            for b in bundled::BATTERIES {
-                println!("  {:<22} {}", b.name, b.provenance);
-            }
+    }
+    let setup = sc.build(&label, &base)?;
+    let study = emsopt_io::study::run_with(&setup, bars)?;
+    let mut summary = Summary::new(&setup, &study);
+    if dp_convergence {
+        let price = emsopt_io::output::correction_price(&study, Case::Single).0;
+        summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
+    }
+    if let Some(staged) = staged {
+        let dir = staged.path();
+        let series = write_all(dir, &setup, &study, &summary)?;
+        if !no_report {
+            let toml = setup.scenario.to_toml();
+            emsopt_report::write_report(dir, &summary, &toml, &series, zoom)?;
+        }
+        staged.commit()?;
+    }
+    if json {
+        println!("{}", summary.to_json());
+    } else {
+        print!("{}", summary.to_table());
+        if let Some(dir) = &out {
+            println!("Results written to {}", dir.display());
+        }
+    }
+    if !study.failures.is_empty() {
+        let names: Vec<&str> = study.failures.iter().map(|f| f.strategy.name()).collect();
+        anyhow::bail!(
+            "{} of {} strategies failed ({}); the others' results are above{}",
+            names.len(),
+            names.len() + study.results.len(),
+            names.join(", "),
+            if out.is_some() { " and written" } else { "" }
+        );
+    }
+    Ok(())
+}
+
+/// `emsopt energy`.
+fn energy(args: EnergyArgs) -> Result<()> {
+    let EnergyArgs {
+        cycle,
+        vehicle,
+        json,
+    } = args;
+    let v = match &vehicle {
+        Some(p) => {
+            let v = emsopt_io::scenario::read_vehicle_toml(
+                p,
+                "cannot read the vehicle file (--vehicle)",
+            )?;
+            v.validate().with_context(|| p.display().to_string())?;
+            v
+        }
+        None => Vehicle::default(),
+    };
+    let (c, _) = emsopt_io::scenario::read_cycle(&cycle, Path::new(""), "--cycle")?;
+    let e = wheel_energy(&v, &c);
+    if json {
+        let j = serde_json::json!({
+            "cycle": c.name,
+            "duration_s": e.duration_s,
+            "distance_km": e.distance_m / 1000.0,
+            "traction_kj": e.traction_j / 1000.0,
+            "drag_kj": e.drag_j / 1000.0,
+            "rolling_kj": e.rolling_j / 1000.0,
+            "braking_kj": e.braking_j / 1000.0,
+            "climbing_kj": e.climbing_j / 1000.0,
+            "kinetic_change_kj": e.kinetic_change_j / 1000.0,
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        println!(
+            "cycle {}: {:.0} s, {:.3} km",
+            c.name,
+            e.duration_s,
+            e.distance_m / 1000.0
+        );
+        println!(
+            "  traction  {:>10.1} kJ (positive wheel energy)",
+            e.traction_j / 1000.0
+        );
+        println!("  drag      {:>10.1} kJ", e.drag_j / 1000.0);
+        println!("  rolling   {:>10.1} kJ", e.rolling_j / 1000.0);
+        println!(
+            "  braking   {:>10.1} kJ (to be taken at the wheels)",
+            e.braking_j / 1000.0
+        );
+        if e.climbing_j != 0.0 {
+            println!("  climbing  {:>10.1} kJ", e.climbing_j / 1000.0);
         }
     }
     Ok(())
+}
+
+/// `emsopt plot`.
+fn plot(args: PlotArgs) -> Result<()> {
+    let PlotArgs { files, y, x, out } = args;
+    let cols = files
+        .iter()
+        .map(|f| emsopt_report::columns::Columns::read(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let fig = emsopt_report::figures::quick_plot(&cols, &x, &y)?;
+    let out = out.unwrap_or_else(|| {
+        let stem = files[0]
+            .file_stem()
+            .map_or("plot".into(), |s| s.to_string_lossy().into_owned());
+        files[0].with_file_name(format!("{stem}_{}.svg", y.join("_")))
+    });
+    let bytes = match out.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => fig.to_svg()?.into_bytes(),
+        Some(e) if e.eq_ignore_ascii_case("png") => fig.to_png()?,
+        _ => anyhow::bail!(
+            "--out {}: the file name must end in .svg or .png",
+            out.display()
+        ),
+    };
+    emsopt_io::output::write_atomic(&out, &bytes)?;
+    println!("{}", out.display());
+    Ok(())
+}
+
+/// `emsopt fmu build`.
+fn fmu_build(scenario: Option<&Path>, case: Case, out: &Path) -> Result<()> {
+    let (s, label, base) = load(scenario)?;
+    let fmu = emsopt_fmu_model::assemble::build(&s, &label, &base, case, None)?;
+    emsopt_io::output::write_atomic(out, &fmu.bytes)?;
+    println!(
+        "{}: RT{} FMU, {} bytes ({} bytes of it the library {})",
+        out.display(),
+        case.number(),
+        fmu.bytes.len(),
+        fmu.library_bytes,
+        fmu.library.display()
+    );
+    Ok(())
+}
+
+/// `emsopt list`.
+fn list() {
+    println!("cycles:");
+    for b in bundled::CYCLES {
+        println!("  {:<22} {}", b.name, b.provenance);
+    }
+    println!("engines:");
+    for (b, _) in bundled::ENGINES {
+        println!("  {:<22} {}", b.name, b.provenance);
+    }
+    println!("batteries:");
+    for b in bundled::BATTERIES {
+        println!("  {:<22} {}", b.name, b.provenance);
+    }
 }

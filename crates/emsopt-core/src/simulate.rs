@@ -234,8 +234,7 @@ pub fn simulate_single<C: SingleController + ?Sized>(
                 s.i_alt_max
             ),
         };
-        let d = ctrl.decide(&p).map_err(fail)?;
-        let f = p.evaluate(d.i_alt).map_err(fail)?;
+        let (d, f) = crate::case1::closed_loop_step(ctrl, &p).map_err(fail)?;
         totals.add1(s, &f, lhv);
         if let Some(h) = history.as_mut() {
             h.push(SingleRecord {
@@ -244,7 +243,6 @@ pub fn simulate_single<C: SingleController + ?Sized>(
                 flows: f,
             });
         }
-        ctrl.advance(&p, s.dt_s);
         soc = f.soc_next;
         i_prev = Some(f.i_alt);
     }
@@ -362,8 +360,7 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
             ),
         }
         };
-        let d = ctrl.decide(&p).map_err(fail)?;
-        let f = p.evaluate([d.i_alt, d.i_dc]).map_err(fail)?;
+        let (d, f) = crate::case2::closed_loop_step(ctrl, &p).map_err(fail)?;
         totals.add2(s, &f, lhv);
         if u_c <= sc.voltage_min_v + 1e-3 || u_c >= sc.voltage_max_v - 1e-3 {
             at_limits += s.dt_s;
@@ -376,7 +373,6 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
                 flows: f,
             });
         }
-        ctrl.advance(&p, &f, s.dt_s);
         soc = f.soc_next;
         i_prev = Some(f.i_alt);
         u_c = f.u_c_next;

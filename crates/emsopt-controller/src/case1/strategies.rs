@@ -4,8 +4,8 @@
 //! - [`SinglePmp`], PMP with a constant co-state λ1 (OPTI1 once λ1 comes from shooting).
 //! - [`Rt1`], the causal λ-control: PMP with λ̃1 estimated online by a PI law.
 
-use crate::case1::minimise_single;
-use crate::case1::SingleNet;
+use super::plant::{SingleFlows, SingleNet};
+use super::search::minimise_single;
 use crate::flows::Infeasible;
 use crate::lambda_control::PiGains;
 use crate::law::Rt1Law;
@@ -30,6 +30,20 @@ pub trait SingleController {
     fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible>;
     /// Told after each step, with the step's length.
     fn advance(&mut self, _p: &SingleNet, _dt: f64) {}
+}
+
+/// One closed-loop step of `ctrl` on `p` (the net after the previous step's current):
+/// its decision, the flows the decision gives, and the controller advanced over the step.
+/// The body of every loop that runs a controller: the simulation, the C ABI and the FMU.
+#[inline]
+pub fn closed_loop_step<C: SingleController + ?Sized>(
+    ctrl: &mut C,
+    p: &SingleNet,
+) -> Result<(SingleDecision, SingleFlows), Infeasible> {
+    let d = ctrl.decide(p)?;
+    let f = p.evaluate(d.i_alt)?;
+    ctrl.advance(p, p.view.step.dt_s);
+    Ok((d, f))
 }
 
 /// BL1: `I_alt = min(I_loads, I_alt,max)` within the admissible interval, `I_loads` the

@@ -6,8 +6,8 @@
 //!   (OPTI2 once λ1(0), λ2(0) come from shooting).
 //! - [`Rt2`], two λ-control loops, on the battery SOC and on the supercapacitor state.
 
-use crate::case2::minimise_dual;
-use crate::case2::{DualFlows, DualNet};
+use super::plant::{DualFlows, DualNet};
+use super::search::minimise_dual;
 use crate::flows::Infeasible;
 use crate::hamiltonian::Costates;
 use crate::lambda_control::{LambdaControl, PiGains};
@@ -41,6 +41,21 @@ pub trait DualController {
     fn decide(&mut self, p: &DualNet) -> Result<DualDecision, Infeasible>;
     /// Told after each step with the decision's flows.
     fn advance(&mut self, _p: &DualNet, _f: &DualFlows, _dt: f64) {}
+}
+
+/// One closed-loop step of `ctrl` on `p` (the net after the previous step's current):
+/// its decision, the flows the decision gives, and the controller advanced over the step
+/// with them. The body of every loop that runs a controller: the simulation, OPTI2's
+/// pieces, the C ABI and the FMU.
+#[inline]
+pub fn closed_loop_step<C: DualController + ?Sized>(
+    ctrl: &mut C,
+    p: &DualNet,
+) -> Result<(DualDecision, DualFlows), Infeasible> {
+    let d = ctrl.decide(p)?;
+    let f = p.evaluate([d.i_alt, d.i_dc])?;
+    ctrl.advance(p, &f, p.view.step.dt_s);
+    Ok((d, f))
 }
 
 /// Settings of BL2.
