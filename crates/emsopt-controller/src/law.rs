@@ -83,7 +83,7 @@ impl ReserveTerm {
 
 /// What [`Rt2Law::costates`] gives: the equivalence factors and co-states.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Costates2Estimate {
+pub struct CostatesEstimate {
     /// s̃1, –.
     pub s1: f64,
     /// s̃2, –.
@@ -97,10 +97,10 @@ pub struct Costates2Estimate {
 impl Rt2Law {
     /// `(s̃1, s̃2, λ̃1, λ̃2)` at measured SOC and SOC_sc (fractions).
     #[inline]
-    pub fn costates(&self, soc: f64, soc_sc: f64) -> Costates2Estimate {
+    pub fn costates(&self, soc: f64, soc_sc: f64) -> CostatesEstimate {
         let s1 = self.battery.estimate(soc);
         let s2 = self.supercap.estimate(soc_sc) + self.reserve.estimate(soc_sc);
-        Costates2Estimate {
+        CostatesEstimate {
             s1,
             s2,
             lambda1: -s1 * self.scale1,

@@ -49,7 +49,7 @@ pub struct Opti1 {
 }
 
 /// The PMP controller for a given `s1`.
-pub fn pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> SinglePmp {
+pub fn single_pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> SinglePmp {
     let u_oc = net.battery.at(soc0).u_oc;
     SinglePmp {
         lambda1: lambda_from_s(s1, u_oc, net.battery.capacity_as),
@@ -81,7 +81,7 @@ pub fn solve_opti1_with(
     progress.start("OPTI1 shooting (passes)", 0);
     let tol = settings.shooting.tolerance;
     let sh = shoot(&settings.shooting, |s1| {
-        let mut c = pmp_for(&net, soc0, s1, settings.grid);
+        let mut c = single_pmp_for(&net, soc0, s1, settings.grid);
         let r = simulate_single(net, &mut c, soc0, true, "OPTI1");
         progress.advance(1);
         match r {
@@ -119,7 +119,7 @@ pub fn solve_opti1_with(
             (Err(_), _) => (above, None),
         },
     };
-    let c = pmp_for(&net, soc0, chosen.x, settings.grid);
+    let c = single_pmp_for(&net, soc0, chosen.x, settings.grid);
     Ok(Opti1 {
         run: chosen.payload?,
         lambda1: c.lambda1,
@@ -178,7 +178,7 @@ pub struct Opti2 {
 }
 
 /// The PMP2 controller for `(s1, s2(0))`.
-pub fn pmp2_for(
+pub fn dual_pmp_for(
     net: &crate::dual::Dual,
     soc0: f64,
     u_c0: f64,
@@ -200,7 +200,7 @@ pub fn pmp2_for(
 /// PMP2 whose λ2 restarts at given steps. Between restarts λ2 follows its dynamics (44);
 /// a restart is the jump of the co-state where a state constraint starts to bind.
 #[derive(Clone, Debug)]
-pub struct Pmp2Segments {
+pub struct DualPmpSegments {
     /// The controller.
     pub pmp: crate::case2::DualPmp,
     /// `(first step, λ2 there)`, by increasing step.
@@ -208,10 +208,10 @@ pub struct Pmp2Segments {
     next: usize,
 }
 
-impl Pmp2Segments {
+impl DualPmpSegments {
     /// A controller following `starts` (sorted by step).
     pub fn new(pmp: crate::case2::DualPmp, starts: Vec<(usize, f64)>) -> Self {
-        Pmp2Segments {
+        DualPmpSegments {
             pmp,
             starts,
             next: 0,
@@ -219,7 +219,7 @@ impl Pmp2Segments {
     }
 }
 
-impl crate::case2::DualController for Pmp2Segments {
+impl crate::case2::DualController for DualPmpSegments {
     fn decide(
         &mut self,
         p: &crate::case2::DualNet,
@@ -273,7 +273,7 @@ struct Segments<'a> {
 }
 
 impl Segments<'_> {
-    fn controller(&self, starts: Vec<(usize, f64)>) -> Pmp2Segments {
+    fn controller(&self, starts: Vec<(usize, f64)>) -> DualPmpSegments {
         let pmp = crate::case2::DualPmp {
             costates: crate::hamiltonian::Costates {
                 lambda1: self.lambda1,
@@ -283,7 +283,7 @@ impl Segments<'_> {
             s: (self.s1, 0.0),
             grid: self.st.grid,
         };
-        Pmp2Segments::new(pmp, starts)
+        DualPmpSegments::new(pmp, starts)
     }
 
     fn trial(

@@ -10,7 +10,7 @@ use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
 use emsopt_core::gearbox::{Gearbox, ShiftRule};
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::minimiser::{Linspace, SearchGrid};
-use emsopt_core::opti::{pmp_for, solve_opti1, Opti1Settings};
+use emsopt_core::opti::{single_pmp_for, solve_opti1, Opti1Settings};
 use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::simulate::simulate_single;
 use emsopt_core::single::Single;
@@ -174,7 +174,7 @@ fn pmp_equals_brute_force_on_a_tiny_problem() {
     let mut distinct = 0;
     let mut last = f64::NAN;
     for s in (0..16).map(|j| j as f64 * 0.125) {
-        let mut c = pmp_for(&net, soc0, s, grid);
+        let mut c = single_pmp_for(&net, soc0, s, grid);
         let r = simulate_single(net, &mut c, soc0, false, "PMP").unwrap();
         let best = fuel_soc
             .iter()
@@ -493,7 +493,7 @@ mod monotone_property {
             let net = Single::new(&d, &b);
             let grid = SearchGrid::default();
             let run = |s: f64| {
-                let mut c = pmp_for(&net, 0.6, s, grid);
+                let mut c = single_pmp_for(&net, 0.6, s, grid);
                 simulate_single(net, &mut c, 0.6, false, "PMP").unwrap().delta_soc()
             };
             prop_assert!(run(lo) <= run(hi) + 1e-12, "ΔSOC({lo}) > ΔSOC({hi})");
@@ -546,7 +546,7 @@ fn cheapest_dominating(all: &[(f64, f64, f64)], ds: f64, du: f64) -> f64 {
 fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     use emsopt_core::dual::Dual;
     use emsopt_core::minimiser::DualSearchGrid;
-    use emsopt_core::opti::{pmp2_for, solve_opti2, Opti2Settings};
+    use emsopt_core::opti::{dual_pmp_for, solve_opti2, Opti2Settings};
     use emsopt_core::simulate::simulate_dual;
     use emsopt_core::supercap::{Dcdc, Supercap};
     let d = tiny_dual_drive();
@@ -592,7 +592,7 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     let mut distinct = std::collections::BTreeSet::new();
     for s1 in [0.0, 1.0, 2.0, 3.0, 4.0, 6.0] {
         for s2 in [0.0, 2.0, 3.0, 4.0, 6.0] {
-            let mut ctl = pmp2_for(&net, soc0, u0, (s1, s2), &st);
+            let mut ctl = dual_pmp_for(&net, soc0, u0, (s1, s2), &st);
             let r = simulate_dual(net, &mut ctl, soc0, u0, false, "PMP2").unwrap();
             let best = cheapest_dominating(&all, r.delta_soc(), r.delta_u_c());
             assert_eq!(

@@ -6,7 +6,7 @@ use emsopt_core::case1::minimise_single;
 use emsopt_core::case1::{Bl1, Rt1};
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::minimiser::SearchGrid;
-use emsopt_core::opti::{pmp_for, solve_opti1};
+use emsopt_core::opti::{single_pmp_for, solve_opti1};
 use emsopt_core::simulate::simulate_single;
 use emsopt_core::single::{Single, TorqueFactorCache};
 use emsopt_io::scenario::Scenario;
@@ -64,7 +64,7 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("PMP pass (1081 steps, 101 candidates)", |b| {
         b.iter(|| {
-            let mut ctl = pmp_for(&net, soc0, black_box(3.34), sc.strategies.grid);
+            let mut ctl = single_pmp_for(&net, soc0, black_box(3.34), sc.strategies.grid);
             simulate_single(net, &mut ctl, soc0, false, "PMP")
         })
     });

@@ -3,7 +3,7 @@
 
 use emsopt_core::case1::{Bl1, Rt1};
 use emsopt_core::drive::Drive;
-use emsopt_core::opti::{pmp_for, solve_opti1};
+use emsopt_core::opti::{single_pmp_for, solve_opti1};
 use emsopt_core::simulate::{simulate_single, SingleRun};
 use emsopt_core::single::Single;
 use emsopt_core::vehicle::wheel_energy;
@@ -175,7 +175,7 @@ fn delta_soc_increases_with_the_equivalence_factor() {
     let mut last = f64::NEG_INFINITY;
     for j in 0..=24 {
         let s1 = 1.0 + 0.25 * j as f64;
-        let mut c = pmp_for(&net, 0.8, s1, s.scenario.strategies.grid);
+        let mut c = single_pmp_for(&net, 0.8, s1, s.scenario.strategies.grid);
         let r = simulate_single(net, &mut c, 0.8, false, "PMP").unwrap();
         assert!(
             r.delta_soc() >= last - 1e-12,
@@ -244,7 +244,7 @@ fn the_search_cache_changes_nothing() {
     assert!(cached.has_cache(grid.points) && !plain.has_cache(grid.points));
     for s1 in [2.5, 3.34, 4.0] {
         let run = |net: Single| {
-            let mut c = pmp_for(&net, 0.8, s1, grid);
+            let mut c = single_pmp_for(&net, 0.8, s1, grid);
             simulate_single(net, &mut c, 0.8, true, "PMP").unwrap()
         };
         let (a, b) = (run(plain), run(cached));
@@ -305,7 +305,7 @@ fn computed_torque_factors_are_the_cached_ones_bit_for_bit() {
     let cache = emsopt_core::single::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let run = |net: Single| {
-        let mut c = pmp_for(&net, 0.8, 3.34, grid);
+        let mut c = single_pmp_for(&net, 0.8, 3.34, grid);
         simulate_single(net, &mut c, 0.8, true, "PMP").unwrap()
     };
     let cached = run(plain.with_cache(&cache));
