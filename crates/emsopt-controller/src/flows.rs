@@ -149,7 +149,7 @@ pub(crate) fn check_battery_current(
 }
 
 /// The flows both electric structures share: drivetrain, alternator and battery bus.
-/// Built by [`SingleFlows::bus`] and [`crate::case2::DualFlows::bus`] for the books and the outputs.
+/// Built by [`crate::case1::SingleFlows::bus`] and [`crate::case2::DualFlows::bus`] for the books and the outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BusFlows {
     /// Alternator current, A.

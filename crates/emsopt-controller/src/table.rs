@@ -190,7 +190,7 @@ impl Table2Ref<'_> {
 }
 
 /// A curve of one variable: the one operation the plant's per-candidate code needs, so
-/// that it runs on a [`Cut`], a [`PreparedCut`] or an [`EvenCut`] alike.
+/// that it runs on a [`Cut`], a [`SearchCut`] or an [`EvenCut`] alike.
 pub trait Curve {
     /// Value at `x`, clamped to the axis.
     fn at(&self, x: f64) -> f64;
@@ -203,10 +203,10 @@ impl Curve for Cut<'_> {
     }
 }
 
-impl Curve for PreparedCut<'_> {
+impl Curve for SearchCut<'_> {
     #[inline(always)]
     fn at(&self, x: f64) -> f64 {
-        PreparedCut::at(self, x)
+        SearchCut::at(self, x)
     }
 }
 
@@ -229,9 +229,9 @@ pub struct Cut<'a> {
 impl<'a> Cut<'a> {
     /// The cut with its axis's ends read once, for a run of look-ups.
     #[inline(always)]
-    pub fn prepared(&self) -> PreparedCut<'a> {
+    pub fn prepared(&self) -> SearchCut<'a> {
         let n = self.axis.nodes.len();
-        PreparedCut {
+        SearchCut {
             cut: *self,
             lo: self.axis.nodes[0],
             hi: self.axis.nodes[n - 1],
@@ -242,13 +242,13 @@ impl<'a> Cut<'a> {
 /// A [`Cut`] with its axis's ends at hand: [`Cut::at`]'s bits in fewer instructions,
 /// for the search's look-ups (one per candidate).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PreparedCut<'a> {
+pub struct SearchCut<'a> {
     cut: Cut<'a>,
     lo: f64,
     hi: f64,
 }
 
-impl<'a> PreparedCut<'a> {
+impl<'a> SearchCut<'a> {
     /// The cut as an [`EvenCut`] when its axis is evenly spaced.
     #[inline(always)]
     pub fn even(&self) -> Option<EvenCut<'a>> {
@@ -271,7 +271,7 @@ impl<'a> PreparedCut<'a> {
     }
 }
 
-/// A [`PreparedCut`] on an evenly spaced axis, known to be so: the look-up without the
+/// A [`SearchCut`] on an evenly spaced axis, known to be so: the look-up without the
 /// test of the axis's kind (the search's inner loops, where it is the same for every
 /// candidate). [`Cut::at`]'s bits.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -5,21 +5,20 @@
 //!
 //! - data: [`table`] (look-up tables), [`cycle`] (drive cycles);
 //! - components: [`vehicle`], [`gearbox`], [`engine`], [`alternator`], [`battery`],
-//!   [`loads`];
+//!   [`loads`], [`supercap`] (its figures validated);
 //! - the cycle through the powertrain, computed once: [`drive`];
-//! - the electric structures over a drive: [`single`] (case study 1), [`dual`] with
-//!   [`supercap`] (case study 2);
-//! - the problem: [`hamiltonian`]; the methods: [`shooting`], and [`minimiser`] and
-//!   [`lambda_control`];
-//! - the strategies: [`strategy`] (BL1, PMP, RT1), [`strategy2`] (BL2, PMP2, RT2) and
-//!   [`opti`] (OPTI1 and OPTI2 by shooting);
-//!
-//! What a controller in the car runs (a step's limits and map cuts, both plants at one
-//! step, the searches, the λ-control loops, the strategies) lives in the no_std
-//! `emsopt-controller` crate; the modules above re-export it and add the drive-wide parts.
-//! - the global references: [`dp`] (DP1 and DP2, backward dynamic programming) and
-//!   [`dp_rate`] (DP1 with the alternator current as a state, under a rate limit);
+//! - the electric structures over a drive: [`single`] (single storage, case study 1) and
+//!   [`dual`] (dual storage, case study 2), whose steps are [`case1`]'s and [`case2`]'s nets;
+//! - the strategies as a type: [`strategy`] (`Strategy` = `Method` × `Case`);
+//! - the methods: [`shooting`] and [`opti`] (OPTI1 and OPTI2), [`dp`] (DP1 and DP2,
+//!   backward dynamic programming) and [`dp_rate`] (DP1 with the alternator current as a
+//!   state, under a rate limit);
 //! - the closed loop and its books: [`simulate`]; how far long work has got: [`progress`].
+//!
+//! What a controller in the car runs lives in the no_std `emsopt-controller` crate and is
+//! re-exported here as it is: [`case`], [`case1`] and [`case2`] (each case's net at one step,
+//! its search and its strategies BL, PMP, RT), [`flows`], [`hamiltonian`], [`minimiser`],
+//! [`lambda_control`], [`law`], [`powertrain`], [`step`].
 
 pub mod alternator;
 pub mod battery;

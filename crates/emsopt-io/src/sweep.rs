@@ -586,7 +586,7 @@ pub struct BoundDir {
 }
 
 impl BoundDir {
-    /// Locks `dir` ([`lock_dir`]) and binds it to `sweep` ([`bind_dir`]).
+    /// Locks `dir` (`lock_dir`) and binds it to `sweep` (`bind_dir`).
     pub fn open(sweep: &Sweep, dir: &Path, fresh: bool) -> Result<BoundDir> {
         let lock = lock_dir(dir)?;
         bind_dir(sweep, dir, fresh)?;

@@ -13,7 +13,7 @@ use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infea
 use crate::step::{
     alternator_to_engine, drivetrain_losses, fuel_rate, torque_factor, Clutch, StepView,
 };
-use crate::table::{Curve, EvenCut, PreparedCut};
+use crate::table::{Curve, EvenCut, SearchCut};
 
 /// Every flow of one step under one control: the shared [`BusFlows`] (reached through
 /// `Deref`, so `flows.t_ice` reads as before) and the SOC after the step.
@@ -388,7 +388,7 @@ pub struct SingleSearchNet<C> {
 impl<'a> SingleNet<'a> {
     /// The lean form of this step for the search.
     #[inline(always)]
-    pub fn lean(&self) -> SingleSearchNet<PreparedCut<'a>> {
+    pub fn lean(&self) -> SingleSearchNet<SearchCut<'a>> {
         self.lean_with(self.view.fuel.prepared(), self.view.eta.prepared())
     }
 

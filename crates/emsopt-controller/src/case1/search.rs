@@ -13,7 +13,7 @@ const CHUNK: usize = 32;
 /// Every candidate of `set` through the step, in index order: `visit(j, fuel, i_bat)`
 /// with candidate `j`'s fuel rate (kg/s; `None` above full load) and battery current (A).
 /// The one kernel of the step-wise search and of DP1's stage cost. In short passes over
-/// chunks of [`CHUNK`] candidates, so that the processor overlaps many candidates' long
+/// chunks of 32 candidates, so that the processor overlaps many candidates' long
 /// chains of dependent operations (two table look-ups and a division each); `factors`
 /// other than none give the candidates' engine torques by their torque factors. The same
 /// values as [`SingleSearchNet::fuel_and_charge`] candidate by candidate.
