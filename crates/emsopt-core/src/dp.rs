@@ -178,11 +178,14 @@ fn best_control(
     let q = p.capacity_as();
     let factors = p.factors_for(set.n, lo, hi);
     let mut best: Option<(f64, f64)> = None;
-    scan(&p.lean(), &set, factors, |j, fuel, ib| {
-        let Some(m) = fuel else { return };
-        let v = m * dt + interp(grid, next, p.soc - ib * dt / q);
-        if best.is_none_or(|(_, b)| v < b) {
-            best = Some((set.get(j), v));
+    let lean = p.lean();
+    scan(&lean, &set, factors, |start, t, i_bat| {
+        for (k, (&t, &ib)) in t.iter().zip(i_bat).enumerate() {
+            let Some(m) = lean.fuel(t) else { continue };
+            let v = m * dt + interp(grid, next, p.soc - ib * dt / q);
+            if best.is_none_or(|(_, b)| v < b) {
+                best = Some((set.get(start + k), v));
+            }
         }
     });
     best

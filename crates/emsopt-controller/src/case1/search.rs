@@ -10,8 +10,9 @@ use crate::table::Curve;
 /// Candidates evaluated per pass of [`scan`] (its scratch lives on the stack).
 const CHUNK: usize = 32;
 
-/// Every candidate of `set` through the step, in index order: `visit(j, fuel, i_bat)`
-/// with candidate `j`'s fuel rate (kg/s; `None` above full load) and battery current (A).
+/// Every candidate of `set` through the step, in index order and in chunks:
+/// `visit(start, t_ice, i_bat)` with the engine torques (N·m, for
+/// [`SingleSearchNet::fuel`]) and battery currents (A) of candidates `start..start + n`.
 /// The one kernel of the step-wise search and of DP1's stage cost. In short passes over
 /// chunks of 32 candidates, so that the processor overlaps many candidates' long
 /// chains of dependent operations (two table look-ups and a division each); `factors`
@@ -22,7 +23,7 @@ pub fn scan<C: Curve>(
     lean: &SingleSearchNet<C>,
     set: &Linspace,
     factors: TorqueFactors,
-    mut visit: impl FnMut(usize, Option<f64>, f64),
+    mut visit: impl FnMut(usize, &[f64], &[f64]),
 ) {
     let mut cur = [0.0; CHUNK];
     let mut t = [0.0; CHUNK];
@@ -57,9 +58,7 @@ pub fn scan<C: Curve>(
                 }
             }
         }
-        for k in 0..m {
-            visit(start + k, lean.fuel(t[k]), i_bat[k]);
-        }
+        visit(start, &t[..m], &i_bat[..m]);
         start += m;
     }
 }
@@ -77,11 +76,17 @@ fn lean_argmin<C: Curve>(
     // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
     let mut best_v = f64::INFINITY;
     let mut best_j = usize::MAX;
-    scan(lean, set, factors, |j, fuel, i_bat| {
-        let v = fuel.map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
-        let better = v < best_v;
-        best_v = if better { v } else { best_v };
-        best_j = if better { j } else { best_j };
+    scan(lean, set, factors, |start, t, i_bat| {
+        let (mut v_min, mut j_min) = (best_v, best_j);
+        for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
+            let v = lean
+                .fuel(t)
+                .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
+            let better = v < v_min;
+            v_min = if better { v } else { v_min };
+            j_min = if better { start + k } else { j_min };
+        }
+        (best_v, best_j) = (v_min, j_min);
     });
     (best_j != usize::MAX).then(|| Best {
         control: set.get(best_j),
