@@ -628,9 +628,8 @@ pub unsafe extern "C" fn emsopt_last_error(buf: *mut c_char, len: usize) -> usiz
 /// keeps between steps); the model it evaluates is separate, read-only data.
 #[no_mangle]
 pub extern "C" fn emsopt_controller_state_size(case_study: i32) -> usize {
-    if case_study == 2 {
-        std::mem::size_of::<Rt2>()
-    } else {
-        std::mem::size_of::<Rt1>()
+    match Case::from_number(case_study.into()) {
+        Some(Case::Dual) => std::mem::size_of::<Rt2>(),
+        _ => std::mem::size_of::<Rt1>(),
     }
 }

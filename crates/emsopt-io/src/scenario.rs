@@ -1069,7 +1069,6 @@ impl Scenario {
         );
         let battery = take(p, r.battery(&self.battery).map_err(section("battery"))?);
         let (aux, esc) = take(p, r.loads(&self.loads)?);
-        let b = &self.battery;
 
         let gb = &self.gearbox;
         let powertrain = Powertrain {
@@ -1104,6 +1103,42 @@ impl Scenario {
         }
         let drive = Drive::new(&powertrain, &cycle, &aux, &esc)
             .map_err(Error::model(format!("{label}: cycle '{}'", cycle.name)))?;
+        self.check_states_and_strategies(label, &battery, drive.len())?;
+        if self.strategies.runs_case(Case::Dual) {
+            provenance.push(format!(
+                "case 2: supercapacitor {:.0} F, {:.1} mΩ (Maxwell BMOD0500 P016 datasheet), operating band {}–{} V and hard limits {}–{} V (assumed); DC/DC η {} (CO2MPAS default), conduction {} Ω (assumed), {} A max (ADVISOR)",
+                self.supercap.capacitance_f,
+                self.supercap.resistance_ohm * 1e3,
+                self.supercap.voltage_min_v,
+                self.supercap.voltage_max_v,
+                self.supercap.hard_min_v,
+                self.supercap.hard_max_v,
+                self.dcdc.efficiency,
+                self.dcdc.conduction_resistance_ohm,
+                self.dcdc.current_max_a
+            ));
+        }
+        Ok(Setup {
+            scenario: this,
+            label: label.to_string(),
+            cycle,
+            powertrain,
+            battery,
+            drive,
+            provenance,
+        })
+    }
+
+    /// The checks that need the model: the initial states within the battery's and the
+    /// supercapacitor's limits, the components of case 2, the strategies' settings and
+    /// sizes for a drive of `steps` steps.
+    fn check_states_and_strategies(
+        &self,
+        label: &str,
+        battery: &Battery,
+        steps: usize,
+    ) -> Result<()> {
+        let b = &self.battery;
         for (key, pct) in [
             ("soc_case1_pct", self.initial.soc_case1_pct),
             ("soc_case2_pct", self.initial.soc_case2_pct),
@@ -1123,7 +1158,7 @@ impl Scenario {
             .validate()
             .map_err(Error::model_in(label, "supercap"))?;
         let rate_limited = self.alternator.current_rate_limit_a_per_s.is_some();
-        check_sizes(label, &self.strategies, drive.len(), rate_limited)?;
+        check_sizes(label, &self.strategies, steps, rate_limited)?;
         let dp1_rate = rate_limited && self.strategies.runs(Strategy::DP1);
         for (section, check) in [
             ("strategies.dp", self.strategies.dp.validate()),
@@ -1131,7 +1166,7 @@ impl Scenario {
             (
                 "strategies.dp_rate",
                 if dp1_rate {
-                    self.strategies.dp_rate.validate_for(drive.len())
+                    self.strategies.dp_rate.validate_for(steps)
                 } else {
                     Ok(())
                 },
@@ -1179,29 +1214,7 @@ impl Scenario {
                 ),
             });
         }
-        if self.strategies.runs_case(Case::Dual) {
-            provenance.push(format!(
-                "case 2: supercapacitor {:.0} F, {:.1} mΩ (Maxwell BMOD0500 P016 datasheet), operating band {}–{} V and hard limits {}–{} V (assumed); DC/DC η {} (CO2MPAS default), conduction {} Ω (assumed), {} A max (ADVISOR)",
-                self.supercap.capacitance_f,
-                self.supercap.resistance_ohm * 1e3,
-                self.supercap.voltage_min_v,
-                self.supercap.voltage_max_v,
-                self.supercap.hard_min_v,
-                self.supercap.hard_max_v,
-                self.dcdc.efficiency,
-                self.dcdc.conduction_resistance_ohm,
-                self.dcdc.current_max_a
-            ));
-        }
-        Ok(Setup {
-            scenario: this,
-            label: label.to_string(),
-            cycle,
-            powertrain,
-            battery,
-            drive,
-            provenance,
-        })
+        Ok(())
     }
 
     /// OPTI2 settings from the scenario.

@@ -4,6 +4,7 @@
 
 use crate::figure::{strategy_color, Body, Figure, Line, Panel};
 use crate::figures::{axis_label, PANEL_PX, WIDTH_PX};
+use emsopt_core::strategy::{Method, Strategy};
 use emsopt_io::sweep::PointRecord;
 
 /// `(value text, numeric value)` of an axis in a record.
@@ -26,7 +27,8 @@ fn strategies(records: &[PointRecord], field: &str) -> Vec<String> {
             ) else {
                 continue;
             };
-            if !n.starts_with("BL") && !out.iter().any(|o| o == n) {
+            let baseline = Strategy::from_name(n).is_some_and(|s| s.method == Method::Baseline);
+            if !baseline && !out.iter().any(|o| o == n) {
                 out.push(n.to_string());
             }
         }
