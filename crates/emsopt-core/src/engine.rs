@@ -229,25 +229,25 @@ impl Engine {
             }
         };
         check(
-            "idle_speed",
+            "idle_speed_radps",
             self.idle_speed,
             self.idle_speed > 0.0 && self.idle_speed < self.max_speed,
             "idle speed must be positive and below the engine's highest speed",
         )?;
         check(
-            "fuel_cut_speed",
+            "fuel_cut_speed_radps",
             self.fuel_cut_speed,
             self.fuel_cut_speed >= 0.0,
             "must be ≥ 0",
         )?;
         check(
-            "lhv",
+            "lhv_j_per_kg",
             self.lhv_j_per_kg,
             self.lhv_j_per_kg > 0.0,
             "must be positive",
         )?;
         check(
-            "fuel_density",
+            "fuel_density_kg_m3",
             self.fuel_density_kg_m3,
             self.fuel_density_kg_m3 > 0.0,
             "must be positive",

@@ -594,6 +594,40 @@ impl Resolver<'_> {
         let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
         let mut provenance = Vec::new();
         let e = section;
+        // Checked in the scenario's units first: the model checks its SI fields again.
+        for (key, v, ok, what) in [
+            (
+                "idle_speed_rpm",
+                e.idle_speed_rpm,
+                e.idle_speed_rpm > 0.0,
+                "a positive speed",
+            ),
+            (
+                "fuel_cut_speed_rpm",
+                e.fuel_cut_speed_rpm,
+                e.fuel_cut_speed_rpm >= 0.0,
+                "a speed ≥ 0",
+            ),
+            (
+                "lhv_mj_per_kg",
+                e.lhv_mj_per_kg,
+                e.lhv_mj_per_kg > 0.0,
+                "positive",
+            ),
+            (
+                "fuel_density_kg_per_l",
+                e.fuel_density_kg_per_l,
+                e.fuel_density_kg_per_l > 0.0,
+                "positive",
+            ),
+        ] {
+            if !(ok && v.is_finite()) {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!("engine.{key} = {v}: must be {what}"),
+                });
+            }
+        }
         let spec = EngineSpecEdge {
             name: e.source.clone(),
             idle_speed_rpm: e.idle_speed_rpm,
@@ -1553,6 +1587,14 @@ mod tests {
             let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
             assert!(e.contains(&format!("'{key}'")), "{key}: {e}");
         }
+        // The engine's keys are in rpm, MJ/kg and kg/L: named so, with the value as given.
+        let mut s = Scenario::default();
+        s.engine.idle_speed_rpm = -800.0;
+        let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
+        assert!(e.contains("engine.idle_speed_rpm = -800"), "{e}");
+        s.engine.idle_speed_rpm = 90_000.0;
+        let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
+        assert!(e.contains("'engine.idle_speed_radps'"), "{e}");
     }
 
     #[test]
