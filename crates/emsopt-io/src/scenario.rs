@@ -534,6 +534,11 @@ struct Resolver<'a> {
 }
 
 impl Resolver<'_> {
+    /// A data path of the scenario, relative to its folder.
+    fn path(&self, p: &str) -> PathBuf {
+        self.base.join(p)
+    }
+
     /// `[cycle]` at `time_step_s`: the cycle read, resampled when the step is not its own.
     fn cycle(&self, section: &CycleSection, time_step_s: f64) -> Result<(Cycle, Vec<String>)> {
         let label = self.label;
@@ -590,8 +595,6 @@ impl Resolver<'_> {
     /// `[engine]`: the maps (bundled or files) and the fuel cut-off rule.
     fn engine(&self, section: &EngineSection) -> Result<(Engine, Vec<String>)> {
         let label = self.label;
-        let path = |p: &str| -> PathBuf { self.base.join(p) };
-        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
         let mut provenance = Vec::new();
         let e = section;
         // Checked in the scenario's units first: the model checks its SI fields again.
@@ -635,15 +638,15 @@ impl Resolver<'_> {
             lhv_mj_per_kg: e.lhv_mj_per_kg,
             fuel_density_kg_per_l: e.fuel_density_kg_per_l,
         };
-        let mut engine: Engine = if is_path(&e.source) {
+        let mut engine: Engine = if DataRef::is_file(&e.source) {
             let limits = e.torque_limits.as_ref().ok_or_else(|| Error::Scenario {
                 path: label.into(),
                 problem: "engine.torque_limits: a map file needs a torque-limits file (speed_rpm, max_torque_nm, min_torque_nm)".into(),
             })?;
             provenance.push(format!("engine: {} with {} (user files)", e.source, limits));
             readers::engine(
-                &CsvFile::read(&path(&e.source))?,
-                &CsvFile::read(&path(limits))?,
+                &CsvFile::read(&self.path(&e.source))?,
+                &CsvFile::read(&self.path(limits))?,
                 spec,
             )?
         } else {
@@ -679,13 +682,12 @@ impl Resolver<'_> {
     /// `[alternator]`: a measured map, or the assumed claw-pole model; the rate limit.
     fn alternator(&self, section: &AlternatorSection) -> Result<(Alternator, Vec<String>)> {
         let label = self.label;
-        let path = |p: &str| -> PathBuf { self.base.join(p) };
         let mut provenance = Vec::new();
         let a = section;
         let alternator: Alternator = match (&a.efficiency_map, &a.max_current) {
             (Some(m), Some(c)) => {
                 provenance.push(format!("alternator: measured map {m} and {c} (user files)"));
-                readers::alternator(&CsvFile::read(&path(m))?, &CsvFile::read(&path(c))?, a.pulley_ratio, a.map_voltage_v)?
+                readers::alternator(&CsvFile::read(&self.path(m))?, &CsvFile::read(&self.path(c))?, a.pulley_ratio, a.map_voltage_v)?
             }
             (None, None) => {
                 provenance.push(format!(
@@ -718,11 +720,9 @@ impl Resolver<'_> {
     /// `[battery]`: its table (bundled or a file), size, limits and charge acceptance.
     fn battery(&self, section: &BatterySection) -> Result<(Battery, Vec<String>)> {
         let label = self.label;
-        let path = |p: &str| -> PathBuf { self.base.join(p) };
-        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
         let mut provenance = Vec::new();
         let b = section;
-        let (csv, table_ah, coulombic) = if is_path(&b.source) {
+        let (csv, table_ah, coulombic) = if DataRef::is_file(&b.source) {
             let ah = b.table_capacity_ah.ok_or_else(|| Error::Scenario {
                 path: label.into(),
                 problem: "battery.table_capacity_ah: a battery file needs the capacity (Ah) its table belongs to".into(),
@@ -732,7 +732,7 @@ impl Resolver<'_> {
                 problem: "battery.coulombic_efficiency: a battery file needs its coulombic efficiency of charging (the share of a charge that is stored, e.g. 0.9 for ADVISOR's lead-acid batteries)".into(),
             })?;
             provenance.push(format!("battery: {} (user file)", b.source));
-            (CsvFile::read(&path(&b.source))?, ah, eta)
+            (CsvFile::read(&self.path(&b.source))?, ah, eta)
         } else {
             let m = lookup(
                 bundled::BATTERIES,
@@ -793,8 +793,6 @@ impl Resolver<'_> {
     /// `[loads]`: the auxiliary load and the eSC's.
     fn loads(&self, section: &LoadsSection) -> Result<((LoadProfile, LoadProfile), Vec<String>)> {
         let label = self.label;
-        let path = |p: &str| -> PathBuf { self.base.join(p) };
-        let is_path = |s: &str| matches!(DataRef::parse(s), DataRef::File(_));
         let mut provenance = Vec::new();
         let la = &section.aux;
         let bad = |key: &str, v: f64, unit: &str| Error::Scenario {
@@ -803,7 +801,7 @@ impl Resolver<'_> {
         };
         let aux = match (la.power_w, la.current_a, &la.file) {
             (None, None, Some(f)) => {
-                let (t, v, drawn) = readers::load_series(&CsvFile::read(&path(f))?)?;
+                let (t, v, drawn) = readers::load_series(&CsvFile::read(&self.path(f))?)?;
                 provenance.push(format!(
                     "auxiliary load: {f} (user file, drawn as a {})",
                     drawn.as_str()
@@ -858,8 +856,8 @@ impl Resolver<'_> {
                 provenance.push("eSC load: off".into());
                 LoadProfile::Constant(0.0)
             }
-            f if is_path(f) => {
-                let (t, v, drawn) = readers::load_series(&CsvFile::read(&path(f))?)?;
+            f if DataRef::is_file(f) => {
+                let (t, v, drawn) = readers::load_series(&CsvFile::read(&self.path(f))?)?;
                 provenance.push(format!(
                     "eSC load: {f} (user file, drawn as a {})",
                     drawn.as_str()
@@ -891,6 +889,11 @@ pub enum DataRef<'a> {
 }
 
 impl<'a> DataRef<'a> {
+    /// Whether `s` names a file (else a bundled item).
+    pub fn is_file(s: &str) -> bool {
+        matches!(DataRef::parse(s), DataRef::File(_))
+    }
+
     /// What `s` refers to.
     pub fn parse(s: &'a str) -> Self {
         if s.ends_with(".csv") || s.contains('/') || s.contains('\\') {
