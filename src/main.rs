@@ -5,7 +5,8 @@ use clap::{Parser, Subcommand};
 use emsopt_core::strategy::Case;
 use emsopt_core::vehicle::{wheel_energy, Vehicle};
 use emsopt_io::bundled;
-use emsopt_io::output::{prepare_dir, write_all, Summary};
+use emsopt_io::output::prepare_dir;
+use emsopt_io::runner::RunOptions;
 use emsopt_io::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -449,31 +450,19 @@ fn run(args: RunArgs, bars: &Bars) -> Result<()> {
         .as_deref()
         .map(emsopt_io::output::RunOutput::begin)
         .transpose()?;
-    let (mut sc, label, base) = load(scenario.as_deref())?;
-    if with_dp {
-        let rate_limited = sc.alternator.current_rate_limit_a_per_s.is_some();
-        for dp in sc.strategies.add_dp(rate_limited) {
-            eprintln!(
-                "note: --with-dp leaves {dp} out: it does not model the alternator's rate limit (alternator.current_rate_limit_a_per_s)"
-            );
-        }
-    }
-    let setup = sc.build(&label, &base)?;
-    let study = emsopt_io::study::run_with(&setup, bars)?;
-    let mut summary = Summary::new(&setup, &study);
-    if dp_convergence {
-        let price = emsopt_io::output::correction_price(&study, Case::Single).0;
-        summary.dp_convergence = Some(emsopt_io::study::dp_convergence(&setup, price)?);
+    let (sc, label, base) = load(scenario.as_deref())?;
+    let options = RunOptions {
+        with_dp,
+        dp_convergence,
+    };
+    let done = emsopt_io::runner::run_scenario(sc, &label, &base, options, bars)?;
+    for note in &done.notes {
+        eprintln!("note: {note}");
     }
     if let Some(staged) = staged {
-        let dir = staged.path();
-        let series = write_all(dir, &setup, &study, &summary)?;
-        if !no_report {
-            let toml = setup.scenario.to_toml();
-            emsopt_report::write_report(dir, &summary, &toml, &series, zoom)?;
-        }
-        staged.commit()?;
+        emsopt_report::write_run(staged, &done, !no_report, zoom)?;
     }
+    let (summary, study) = (&done.summary, &done.study);
     if json {
         println!("{}", summary.to_json());
     } else {
@@ -503,30 +492,13 @@ fn energy(args: EnergyArgs) -> Result<()> {
         json,
     } = args;
     let v = match &vehicle {
-        Some(p) => {
-            let v = emsopt_io::scenario::read_vehicle_toml(
-                p,
-                "cannot read the vehicle file (--vehicle)",
-            )?;
-            v.validate().with_context(|| p.display().to_string())?;
-            v
-        }
+        Some(p) => emsopt_io::scenario::read_vehicle_file(p)?,
         None => Vehicle::default(),
     };
     let (c, _) = emsopt_io::scenario::read_cycle(&cycle, Path::new(""), "--cycle")?;
     let e = wheel_energy(&v, &c);
     if json {
-        let j = serde_json::json!({
-            "cycle": c.name,
-            "duration_s": e.duration_s,
-            "distance_km": e.distance_m / 1000.0,
-            "traction_kj": e.traction_j / 1000.0,
-            "drag_kj": e.drag_j / 1000.0,
-            "rolling_kj": e.rolling_j / 1000.0,
-            "braking_kj": e.braking_j / 1000.0,
-            "climbing_kj": e.climbing_j / 1000.0,
-            "kinetic_change_kj": e.kinetic_change_j / 1000.0,
-        });
+        let j = emsopt_io::output::energy_json(&c, &e);
         println!("{}", serde_json::to_string_pretty(&j)?);
     } else {
         println!(

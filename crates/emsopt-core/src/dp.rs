@@ -90,7 +90,7 @@ pub struct Dp1 {
 }
 
 /// Solves DP1 backwards from the terminal cost around `soc0`.
-pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> Dp1 {
+pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> crate::Result<Dp1> {
     solve_dp1_with(net, soc0, st, &crate::progress::Silent)
 }
 
@@ -100,7 +100,7 @@ pub fn solve_dp1_with(
     soc0: f64,
     st: &DpSettings,
     progress: &dyn crate::progress::Progress,
-) -> Dp1 {
+) -> crate::Result<Dp1> {
     let grid = soc_grid(&net, soc0, st.band_pct, st.soc_points);
     let n = grid.len();
     let steps = net.len();
@@ -119,14 +119,18 @@ pub fn solve_dp1_with(
             *c = best_control(&p, &grid, next, st.control_points).map_or(INFEASIBLE_KG, |(_, v)| v);
         });
         progress.advance(1);
+        if progress.cancelled() {
+            progress.finish();
+            return Err(crate::Error::Cancelled);
+        }
     }
     progress.finish();
-    Dp1 {
+    Ok(Dp1 {
         grid,
         cost,
         points: n,
         controls: st.control_points,
-    }
+    })
 }
 
 /// A DP's SOC grid: `points` even nodes over SOC(0) ± `band_pct` %, clipped to the
@@ -354,7 +358,12 @@ fn best_control2(
 }
 
 /// Solves DP2 backwards from the terminal cost around `(soc0, u_c0)`.
-pub fn solve_dp2(net: crate::dual::Dual, soc0: f64, u_c0: f64, st: &Dp2Settings) -> Dp2 {
+pub fn solve_dp2(
+    net: crate::dual::Dual,
+    soc0: f64,
+    u_c0: f64,
+    st: &Dp2Settings,
+) -> crate::Result<Dp2> {
     solve_dp2_with(net, soc0, u_c0, st, &crate::progress::Silent)
 }
 
@@ -365,7 +374,7 @@ pub fn solve_dp2_with(
     u_c0: f64,
     st: &Dp2Settings,
     progress: &dyn crate::progress::Progress,
-) -> Dp2 {
+) -> crate::Result<Dp2> {
     let b = net.battery;
     let sc = net.supercap;
     let band = (st.band_pct / 100.0).max(1e-6);
@@ -400,14 +409,18 @@ pub fn solve_dp2_with(
                 *c = best_control2(&p, &gs, &gu, next, st).map_or(INFEASIBLE_KG, |(_, v)| v);
             });
         progress.advance(1);
+        if progress.cancelled() {
+            progress.finish();
+            return Err(crate::Error::Cancelled);
+        }
     }
     progress.finish();
-    Dp2 {
+    Ok(Dp2 {
         soc: gs,
         u_c: gu,
         cost,
         settings: *st,
-    }
+    })
 }
 
 impl Dp2 {

@@ -124,7 +124,7 @@ pub fn solve_dp_rate(
     soc0: f64,
     st: &DpRateSettings,
     progress: &dyn crate::progress::Progress,
-) -> DpRate {
+) -> crate::Result<DpRate> {
     let soc = crate::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
     let steps = net.len();
     let i_top = (0..steps)
@@ -155,9 +155,13 @@ pub fn solve_dp_rate(
                 fill_row(&p, &soc, &current, next, row);
             });
         progress.advance(1);
+        if progress.cancelled() {
+            progress.finish();
+            return Err(crate::Error::Cancelled);
+        }
     }
     progress.finish();
-    DpRate { soc, current, cost }
+    Ok(DpRate { soc, current, cost })
 }
 
 /// `J(x, u)` bilinear on the grids; off the SOC grid, the edge value plus the infeasible

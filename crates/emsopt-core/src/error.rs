@@ -51,6 +51,10 @@ pub enum Error {
     /// The shooting method failed to bracket or converge.
     #[error("shooting: {0}")]
     Shooting(String),
+
+    /// The caller stopped the work ([`crate::progress::Progress::cancelled`]).
+    #[error("cancelled by the caller")]
+    Cancelled,
 }
 
 impl Error {

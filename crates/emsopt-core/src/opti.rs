@@ -84,6 +84,7 @@ pub fn solve_opti1_with(
         let mut c = single_pmp_for(&net, soc0, s1, settings.grid);
         let r = simulate_single(net, &mut c, soc0, true, "OPTI1");
         progress.advance(1);
+        crate::progress::check(progress)?;
         match r {
             Ok(r) => Ok((r.delta_soc(), Ok(r))),
             // A trial that drains the battery to its floor (or fills it) ends where no control
@@ -516,6 +517,7 @@ pub fn solve_opti2_with(
             .collect();
         passes.set(passes.get() + seg.passes.get() + 1);
         progress.advance(1);
+        crate::progress::check(progress)?;
         Ok((run.delta_soc(), (plan.starts, run, plan.converged)))
     });
     progress.finish();

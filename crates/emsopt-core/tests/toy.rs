@@ -323,7 +323,7 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
             break;
         }
     }
-    let dp = solve_dp1(net, soc0, &st);
+    let dp = solve_dp1(net, soc0, &st).unwrap();
     let r = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
     let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
     assert!(
@@ -344,7 +344,7 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
         .num_threads(1)
         .build()
         .unwrap();
-    let dp1 = one.install(|| solve_dp1(net, soc0, &st));
+    let dp1 = one.install(|| solve_dp1(net, soc0, &st)).unwrap();
     assert_eq!(dp1, dp);
 }
 
@@ -431,7 +431,7 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
         .map(|&(f, ds, du)| f + k1 * ds.powi(2) + k2 * du.powi(2))
         .fold(f64::INFINITY, f64::min);
     assert_eq!(count, 9usize.pow(n as u32));
-    let dp = solve_dp2(net, soc0, u0, &st);
+    let dp = solve_dp2(net, soc0, u0, &st).unwrap();
     let r = simulate_dual(net, &mut dp.policy(), soc0, u0, false, "DP2").unwrap();
     let total = r.totals.fuel_kg + k1 * r.delta_soc().powi(2) + k2 * r.delta_u_c().powi(2);
     assert!(
@@ -458,7 +458,7 @@ mod dp_property {
             let net = Single::new(&d, &b);
             let st = DpSettings { soc_points: 4001, band_pct: 45.0, control_points: 4, s_max: 3.0, end_tolerance_pct: 2.0 };
             let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
-            let dp = solve_dp1(net, 0.5, &st);
+            let dp = solve_dp1(net, 0.5, &st).unwrap();
             let r = simulate_single(net, &mut dp.policy(), 0.5, false, "DP1").unwrap();
             let dp_total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
             let mut c = Replay { idx: &idx, points: 4 };

@@ -114,7 +114,7 @@ fn benches(c: &mut Criterion) {
             "solve, {} SOC x {} controls x 1081 steps",
             dp.soc_points, dp.control_points
         ),
-        |b| b.iter(|| emsopt_core::dp::solve_dp1(net, soc0, &dp)),
+        |b| b.iter(|| emsopt_core::dp::solve_dp1(net, soc0, &dp).unwrap()),
     );
     group.finish();
     let settings = sc.opti1_settings();

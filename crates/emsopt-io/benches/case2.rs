@@ -68,7 +68,7 @@ fn benches(c: &mut Criterion) {
             "solve, {} x {} states, {} x {} controls, 1081 steps",
             dp.soc_points, dp.u_c_points, dp.alt_points, dp.dc_points
         ),
-        |b| b.iter(|| emsopt_core::dp::solve_dp2(net, soc0, u0, &dp)),
+        |b| b.iter(|| emsopt_core::dp::solve_dp2(net, soc0, u0, &dp).unwrap()),
     );
     group.finish();
     let st = sc.opti2_settings();

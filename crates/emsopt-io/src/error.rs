@@ -37,6 +37,10 @@ pub enum Error {
         ext: &'static str,
     },
 
+    /// The caller stopped the work (`Progress::cancelled`).
+    #[error("cancelled by the caller")]
+    Cancelled,
+
     /// The model rejected what the file described.
     #[error("{context}: {cause}")]
     Model {

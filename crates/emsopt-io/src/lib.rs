@@ -4,6 +4,7 @@
 //! - [`csvio`], [`readers`]: CSV files to model objects, errors naming file and line;
 //! - [`scenario`]: the scenario TOML and its resolution into a model ([`scenario::Setup`]);
 //! - [`study`]: runs the strategies a scenario names;
+//! - [`runner`]: the whole of `emsopt run` from scenario to summary, for every front end;
 //! - [`output`]: summary JSON, time-series CSV, written atomically;
 //! - [`columns`]: the time series' columns, one table of name, unit and value;
 //! - [`sweep`]: design sweeps over scenario keys, resumable and shardable.
@@ -14,6 +15,7 @@ pub mod csvio;
 pub mod error;
 pub mod output;
 pub mod readers;
+pub mod runner;
 pub mod scenario;
 pub mod study;
 pub mod sweep;

@@ -543,31 +543,43 @@ impl Summary {
     }
 }
 
-/// The time series of one strategy as CSV, the columns of [`crate::columns::COLUMNS`];
-/// case 2 adds the DC/DC and supercapacitor columns.
-pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
-    use crate::columns::{Cell, Row, SupercapRow, COLUMNS};
+/// `emsopt energy --json`: a cycle's duration, distance (km) and wheel energies (kJ).
+pub fn energy_json(
+    cycle: &emsopt_core::cycle::Cycle,
+    e: &emsopt_core::vehicle::WheelEnergy,
+) -> serde_json::Value {
+    serde_json::json!({
+        "cycle": cycle.name,
+        "duration_s": e.duration_s,
+        "distance_km": e.distance_m / 1000.0,
+        "traction_kj": e.traction_j / 1000.0,
+        "drag_kj": e.drag_j / 1000.0,
+        "rolling_kj": e.rolling_j / 1000.0,
+        "braking_kj": e.braking_j / 1000.0,
+        "climbing_kj": e.climbing_j / 1000.0,
+        "kinetic_change_kj": e.kinetic_change_j / 1000.0,
+    })
+}
+
+/// The columns of a strategy's time series: [`crate::columns::COLUMNS`], with case 2's
+/// DC/DC and supercapacitor columns for a case-2 strategy.
+pub fn timeseries_columns(r: &StrategyResult) -> Vec<&'static crate::columns::Column> {
     let two = matches!(r.run, Run::Dual(_));
-    let columns: Vec<_> = COLUMNS.iter().filter(|c| two || !c.dual_only).collect();
-    let mut out = String::with_capacity(320 * setup.drive.len());
-    let names: Vec<&str> = columns.iter().map(|c| c.name).collect();
-    out.push_str(&names.join(","));
-    out.push('\n');
-    let mut write_row = |row: &Row| {
-        for (k, c) in columns.iter().enumerate() {
-            if k > 0 {
-                out.push(',');
-            }
-            let _ = write!(out, "{}", (c.get)(row).unwrap_or(Cell::Maybe(None)));
-        }
-        out.push('\n');
-    };
+    crate::columns::COLUMNS
+        .iter()
+        .filter(|c| two || !c.dual_only)
+        .collect()
+}
+
+/// Calls `f` with every row of a strategy's time series, in time order.
+pub fn for_each_row(setup: &Setup, r: &StrategyResult, mut f: impl FnMut(&crate::columns::Row)) {
+    use crate::columns::{Row, SupercapRow};
     let steps = setup.drive.steps.iter();
     match &r.run {
         Run::Single(run) => {
             for (s, rec) in steps.zip(run.history.iter().flatten()) {
                 let d = &rec.decision;
-                write_row(&Row {
+                f(&Row {
                     step: s,
                     soc: rec.soc,
                     bus: rec.flows.bus(),
@@ -582,20 +594,20 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
         Run::Dual(run) => {
             let sc = &setup.scenario.supercap;
             for (s, rec) in steps.zip(run.history.iter().flatten()) {
-                let (f, d) = (&rec.flows, &rec.decision);
-                write_row(&Row {
+                let (fl, d) = (&rec.flows, &rec.decision);
+                f(&Row {
                     step: s,
                     soc: rec.soc,
-                    bus: f.bus(),
+                    bus: fl.bus(),
                     lambda1: d.lambda1,
                     s1: d.s1,
                     hamiltonian: d.hamiltonian,
-                    u_esc: f.u_sc,
+                    u_esc: fl.u_sc,
                     supercap: Some(SupercapRow {
-                        i_dc_out: f.i_dc_out,
-                        p_dc_in: f.p_dc_in,
+                        i_dc_out: fl.i_dc_out,
+                        p_dc_in: fl.p_dc_in,
                         u_c: rec.u_c,
-                        i_sc: f.i_sc,
+                        i_sc: fl.i_sc,
                         soc_sc: sc.soc(rec.u_c),
                         lambda2: d.lambda2,
                         s2: d.s2,
@@ -604,6 +616,25 @@ pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
             }
         }
     }
+}
+
+/// The time series of one strategy as CSV, the columns of [`timeseries_columns`].
+pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
+    use crate::columns::Cell;
+    let columns = timeseries_columns(r);
+    let mut out = String::with_capacity(320 * setup.drive.len());
+    let names: Vec<&str> = columns.iter().map(|c| c.name).collect();
+    out.push_str(&names.join(","));
+    out.push('\n');
+    for_each_row(setup, r, |row| {
+        for (k, c) in columns.iter().enumerate() {
+            if k > 0 {
+                out.push(',');
+            }
+            let _ = write!(out, "{}", (c.get)(row).unwrap_or(Cell::Maybe(None)));
+        }
+        out.push('\n');
+    });
     out
 }
 

@@ -877,6 +877,40 @@ impl Resolver<'_> {
     }
 }
 
+/// Sets the dotted key `a.b.c` in the scenario table `t` (every section written out, as
+/// [`Scenario`] serialises); a value for one of [`ALTERNATIVE_KEYS`] replaces the others of
+/// its group. The error names the key and the sections there are.
+pub fn set_key(t: &mut toml::Table, key: &str, v: toml::Value) -> std::result::Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let (leaf, parents) = parts.split_last().ok_or("empty key")?;
+    let mut cur = t;
+    for (i, part) in parents.iter().enumerate() {
+        let known = cur.keys().cloned().collect::<Vec<_>>().join(", ");
+        cur = match cur.get_mut(*part) {
+            Some(toml::Value::Table(next)) => next,
+            _ => {
+                return Err(format!(
+                    "`{key}`: `{}` is no section of the scenario; there are: {known}",
+                    parts[..=i].join(".")
+                ))
+            }
+        };
+    }
+    cur.insert(leaf.to_string(), v);
+    // A value for one of a set of alternatives (a load's power or current) replaces the
+    // base's choice among them.
+    for group in ALTERNATIVE_KEYS {
+        if group.contains(&key) {
+            for other in group.iter().filter(|o| **o != key) {
+                if let Some((_, name)) = other.rsplit_once('.') {
+                    cur.remove(name);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A reference to data in a scenario: a bundled item's name, or a file's path (relative to
 /// the scenario file). A path ends in `.csv` or holds a `/` or `\\`; anything else is a
 /// name. The one rule of `emsopt run`, `emsopt energy`, sweeps and the FMU.
@@ -944,6 +978,27 @@ pub fn read_vehicle_toml(path: &Path, action: &'static str) -> Result<Vehicle> {
         path: path.display().to_string(),
         problem: e.to_string().trim_end().to_string(),
     })
+}
+
+/// A vehicle file (`emsopt energy --vehicle`), read and checked; errors name the file.
+pub fn read_vehicle_file(path: &Path) -> Result<Vehicle> {
+    let v = read_vehicle_toml(path, "cannot read the vehicle file (--vehicle)")?;
+    v.validate()
+        .map_err(Error::model(path.display().to_string()))?;
+    Ok(v)
+}
+
+/// A vehicle from the keys of `[vehicle]` (the ADVISOR small car's values where a key is
+/// left out), checked; `label` names it in errors.
+pub fn vehicle_from_table(label: &str, t: toml::Table) -> Result<Vehicle> {
+    let v: Vehicle = toml::Value::Table(t)
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::Scenario {
+            path: label.to_string(),
+            problem: e.to_string().trim_end().to_string(),
+        })?;
+    v.validate().map_err(Error::model(label))?;
+    Ok(v)
 }
 
 /// Calls `f` on every string in a TOML value, depth first.
@@ -1025,6 +1080,24 @@ impl Scenario {
                     Ok(_) => bad(e),
                 },
             )
+    }
+
+    /// The scenario with the dotted keys set (`battery.capacity_ah`, the keys of `emsopt
+    /// scenario show` and of sweeps); `label` names it in errors. Only the keys and types are
+    /// checked here; [`Scenario::build`] checks the values.
+    pub fn with_values(&self, label: &str, values: &[(String, toml::Value)]) -> Result<Scenario> {
+        let bad = |problem: String| Error::Scenario {
+            path: label.to_string(),
+            problem,
+        };
+        let mut t = toml::Table::try_from(self)
+            .map_err(|e| bad(format!("cannot represent the scenario: {e}")))?;
+        for (key, v) in values {
+            set_key(&mut t, key, v.clone()).map_err(bad)?;
+        }
+        toml::Value::Table(t)
+            .try_into()
+            .map_err(|e: toml::de::Error| bad(e.to_string().trim_end().to_string()))
     }
 
     /// Reads a scenario file.

@@ -181,7 +181,8 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
                 control_points,
                 ..st
             },
-        );
+        )
+        .map_err(Error::model(format!("{}: DP1 convergence", setup.label)))?;
         let solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
         let run = simulate_single(net, &mut dp.policy(), soc0, false, Strategy::DP1.name())
             .map_err(Error::model(format!("{}: DP1", setup.label)))?;
@@ -243,13 +244,17 @@ pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -
     };
     for &strategy in &sc.strategies.run {
         let t0 = Instant::now();
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
         // One strategy's failure (a shooting that finds no admissible trial, DP refusing a
-        // rate limit) ends that strategy only.
+        // rate limit) ends that strategy only; a stop asked for ends the study.
         match ctx.run(strategy) {
             Ok(r) => results.push(StrategyResult {
                 solve_time_ms: t0.elapsed().as_secs_f64() * 1e3,
                 ..r
             }),
+            Err(_) if progress.cancelled() => return Err(Error::Cancelled),
             Err(e) => failures.push(Failure {
                 strategy,
                 error: e.to_string(),
@@ -326,7 +331,8 @@ impl Context<'_> {
                 st.validate_for(setup.drive.len())
                     .map_err(Error::model_in(setup.label.clone(), "strategies.dp_rate"))?;
                 let plain = Single::new(&setup.drive, &setup.battery);
-                let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress);
+                let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress)
+                    .map_err(failed())?;
                 one(simulate_single(plain, &mut dp.policy(), soc0, true, name).map_err(failed())?)
             }
             (Method::DynamicProgramming, Case::Single) => {
@@ -338,7 +344,8 @@ impl Context<'_> {
                     own = TorqueFactorCache::new(&setup.drive, st.control_points);
                     Single::new(&setup.drive, &setup.battery).with_cache(&own)
                 };
-                let dp = emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress);
+                let dp =
+                    emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress).map_err(failed())?;
                 one(simulate_single(dnet, &mut dp.policy(), soc0, true, name).map_err(failed())?)
             }
             (Method::DynamicProgramming, Case::Dual) if rate_limited => {
@@ -349,7 +356,8 @@ impl Context<'_> {
             }
             (Method::DynamicProgramming, Case::Dual) => {
                 let dp =
-                    emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress);
+                    emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress)
+                        .map_err(failed())?;
                 two(
                     simulate_dual(dual, &mut dp.policy(), soc2, u_c0, true, name)
                         .map_err(failed())?,

@@ -151,7 +151,7 @@ impl Sweep {
     pub fn parse(label: &str, text: &str, dir: &Path) -> Result<Sweep> {
         let f: SweepFile =
             toml::from_str(text).map_err(|e| bad(label, e.to_string().trim_end().to_string()))?;
-        let (mut scenario, base_dir) = match &f.base {
+        let (scenario, base_dir) = match &f.base {
             Some(b) => {
                 let p = dir.join(b);
                 let s = Scenario::read(&p)?;
@@ -159,16 +159,39 @@ impl Sweep {
             }
             None => (Scenario::default(), dir.to_path_buf()),
         };
-        if let Some(st) = &f.strategies {
+        Sweep::new(
+            label,
+            scenario,
+            &base_dir,
+            f.strategies.as_deref(),
+            f.axes.as_ref(),
+            f.points.as_deref(),
+        )
+    }
+
+    /// A sweep of `scenario` (its paths relative to `base_dir`): `strategies` in place of
+    /// its own, and either `axes` (a full factorial, the last axis fastest) or `points` (an
+    /// explicit list), as a sweep file gives them. Every distinct (key, value) is checked
+    /// by building its scenario before any point runs.
+    pub fn new(
+        label: &str,
+        mut scenario: Scenario,
+        base_dir: &Path,
+        strategies: Option<&[Strategy]>,
+        axes: Option<&toml::Table>,
+        points: Option<&[toml::Table]>,
+    ) -> Result<Sweep> {
+        let base_dir = base_dir.to_path_buf();
+        if let Some(st) = strategies {
             if st.is_empty() {
                 return Err(bad(label, "strategies = []: name at least one strategy, e.g. [\"BL1\", \"OPTI1\", \"RT1\"]".into()));
             }
-            scenario.strategies.run = st.clone();
+            scenario.strategies.run = st.to_vec();
         }
         scenario.resolve_vehicle(&base_dir)?;
         let base = toml::Table::try_from(&scenario)
             .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))?;
-        let (axes, points) = match (&f.axes, &f.points) {
+        let (axes, points) = match (axes, points) {
             (Some(_), Some(_)) => {
                 return Err(bad(label, "both [axes] and points: give one (axes: full factorial; points: an explicit list)".into()))
             }
@@ -217,7 +240,8 @@ impl Sweep {
     pub fn scenario(&self, p: &Point) -> Result<Scenario> {
         let mut t = self.base.clone();
         for (key, v) in &p.params {
-            set(&mut t, key, v.clone()).map_err(|m| bad(&self.label, m))?;
+            crate::scenario::set_key(&mut t, key, v.clone())
+                .map_err(|m| bad(&self.label, format!("axis {m}")))?;
         }
         let mut s: Scenario = toml::Value::Table(t).try_into().map_err(|e| {
             bad(
@@ -309,38 +333,6 @@ fn rows(summary: &Summary) -> Vec<serde_json::Value> {
             v
         })
         .collect()
-}
-
-/// Sets `a.b.c` in `t`; the parent table must exist (the base has every section).
-fn set(t: &mut toml::Table, key: &str, v: toml::Value) -> std::result::Result<(), String> {
-    let parts: Vec<&str> = key.split('.').collect();
-    let (leaf, parents) = parts.split_last().ok_or("empty key")?;
-    let mut cur = t;
-    for (i, part) in parents.iter().enumerate() {
-        let known = cur.keys().cloned().collect::<Vec<_>>().join(", ");
-        cur = match cur.get_mut(*part) {
-            Some(toml::Value::Table(next)) => next,
-            _ => {
-                return Err(format!(
-                    "axis `{key}`: `{}` is no section of the scenario; there are: {known}",
-                    parts[..=i].join(".")
-                ))
-            }
-        };
-    }
-    cur.insert(leaf.to_string(), v);
-    // A value for one of a set of alternatives (a load's power or current) replaces the
-    // base's choice among them.
-    for group in crate::scenario::ALTERNATIVE_KEYS {
-        if group.contains(&key) {
-            for other in group.iter().filter(|o| **o != key) {
-                if let Some((_, name)) = other.rsplit_once('.') {
-                    cur.remove(name);
-                }
-            }
-        }
-    }
-    Ok(())
 }
 
 fn factorial(label: &str, axes: &toml::Table) -> Result<(Vec<String>, Vec<Point>)> {
@@ -780,6 +772,51 @@ pub fn run(
     })
 }
 
+/// Most threads [`run_in_memory`] starts.
+pub const MAX_THREADS: usize = 1024;
+
+/// Runs every point of `sweep` in memory (no results folder), in parallel on `threads`
+/// threads (`None`: one per core), and gives the records in point order: the same records
+/// whatever the thread count. Stops with [`Error::Cancelled`] when `progress` asks.
+pub fn run_in_memory(
+    sweep: &Sweep,
+    threads: Option<usize>,
+    progress: &dyn Progress,
+) -> Result<Vec<PointRecord>> {
+    let work = || -> Result<Vec<PointRecord>> {
+        progress.start("sweep points", sweep.points.len() as u64);
+        let records: Vec<Option<PointRecord>> = sweep
+            .points
+            .par_iter()
+            .map(|p| {
+                if progress.cancelled() {
+                    return None;
+                }
+                let r = sweep.run_point(p);
+                progress.advance(1);
+                Some(r)
+            })
+            .collect();
+        progress.finish();
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        Ok(records.into_iter().flatten().collect())
+    };
+    match threads {
+        None => work(),
+        Some(n) if (1..=MAX_THREADS).contains(&n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| bad(&sweep.label, format!("cannot start {n} threads: {e}")))?
+            .install(work),
+        Some(n) => Err(bad(
+            &sweep.label,
+            format!("threads = {n}: give 1 to {MAX_THREADS}, or none for one per core"),
+        )),
+    }
+}
+
 /// The records of `points`, one per point, by index; `(records, missing keys, duplicated
 /// keys, keys not among the points)`.
 pub fn collate(
@@ -811,43 +848,65 @@ pub fn collate(
 }
 
 /// The joined table: one row per (point, strategy), every parameter and every summary
-/// figure; a failed point is one row with its error.
-pub fn results_csv(axes: &[String], records: &[PointRecord]) -> Result<String> {
+/// figure; a failed point is one row with its error. `(column names, rows)`; absent cells
+/// are `null`.
+pub fn result_table(
+    axes: &[String],
+    records: &[PointRecord],
+) -> (Vec<String>, Vec<Vec<serde_json::Value>>) {
+    use serde_json::Value;
     let fields: Vec<String> = records
         .iter()
         .flat_map(|r| r.strategies.first())
         .find_map(|s| s.as_object().map(|m| m.keys().cloned().collect()))
         .unwrap_or_default();
-    let mut w = csv::Writer::from_writer(Vec::new());
     let mut head: Vec<String> = vec!["point_index".into(), "point".into()];
     head.extend(axes.iter().cloned());
     head.extend(fields.iter().cloned());
     head.push("error".into());
+    let mut rows = Vec::with_capacity(records.len());
+    for r in records {
+        let mut base = vec![Value::from(r.point_index), Value::from(r.point.clone())];
+        base.extend(
+            axes.iter()
+                .map(|a| r.params.get(a).cloned().unwrap_or(Value::Null)),
+        );
+        if r.strategies.is_empty() {
+            let mut row = base.clone();
+            row.extend(fields.iter().map(|_| Value::Null));
+            row.push(r.error.clone().map_or(Value::Null, Value::String));
+            rows.push(row);
+        }
+        for s in &r.strategies {
+            let mut row = base.clone();
+            row.extend(
+                fields
+                    .iter()
+                    .map(|f| s.get(f).cloned().unwrap_or(Value::Null)),
+            );
+            row.push(Value::Null);
+            rows.push(row);
+        }
+    }
+    (head, rows)
+}
+
+/// [`result_table`] as CSV: numbers in full, absent cells empty.
+pub fn results_csv(axes: &[String], records: &[PointRecord]) -> Result<String> {
+    let (head, rows) = result_table(axes, records);
+    let mut w = csv::Writer::from_writer(Vec::new());
     let err = |e: csv::Error| Error::Scenario {
         path: RESULTS_CSV.into(),
         problem: e.to_string(),
     };
     w.write_record(&head).map_err(err)?;
-    let cell = |v: Option<&serde_json::Value>| match v {
-        None | Some(serde_json::Value::Null) => String::new(),
-        Some(serde_json::Value::String(s)) => s.clone(),
-        Some(v) => v.to_string(),
+    let cell = |v: &serde_json::Value| match v {
+        serde_json::Value::Null => String::new(),
+        serde_json::Value::String(s) => s.clone(),
+        v => v.to_string(),
     };
-    for r in records {
-        let mut base = vec![r.point_index.to_string(), r.point.clone()];
-        base.extend(axes.iter().map(|a| cell(r.params.get(a))));
-        if r.strategies.is_empty() {
-            let mut row = base.clone();
-            row.extend(fields.iter().map(|_| String::new()));
-            row.push(r.error.clone().unwrap_or_default());
-            w.write_record(&row).map_err(err)?;
-        }
-        for s in &r.strategies {
-            let mut row = base.clone();
-            row.extend(fields.iter().map(|f| cell(s.get(f))));
-            row.push(String::new());
-            w.write_record(&row).map_err(err)?;
-        }
+    for row in &rows {
+        w.write_record(row.iter().map(cell)).map_err(err)?;
     }
     let bytes = w.into_inner().map_err(|e| Error::Scenario {
         path: RESULTS_CSV.into(),

@@ -283,7 +283,7 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
         soc_points: 201,
         ..Default::default()
     };
-    let coarse = solve_dp1(net, soc0, &st);
+    let coarse = solve_dp1(net, soc0, &st).unwrap();
     let r = simulate_single(net, &mut coarse.policy(), soc0, true, "DP1").unwrap();
     check_books(&s, &r);
     check_limits(&s, &r);

@@ -280,7 +280,7 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
         dc_points: 6,
         ..Default::default()
     };
-    let dp = solve_dp2(n, soc0, u0, &st);
+    let dp = solve_dp2(n, soc0, u0, &st).unwrap();
     let r = simulate_dual(n, &mut dp.policy(), soc0, u0, true, "DP2").unwrap();
     check(&s, &r);
     let mut c = Rt2::new(

@@ -211,7 +211,7 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
         current_points: 6,
         ..Default::default()
     };
-    let dp = solve_dp_rate(net, soc0, &st, &emsopt_core::progress::Silent);
+    let dp = solve_dp_rate(net, soc0, &st, &emsopt_core::progress::Silent).unwrap();
     let i_top = setup
         .drive
         .steps

@@ -21,6 +21,24 @@ pub use error::{Error, Result};
 use emsopt_io::output::{write_atomic, Summary, TimeSeriesFile};
 use std::path::{Path, PathBuf};
 
+/// Writes what `emsopt run --out DIR` writes into the folder `staged` was begun on
+/// ([`emsopt_io::output::RunOutput::begin`]): `summary.json`, one time series per strategy
+/// and, with `report`, the figures and `report.html`. The files are staged and moved in
+/// together; on an error none is left. Returns the names written.
+pub fn write_run(
+    staged: emsopt_io::output::RunOutput,
+    run: &emsopt_io::runner::Finished,
+    report: bool,
+    zoom: Option<(f64, f64)>,
+) -> Result<Vec<String>> {
+    let series = emsopt_io::output::write_all(staged.path(), &run.setup, &run.study, &run.summary)?;
+    if report {
+        let toml = run.setup.scenario.to_toml();
+        write_report(staged.path(), &run.summary, &toml, &series, zoom)?;
+    }
+    Ok(staged.commit()?)
+}
+
 /// Writes every figure as `NAME.svg` and `NAME.png` and `report.html` into `dir`, from the
 /// time series just written; `zoom`: the alternator-torque window, s. Returns the files
 /// written.
