@@ -1,0 +1,349 @@
+"""emsopt: optimal energy management of a car's 14 V power net, from Python.
+
+The same model, strategies and numbers as the ``emsopt`` command-line program (the
+package binds its Rust crates; nothing is computed twice). SI units inside; the unit is in
+every column and field name (``speed_kmh``, ``fuel_g``, ``battery_soc`` as a fraction).
+
+    >>> import emsopt
+    >>> result = emsopt.run()                      # the bundled default scenario
+    >>> result.summary["strategies"][0]["fuel_corrected_g"]
+    >>> soc = result.timeseries("RT1")["soc_fraction"]
+
+See ``help(emsopt.run)``, ``emsopt.Scenario``, ``emsopt.sweep`` and ``emsopt.Controller``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import warnings
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+from ._native import (
+    DataError,
+    EmsoptError,
+    FileError,
+    InfeasibleError,
+    InternalError,
+    MeasurementError,
+    ModelError,
+    ReportError,
+    Scenario,
+    ScenarioError,
+    StrategyError,
+)
+
+__version__: str = _native.__version__
+
+__all__ = [
+    "Controller",
+    "DataError",
+    "EmsoptError",
+    "FileError",
+    "InfeasibleError",
+    "InternalError",
+    "MeasurementError",
+    "ModelError",
+    "ReportError",
+    "Result",
+    "Scenario",
+    "ScenarioError",
+    "StrategyError",
+    "bundled",
+    "energy",
+    "measurements",
+    "run",
+    "strategies",
+    "sweep",
+]
+
+#: ``progress(what, done, total)``; ``total`` is 0 when not known in advance.
+ProgressCallback = Callable[[str, int, int], Any]
+Progress = Union[None, bool, ProgressCallback]
+
+
+def _progress(progress: Progress) -> Optional[ProgressCallback]:
+    """The callback for ``progress``: None/False: none; True: a tqdm bar per stage when
+    tqdm is installed, else a line per stage on stderr; a callable: itself."""
+    if progress is None or progress is False:
+        return None
+    if callable(progress):
+        return progress
+    if progress is not True:
+        raise TypeError(f"progress = {progress!r}: give None, True or a callable(what, done, total)")
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        tqdm = None
+    state: Dict[str, Any] = {"what": None, "bar": None}
+
+    def show(what: str, done: int, total: int) -> None:
+        if what != state["what"]:
+            if state["bar"] is not None:
+                state["bar"].close()
+            state["what"] = what
+            if tqdm is not None:
+                state["bar"] = tqdm(total=total or None, desc=what, leave=False)
+            else:
+                print(f"emsopt: {what}", file=sys.stderr)
+        bar = state["bar"]
+        if bar is not None:
+            bar.update(done - bar.n)
+
+    return show
+
+
+def strategies() -> List[str]:
+    """Every strategy's name: BL1, OPTI1, RT1, DP1, BL2, OPTI2, RT2, DP2."""
+    return list(_native.strategy_names())
+
+
+class Result:
+    """A finished run: ``summary`` (the dict ``emsopt run --json`` prints), each
+    strategy's time series, and ``write`` for the files ``emsopt run --out`` writes."""
+
+    def __init__(self, native: "_native.Run") -> None:
+        self._native = native
+
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """``summary.json`` as a dict (a fresh copy each time)."""
+        return json.loads(self._native.summary_json())
+
+    @property
+    def strategies(self) -> List[str]:
+        """The strategies that ran, in order (failed ones are in ``failures``)."""
+        return list(self._native.strategies())
+
+    @property
+    def failures(self) -> List[tuple]:
+        """``(strategy, error message)`` of every strategy that failed."""
+        return list(self._native.failures())
+
+    @property
+    def notes(self) -> List[str]:
+        """What the run says beside its results (a DP left out, and why)."""
+        return list(self._native.notes())
+
+    def scenario_toml(self) -> str:
+        """The scenario as it ran, as TOML."""
+        return self._native.scenario_toml()
+
+    def timeseries(self, strategy: str) -> Dict[str, np.ndarray]:
+        """A strategy's time series as ``{column: array}``: the columns and values of
+        ``timeseries_<NAME>.csv`` (float64; ``gear`` int64; ``clutch`` str; an empty CSV
+        cell is NaN). Units are in the names; the README lists every column."""
+        out: Dict[str, np.ndarray] = {}
+        for name, _unit, kind, data in self._native.columns(strategy):
+            if kind == "str":
+                out[name] = np.array(data, dtype=str)
+            else:
+                out[name] = np.frombuffer(data, dtype=np.dtype(kind)).copy()
+        return out
+
+    def units(self, strategy: str) -> Dict[str, str]:
+        """Each time-series column's unit (``1``: a ratio; empty: a label)."""
+        return {name: unit for name, unit, _kind, _data in self._native.columns(strategy)}
+
+    def timeseries_csv(self, strategy: str) -> str:
+        """``timeseries_<NAME>.csv`` as text."""
+        return self._native.timeseries_csv(strategy)
+
+    def to_pandas(self, strategy: str) -> "Any":
+        """The time series as a pandas DataFrame (pandas must be installed)."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("to_pandas needs pandas: python3 -m pip install pandas") from e
+        return pd.DataFrame(self.timeseries(strategy))
+
+    def write(self, out_dir: Union[str, os.PathLike], report: bool = True,
+              zoom: Optional[tuple] = None) -> List[str]:
+        """Writes what ``emsopt run --out OUT_DIR`` writes (``summary.json``, one
+        ``timeseries_<NAME>.csv`` per strategy and, with ``report``, the figures and
+        ``report.html``), all files moved in together. ``zoom``: the alternator-torque
+        window ``(start_s, end_s)``. Returns the file names written."""
+        return list(self._native.write(os.fspath(out_dir), report, zoom))
+
+    def __repr__(self) -> str:
+        return f"<emsopt.Result {', '.join(self.strategies)}>"
+
+
+def run(scenario: Optional[Scenario] = None, strategies: Optional[Sequence[str]] = None,
+        with_dp: bool = False, dp_convergence: bool = False,
+        progress: Progress = None) -> Result:
+    """Runs a scenario as ``emsopt run`` does and returns its :class:`Result`.
+
+    scenario: an :class:`emsopt.Scenario` (the bundled default when None).
+    strategies: names to run in place of the scenario's ``strategies.run``, e.g.
+        ``["BL1", "OPTI1", "RT1"]``.
+    with_dp: also run DP1 (and DP2 when a case-2 strategy runs), the global optima.
+    dp_convergence: also rerun DP1 at a quarter, half and the full SOC grid.
+    progress: None (off), True (tqdm bars if installed) or ``callable(what, done, total)``.
+
+    The GIL is released while it runs and Ctrl-C stops it (KeyboardInterrupt). A strategy
+    that fails raises :class:`StrategyError` once the others have run; its ``.result``
+    holds their results.
+    """
+    native = _native.run(scenario, None if strategies is None else list(strategies),
+                         with_dp, dp_convergence, _progress(progress))
+    result = Result(native)
+    for note in result.notes:
+        warnings.warn(note, stacklevel=2)
+    if result.failures:
+        names = ", ".join(name for name, _ in result.failures)
+        details = "; ".join(f"{name}: {why}" for name, why in result.failures)
+        err = StrategyError(f"{len(result.failures)} of {len(result.failures) + len(result.strategies)} "
+                            f"strategies failed ({names}): {details}")
+        err.result = result  # type: ignore[attr-defined]
+        raise err
+    return result
+
+
+def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[Any]]] = None,
+          points: Optional[Sequence[Mapping[str, Any]]] = None,
+          strategies: Optional[Sequence[str]] = None, threads: Optional[int] = None,
+          progress: Progress = None, as_frame: bool = False) -> Any:
+    """Runs a design sweep as ``emsopt sweep`` does, in memory.
+
+    base: the scenario swept (the bundled default when None).
+    axes: ``{dotted key: [values]}``, the full factorial (the last key fastest), or
+    points: ``[{dotted key: value, ...}, ...]``, an explicit list (give one of the two).
+    strategies: names in place of the base's ``strategies.run``.
+    threads: worker threads (default: one per core); the numbers do not depend on it.
+
+    Returns the rows of ``results.csv`` (one per point and strategy: ``point_index``,
+    ``point``, the swept keys, every summary figure, ``error``) as a list of dicts, or a
+    pandas DataFrame with ``as_frame=True``. Every (key, value) is checked before any point
+    runs; a point that fails is a row with its ``error``.
+    """
+    text = _native.sweep(base, None if axes is None else dict(axes),
+                         None if points is None else [dict(p) for p in points],
+                         None if strategies is None else list(strategies), threads,
+                         _progress(progress))
+    rows = json.loads(text)
+    if as_frame:
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("as_frame=True needs pandas: python3 -m pip install pandas") from e
+        return pd.DataFrame(rows)
+    return rows
+
+
+def energy(cycle: Union[str, os.PathLike], vehicle: Union[None, str, os.PathLike, Mapping[str, float]] = None) -> Dict[str, Any]:
+    """``emsopt energy --json``: duration (s), distance (km) and wheel energies (kJ) of a
+    cycle (a bundled name or a ``time_s,speed_kmh`` CSV path) for a vehicle (a TOML path,
+    a dict of ``[vehicle]`` keys, or the ADVISOR small car when None)."""
+    if vehicle is not None and not isinstance(vehicle, Mapping):
+        vehicle = os.fspath(vehicle)
+    elif vehicle is not None:
+        vehicle = dict(vehicle)
+    return json.loads(_native.energy(os.fspath(cycle), vehicle))
+
+
+def bundled() -> Dict[str, List[Dict[str, str]]]:
+    """The data compiled into emsopt, as ``emsopt list`` shows it: cycles, engines and
+    batteries, each with its name, file under ``data/`` and provenance."""
+    return _native.bundled()
+
+
+_CLUTCH = {"closed": 0.0, "slipping": 1.0, "open": 2.0}
+
+
+def _clutch_codes(words: Iterable[Any]) -> np.ndarray:
+    """Clutch words ('closed', 'slipping', 'open') as the C codes 0, 1, 2."""
+    out = []
+    for i, w in enumerate(words):
+        try:
+            out.append(_CLUTCH[str(w)])
+        except KeyError:
+            raise MeasurementError(f"row {i}: clutch = {w!r}: must be 'closed', 'slipping' or 'open' (or 0, 1, 2)") from None
+    return np.array(out, dtype=np.float64)
+
+
+def measurements(timeseries: Mapping[str, np.ndarray]) -> Dict[str, np.ndarray]:
+    """The controller's measurements in a run's time series (``Result.timeseries``), as
+    the C replay reads them: speed in m/s, the clutch as its code, the loads' power parts,
+    and each step's length the time to the next row (the last row: the step before)."""
+    t = np.asarray(timeseries["time_s"], dtype=np.float64)
+    if t.size < 2:
+        raise MeasurementError("time_s: fewer than two rows; a step's length is the time to the next row")
+    dt = np.empty_like(t)
+    dt[:-1] = t[1:] - t[:-1]
+    dt[-1] = t[-1] - t[-2]
+    clutch = _clutch_codes(timeseries["clutch"])
+    m = {
+        "dt_s": dt,
+        "vehicle_speed_mps": np.asarray(timeseries["speed_kmh"], dtype=np.float64) / 3.6,
+        "gear": np.asarray(timeseries["gear"], dtype=np.float64),
+        "clutch": clutch,
+        "engine_speed_radps": np.asarray(timeseries["engine_speed_radps"], dtype=np.float64),
+        "primary_shaft_torque_nm": np.asarray(timeseries["primary_shaft_torque_nm"], dtype=np.float64),
+        "aux_power_w": np.asarray(timeseries["aux_power_w"], dtype=np.float64),
+        "esc_power_w": np.asarray(timeseries["esc_power_w"], dtype=np.float64),
+        "battery_soc": np.asarray(timeseries["soc_fraction"], dtype=np.float64),
+    }
+    if "supercap_voltage_v" in timeseries:
+        m["supercap_voltage_v"] = np.asarray(timeseries["supercap_voltage_v"], dtype=np.float64)
+    return m
+
+
+class Controller:
+    """RT1 (``case=1``) or RT2 (``case=2``), step by step, as the C ABI and the FMU run it:
+    the same fields, the same checks and, for the same measurements, the same bits as
+    ``emsopt run``.
+
+        >>> ctl = emsopt.Controller(case=1)
+        >>> u = ctl.step(dt_s=1.0, vehicle_speed_mps=10.0, gear=2, clutch="closed",
+        ...              engine_speed_radps=200.0, primary_shaft_torque_nm=20.0,
+        ...              aux_power_w=750.0, esc_power_w=0.0, battery_soc=0.75)
+        >>> u["alternator_current_a"]
+    """
+
+    #: The measurement fields (SI units; ``battery_soc`` a fraction; ``clutch`` 0 closed,
+    #: 1 slipping, 2 open, or the words).
+    measurement_fields: List[str] = list(_native.Controller.measurement_fields)
+    #: The control fields.
+    control_fields: List[str] = list(_native.Controller.control_fields)
+
+    def __init__(self, case: int = 1, scenario: Optional[Scenario] = None) -> None:
+        """The controller of ``scenario`` (the bundled default when None): its model,
+        grids, gains and, as set points, its initial SOC and supercapacitor voltage."""
+        self._native = _native.Controller(case, scenario)
+
+    @property
+    def case(self) -> int:
+        """1 (RT1) or 2 (RT2)."""
+        return self._native.case
+
+    def step(self, measurement: Optional[Mapping[str, Any]] = None, **fields: Any) -> Dict[str, float]:
+        """One step. ``measurement`` (or keywords) gives every measurement field; a load
+        may be given by its current part, its power part or both (a load draws
+        ``current + power / U``; a part left out is 0). Returns the controls: alternator
+        current set point (A) and torque (N·m), DC/DC current (A), s1 and s2."""
+        return self._native.step(None if measurement is None else dict(measurement), **fields)
+
+    def replay(self, measurements: Mapping[str, Any], reset: bool = True) -> Dict[str, np.ndarray]:
+        """Steps through a whole log: ``measurements`` maps measurement fields to arrays of
+        one length (see :func:`emsopt.measurements` for a run's time series). Returns the
+        controls as arrays. Starts from the state after construction unless
+        ``reset=False``. An error names the row."""
+        cols = {}
+        for k, v in measurements.items():
+            if k == "clutch" and np.asarray(v).dtype.kind in "US":
+                v = _clutch_codes(v)
+            cols[k] = np.ascontiguousarray(v, dtype=np.float64).tobytes()
+        out = self._native.replay_bytes(cols, reset)
+        return {name: np.frombuffer(data, dtype=np.float64).copy() for name, data in out}
+
+    def reset(self) -> None:
+        """Back to the state after construction."""
+        self._native.reset()
+
+    def __repr__(self) -> str:
+        return f"emsopt.Controller(case={self.case})"
