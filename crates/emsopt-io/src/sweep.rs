@@ -269,6 +269,12 @@ impl Sweep {
     /// Runs one point: every strategy, summarised. A point that fails is a record with its
     /// error, so a sweep over sizes where some do not work still finishes.
     pub fn run_point(&self, p: &Point) -> PointRecord {
+        self.run_point_with(p, &emsopt_core::progress::Silent)
+    }
+
+    /// [`Sweep::run_point`], stopping its solves when `stop` asks
+    /// ([`Progress::cancelled`]; the record then holds the error `cancelled`).
+    pub fn run_point_with(&self, p: &Point, stop: &dyn Progress) -> PointRecord {
         let params = p
             .params
             .iter()
@@ -276,7 +282,7 @@ impl Sweep {
             .collect();
         let outcome = self.scenario(p).and_then(|s| {
             let setup = s.build(&format!("{} point {}", self.label, p.index), &self.base_dir)?;
-            let study = crate::study::run(&setup)?;
+            let study = crate::study::run_with(&setup, &StopOnly(stop))?;
             Ok(Summary::new(&setup, &study))
         });
         match outcome {
@@ -772,6 +778,15 @@ pub fn run(
     })
 }
 
+/// Passes on only a stop: a point's own solves do not move the sweep's progress.
+struct StopOnly<'a>(&'a dyn Progress);
+
+impl Progress for StopOnly<'_> {
+    fn cancelled(&self) -> bool {
+        self.0.cancelled()
+    }
+}
+
 /// Most threads [`run_in_memory`] starts.
 pub const MAX_THREADS: usize = 1024;
 
@@ -792,7 +807,7 @@ pub fn run_in_memory(
                 if progress.cancelled() {
                     return None;
                 }
-                let r = sweep.run_point(p);
+                let r = sweep.run_point_with(p, progress);
                 progress.advance(1);
                 Some(r)
             })

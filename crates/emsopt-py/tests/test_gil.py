@@ -41,12 +41,15 @@ def test_ctrl_c_stops_a_run():
     assert took < 2.0, took
 
 
-def test_ctrl_c_stops_a_sweep():
+@pytest.mark.parametrize("strategy", ["OPTI1", "DP2"])
+def test_ctrl_c_stops_a_sweep(strategy):
+    """Between points (OPTI1's points are short) and inside one (a DP2 point takes
+    seconds: the stop reaches its backward pass)."""
     threading.Timer(0.3, _thread.interrupt_main).start()
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        emsopt.sweep(axes={"battery.capacity_ah": list(range(30, 130))}, strategies=["OPTI1"])
-    assert time.perf_counter() - t0 < 3.0
+        emsopt.sweep(axes={"battery.capacity_ah": list(range(30, 130))}, strategies=[strategy], threads=1)
+    assert time.perf_counter() - t0 < 2.0
 
 
 def test_progress_callback_and_its_errors():
