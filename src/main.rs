@@ -196,7 +196,9 @@ struct SweepArgs {
     /// SWEEP_sweep_shardK-of-N with --shard.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Run only shard K of N (1-based): the points whose index is K−1 modulo N.
+    /// Run only shard K of N (1-based): the points whose index is K−1 modulo N. `auto`: the
+    /// shard of this Slurm array task (SLURM_ARRAY_TASK_ID within the array, N its task
+    /// count); `auto/N`: also of a Kubernetes Indexed Job (K = JOB_COMPLETION_INDEX + 1).
     #[arg(long, value_parser = emsopt_io::sweep::parse_shard)]
     shard: Option<(usize, usize)>,
     /// Discard the results already in the output folder when they came from another sweep
@@ -300,7 +302,10 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     })?;
     let sw = Sweep::read(&file)?;
     let (points, suffix) = match args.shard {
-        Some((k, n)) => (sw.shard(k, n), format!("_shard{k}-of-{n}")),
+        Some((k, n)) => {
+            println!("shard {k} of {n}");
+            (sw.shard(k, n), format!("_shard{k}-of-{n}"))
+        }
         None => (sw.points.iter().collect(), String::new()),
     };
     let out = args.out.unwrap_or_else(|| {

@@ -975,6 +975,8 @@ fn every_path_the_docs_name_exists() {
         "scenarios/",
         "sweeps/",
         ".ci/",
+        "deploy/",
+        "examples/",
     ];
     let mut checked = 0;
     for doc in ["ARCHITECTURE.md", "README.md", "docs/model.md"] {
@@ -994,4 +996,74 @@ fn every_path_the_docs_name_exists() {
         }
     }
     assert!(checked > 20, "{checked} paths checked");
+}
+
+#[test]
+fn the_readme_slurm_job_is_the_job_file() {
+    // One source: the README shows deploy/slurm/sweep.sbatch as it is, the file
+    // .ci/slurm-sweep submits to a real Slurm.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let job = std::fs::read_to_string(root.join("deploy/slurm/sweep.sbatch")).unwrap();
+    assert!(
+        readme.contains(&format!("```sh\n{job}```")),
+        "README's Slurm job differs from deploy/slurm/sweep.sbatch: paste the file"
+    );
+    assert!(job.contains("--shard auto") && job.contains("#SBATCH --array=1-"));
+}
+
+#[test]
+fn shard_auto_takes_the_shard_from_the_scheduler_and_refuses_without_one() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "s.toml",
+        "strategies = [\"BL1\"]\n[axes]\n\"battery.capacity_ah\" = [40, 50, 60, 70, 80]\n",
+    );
+    let run = |env: &[(&str, &str)], shard: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_emsopt"));
+        c.args(["-q", "sweep", "s.toml", "--shard", shard])
+            .current_dir(d.path());
+        for v in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"] {
+            c.env_remove(v);
+        }
+        c.envs(env.iter().copied()).output().unwrap()
+    };
+    let out = run(&[], "auto");
+    assert!(!out.status.success());
+    must_contain(
+        &String::from_utf8_lossy(&out.stderr),
+        &[
+            "--shard auto",
+            "SLURM_ARRAY_TASK_ID",
+            "JOB_COMPLETION_INDEX",
+            "--shard K/N",
+        ],
+    );
+    let slurm = [
+        ("SLURM_ARRAY_TASK_ID", "4"),
+        ("SLURM_ARRAY_TASK_MIN", "3"),
+        ("SLURM_ARRAY_TASK_MAX", "4"),
+        ("SLURM_ARRAY_TASK_COUNT", "2"),
+    ];
+    let out = run(&slurm, "auto");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("shard 2 of 2"));
+    // Shard 2 of 2: the points with odd index, 50 and 70.
+    let keys = jsonl_keys(&d.path().join("s_sweep_shard2-of-2/results.jsonl"));
+    assert_eq!(keys.len(), 2, "{keys:?}");
+    let out = run(&[("JOB_COMPLETION_INDEX", "0")], "auto/5");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        jsonl_keys(&d.path().join("s_sweep_shard1-of-5/results.jsonl")).len(),
+        1
+    );
 }

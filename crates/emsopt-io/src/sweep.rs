@@ -1060,7 +1060,30 @@ pub fn robustness(records: &[PointRecord]) -> Vec<Robustness> {
 
 /// `K/N` with 1 ≤ K ≤ N.
 pub fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
-    let bad = || format!("'{s}': expected K/N with 1 ≤ K ≤ N, e.g. 3/8");
+    shard_from(s, &|name| std::env::var(name).ok())
+}
+
+/// [`parse_shard`] with the environment given: `K/N`, or `auto` (a Slurm job array's
+/// `SLURM_ARRAY_TASK_ID` within `SLURM_ARRAY_TASK_MIN`..`MAX`, `N` its
+/// `SLURM_ARRAY_TASK_COUNT`), or `auto/N` (also a Kubernetes Indexed Job's 0-based
+/// `JOB_COMPLETION_INDEX`, whose count the pod is not told).
+pub fn shard_from(
+    s: &str,
+    env: &dyn Fn(&str) -> Option<String>,
+) -> std::result::Result<(usize, usize), String> {
+    let t = s.trim();
+    if t == "auto" || t.starts_with("auto/") {
+        let given = match t.strip_prefix("auto/") {
+            Some(n) => Some(n.trim().parse::<usize>().ok().filter(|&n| n >= 1).ok_or_else(|| {
+                format!("'{s}': expected auto or auto/N with N ≥ 1 the number of shards, e.g. auto/16")
+            })?),
+            None => None,
+        };
+        return shard_of_scheduler(s, given, env);
+    }
+    let bad = || {
+        format!("'{s}': expected K/N with 1 ≤ K ≤ N, e.g. 3/8, or auto (a Slurm array task) or auto/N (a Kubernetes Indexed Job)")
+    };
     let (k, n) = s.split_once('/').ok_or_else(bad)?;
     let (k, n): (usize, usize) = (
         k.trim().parse().map_err(|_| bad())?,
@@ -1073,9 +1096,113 @@ pub fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
     }
 }
 
+/// The shard a scheduler's array index names (see [`shard_from`]).
+fn shard_of_scheduler(
+    s: &str,
+    given: Option<usize>,
+    env: &dyn Fn(&str) -> Option<String>,
+) -> std::result::Result<(usize, usize), String> {
+    let num = |name: &str| -> std::result::Result<Option<usize>, String> {
+        env(name)
+            .map(|v| {
+                v.trim()
+                    .parse::<usize>()
+                    .map_err(|_| format!("--shard {s}: {name} = '{v}' is not a whole number ≥ 0"))
+            })
+            .transpose()
+    };
+    if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+        let (min, max, count) = (
+            num("SLURM_ARRAY_TASK_MIN")?,
+            num("SLURM_ARRAY_TASK_MAX")?,
+            num("SLURM_ARRAY_TASK_COUNT")?,
+        );
+        let (Some(min), Some(max), Some(count)) = (min, max, count) else {
+            return Err(format!("--shard {s}: SLURM_ARRAY_TASK_ID = {id} but SLURM_ARRAY_TASK_MIN, _MAX or _COUNT is not set; run it as an array task (sbatch --array=1-N) or give --shard K/N"));
+        };
+        let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+        if step != 1 || max < min || max - min + 1 != count {
+            return Err(format!("--shard {s}: the job array is not one contiguous range (min {min}, max {max}, step {step}, count {count}); submit --array={min}-{} so every shard runs, or give --shard K/N", min + count.max(1) - 1));
+        }
+        if !(min..=max).contains(&id) {
+            return Err(format!(
+                "--shard {s}: SLURM_ARRAY_TASK_ID = {id} is outside {min}..{max}"
+            ));
+        }
+        if let Some(n) = given.filter(|&n| n != count) {
+            return Err(format!("--shard {s}: the job array has {count} tasks, not {n}; give --shard auto, or submit --array={min}-{}", min + n - 1));
+        }
+        return Ok((id - min + 1, count));
+    }
+    if let Some(index) = num("JOB_COMPLETION_INDEX")? {
+        let n = given.ok_or_else(|| format!("--shard {s}: JOB_COMPLETION_INDEX = {index} (a Kubernetes Indexed Job) names this shard but not how many there are: give --shard auto/N with N the Job's completions"))?;
+        if index >= n {
+            return Err(format!("--shard {s}: JOB_COMPLETION_INDEX = {index} is not below the {n} shards given; N must be the Job's completions"));
+        }
+        return Ok((index + 1, n));
+    }
+    Err(format!("--shard {s}: no scheduler's array index in the environment (SLURM_ARRAY_TASK_ID of a Slurm job array, JOB_COMPLETION_INDEX of a Kubernetes Indexed Job); outside a scheduler give --shard K/N"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shard_auto_reads_the_schedulers_index() {
+        let env = |vars: &'static [(&'static str, &'static str)]| {
+            move |name: &str| {
+                vars.iter()
+                    .find(|(k, _)| *k == name)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        let slurm = env(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "4"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(shard_from("auto", &slurm), Ok((3, 4)));
+        assert_eq!(shard_from("auto/4", &slurm), Ok((3, 4)));
+        assert!(shard_from("auto/8", &slurm)
+            .unwrap_err()
+            .contains("has 4 tasks, not 8"));
+        let zero_based = env(&[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_MAX", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(shard_from("auto", &zero_based), Ok((1, 4)));
+        let stepped = env(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "7"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+        ]);
+        assert!(shard_from("auto", &stepped)
+            .unwrap_err()
+            .contains("not one contiguous range"));
+        let k8s = env(&[("JOB_COMPLETION_INDEX", "15")]);
+        assert_eq!(shard_from("auto/16", &k8s), Ok((16, 16)));
+        assert!(shard_from("auto", &k8s).unwrap_err().contains("auto/N"));
+        assert!(shard_from("auto/15", &k8s)
+            .unwrap_err()
+            .contains("not below"));
+        let none = env(&[]);
+        let e = shard_from("auto", &none).unwrap_err();
+        assert!(
+            e.contains("SLURM_ARRAY_TASK_ID") && e.contains("--shard K/N"),
+            "{e}"
+        );
+        assert!(shard_from("auto/0", &none).is_err());
+        assert!(shard_from("auto", &env(&[("SLURM_ARRAY_TASK_ID", "x")]))
+            .unwrap_err()
+            .contains("'x'"));
+        assert_eq!(shard_from("2/3", &none), Ok((2, 3)));
+    }
 
     fn sweep(text: &str) -> Result<Sweep> {
         Sweep::parse("s.toml", text, Path::new("."))
