@@ -20,11 +20,11 @@
 
 use crate::case1::{scan, SingleNet};
 use crate::case1::{SingleController, SingleDecision};
+use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::Linspace;
 use crate::single::Single;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Cost of an infeasible control or state, kg: far above any cycle's fuel, finite.
@@ -79,58 +79,88 @@ impl DpSettings {
     }
 }
 
-/// The cost-to-go tables of a solved DP1.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Dp1 {
+/// DP1's backward recursion on its grid.
+#[derive(Clone, Copy, Debug)]
+struct Back1<'a> {
+    net: Single<'a>,
     grid: Linspace,
-    /// `J_k` for k = 0..=N, row by row.
-    cost: Vec<f64>,
-    points: usize,
     controls: usize,
+    kappa: f64,
+    soc0: f64,
+}
+
+impl Backward for Back1<'_> {
+    fn per(&self) -> usize {
+        self.grid.len()
+    }
+
+    fn steps(&self) -> usize {
+        self.net.len()
+    }
+
+    fn terminal(&self, out: &mut [f64]) {
+        for (i, c) in out.iter_mut().enumerate() {
+            let d = self.grid.get(i) - self.soc0;
+            *c = self.kappa * d * d;
+        }
+    }
+
+    fn step(&self, k: usize, next: &[f64], out: &mut [f64]) {
+        sweep(out, |i| {
+            let p = self.net.point(k, self.grid.get(i));
+            best_control(&p, &self.grid, next, self.controls).map_or(INFEASIBLE_KG, |(_, v)| v)
+        });
+    }
+}
+
+/// The cost-to-go of a solved DP1 (kept whole or checkpointed: [`Layers`]).
+#[derive(Clone, Debug)]
+pub struct Dp1<'a> {
+    back: Back1<'a>,
+    layers: Layers,
+}
+
+impl PartialEq for Dp1<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.layers == other.layers
+            && self.back.grid == other.back.grid
+            && self.back.controls == other.back.controls
+    }
 }
 
 /// Solves DP1 backwards from the terminal cost around `soc0`.
-pub fn solve_dp1(net: Single, soc0: f64, st: &DpSettings) -> crate::Result<Dp1> {
+pub fn solve_dp1<'a>(net: Single<'a>, soc0: f64, st: &DpSettings) -> crate::Result<Dp1<'a>> {
     solve_dp1_with(net, soc0, st, &crate::progress::Silent)
 }
 
 /// [`solve_dp1`], telling `progress` of every step of the backward pass.
-pub fn solve_dp1_with(
-    net: Single,
+pub fn solve_dp1_with<'a>(
+    net: Single<'a>,
     soc0: f64,
     st: &DpSettings,
     progress: &dyn crate::progress::Progress,
-) -> crate::Result<Dp1> {
-    let grid = soc_grid(&net, soc0, st.band_pct, st.soc_points);
-    let n = grid.len();
-    let steps = net.len();
-    let kappa = terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
-    let mut cost = vec![0.0; (steps + 1) * n];
-    for (i, c) in cost[steps * n..].iter_mut().enumerate() {
-        let d = grid.get(i) - soc0;
-        *c = kappa * d * d;
-    }
-    progress.start("DP1 backward pass (steps)", steps as u64);
-    for k in (0..steps).rev() {
-        let (head, tail) = cost.split_at_mut((k + 1) * n);
-        let next = &tail[..n];
-        head[k * n..].par_iter_mut().enumerate().for_each(|(i, c)| {
-            let p = net.point(k, grid.get(i));
-            *c = best_control(&p, &grid, next, st.control_points).map_or(INFEASIBLE_KG, |(_, v)| v);
-        });
-        progress.advance(1);
-        if progress.cancelled() {
-            progress.finish();
-            return Err(crate::Error::Cancelled);
-        }
-    }
-    progress.finish();
-    Ok(Dp1 {
-        grid,
-        cost,
-        points: n,
+) -> crate::Result<Dp1<'a>> {
+    solve_dp1_within(net, soc0, st, progress, WHOLE_TABLE_BYTES)
+}
+
+/// [`solve_dp1_with`], keeping the cost-to-go whole only within `budget_bytes` (else
+/// checkpoints, [`Layers`]): the same policy, bit for bit, either way.
+pub fn solve_dp1_within<'a>(
+    net: Single<'a>,
+    soc0: f64,
+    st: &DpSettings,
+    progress: &dyn crate::progress::Progress,
+    budget_bytes: usize,
+) -> crate::Result<Dp1<'a>> {
+    let back = Back1 {
+        net,
+        grid: soc_grid(&net, soc0, st.band_pct, st.soc_points),
         controls: st.control_points,
-    })
+        kappa: terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct),
+        soc0,
+    };
+    let layers = Layers::solve(&back, budget_bytes, "DP1 backward pass (steps)", progress)?;
+    Ok(Dp1 { back, layers })
 }
 
 /// A DP's SOC grid: `points` even nodes over SOC(0) ± `band_pct` %, clipped to the
@@ -195,34 +225,43 @@ fn best_control(
     best
 }
 
-impl Dp1 {
+impl<'a> Dp1<'a> {
     /// Optimal cost-to-go from `soc` at step 0, kg (terminal cost included).
     pub fn cost_at_start(&self, soc: f64) -> f64 {
-        interp(&self.grid, &self.cost[..self.points], soc)
+        interp(&self.back.grid, self.layers.kept(0).unwrap_or(&[]), soc)
+    }
+
+    /// How the cost-to-go is kept.
+    pub fn layers(&self) -> &Layers {
+        &self.layers
     }
 
     /// The policy that follows the tables.
-    pub fn policy(&self) -> DpPolicy<'_> {
-        DpPolicy { dp: self }
+    pub fn policy(&self) -> DpPolicy<'_, 'a> {
+        DpPolicy {
+            dp: self,
+            segment: Segment::default(),
+        }
     }
 }
 
 /// The forward pass of DP1 as a controller.
-#[derive(Clone, Copy, Debug)]
-pub struct DpPolicy<'a> {
-    dp: &'a Dp1,
+#[derive(Clone, Debug)]
+pub struct DpPolicy<'d, 'a> {
+    dp: &'d Dp1<'a>,
+    segment: Segment,
 }
 
-impl SingleController for DpPolicy<'_> {
+impl SingleController for DpPolicy<'_, '_> {
     fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
-        let n = self.dp.points;
-        let next = &self.dp.cost[(p.k + 1) * n..(p.k + 2) * n];
-        match best_control(p, &self.dp.grid, next, self.dp.controls) {
+        let (back, grid) = (&self.dp.back, &self.dp.back.grid);
+        let next = self.segment.layer(&self.dp.layers, back, p.k + 1);
+        match best_control(p, grid, next, back.controls) {
             // Every control leaves the state grid or breaks a limit: say so, never follow it.
             Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
                 soc: p.soc,
-                min: self.dp.grid.lo,
-                max: self.dp.grid.hi,
+                min: grid.lo,
+                max: grid.hi,
             }),
             Some((i, _)) => Ok(SingleDecision {
                 i_alt: i,
@@ -230,8 +269,8 @@ impl SingleController for DpPolicy<'_> {
             }),
             None => Err(p.admissible().err().unwrap_or(Infeasible::Soc {
                 soc: p.soc,
-                min: self.dp.grid.lo,
-                max: self.dp.grid.hi,
+                min: grid.lo,
+                max: grid.hi,
             })),
         }
     }
@@ -284,14 +323,66 @@ impl Dp2Settings {
     }
 }
 
-/// The cost-to-go tables of a solved DP2.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Dp2 {
+/// DP2's backward recursion on its grid (states `n_soc × n_uc`, SOC index slowest).
+#[derive(Clone, Copy, Debug)]
+struct Back2<'a> {
+    net: crate::dual::Dual<'a>,
     soc: Linspace,
     u_c: Linspace,
-    /// `J_k` for k = 0..=N, each `n_soc × n_uc`, SOC index slowest.
-    cost: Vec<f64>,
     settings: Dp2Settings,
+    /// Terminal cost `k1·ΔSOC² + k2·ΔU_c²` around `(soc0, u_c0)`.
+    k1: f64,
+    k2: f64,
+    soc0: f64,
+    u_c0: f64,
+}
+
+impl Backward for Back2<'_> {
+    fn per(&self) -> usize {
+        self.soc.len() * self.u_c.len()
+    }
+
+    fn steps(&self) -> usize {
+        self.net.len()
+    }
+
+    fn terminal(&self, out: &mut [f64]) {
+        let nu = self.u_c.len();
+        for (idx, c) in out.iter_mut().enumerate() {
+            let (ds, du) = (
+                self.soc.get(idx / nu) - self.soc0,
+                self.u_c.get(idx % nu) - self.u_c0,
+            );
+            *c = self.k1 * ds * ds + self.k2 * du * du;
+        }
+    }
+
+    fn step(&self, k: usize, next: &[f64], out: &mut [f64]) {
+        let nu = self.u_c.len();
+        sweep(out, |idx| {
+            let p = self
+                .net
+                .point(k, self.soc.get(idx / nu), self.u_c.get(idx % nu));
+            best_control2(&p, &self.soc, &self.u_c, next, &self.settings)
+                .map_or(INFEASIBLE_KG, |(_, v)| v)
+        });
+    }
+}
+
+/// The cost-to-go of a solved DP2 (kept whole or checkpointed: [`Layers`]).
+#[derive(Clone, Debug)]
+pub struct Dp2<'a> {
+    back: Back2<'a>,
+    layers: Layers,
+}
+
+impl PartialEq for Dp2<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.layers == other.layers
+            && self.back.soc == other.back.soc
+            && self.back.u_c == other.back.u_c
+            && self.back.settings == other.back.settings
+    }
 }
 
 /// Bilinear `J(x, y)`; outside the grid, the nearest edge value plus the infeasible cost.
@@ -358,23 +449,36 @@ fn best_control2(
 }
 
 /// Solves DP2 backwards from the terminal cost around `(soc0, u_c0)`.
-pub fn solve_dp2(
-    net: crate::dual::Dual,
+pub fn solve_dp2<'a>(
+    net: crate::dual::Dual<'a>,
     soc0: f64,
     u_c0: f64,
     st: &Dp2Settings,
-) -> crate::Result<Dp2> {
+) -> crate::Result<Dp2<'a>> {
     solve_dp2_with(net, soc0, u_c0, st, &crate::progress::Silent)
 }
 
 /// [`solve_dp2`], telling `progress` of every step of the backward pass.
-pub fn solve_dp2_with(
-    net: crate::dual::Dual,
+pub fn solve_dp2_with<'a>(
+    net: crate::dual::Dual<'a>,
     soc0: f64,
     u_c0: f64,
     st: &Dp2Settings,
     progress: &dyn crate::progress::Progress,
-) -> crate::Result<Dp2> {
+) -> crate::Result<Dp2<'a>> {
+    solve_dp2_within(net, soc0, u_c0, st, progress, WHOLE_TABLE_BYTES)
+}
+
+/// [`solve_dp2_with`], keeping the cost-to-go whole only within `budget_bytes` (else
+/// checkpoints, [`Layers`]): the same policy, bit for bit, either way.
+pub fn solve_dp2_within<'a>(
+    net: crate::dual::Dual<'a>,
+    soc0: f64,
+    u_c0: f64,
+    st: &Dp2Settings,
+    progress: &dyn crate::progress::Progress,
+    budget_bytes: usize,
+) -> crate::Result<Dp2<'a>> {
     let b = net.battery;
     let sc = net.supercap;
     let band = (st.band_pct / 100.0).max(1e-6);
@@ -384,76 +488,63 @@ pub fn solve_dp2_with(
         st.soc_points.max(3),
     );
     let gu = Linspace::new(sc.hard_min_v, sc.hard_max_v, st.u_c_points.max(3));
-    let (ns, nu) = (gs.len(), gu.len());
-    let per = ns * nu;
-    let steps = net.len();
     let lhv = net.drive.lhv_j_per_kg;
     let price_soc = -lambda_from_s(st.s_max, b.at(soc0).u_oc, b.capacity_as) / lhv;
     let price_u = st.s_max * sc.capacitance_f * u_c0 / lhv; // kg per V
-    let k1 = price_soc / (2.0 * (st.end_tolerance_pct / 100.0).max(1e-12));
-    let k2 = price_u / (2.0 * st.end_tolerance_v.max(1e-12));
-    let mut cost = vec![0.0; (steps + 1) * per];
-    for (idx, c) in cost[steps * per..].iter_mut().enumerate() {
-        let (ds, du) = (gs.get(idx / nu) - soc0, gu.get(idx % nu) - u_c0);
-        *c = k1 * ds * ds + k2 * du * du;
-    }
-    progress.start("DP2 backward pass (steps)", steps as u64);
-    for k in (0..steps).rev() {
-        let (head, tail) = cost.split_at_mut((k + 1) * per);
-        let next = &tail[..per];
-        head[k * per..]
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(idx, c)| {
-                let p = net.point(k, gs.get(idx / nu), gu.get(idx % nu));
-                *c = best_control2(&p, &gs, &gu, next, st).map_or(INFEASIBLE_KG, |(_, v)| v);
-            });
-        progress.advance(1);
-        if progress.cancelled() {
-            progress.finish();
-            return Err(crate::Error::Cancelled);
-        }
-    }
-    progress.finish();
-    Ok(Dp2 {
+    let back = Back2 {
+        net,
         soc: gs,
         u_c: gu,
-        cost,
         settings: *st,
-    })
+        k1: price_soc / (2.0 * (st.end_tolerance_pct / 100.0).max(1e-12)),
+        k2: price_u / (2.0 * st.end_tolerance_v.max(1e-12)),
+        soc0,
+        u_c0,
+    };
+    let layers = Layers::solve(&back, budget_bytes, "DP2 backward pass (steps)", progress)?;
+    Ok(Dp2 { back, layers })
 }
 
-impl Dp2 {
+impl<'a> Dp2<'a> {
     /// Optimal cost-to-go from `(soc, u_c)` at step 0, kg.
     pub fn cost_at_start(&self, soc: f64, u_c: f64) -> f64 {
-        let per = self.soc.len() * self.u_c.len();
-        interp2(&self.soc, &self.u_c, &self.cost[..per], soc, u_c)
+        let b = &self.back;
+        interp2(&b.soc, &b.u_c, self.layers.kept(0).unwrap_or(&[]), soc, u_c)
+    }
+
+    /// How the cost-to-go is kept.
+    pub fn layers(&self) -> &Layers {
+        &self.layers
     }
 
     /// The policy that follows the tables.
-    pub fn policy(&self) -> Dp2Policy<'_> {
-        Dp2Policy { dp: self }
+    pub fn policy(&self) -> Dp2Policy<'_, 'a> {
+        Dp2Policy {
+            dp: self,
+            segment: Segment::default(),
+        }
     }
 }
 
 /// The forward pass of DP2 as a controller.
-#[derive(Clone, Copy, Debug)]
-pub struct Dp2Policy<'a> {
-    dp: &'a Dp2,
+#[derive(Clone, Debug)]
+pub struct Dp2Policy<'d, 'a> {
+    dp: &'d Dp2<'a>,
+    segment: Segment,
 }
 
-impl crate::case2::DualController for Dp2Policy<'_> {
+impl crate::case2::DualController for Dp2Policy<'_, '_> {
     fn decide(
         &mut self,
         p: &crate::case2::DualNet,
     ) -> Result<crate::case2::DualDecision, Infeasible> {
-        let per = self.dp.soc.len() * self.dp.u_c.len();
-        let next = &self.dp.cost[(p.k + 1) * per..(p.k + 2) * per];
-        match best_control2(p, &self.dp.soc, &self.dp.u_c, next, &self.dp.settings) {
+        let b = &self.dp.back;
+        let next = self.segment.layer(&self.dp.layers, b, p.k + 1);
+        match best_control2(p, &b.soc, &b.u_c, next, &b.settings) {
             Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
                 soc: p.soc,
-                min: self.dp.soc.lo,
-                max: self.dp.soc.hi,
+                min: b.soc.lo,
+                max: b.soc.hi,
             }),
             Some((u, _)) => Ok(crate::case2::DualDecision {
                 i_alt: u[0],
@@ -462,8 +553,8 @@ impl crate::case2::DualController for Dp2Policy<'_> {
             }),
             None => Err(p.dc_range().err().unwrap_or(Infeasible::Soc {
                 soc: p.soc,
-                min: self.dp.soc.lo,
-                max: self.dp.soc.hi,
+                min: b.soc.lo,
+                max: b.soc.hi,
             })),
         }
     }

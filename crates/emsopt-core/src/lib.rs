@@ -24,6 +24,7 @@ pub mod alternator;
 pub mod battery;
 pub mod cycle;
 pub mod dp;
+pub mod dp_layers;
 pub mod dp_rate;
 pub mod drive;
 pub mod dual;

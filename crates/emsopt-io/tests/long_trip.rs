@@ -49,3 +49,58 @@ fn a_three_hour_trip_runs_every_case1_strategy() {
         dsoc(&run.results[2])
     );
 }
+
+/// DP1 and DP2 with their cost-to-go checkpointed (a budget of 0 bytes) follow the same
+/// policy as with the whole table, bit for bit, in a fraction of the memory.
+#[test]
+fn checkpointed_dp_is_the_whole_table_dp_bit_for_bit() {
+    use emsopt_core::dp::{solve_dp1_within, solve_dp2_within, Dp2Settings, DpSettings};
+    use emsopt_core::dual::Dual;
+    use emsopt_core::progress::Silent;
+    use emsopt_core::simulate::{simulate_dual, simulate_single};
+    use emsopt_core::single::Single;
+    let s = emsopt_io::scenario::Scenario::default()
+        .build("t", std::path::Path::new("."))
+        .unwrap();
+    let net = Single::new(&s.drive, &s.battery);
+    let st = DpSettings {
+        soc_points: 101,
+        control_points: 21,
+        ..Default::default()
+    };
+    let whole = solve_dp1_within(net, 0.8, &st, &Silent, usize::MAX).unwrap();
+    let check = solve_dp1_within(net, 0.8, &st, &Silent, 0).unwrap();
+    assert!(!whole.layers().checkpointed() && check.layers().checkpointed());
+    assert!(check.layers().bytes() * 10 < whole.layers().bytes());
+    let a = simulate_single(net, &mut whole.policy(), 0.8, true, "DP1").unwrap();
+    let b = simulate_single(net, &mut check.policy(), 0.8, true, "DP1").unwrap();
+    assert_eq!(a.history, b.history);
+    assert_eq!(a.totals, b.totals);
+    assert_eq!(
+        whole.cost_at_start(0.8).to_bits(),
+        check.cost_at_start(0.8).to_bits()
+    );
+
+    let sc = &s.scenario;
+    let dual = Dual {
+        drive: &s.drive,
+        battery: &s.battery,
+        supercap: &sc.supercap,
+        dcdc: &sc.dcdc,
+    };
+    let st2 = Dp2Settings {
+        soc_points: 11,
+        u_c_points: 11,
+        alt_points: 7,
+        dc_points: 5,
+        ..Default::default()
+    };
+    let u0 = sc.initial.supercap_voltage_v;
+    let whole = solve_dp2_within(dual, 0.8, u0, &st2, &Silent, usize::MAX).unwrap();
+    let check = solve_dp2_within(dual, 0.8, u0, &st2, &Silent, 0).unwrap();
+    assert!(check.layers().checkpointed());
+    let a = simulate_dual(dual, &mut whole.policy(), 0.8, u0, true, "DP2").unwrap();
+    let b = simulate_dual(dual, &mut check.policy(), 0.8, u0, true, "DP2").unwrap();
+    assert_eq!(a.history, b.history);
+    assert_eq!(a.totals, b.totals);
+}
