@@ -459,6 +459,7 @@ fn run(args: RunArgs, bars: &Bars) -> Result<()> {
     let options = RunOptions {
         with_dp,
         dp_convergence,
+        history: out.is_some(),
     };
     let done = emsopt_io::runner::run_scenario(sc, &label, &base, options, bars)?;
     for note in &done.notes {

@@ -17,6 +17,9 @@ pub struct RunOptions {
     pub with_dp: bool,
     /// Also rerun DP1 at a quarter, half and the full SOC grid.
     pub dp_convergence: bool,
+    /// Keep every strategy's per-step history, for time series and figures (without, a
+    /// long trip's memory does not grow with it for BL, RT and DP).
+    pub history: bool,
 }
 
 /// A finished run.
@@ -51,7 +54,7 @@ pub fn run_scenario(
         }
     }
     let setup = scenario.build(label, base)?;
-    let study = study::run_with(&setup, progress)?;
+    let study = study::run_keeping(&setup, options.history, progress)?;
     let mut summary = Summary::new(&setup, &study);
     if options.dp_convergence {
         let price = correction_price(&study, Case::Single).0;

@@ -45,7 +45,7 @@ use std::time::Instant;
 pub struct StrategyResult {
     /// Which strategy.
     pub strategy: Strategy,
-    /// The run, with history.
+    /// The run, with its per-step history when the study kept it ([`run_keeping`]).
     pub run: Run,
     /// Wall time of the solve, ms (the only figure that varies between runs).
     pub solve_time_ms: f64,
@@ -225,6 +225,17 @@ pub fn run(setup: &Setup) -> Result<Study> {
 
 /// [`run`], telling `progress` how the long solves (OPTI, DP) go.
 pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -> Result<Study> {
+    run_keeping(setup, true, progress)
+}
+
+/// [`run_with`], keeping each strategy's per-step history (what the time series are written
+/// from) only when `history`: without, memory does not grow with the trip but for the
+/// model itself, DP's checkpoints and OPTI's passes, which keep theirs.
+pub fn run_keeping(
+    setup: &Setup,
+    history: bool,
+    progress: &dyn emsopt_core::progress::Progress,
+) -> Result<Study> {
     let sc = &setup.scenario;
     let cache = TorqueFactorCache::new(&setup.drive, sc.strategies.grid.points);
     let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
@@ -241,6 +252,7 @@ pub fn run_with(setup: &Setup, progress: &dyn emsopt_core::progress::Progress) -
         net,
         dual,
         progress,
+        history,
     };
     for &strategy in &sc.strategies.run {
         let t0 = Instant::now();
@@ -272,6 +284,8 @@ struct Context<'a> {
     /// Case 2's net.
     dual: Dual<'a>,
     progress: &'a dyn emsopt_core::progress::Progress,
+    /// Keep the per-step histories.
+    history: bool,
 }
 
 impl Context<'_> {
@@ -282,6 +296,7 @@ impl Context<'_> {
             net,
             dual,
             progress,
+            history,
         } = *self;
         let sc = &setup.scenario;
         let name = strategy.name();
@@ -294,7 +309,7 @@ impl Context<'_> {
         let rate_limited = setup.powertrain.alternator.rate_limit_a_per_s.is_finite();
         Ok(match (strategy.method, strategy.case) {
             (Method::Baseline, Case::Single) => {
-                one(simulate_single(net, &mut Bl1, soc0, true, name).map_err(failed())?)
+                one(simulate_single(net, &mut Bl1, soc0, history, name).map_err(failed())?)
             }
             (Method::Optimal, Case::Single) => {
                 let o =
@@ -317,7 +332,7 @@ impl Context<'_> {
                     setup.battery.capacity_as,
                     sc.strategies.grid,
                 );
-                let run = simulate_single(net, &mut c, soc0, true, name).map_err(failed())?;
+                let run = simulate_single(net, &mut c, soc0, history, name).map_err(failed())?;
                 let s_end = c.law.control.estimate(run.soc_end);
                 StrategyResult {
                     lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
@@ -333,7 +348,10 @@ impl Context<'_> {
                 let plain = Single::new(&setup.drive, &setup.battery);
                 let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress)
                     .map_err(failed())?;
-                one(simulate_single(plain, &mut dp.policy(), soc0, true, name).map_err(failed())?)
+                one(
+                    simulate_single(plain, &mut dp.policy(), soc0, history, name)
+                        .map_err(failed())?,
+                )
             }
             (Method::DynamicProgramming, Case::Single) => {
                 let st = sc.strategies.dp;
@@ -346,7 +364,8 @@ impl Context<'_> {
                 };
                 let dp =
                     emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress).map_err(failed())?;
-                one(simulate_single(dnet, &mut dp.policy(), soc0, true, name).map_err(failed())?)
+                one(simulate_single(dnet, &mut dp.policy(), soc0, history, name)
+                    .map_err(failed())?)
             }
             (Method::DynamicProgramming, Case::Dual) if rate_limited => {
                 return Err(Error::Scenario {
@@ -359,13 +378,13 @@ impl Context<'_> {
                     emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress)
                         .map_err(failed())?;
                 two(
-                    simulate_dual(dual, &mut dp.policy(), soc2, u_c0, true, name)
+                    simulate_dual(dual, &mut dp.policy(), soc2, u_c0, history, name)
                         .map_err(failed())?,
                 )
             }
             (Method::Baseline, Case::Dual) => {
                 let mut c = Bl2::new(sc.strategies.bl2);
-                two(simulate_dual(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?)
+                two(simulate_dual(dual, &mut c, soc2, u_c0, history, name).map_err(failed())?)
             }
             (Method::Optimal, Case::Dual) => {
                 let o = emsopt_core::opti::solve_opti2_with(
@@ -391,7 +410,8 @@ impl Context<'_> {
                     0.0,
                     sc.strategies.grid2,
                 );
-                let run = simulate_dual(dual, &mut c, soc2, u_c0, true, name).map_err(failed())?;
+                let run =
+                    simulate_dual(dual, &mut c, soc2, u_c0, history, name).map_err(failed())?;
                 let s_end = c.law.battery.estimate(run.soc_end);
                 StrategyResult {
                     lambda: Some(-s_end * c.law.scale1),

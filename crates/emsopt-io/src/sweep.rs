@@ -282,7 +282,7 @@ impl Sweep {
             .collect();
         let outcome = self.scenario(p).and_then(|s| {
             let setup = s.build(&format!("{} point {}", self.label, p.index), &self.base_dir)?;
-            let study = crate::study::run_with(&setup, &StopOnly(stop))?;
+            let study = crate::study::run_keeping(&setup, false, &StopOnly(stop))?;
             Ok(Summary::new(&setup, &study))
         });
         match outcome {

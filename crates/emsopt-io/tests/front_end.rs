@@ -81,6 +81,18 @@ fn without_a_stop_the_runner_is_the_study() {
     };
     assert_eq!(fuel(&done.study), fuel(&study));
     assert!(done.notes.is_empty());
+    // Without `history` no strategy keeps its steps; the study's do.
+    let kept = |s: &emsopt_io::study::Study| {
+        s.results
+            .iter()
+            .map(|r| match &r.run {
+                emsopt_io::study::Run::Single(run) => run.history.is_some(),
+                emsopt_io::study::Run::Dual(run) => run.history.is_some(),
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(kept(&done.study), [false, false]);
+    assert_eq!(kept(&study), [true, true]);
 }
 
 #[test]

@@ -70,6 +70,7 @@ pub fn run(
     let options = RunOptions {
         with_dp,
         dp_convergence,
+        history: true,
     };
     let (label, base) = (sc.label, sc.base);
     let done = detached(py, progress, |w| {
