@@ -977,6 +977,7 @@ fn every_path_the_docs_name_exists() {
         ".ci/",
         "deploy/",
         "examples/",
+        "benches/",
     ];
     let mut checked = 0;
     for doc in ["ARCHITECTURE.md", "README.md", "docs/model.md"] {
