@@ -71,7 +71,7 @@ pub fn solve_opti1_with(
     progress: &dyn crate::progress::Progress,
 ) -> Result<Opti1> {
     let own;
-    let net = if net.has_cache(settings.grid.points) {
+    let net = if net.has_factors(settings.grid.points) {
         net
     } else {
         own = TorqueFactorCache::new(net.drive, settings.grid.points);

@@ -112,6 +112,16 @@ impl<'a> Single<'a> {
         matches!(self.factors, FactorSource::Cache(c) if c.points == points.max(2))
     }
 
+    /// Whether the plant gives the torque factors of a `points`-candidate search, from a
+    /// cache or computed (the same bits either way).
+    pub fn has_factors(&self, points: usize) -> bool {
+        match self.factors {
+            FactorSource::Cache(c) => c.points == points.max(2),
+            FactorSource::Computed(n) => n == points.max(2),
+            FactorSource::Map => false,
+        }
+    }
+
     /// Number of steps.
     pub fn len(&self) -> usize {
         self.drive.len()

@@ -237,8 +237,9 @@ pub fn run_keeping(
     progress: &dyn emsopt_core::progress::Progress,
 ) -> Result<Study> {
     let sc = &setup.scenario;
-    let cache = TorqueFactorCache::new(&setup.drive, sc.strategies.grid.points);
-    let net = Single::new(&setup.drive, &setup.battery).with_cache(&cache);
+    let points = sc.strategies.grid.points;
+    let cache = cache_fits(setup, points).then(|| TorqueFactorCache::new(&setup.drive, points));
+    let net = searched(setup, cache.as_ref(), points);
     let dual = Dual {
         drive: &setup.drive,
         battery: &setup.battery,
@@ -274,6 +275,33 @@ pub fn run_keeping(
         }
     }
     Ok(Study { results, failures })
+}
+
+/// Largest search cache a study builds, bytes: beyond (a trip of more than about 83 000
+/// steps at 101 candidates, 23 h at 1 s), the torque factors are computed as each search
+/// goes: the same bits, for more time per search.
+pub const SEARCH_CACHE_BUDGET_BYTES: usize = 64 << 20;
+
+/// Whether the search cache of `points` candidates fits [`SEARCH_CACHE_BUDGET_BYTES`].
+fn cache_fits(setup: &Setup, points: usize) -> bool {
+    setup
+        .drive
+        .len()
+        .checked_mul(points.max(2) * std::mem::size_of::<f64>())
+        .is_some_and(|b| b <= SEARCH_CACHE_BUDGET_BYTES)
+}
+
+/// The case-1 plant with the torque factors of a `points` search: from `cache`, else computed.
+fn searched<'a>(
+    setup: &'a Setup,
+    cache: Option<&'a TorqueFactorCache>,
+    points: usize,
+) -> Single<'a> {
+    let plain = Single::new(&setup.drive, &setup.battery);
+    match cache {
+        Some(c) => plain.with_cache(c),
+        None => plain.with_computed_factors(points),
+    }
 }
 
 /// What every strategy of a study runs on.
@@ -359,8 +387,9 @@ impl Context<'_> {
                 let dnet = if st.control_points == sc.strategies.grid.points {
                     net
                 } else {
-                    own = TorqueFactorCache::new(&setup.drive, st.control_points);
-                    Single::new(&setup.drive, &setup.battery).with_cache(&own)
+                    let n = st.control_points;
+                    own = cache_fits(setup, n).then(|| TorqueFactorCache::new(&setup.drive, n));
+                    searched(setup, own.as_ref(), n)
                 };
                 let dp =
                     emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress).map_err(failed())?;

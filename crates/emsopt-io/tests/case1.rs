@@ -361,3 +361,45 @@ fn a_measured_step_is_derived_as_a_step_of_the_cycle() {
     }
     assert!(checked > 500, "{checked} steps in gear");
 }
+
+/// A study too long for the search cache computes the torque factors as it searches: OPTI1,
+/// RT1 and DP1 give the same bits either way (what the C ABI's replay also relies on).
+#[test]
+fn past_the_cache_budget_opti1_rt1_and_dp1_give_the_cached_bits() {
+    use emsopt_core::dp::{solve_dp1, DpSettings};
+    let s = setup();
+    let grid = s.scenario.strategies.grid;
+    let cache = emsopt_core::single::TorqueFactorCache::new(&s.drive, grid.points);
+    let plain = Single::new(&s.drive, &s.battery);
+    let cached = plain.with_cache(&cache);
+    let computed = plain.with_computed_factors(grid.points);
+    assert!(computed.has_factors(grid.points) && !computed.has_cache(grid.points));
+    let st = s.scenario.opti1_settings();
+    let (a, b) = (
+        solve_opti1(cached, 0.8, &st).unwrap(),
+        solve_opti1(computed, 0.8, &st).unwrap(),
+    );
+    assert_eq!(a.s1.to_bits(), b.s1.to_bits());
+    assert_eq!(a.run.history, b.run.history);
+    let rt = |net: Single| {
+        let mut c = emsopt_core::case1::Rt1::new(
+            s.scenario.strategies.rt1,
+            0.8,
+            s.battery.at(0.8).u_oc,
+            s.battery.capacity_as,
+            grid,
+        );
+        simulate_single(net, &mut c, 0.8, true, "RT1").unwrap()
+    };
+    assert_eq!(rt(cached).history, rt(computed).history);
+    let dp = DpSettings {
+        soc_points: 101,
+        control_points: grid.points,
+        ..Default::default()
+    };
+    let (x, y) = (
+        solve_dp1(cached, 0.8, &dp).unwrap(),
+        solve_dp1(computed, 0.8, &dp).unwrap(),
+    );
+    assert_eq!(x, y);
+}
