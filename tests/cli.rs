@@ -1068,3 +1068,32 @@ fn shard_auto_takes_the_shard_from_the_scheduler_and_refuses_without_one() {
         1
     );
 }
+
+#[test]
+fn the_summary_records_the_version_and_the_commit() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "s.toml", "[strategies]\nrun = [\"BL1\"]\n");
+    let out = succeeds(&["run", "s.toml", "--json"], d.path());
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["emsopt_version"], env!("CARGO_PKG_VERSION"));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let head = Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(root)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    match head {
+        // Built in the repository: the commit checked out when emsopt-io was built.
+        Some(h) => {
+            let c = j["emsopt_commit"].as_str().expect("a commit");
+            assert!(
+                c.len() == 40 && c.chars().all(|x| x.is_ascii_hexdigit()),
+                "{c}"
+            );
+            assert_eq!(c, h, "built from another commit than HEAD: rebuild");
+        }
+        None => assert!(j["emsopt_commit"].is_null()),
+    }
+}

@@ -249,6 +249,10 @@ pub struct StrategySummary {
 /// The whole summary.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Summary {
+    /// The emsopt version that made it.
+    pub emsopt_version: String,
+    /// The git commit it was built from; `null` when built outside the repository.
+    pub emsopt_commit: Option<String>,
     /// Scenario name.
     pub scenario: String,
     /// Cycle name.
@@ -410,6 +414,8 @@ impl Summary {
             })
             .collect();
         Summary {
+            emsopt_version: env!("CARGO_PKG_VERSION").into(),
+            emsopt_commit: option_env!("EMSOPT_GIT_COMMIT").map(String::from),
             scenario: setup.scenario.name.clone(),
             cycle: setup.cycle.name.clone(),
             duration_s: setup.drive.duration_s(),
