@@ -189,7 +189,7 @@ fn missing_column() {
         &e,
         &[
             "c.csv:1",
-            "missing column 'speed_kmh' or 'speed_mps'",
+            "missing column 'speed_kmh' or 'speed_mps' or 'speed_meters_per_second' or 'speed_mph'",
             "velocity",
         ],
     );

@@ -95,6 +95,11 @@ impl CsvFile {
         Self::parse(&label, &text)
     }
 
+    /// The header's column names, in order.
+    pub fn headers(&self) -> &[String] {
+        &self.headers
+    }
+
     /// Index of the first header equal (ignoring case) to one of `names`.
     pub fn column(&self, names: &[&str]) -> Option<usize> {
         names

@@ -28,17 +28,81 @@ fn increasing(csv: &CsvFile, c: usize, v: &[f64]) -> Result<()> {
     Ok(())
 }
 
-/// A cycle from `time_s` and `speed_kmh` (or `speed_mps`), optional `gear` (0..5) and
-/// `grade_pct`.
+/// Time columns a cycle may give, each in seconds.
+const TIME_COLUMNS: [&str; 2] = ["time_s", "time_seconds"];
+
+/// Speed columns a cycle may give, with the factor to m/s: the unit is in the name
+/// (FASTSim 3 writes `speed_meters_per_second`).
+const SPEED_COLUMNS: [(&str, f64); 4] = [
+    ("speed_kmh", 1.0 / 3.6),
+    ("speed_mps", 1.0),
+    ("speed_meters_per_second", 1.0),
+    ("speed_mph", 0.44704),
+];
+
+/// Grade columns, with the factor to a fraction (FASTSim's `grade` is a fraction).
+const GRADE_COLUMNS: [(&str, f64); 2] = [("grade_pct", 0.01), ("grade", 1.0)];
+
+/// The one column of `names` the file has: none, or an error when it has several.
+fn one_of(csv: &CsvFile, what: &str, names: &[&str]) -> Result<Option<usize>> {
+    let found: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| csv.column(&[n]).is_some())
+        .collect();
+    match found.as_slice() {
+        [] => Ok(None),
+        [one] => Ok(csv.column(&[one])),
+        many => Err(Error::Csv {
+            path: csv.label.clone(),
+            line: 1,
+            problem: format!(
+                "{} {what} columns ({}): give one, the unit in its name",
+                many.len(),
+                many.join(", ")
+            ),
+        }),
+    }
+}
+
+/// The columns of a cycle file that [`cycle`] does not read (FASTSim's `dist_meters`,
+/// `temp_amb_air_kelvin`, …), for the provenance: read or said, never dropped silently.
+pub fn cycle_unused_columns(csv: &CsvFile) -> Vec<String> {
+    let used = |h: &str| {
+        TIME_COLUMNS.iter().any(|n| h.eq_ignore_ascii_case(n))
+            || SPEED_COLUMNS.iter().any(|(n, _)| h.eq_ignore_ascii_case(n))
+            || GRADE_COLUMNS.iter().any(|(n, _)| h.eq_ignore_ascii_case(n))
+            || h.eq_ignore_ascii_case("gear")
+    };
+    csv.headers().iter().filter(|h| !used(h)).cloned().collect()
+}
+
+/// A cycle from a time column (`time_s` or FASTSim's `time_seconds`), one speed column
+/// named with its unit (`speed_kmh`, `speed_mps`, `speed_meters_per_second`, `speed_mph`),
+/// optional `gear` (0..5) and an optional grade (`grade_pct` in %, or FASTSim's `grade` as
+/// a fraction).
 pub fn cycle(csv: &CsvFile, name: &str) -> Result<Cycle> {
-    let t = csv.numbers(csv.require(&["time_s"])?)?;
-    let speed = match csv.column(&["speed_kmh"]) {
-        Some(c) => csv
-            .numbers(c)?
-            .into_iter()
-            .map(|v| v / 3.6)
-            .collect::<Vec<_>>(),
-        None => csv.numbers(csv.require(&["speed_kmh", "speed_mps"])?)?,
+    let tc = match one_of(csv, "time", &TIME_COLUMNS)? {
+        Some(c) => c,
+        None => csv.require(&TIME_COLUMNS)?,
+    };
+    let t = csv.numbers(tc)?;
+    let speed_names: Vec<&str> = SPEED_COLUMNS.iter().map(|(n, _)| *n).collect();
+    let sc = match one_of(csv, "speed", &speed_names)? {
+        Some(c) => c,
+        None => csv.require(&speed_names)?,
+    };
+    let to_mps = SPEED_COLUMNS
+        .iter()
+        .find(|(n, _)| csv.headers()[sc].eq_ignore_ascii_case(n))
+        .map_or(1.0, |(_, f)| *f);
+    let speed: Vec<f64> = if to_mps == 1.0 {
+        csv.numbers(sc)?
+    } else if to_mps == 1.0 / 3.6 {
+        // Divided, as before, rather than multiplied by a rounded 1/3.6.
+        csv.numbers(sc)?.into_iter().map(|v| v / 3.6).collect()
+    } else {
+        csv.numbers(sc)?.into_iter().map(|v| v * to_mps).collect()
     };
     for (r, (&ti, &v)) in t.iter().zip(&speed).enumerate() {
         if r > 0 && ti <= t[r - 1] {
@@ -71,8 +135,12 @@ pub fn cycle(csv: &CsvFile, name: &str) -> Result<Cycle> {
         }
         None => None,
     };
-    let grade = match csv.column(&["grade_pct"]) {
-        Some(c) => Some(csv.numbers(c)?.into_iter().map(|p| p / 100.0).collect()),
+    let grade_names: Vec<&str> = GRADE_COLUMNS.iter().map(|(n, _)| *n).collect();
+    let grade = match one_of(csv, "grade", &grade_names)? {
+        Some(c) if csv.headers()[c].eq_ignore_ascii_case("grade_pct") => {
+            Some(csv.numbers(c)?.into_iter().map(|p| p / 100.0).collect())
+        }
+        Some(c) => Some(csv.numbers(c)?),
         None => None,
     };
     Cycle::new(name, t, speed, gear, grade, MAX_GEAR).map_err(Error::model(csv.label.clone()))

@@ -947,9 +947,17 @@ pub fn read_cycle(source: &str, base: &Path, field: &str) -> Result<(Cycle, Stri
             let name = Path::new(f)
                 .file_stem()
                 .map_or(f.to_string(), |s| s.to_string_lossy().into_owned());
+            let unused = readers::cycle_unused_columns(&csv);
             Ok((
                 readers::cycle(&csv, &name)?,
-                format!("cycle: {f} (user file)"),
+                if unused.is_empty() {
+                    format!("cycle: {f} (user file)")
+                } else {
+                    format!(
+                        "cycle: {f} (user file; columns not used: {})",
+                        unused.join(", ")
+                    )
+                },
             ))
         }
         DataRef::Bundled(n) => {
