@@ -10,5 +10,12 @@ cargo install --locked --path . --root "$PREFIX"
 cargo build --locked --release -p emsopt-fmu
 mkdir -p "$PREFIX/lib/emsopt"
 cp target/release/libemsopt_fmu.so "$PREFIX/lib/emsopt/libemsopt_fmu.so.tmp"
+# Every FMU carries this library: without its debug information (18 MB -> 2.2 MB); its
+# exported fmi2* functions stay.
+if command -v strip >/dev/null 2>&1; then
+  strip --strip-debug "$PREFIX/lib/emsopt/libemsopt_fmu.so.tmp"
+else
+  echo "note: strip not found: the FMU library keeps its debug information (about 18 MB)" >&2
+fi
 mv "$PREFIX/lib/emsopt/libemsopt_fmu.so.tmp" "$PREFIX/lib/emsopt/libemsopt_fmu.so"
 echo "installed $PREFIX/bin/emsopt and $PREFIX/lib/emsopt/libemsopt_fmu.so"
