@@ -192,6 +192,15 @@ impl PyRun {
             .collect()
     }
 
+    /// A strategy's time-series columns with their units, `(name, unit)`, without their data.
+    fn units(&self, strategy: &str) -> PyResult<Vec<(&'static str, &'static str)>> {
+        let r = self.result(strategy)?;
+        Ok(emsopt_io::output::timeseries_columns(r)
+            .iter()
+            .map(|c| (c.name, c.unit))
+            .collect())
+    }
+
     /// A strategy's `timeseries_<NAME>.csv`, as text.
     fn timeseries_csv(&self, strategy: &str) -> PyResult<String> {
         let r = self.result(strategy)?;

@@ -147,7 +147,7 @@ class Result:
 
     def units(self, strategy: str) -> Dict[str, str]:
         """Each time-series column's unit (``1``: a ratio; empty: a label)."""
-        return {name: unit for name, unit, _kind, _data in self._native.columns(strategy)}
+        return dict(self._native.units(strategy))
 
     def timeseries_csv(self, strategy: str) -> str:
         """``timeseries_<NAME>.csv`` as text."""
