@@ -1121,8 +1121,8 @@ fn shard_of_scheduler(
             return Err(format!("--shard {s}: SLURM_ARRAY_TASK_ID = {id} but SLURM_ARRAY_TASK_MIN, _MAX or _COUNT is not set; run it as an array task (sbatch --array=1-N) or give --shard K/N"));
         };
         let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
-        if step != 1 || max < min || max - min + 1 != count {
-            return Err(format!("--shard {s}: the job array is not one contiguous range (min {min}, max {max}, step {step}, count {count}); submit --array={min}-{} so every shard runs, or give --shard K/N", min + count.max(1) - 1));
+        if step != 1 || max < min || (max - min).checked_add(1) != Some(count) {
+            return Err(format!("--shard {s}: the job array is not one contiguous range (min {min}, max {max}, step {step}, count {count}); submit --array={min}-{} so every shard runs, or give --shard K/N", min.saturating_add(count.max(1) - 1)));
         }
         if !(min..=max).contains(&id) {
             return Err(format!(
@@ -1130,7 +1130,7 @@ fn shard_of_scheduler(
             ));
         }
         if let Some(n) = given.filter(|&n| n != count) {
-            return Err(format!("--shard {s}: the job array has {count} tasks, not {n}; give --shard auto, or submit --array={min}-{}", min + n - 1));
+            return Err(format!("--shard {s}: the job array has {count} tasks, not {n}; give --shard auto, or submit --array={min}-{}", min.saturating_add(n - 1)));
         }
         return Ok((id - min + 1, count));
     }
