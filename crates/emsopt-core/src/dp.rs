@@ -20,6 +20,7 @@
 
 use crate::case1::{scan, SingleNet};
 use crate::case1::{SingleController, SingleDecision};
+use crate::case2::{AltAxis, AltScan};
 use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
@@ -208,21 +209,40 @@ fn best_control(
 ) -> Option<(f64, f64)> {
     let (lo, hi) = p.admissible().ok()?;
     let set = Linspace::new(lo, hi, controls);
+    let factors = p.factors_for(set.n, lo, hi);
+    let (j, v) = match p.lean_even() {
+        Some(even) => argmin1(&even, p, &set, factors, grid, next),
+        None => argmin1(&p.lean(), p, &set, factors, grid, next),
+    };
+    (j != usize::MAX).then(|| (set.get(j), v))
+}
+
+/// [`best_control`]'s search: the index of the lowest stage fuel plus cost-to-go and its
+/// value, ties keeping the first; `usize::MAX` when no candidate is admissible.
+#[inline(always)]
+fn argmin1<C: emsopt_controller::table::Curve>(
+    lean: &emsopt_controller::case1::SingleSearchNet<C>,
+    p: &SingleNet,
+    set: &Linspace,
+    factors: emsopt_controller::case1::TorqueFactors,
+    grid: &Linspace,
+    next: &[f64],
+) -> (usize, f64) {
     let dt = p.view.step.dt_s;
     let q = p.capacity_as();
-    let factors = p.factors_for(set.n, lo, hi);
-    let mut best: Option<(f64, f64)> = None;
-    let lean = p.lean();
-    scan(&lean, &set, factors, |start, t, i_bat| {
+    let (mut best_v, mut best_j) = (f64::INFINITY, usize::MAX);
+    scan(lean, set, factors, |start, t, i_bat| {
         for (k, (&t, &ib)) in t.iter().zip(i_bat).enumerate() {
-            let Some(m) = lean.fuel(t) else { continue };
-            let v = m * dt + interp(grid, next, p.soc - ib * dt / q);
-            if best.is_none_or(|(_, b)| v < b) {
-                best = Some((set.get(start + k), v));
+            let v = match lean.fuel(t) {
+                Some(m) => m * dt + interp(grid, next, p.soc - ib * dt / q),
+                None => f64::INFINITY,
+            };
+            if v < best_v {
+                (best_v, best_j) = (v, start + k);
             }
         }
     });
-    best
+    (best_j, best_v)
 }
 
 impl<'a> Dp1<'a> {
@@ -359,11 +379,12 @@ impl Backward for Back2<'_> {
 
     fn step(&self, k: usize, next: &[f64], out: &mut [f64]) {
         let nu = self.u_c.len();
+        let axis = alt_axis(&self.net.drive.view(k), &self.settings);
         sweep(out, |idx| {
             let p = self
                 .net
                 .point(k, self.soc.get(idx / nu), self.u_c.get(idx % nu));
-            best_control2(&p, &self.soc, &self.u_c, next, &self.settings)
+            best_control2(&p, &axis, &self.soc, &self.u_c, next, &self.settings)
                 .map_or(INFEASIBLE_KG, |(_, v)| v)
         });
     }
@@ -388,64 +409,113 @@ impl PartialEq for Dp2<'_> {
 /// Bilinear `J(x, y)`; outside the grid, the nearest edge value plus the infeasible cost.
 #[inline]
 fn interp2(gx: &Linspace, gy: &Linspace, j: &[f64], x: f64, y: f64) -> f64 {
-    let (nx, ny) = (gx.len(), gy.len());
-    let fx = (x - gx.lo) / gx.spacing();
-    let fy = (y - gy.lo) / gy.spacing();
-    let inside =
-        fx >= -1e-9 && fx <= (nx - 1) as f64 + 1e-9 && fy >= -1e-9 && fy <= (ny - 1) as f64 + 1e-9;
-    let i = ((fx as i64).max(0) as usize).min(nx - 2);
-    let k = ((fy as i64).max(0) as usize).min(ny - 2);
-    let (t, u) = (
-        (fx - i as f64).clamp(0.0, 1.0),
-        (fy - k as f64).clamp(0.0, 1.0),
-    );
-    let a = j[i * ny + k] + u * (j[i * ny + k + 1] - j[i * ny + k]);
-    let b = j[(i + 1) * ny + k] + u * (j[(i + 1) * ny + k + 1] - j[(i + 1) * ny + k]);
-    let v = a + t * (b - a);
-    if inside {
-        v
-    } else {
-        v + INFEASIBLE_KG
+    AlongY::at(gy, y).interp(gx, j, x)
+}
+
+/// The `y` half of [`interp2`] on an axis `gy`, the same for every `x`: DP2 computes it once
+/// per DC/DC current (the U_c after the step does not depend on the alternator).
+#[derive(Clone, Copy, Debug)]
+struct AlongY {
+    ny: usize,
+    k: usize,
+    u: f64,
+    inside: bool,
+}
+
+impl AlongY {
+    #[inline(always)]
+    fn at(gy: &Linspace, y: f64) -> Self {
+        let ny = gy.len();
+        let fy = (y - gy.lo) / gy.spacing();
+        let k = ((fy as i64).max(0) as usize).min(ny - 2);
+        AlongY {
+            ny,
+            k,
+            u: (fy - k as f64).clamp(0.0, 1.0),
+            inside: fy >= -1e-9 && fy <= (ny - 1) as f64 + 1e-9,
+        }
+    }
+
+    #[inline(always)]
+    fn interp(&self, gx: &Linspace, j: &[f64], x: f64) -> f64 {
+        let (nx, ny, k, u) = (gx.len(), self.ny, self.k, self.u);
+        let fx = (x - gx.lo) / gx.spacing();
+        let inside = self.inside && fx >= -1e-9 && fx <= (nx - 1) as f64 + 1e-9;
+        let i = ((fx as i64).max(0) as usize).min(nx - 2);
+        let t = (fx - i as f64).clamp(0.0, 1.0);
+        let a = j[i * ny + k] + u * (j[i * ny + k + 1] - j[i * ny + k]);
+        let b = j[(i + 1) * ny + k] + u * (j[(i + 1) * ny + k + 1] - j[(i + 1) * ny + k]);
+        let v = a + t * (b - a);
+        if inside {
+            v
+        } else {
+            v + INFEASIBLE_KG
+        }
     }
 }
 
-/// The control pair minimising stage fuel plus cost-to-go at one step, with its value.
+/// DP2's alternator candidates at a step: `alt_points` currents over `[0, I_alt,max]`.
+fn alt_axis(view: &emsopt_controller::step::StepView, st: &Dp2Settings) -> AltAxis {
+    AltAxis::new(
+        view,
+        &Linspace::new(0.0, view.step.i_alt_max, st.alt_points),
+    )
+}
+
+/// The control pair minimising stage fuel plus cost-to-go at one step, with its value;
+/// `alt` the step's alternator candidates ([`alt_axis`]).
 fn best_control2(
     p: &crate::case2::DualNet,
+    alt: &AltAxis,
     gs: &Linspace,
     gu: &Linspace,
     next: &[f64],
     st: &Dp2Settings,
 ) -> Option<([f64; 2], f64)> {
     let (dlo, dhi) = p.dc_range().ok()?;
-    let s = p.view.step;
-    let alt = Linspace::new(0.0, s.i_alt_max, st.alt_points);
     let dc = Linspace::new(dlo, dhi, st.dc_points);
-    let dt = s.dt_s;
+    let (jd, ja, v) = match p.lean_even() {
+        Some(even) => argmin2(&even, p, alt, &dc, gs, gu, next),
+        None => argmin2(&p.lean(), p, alt, &dc, gs, gu, next),
+    };
+    (jd != usize::MAX).then(|| ([alt.i[ja], dc.get(jd)], v))
+}
+
+/// [`best_control2`]'s search: `(jd, ja, value)` of the lowest stage fuel plus cost-to-go,
+/// ties keeping the first in DC/DC-outermost order; `jd = usize::MAX` when no pair is
+/// admissible.
+#[inline(always)]
+fn argmin2<C: emsopt_controller::table::Curve>(
+    lean: &crate::case2::DualSearchNet<C>,
+    p: &crate::case2::DualNet,
+    alt: &AltAxis,
+    dc: &Linspace,
+    gs: &Linspace,
+    gu: &Linspace,
+    next: &[f64],
+) -> (usize, usize, f64) {
+    let dt = p.view.step.dt_s;
     let q = p.limits.capacity_as;
-    // The alternator's efficiency depends on its current only: once per step, not per pair.
-    let mut etas = [1.0; crate::minimiser::MAX_AXIS_POINTS];
-    let na = alt.len().min(etas.len());
-    for (ja, e) in etas.iter_mut().enumerate().take(na) {
-        *e = p.view.alt_efficiency_or_one(alt.get(ja));
-    }
-    let mut best: Option<([f64; 2], f64)> = None;
+    let (mut best_v, mut best_d, mut best_a) = (f64::INFINITY, usize::MAX, 0);
+    let mut out = AltScan::default();
     for jd in 0..dc.len() {
         let Some(side) = p.sc_side(dc.get(jd)) else {
             continue;
         };
-        for (ja, &eta) in etas.iter().enumerate().take(na) {
-            let ia = alt.get(ja);
-            let Some((m, ib)) = p.fuel_and_charge(ia, eta, &side) else {
-                continue;
+        let y = AlongY::at(gu, side.u_c_next);
+        lean.scan(alt, &side, &mut out);
+        for ja in 0..alt.n {
+            let v = if out.fuel[ja] < f64::INFINITY {
+                out.fuel[ja] * dt + y.interp(gs, next, p.soc - out.stored[ja] * dt / q)
+            } else {
+                f64::INFINITY
             };
-            let v = m * dt + interp2(gs, gu, next, p.soc - ib * dt / q, side.u_c_next);
-            if best.is_none_or(|(_, b)| v < b) {
-                best = Some(([ia, side.i_dc], v));
+            if v < best_v {
+                (best_v, best_d, best_a) = (v, jd, ja);
             }
         }
     }
-    best
+    (best_d, best_a, best_v)
 }
 
 /// Solves DP2 backwards from the terminal cost around `(soc0, u_c0)`.
@@ -540,7 +610,8 @@ impl crate::case2::DualController for Dp2Policy<'_, '_> {
     ) -> Result<crate::case2::DualDecision, Infeasible> {
         let b = &self.dp.back;
         let next = self.segment.layer(&self.dp.layers, b, p.k + 1);
-        match best_control2(p, &b.soc, &b.u_c, next, &b.settings) {
+        let axis = alt_axis(&p.view, &b.settings);
+        match best_control2(p, &axis, &b.soc, &b.u_c, next, &b.settings) {
             Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
                 soc: p.soc,
                 min: b.soc.lo,

@@ -14,11 +14,15 @@
 //! ([`DualNet::u_c_floor`]), a bound independent of the controls and so part of the DC/DC
 //! range. Controls: `[I_alt, I_DC,o]`.
 
-use crate::battery::{max_power, source_current, BatteryAt, BatteryLimits};
+use crate::battery::{max_power, source_current, stored_current, BatteryAt, BatteryLimits};
 use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
 use crate::hamiltonian::Costates;
-use crate::step::{alternator_to_engine, drivetrain_losses, DriveStep, StepView};
+use crate::minimiser::{Linspace, MAX_AXIS_POINTS};
+use crate::step::{
+    alternator_to_engine, drivetrain_losses, fuel_rate, Clutch, DriveStep, StepView,
+};
 use crate::supercap::{Dcdc, Supercap};
+use crate::table::{Curve, EvenCut, SearchCut};
 
 /// Every flow of one step under one control pair: the shared bus flows (through `Deref`;
 /// loads include the eSC at the supercapacitor) and the DC/DC and supercapacitor side.
@@ -178,7 +182,7 @@ pub fn highest_bus_voltage(s: &DriveStep, bat: &BatteryAt, limits: &BatteryLimit
     bat.u_oc + bat.r_chg * charge
 }
 
-impl DualNet<'_> {
+impl<'a> DualNet<'a> {
     /// This point after a step whose alternator current was `i_prev`, A (see
     /// [`crate::case1::SingleNet::after`]).
     #[inline]
@@ -395,6 +399,58 @@ impl DualNet<'_> {
         Some((self.view.fuel_rate(bs.t_ice), i_stored))
     }
 
+    /// The lean form of this step for the search ([`DualSearchNet`]).
+    #[inline(always)]
+    pub fn lean(&self) -> DualSearchNet<SearchCut<'a>> {
+        self.lean_with(self.view.fuel.prepared())
+    }
+
+    /// The lean form on an [`EvenCut`] when the fuel map's torque axis is evenly spaced.
+    #[inline(always)]
+    pub fn lean_even(&self) -> Option<DualSearchNet<EvenCut<'a>>> {
+        Some(self.lean_with(self.view.fuel.prepared().even()?))
+    }
+
+    #[inline(always)]
+    fn lean_with<C: Curve>(&self, fuel: C) -> DualSearchNet<C> {
+        let s = self.view.step;
+        let b = &self.limits;
+        let tol = 1e-9;
+        DualSearchNet {
+            i_aux: s.i_aux,
+            p_aux: s.p_aux_w,
+            bat: self.bat,
+            u_alt_map: self.view.u_alt_map,
+            drag_w: s.p_alt_drag_w,
+            inv_omega_alt: self.inv_omega_alt,
+            rho: self.view.rho,
+            t_ps: s.t_ps,
+            t_ice_min: s.t_ice_min,
+            open: s.clutch == Clutch::Open,
+            brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
+            i_alt_lo: -tol,
+            i_alt_hi: s.i_alt_max + tol,
+            prev: self.i_alt_prev.unwrap_or(f64::NEG_INFINITY),
+            rise_max: if self.i_alt_prev.is_some() {
+                s.alt_step_a + 1e-9
+            } else {
+                f64::INFINITY
+            },
+            i_bat_lo: (b.current_min_a - tol).max(-self.bat.charge_limit_a - tol),
+            i_bat_hi: b.current_max_a + tol,
+            charge_efficiency: b.charge_efficiency,
+            soc: self.soc,
+            dt: s.dt_s,
+            capacity_as: b.capacity_as,
+            soc_lo: b.soc_min - tol,
+            soc_hi: b.soc_max + tol,
+            full_load: s.t_ice_max * (1.0 + tol) + tol,
+            fuel_cut: s.fuel_cut,
+            t_fuel_cut: s.t_fuel_cut,
+            fuel,
+        }
+    }
+
     /// All flows for `[I_alt, I_DC,o]`, or the first limit it breaks.
     pub fn evaluate(&self, u: [f64; 2]) -> Result<DualFlows, Infeasible> {
         let [i_alt, i_dc] = u;
@@ -524,5 +580,295 @@ impl DualNet<'_> {
             - c.lambda1 / self.limits.capacity_as * di_stored
             - c.lambda2 / self.supercap.capacitance_f * di_sc
             + c.lambda_d * self.supercap.penalty_slope(self.u_c)
+    }
+}
+
+/// A step of the dual net reduced to what the search's inner loop needs, every per-step
+/// quantity computed once: [`DualNet::fuel_and_charge`]'s arithmetic in the same order, so
+/// the same bits (a test holds them so), with its limit checks as comparisons against
+/// bounds prepared once.
+#[derive(Clone, Copy, Debug)]
+pub struct DualSearchNet<C> {
+    i_aux: f64,
+    p_aux: f64,
+    bat: BatteryAt,
+    u_alt_map: f64,
+    drag_w: f64,
+    inv_omega_alt: f64,
+    rho: f64,
+    t_ps: f64,
+    t_ice_min: f64,
+    open: bool,
+    brake_clamp: bool,
+    i_alt_lo: f64,
+    i_alt_hi: f64,
+    /// The previous step's current (−∞ without a rate limit) and the largest rise, A.
+    prev: f64,
+    rise_max: f64,
+    i_bat_lo: f64,
+    i_bat_hi: f64,
+    charge_efficiency: f64,
+    soc: f64,
+    dt: f64,
+    capacity_as: f64,
+    soc_lo: f64,
+    soc_hi: f64,
+    full_load: f64,
+    fuel_cut: bool,
+    t_fuel_cut: f64,
+    fuel: C,
+}
+
+impl<C: Curve> DualSearchNet<C> {
+    /// [`DualNet::fuel_and_charge`]: fuel rate (kg/s) and stored-charge current (A) for
+    /// alternator current `i_alt` at efficiency `eta` with the supercapacitor side `side`,
+    /// `None` where a limit breaks.
+    #[inline(always)]
+    pub fn fuel_and_charge(&self, i_alt: f64, eta: f64, side: &ScSide) -> Option<(f64, f64)> {
+        let (t, i_stored) = self.torque_and_charge(i_alt, self.u_alt_map * i_alt / eta, side);
+        self.fuel(t).map(|m| (m, i_stored))
+    }
+
+    /// Engine torque (N·m; +∞ where a limit other than full load breaks) and stored-charge
+    /// current (A) for alternator current `i_alt` whose map term `U_map·I/η` is `w` (W).
+    /// Straight-line code: the solvability and limit tests become one mask.
+    #[inline(always)]
+    fn torque_and_charge(&self, i_alt: f64, w: f64, side: &ScSide) -> (f64, f64) {
+        let b = &self.bat;
+        let k = self.i_aux - i_alt;
+        let p = self.p_aux + side.p_dc_in;
+        let r = if k * b.u_oc + p > 0.0 {
+            b.r_dis
+        } else {
+            b.r_chg
+        };
+        // `source_current`'s arithmetic, its two outcomes as a mask.
+        let a = b.u_oc - k * r;
+        let d = a * a - 4.0 * r * p;
+        let den = (b.u_oc + k * r) + libm::sqrt(d);
+        let solvable = p == 0.0 || (d >= 0.0 && den > 0.0);
+        let i_bat = if p == 0.0 {
+            k
+        } else {
+            2.0 * (k * b.u_oc + p) / den
+        };
+        let u_bat = b.u_oc - r * i_bat;
+        let p_alt_m = if i_alt > 0.0 {
+            self.drag_w + w + (u_bat - self.u_alt_map) * i_alt
+        } else {
+            self.drag_w
+        };
+        let rho_t_alt = self.rho * (p_alt_m * self.inv_omega_alt);
+        let demand = self.t_ps + rho_t_alt;
+        let t_ice = if self.open {
+            rho_t_alt
+        } else if self.brake_clamp && demand < self.t_ice_min {
+            self.t_ice_min
+        } else {
+            demand
+        };
+        let i_stored = stored_current(self.charge_efficiency, i_bat);
+        let soc_next = self.soc - i_stored * self.dt / self.capacity_as;
+        let broken = i_alt < self.i_alt_lo
+            || i_alt > self.i_alt_hi
+            || i_alt - self.prev > self.rise_max
+            || i_bat < self.i_bat_lo
+            || i_bat > self.i_bat_hi
+            || soc_next < self.soc_lo
+            || soc_next > self.soc_hi;
+        let t = if solvable && !broken {
+            t_ice
+        } else {
+            f64::INFINITY
+        };
+        (t, i_stored)
+    }
+
+    /// Fuel rate (kg/s) at engine torque `t`, `None` above full load.
+    #[inline(always)]
+    pub fn fuel(&self, t: f64) -> Option<f64> {
+        (t <= self.full_load).then(|| fuel_rate(&self.fuel, self.fuel_cut, self.t_fuel_cut, t))
+    }
+
+    /// Every current of `alt` with the supercapacitor side `side`, in passes over the
+    /// whole axis so that the processor overlaps the candidates' long chains (a square
+    /// root and a division each): fills `out.fuel[..n]` (kg/s, +∞ where a limit breaks)
+    /// and `out.stored[..n]` (A). The bits of [`DualSearchNet::fuel_and_charge`] point by
+    /// point.
+    #[inline(always)]
+    pub fn scan(&self, alt: &AltAxis, side: &ScSide, out: &mut AltScan) {
+        let n = alt.n;
+        for j in 0..n {
+            (out.fuel[j], out.stored[j]) = self.torque_and_charge(alt.i[j], alt.w[j], side);
+        }
+        for f in out.fuel.iter_mut().take(n) {
+            *f = self.fuel(*f).unwrap_or(f64::INFINITY);
+        }
+    }
+}
+
+/// What [`DualSearchNet::scan`] gives for each alternator candidate: fuel rate (kg/s, +∞
+/// where a limit breaks) and stored-charge current (A). Made once per search, reused for
+/// every DC/DC current.
+#[derive(Clone, Debug)]
+pub struct AltScan {
+    /// Fuel rates, kg/s.
+    pub fuel: [f64; MAX_AXIS_POINTS],
+    /// Stored-charge currents, A.
+    pub stored: [f64; MAX_AXIS_POINTS],
+}
+
+impl Default for AltScan {
+    fn default() -> Self {
+        AltScan {
+            fuel: [0.0; MAX_AXIS_POINTS],
+            stored: [0.0; MAX_AXIS_POINTS],
+        }
+    }
+}
+
+/// A step's alternator candidates, with what depends on the current alone computed once:
+/// the current `I` (A), the efficiency `η(I)` (1 at 0 A) and the map term `U_map·I/η` (W).
+#[derive(Clone, Debug)]
+pub struct AltAxis {
+    /// Number of candidates (≤ [`MAX_AXIS_POINTS`]).
+    pub n: usize,
+    /// Currents, A.
+    pub i: [f64; MAX_AXIS_POINTS],
+    /// Efficiencies.
+    pub eta: [f64; MAX_AXIS_POINTS],
+    w: [f64; MAX_AXIS_POINTS],
+}
+
+impl AltAxis {
+    /// The candidates of `alt` (its first [`MAX_AXIS_POINTS`] points) at step `view`.
+    #[inline]
+    pub fn new(view: &StepView, alt: &Linspace) -> Self {
+        let n = alt.len().min(MAX_AXIS_POINTS);
+        let mut ax = AltAxis {
+            n,
+            i: [0.0; MAX_AXIS_POINTS],
+            eta: [1.0; MAX_AXIS_POINTS],
+            w: [0.0; MAX_AXIS_POINTS],
+        };
+        for j in 0..n {
+            let i = alt.get(j);
+            let eta = view.alt_efficiency_or_one(i);
+            (ax.i[j], ax.eta[j], ax.w[j]) = (i, eta, view.u_alt_map * i / eta);
+        }
+        ax
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table::{AxisRef, Cut, Uniform};
+    use proptest::prelude::*;
+
+    const T_NODES: [f64; 5] = [0.0, 40.0, 80.0, 120.0, 160.0];
+    const T_UNEVEN: [f64; 5] = [0.0, 30.0, 80.0, 120.0, 160.0];
+    const FUEL: [f64; 5] = [2.0e-4, 6.0e-4, 1.1e-3, 1.7e-3, 2.4e-3];
+    const I_NODES: [f64; 4] = [1.0, 41.0, 81.0, 121.0];
+    const ETA: [f64; 4] = [0.45, 0.68, 0.64, 0.55];
+
+    proptest! {
+        // Many cases: a limit binds only in a narrow band of the inputs.
+        #![proptest_config(ProptestConfig::with_cases(4000))]
+        /// The search's lean form gives the very bits of `fuel_and_charge` (the path
+        /// `evaluate` shares): the same fuel rate and stored-charge current, `None` exactly
+        /// where a limit breaks. Over every clutch state, fuel cut-off on and off, power
+        /// loads, a rate limit, charge acceptance and SOC limits that bind, and on even
+        /// and uneven torque axes.
+        #[test]
+        fn lean_is_fuel_and_charge(
+            clutch in 0u8..3,
+            t_ps in -60.0f64..150.0,
+            omega in 80.0f64..600.0,
+            i_aux in 0.0f64..120.0,
+            p_aux in prop_oneof![Just(0.0), 0.0f64..3000.0],
+            p_esc in prop_oneof![Just(0.0), 0.0f64..6000.0],
+            fuel_cut: bool,
+            even: bool,
+            prev in prop_oneof![Just(None), (0.0f64..120.0).prop_map(Some)],
+            charge_limit in 5.0f64..60.0,
+            soc in prop_oneof![0.3f64..0.7, 0.6999f64..0.7],
+            u_c in 13.0f64..16.5,
+            i_alt in -1.0f64..125.0,
+            i_dc in 0.0f64..60.0,
+        ) {
+            let s = DriveStep {
+                dt_s: 1.0,
+                gear: if clutch == 2 { 0 } else { 3 },
+                clutch: [Clutch::Closed, Clutch::Slipping, Clutch::Open][clutch as usize],
+                omega_ice: omega,
+                omega_in: omega,
+                omega_alt: 2.5 * omega,
+                t_ps,
+                eta_gb: 0.95,
+                t_ice_min: -15.0,
+                t_ice_max: 140.0,
+                fuel_cut,
+                t_fuel_cut: -12.0,
+                i_alt_max: 120.0,
+                alt_step_a: if prev.is_some() { 20.0 } else { f64::INFINITY },
+                p_alt_drag_w: 150.0,
+                i_aux,
+                p_aux_w: p_aux,
+                p_esc_w: p_esc,
+                ..DriveStep::default()
+            };
+            let view = StepView {
+                step: &s,
+                fuel: Cut {
+                    axis: if even {
+                        AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }
+                    } else {
+                        AxisRef { nodes: &T_UNEVEN, uniform: None }
+                    },
+                    values: &FUEL,
+                },
+                eta: Cut {
+                    axis: AxisRef { nodes: &I_NODES, uniform: Some(Uniform::new(1.0, 40.0, 4)) },
+                    values: &ETA,
+                },
+                lhv: 42.6e6,
+                rho: 2.5,
+                u_alt_map: 14.3,
+            };
+            let bat = BatteryAt { u_oc: 12.7, r_dis: 0.012, r_chg: 0.015, charge_limit_a: charge_limit };
+            let limits = BatteryLimits {
+                capacity_as: 70.0 * 3600.0,
+                soc_min: 0.3,
+                soc_max: 0.7,
+                current_min_a: -150.0,
+                current_max_a: 400.0,
+                charge_efficiency: 0.9,
+            };
+            let (sc, dcdc) = (Supercap::default(), Dcdc::default());
+            let p = DualNet::new(0, view, soc, u_c, bat, limits, &sc, &dcdc);
+            let p = match prev {
+                Some(i) => p.after(i),
+                None => p,
+            };
+            let Some(side) = p.sc_side(i_dc) else { return Ok(()) };
+            let eta = view.alt_efficiency_or_one(i_alt);
+            let want = p.fuel_and_charge(i_alt, eta, &side);
+            let got = p.lean().fuel_and_charge(i_alt, eta, &side);
+            prop_assert_eq!(got, want);
+            match p.lean_even() {
+                Some(e) => prop_assert_eq!(e.fuel_and_charge(i_alt, eta, &side), want),
+                None => prop_assert!(!even),
+            }
+            // The axis scan: point by point the same.
+            let axis = AltAxis::new(&view, &Linspace::new(0.0, i_alt.max(1.0), 7));
+            let mut out = AltScan::default();
+            p.lean().scan(&axis, &side, &mut out);
+            for j in 0..axis.n {
+                let one = p.fuel_and_charge(axis.i[j], axis.eta[j], &side);
+                let got = (out.fuel[j] < f64::INFINITY).then_some((out.fuel[j], out.stored[j]));
+                prop_assert_eq!(got, one, "candidate {}", j);
+            }
+        }
     }
 }

@@ -1,10 +1,11 @@
 //! Case 2's step-wise search (spec (34)): the (alternator, DC/DC) current pair that
 //! minimises the step's Hamiltonian over a 2-D grid, per-axis work done once per step.
 
-use super::plant::{DualNet, ScSide};
+use super::plant::{AltAxis, AltScan, DualNet, DualSearchNet, ScSide};
 use crate::flows::Infeasible;
 use crate::hamiltonian::{h_dual, Costates};
 use crate::minimiser::{Best, DualSearchGrid, Linspace, MAX_AXIS_POINTS};
+use crate::table::Curve;
 
 /// The control pair minimising `H_a` at one step: exhaustive search over the grid of
 /// alternator × DC/DC currents spanning their admissible ranges. What depends on one
@@ -25,28 +26,18 @@ pub fn minimise_dual(
     for (j, side) in sides.iter_mut().enumerate().take(dc.len()) {
         *side = p.sc_side(dc.get(j));
     }
-    let lhv = p.view.lhv;
-    let l1q = c.lambda1 / p.limits.capacity_as;
-    let l2c = c.lambda2 / p.supercap.capacitance_f;
-    let pen = c.lambda_d * p.supercap.penalty(p.u_c);
-    let mut best_v = f64::INFINITY;
-    let mut best = (usize::MAX, 0usize);
-    for i in 0..alt.len() {
-        let ia = alt.get(i);
-        let eta = p.view.alt_efficiency_or_one(ia);
-        for (j, side) in sides.iter().enumerate().take(dc.len()) {
-            let Some(side) = side else { continue };
-            let v = p
-                .fuel_and_charge(ia, eta, side)
-                .map_or(f64::INFINITY, |(m, ib)| {
-                    h_dual(m, ib, side.i_sc, l1q, l2c, pen, lhv)
-                });
-            if v < best_v {
-                best_v = v;
-                best = (i, j);
-            }
-        }
-    }
+    let axis = AltAxis::new(&p.view, &alt);
+    let prices = Prices {
+        l1q: c.lambda1 / p.limits.capacity_as,
+        l2c: c.lambda2 / p.supercap.capacitance_f,
+        pen: c.lambda_d * p.supercap.penalty(p.u_c),
+        lhv: p.view.lhv,
+    };
+    let sides = &sides[..dc.len()];
+    let (best_v, best) = match p.lean_even() {
+        Some(even) => lean_argmin(&even, &axis, sides, &prices),
+        None => lean_argmin(&p.lean(), &axis, sides, &prices),
+    };
     if best.0 == usize::MAX {
         return Err(p
             .evaluate([0.0, dlo])
@@ -61,4 +52,51 @@ pub fn minimise_dual(
         value: best_v,
         index: best.0 * dc.len() + best.1,
     })
+}
+
+/// The co-states as the Hamiltonian's prices: `λ₁/Q`, `λ₂/C`, the penalty term, `Q_lhv`.
+struct Prices {
+    l1q: f64,
+    l2c: f64,
+    pen: f64,
+    lhv: f64,
+}
+
+/// The pair `(alternator index, DC/DC index)` of lowest `H` and its value; ties keep the
+/// first in alternator-outermost order (so the order of evaluation does not matter), a
+/// NaN never wins; `usize::MAX` when none is admissible.
+#[inline(always)]
+fn lean_argmin<C: Curve>(
+    lean: &DualSearchNet<C>,
+    alt: &AltAxis,
+    sides: &[Option<ScSide>],
+    c: &Prices,
+) -> (f64, (usize, usize)) {
+    let mut best_v = f64::INFINITY;
+    let mut best = (usize::MAX, 0usize);
+    let mut out = AltScan::default();
+    for (j, side) in sides.iter().enumerate() {
+        let Some(side) = side else { continue };
+        lean.scan(alt, side, &mut out);
+        for i in 0..alt.n {
+            let v = if out.fuel[i] < f64::INFINITY {
+                h_dual(
+                    out.fuel[i],
+                    out.stored[i],
+                    side.i_sc,
+                    c.l1q,
+                    c.l2c,
+                    c.pen,
+                    c.lhv,
+                )
+            } else {
+                f64::INFINITY
+            };
+            if v < best_v || (v == best_v && i < best.0) {
+                best_v = v;
+                best = (i, j);
+            }
+        }
+    }
+    (best_v, best)
 }
