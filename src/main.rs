@@ -143,8 +143,9 @@ struct EnergyArgs {
     #[arg(long)]
     cycle: String,
     /// Vehicle TOML file (keys: mass_kg, drag_coefficient, frontal_area_m2,
-    /// rolling_resistance, wheel_radius_m, rotating_inertia_kgm2, air_density_kgm3,
-    /// gravity_mps2); the ADVISOR small car when omitted.
+    /// rolling_resistance or coast-down f0_n, f1_n_per_kmh, f2_n_per_kmh2, wheel_radius_m,
+    /// rotating_inertia_kgm2, air_density_kgm3, gravity_mps2) or a FASTSim 3 vehicle YAML;
+    /// the ADVISOR small car when omitted.
     #[arg(long)]
     vehicle: Option<PathBuf>,
     /// Print JSON.
@@ -497,14 +498,15 @@ fn energy(args: EnergyArgs) -> Result<()> {
         vehicle,
         json,
     } = args;
-    let v = match &vehicle {
+    let (v, note) = match &vehicle {
         Some(p) => emsopt_io::scenario::read_vehicle_file(p)?,
-        None => Vehicle::default(),
+        None => (Vehicle::default(), None),
     };
+    let notes: Vec<String> = note.into_iter().collect();
     let (c, _) = emsopt_io::scenario::read_cycle(&cycle, Path::new(""), "--cycle")?;
     let e = wheel_energy(&v, &c);
     if json {
-        let j = emsopt_io::output::energy_json(&c, &e);
+        let j = emsopt_io::output::energy_json(&c, &e, &notes);
         println!("{}", serde_json::to_string_pretty(&j)?);
     } else {
         println!(
@@ -525,6 +527,9 @@ fn energy(args: EnergyArgs) -> Result<()> {
         );
         if e.climbing_j != 0.0 {
             println!("  climbing  {:>10.1} kJ", e.climbing_j / 1000.0);
+        }
+        for n in &notes {
+            println!("note: {n}");
         }
     }
     Ok(())

@@ -34,6 +34,9 @@ pub enum Error {
         problem: String,
     },
 
+    /// A setting is missing or clashes with another (not a number out of range).
+    #[error("'{name}' {problem}")]
+    Setting { name: String, problem: String },
     /// The vehicle cannot follow the cycle at some time, whatever the energy management does.
     #[error("at t = {time_s} s the cycle cannot be followed: {problem}")]
     CycleInfeasible { time_s: f64, problem: String },
@@ -70,6 +73,10 @@ impl Error {
             } => Error::Parameter {
                 name: format!("{section}.{name}"),
                 value,
+                problem,
+            },
+            Error::Setting { name, problem } => Error::Setting {
+                name: format!("{section}.{name}"),
                 problem,
             },
             e => e,

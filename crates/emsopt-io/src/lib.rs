@@ -2,6 +2,7 @@
 //!
 //! - [`bundled`]: the public data compiled into the program, with provenance;
 //! - [`csvio`], [`readers`]: CSV files to model objects, errors naming file and line;
+//! - [`fastsim`]: FASTSim 3 vehicle files (YAML) read as a [`emsopt_core::vehicle::Vehicle`];
 //! - [`scenario`]: the scenario TOML and its resolution into a model ([`scenario::Setup`]);
 //! - [`study`]: runs the strategies a scenario names;
 //! - [`runner`]: the whole of `emsopt run` from scenario to summary, for every front end;
@@ -13,6 +14,7 @@ pub mod bundled;
 pub mod columns;
 pub mod csvio;
 pub mod error;
+pub mod fastsim;
 pub mod output;
 pub mod readers;
 pub mod runner;

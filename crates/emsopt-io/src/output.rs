@@ -553,9 +553,11 @@ impl Summary {
 pub fn energy_json(
     cycle: &emsopt_core::cycle::Cycle,
     e: &emsopt_core::vehicle::WheelEnergy,
+    notes: &[String],
 ) -> serde_json::Value {
     serde_json::json!({
         "cycle": cycle.name,
+        "notes": notes,
         "duration_s": e.duration_s,
         "distance_km": e.distance_m / 1000.0,
         "traction_kj": e.traction_j / 1000.0,

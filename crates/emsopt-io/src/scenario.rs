@@ -40,8 +40,9 @@ pub struct Scenario {
     pub cycle: CycleSection,
     /// Body and wheels.
     pub vehicle: Vehicle,
-    /// A vehicle TOML file (the keys of `[vehicle]`, path relative to the scenario) read in
-    /// place of the `[vehicle]` table; `emsopt scenario show` prints its values inline.
+    /// A vehicle file read in place of the `[vehicle]` table (path relative to the
+    /// scenario): a TOML file with the keys of `[vehicle]` or a FASTSim 3 vehicle YAML
+    /// ([`read_vehicle`]); `emsopt scenario show` prints its values inline.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vehicle_file: Option<String>,
     /// Gearbox and shift rule.
@@ -308,9 +309,39 @@ pub struct AuxSection {
     pub file: Option<String>,
 }
 
-/// Keys of which a scenario gives one: a sweep's value for one replaces the others.
-pub const ALTERNATIVE_KEYS: &[&[&str]] =
-    &[&["loads.aux.power_w", "loads.aux.current_a", "loads.aux.file"]];
+/// Groups of alternative families of keys, of which a scenario gives one family: a value
+/// for a key of one family (in the user's file or a sweep's) removes the other families'
+/// keys from the base it completes.
+pub const ALTERNATIVE_KEYS: &[&[&[&str]]] = &[
+    &[
+        &["loads.aux.power_w"],
+        &["loads.aux.current_a"],
+        &["loads.aux.file"],
+    ],
+    &[
+        &[
+            "vehicle.drag_coefficient",
+            "vehicle.frontal_area_m2",
+            "vehicle.rolling_resistance",
+        ],
+        &[
+            "vehicle.f0_n",
+            "vehicle.f1_n_per_kmh",
+            "vehicle.f2_n_per_kmh2",
+        ],
+    ],
+];
+
+/// The keys (their last part, in the same section) of the families that rival `key`'s in
+/// [`ALTERNATIVE_KEYS`].
+fn rivals(key: &str) -> impl Iterator<Item = &'static str> + '_ {
+    ALTERNATIVE_KEYS
+        .iter()
+        .filter(move |g| g.iter().any(|f| f.contains(&key)))
+        .flat_map(move |g| g.iter().filter(move |f| !f.contains(&key)))
+        .flat_map(|f| f.iter())
+        .filter_map(|k| k.rsplit_once('.').map(|(_, name)| name))
+}
 
 /// The EU 2017/785 real-world electrical requirement, W.
 pub const DEFAULT_AUX_POWER_W: f64 = 750.0;
@@ -897,16 +928,10 @@ pub fn set_key(t: &mut toml::Table, key: &str, v: toml::Value) -> std::result::R
         };
     }
     cur.insert(leaf.to_string(), v);
-    // A value for one of a set of alternatives (a load's power or current) replaces the
-    // base's choice among them.
-    for group in ALTERNATIVE_KEYS {
-        if group.contains(&key) {
-            for other in group.iter().filter(|o| **o != key) {
-                if let Some((_, name)) = other.rsplit_once('.') {
-                    cur.remove(name);
-                }
-            }
-        }
+    // A value for one of a set of alternatives (a load's power or current, the road load's
+    // figures or its coast-down coefficients) replaces the base's choice among them.
+    for name in rivals(key) {
+        cur.remove(name);
     }
     Ok(())
 }
@@ -974,37 +999,61 @@ pub fn read_cycle(source: &str, base: &Path, field: &str) -> Result<(Cycle, Stri
     }
 }
 
-/// A vehicle TOML file (the keys of `[vehicle]`), not yet validated; `action` says what
-/// could not be read when it cannot (and names the option that gave it).
-pub fn read_vehicle_toml(path: &Path, action: &'static str) -> Result<Vehicle> {
+/// A vehicle file, not yet validated, and a note when it is a peer's format: a TOML file
+/// with the keys of `[vehicle]` (completed from the default vehicle as a scenario's
+/// section is), or a FASTSim 3 vehicle YAML (`.yaml`, `.yml`: [`crate::fastsim`]). `action`
+/// says what could not be read when it cannot (and names the option that gave it).
+pub fn read_vehicle(path: &Path, action: &'static str) -> Result<(Vehicle, Option<String>)> {
     let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
         path: path.display().to_string(),
         action,
         cause,
     })?;
-    toml::from_str(&text).map_err(|e| Error::Scenario {
-        path: path.display().to_string(),
+    let label = path.display().to_string();
+    if crate::fastsim::is_yaml(path) {
+        let (v, note) = crate::fastsim::vehicle(&label, &text)?;
+        return Ok((v, Some(note)));
+    }
+    let bad = |e: toml::de::Error| Error::Scenario {
+        path: label.clone(),
         problem: e.to_string().trim_end().to_string(),
+    };
+    let user: toml::Table = toml::from_str(&text).map_err(bad)?;
+    vehicle_merged(&user).map(|v| (v, None)).map_err(|e| {
+        // The direct parse's error names the line of an unknown key or a wrong type.
+        match toml::from_str::<Vehicle>(&text) {
+            Err(direct) => bad(direct),
+            Ok(_) => bad(e),
+        }
     })
 }
 
+/// The keys of `[vehicle]` in `user` completed from the default vehicle, with
+/// [`ALTERNATIVE_KEYS`]' rule (coast-down coefficients replace the body's figures).
+fn vehicle_merged(user: &toml::Table) -> std::result::Result<Vehicle, toml::de::Error> {
+    let mut base = toml::Table::try_from(Vehicle::default())
+        .map_err(|e| <toml::de::Error as serde::de::Error>::custom(e.to_string()))?;
+    merge_onto(&mut base, user, "vehicle");
+    toml::Value::Table(base).try_into()
+}
+
 /// A vehicle file (`emsopt energy --vehicle`), read and checked; errors name the file.
-pub fn read_vehicle_file(path: &Path) -> Result<Vehicle> {
-    let v = read_vehicle_toml(path, "cannot read the vehicle file (--vehicle)")?;
+/// With the note of [`read_vehicle`] for a peer's format.
+pub fn read_vehicle_file(path: &Path) -> Result<(Vehicle, Option<String>)> {
+    let (v, note) = read_vehicle(path, "cannot read the vehicle file (--vehicle)")?;
     v.validate()
         .map_err(Error::model(path.display().to_string()))?;
-    Ok(v)
+    Ok((v, note))
 }
 
 /// A vehicle from the keys of `[vehicle]` (the ADVISOR small car's values where a key is
-/// left out), checked; `label` names it in errors.
+/// left out, coast-down coefficients replacing the body's figures), checked; `label`
+/// names it in errors.
 pub fn vehicle_from_table(label: &str, t: toml::Table) -> Result<Vehicle> {
-    let v: Vehicle = toml::Value::Table(t)
-        .try_into()
-        .map_err(|e: toml::de::Error| Error::Scenario {
-            path: label.to_string(),
-            problem: e.to_string().trim_end().to_string(),
-        })?;
+    let v = vehicle_merged(&t).map_err(|e: toml::de::Error| Error::Scenario {
+        path: label.to_string(),
+        problem: e.to_string().trim_end().to_string(),
+    })?;
     v.validate().map_err(Error::model(label))?;
     Ok(v)
 }
@@ -1123,16 +1172,18 @@ impl Scenario {
         toml::to_string(self).unwrap_or_else(|e| format!("# cannot print the scenario: {e}\n"))
     }
 
-    /// Reads `vehicle_file` (relative to `base`) into `vehicle` and clears it.
-    pub fn resolve_vehicle(&mut self, base: &Path) -> Result<()> {
+    /// Reads `vehicle_file` (relative to `base`) into `vehicle` and clears it; the note of
+    /// [`read_vehicle`] for a peer's format.
+    pub fn resolve_vehicle(&mut self, base: &Path) -> Result<Option<String>> {
         let Some(f) = self.vehicle_file.take() else {
-            return Ok(());
+            return Ok(None);
         };
-        self.vehicle = read_vehicle_toml(
+        let (v, note) = read_vehicle(
             &base.join(&f),
             "cannot read the vehicle file (vehicle_file)",
         )?;
-        Ok(())
+        self.vehicle = v;
+        Ok(note)
     }
 
     /// The scenario with every string value that names an existing file (relative to `base`:
@@ -1169,7 +1220,7 @@ impl Scenario {
     /// Resolves data references (paths relative to `base`) and builds the model.
     pub fn build(&self, label: &str, base: &Path) -> Result<Setup> {
         let mut this = self.clone();
-        this.resolve_vehicle(base)?;
+        let vehicle_note = this.resolve_vehicle(base)?;
         let vehicle = this.vehicle.clone();
         vehicle
             .validate()
@@ -1211,9 +1262,11 @@ impl Scenario {
                 .validate(powertrain.gearbox.gears())
                 .map_err(Error::model_in(label, "gearbox.shift"))?;
         }
-        provenance.push(
-            "vehicle: ADVISOR VEH_SMCAR/WH_SMCAR figures unless overridden (or a vehicle_file); gearbox: ADVISOR TX_5SPD_SI ratios, constant efficiency (assumed)".into(),
-        );
+        provenance.push(vehicle_note.unwrap_or_else(|| {
+            "vehicle: ADVISOR VEH_SMCAR/WH_SMCAR figures unless overridden (or a vehicle_file)"
+                .into()
+        }));
+        provenance.push("gearbox: ADVISOR TX_5SPD_SI ratios, constant efficiency (assumed)".into());
         if cycle.gear.is_none() {
             provenance.push(
                 "gears: ASSUMED shift rule (EU 65/2012 upshift speeds with hysteresis, engine-speed and load corrections); no public gear sequence exists".into(),
@@ -1598,15 +1651,9 @@ fn merge_onto(base: &mut toml::Table, user: &toml::Table, prefix: &str) {
                 base.insert(k.clone(), v.clone());
             }
         }
-        for group in ALTERNATIVE_KEYS {
-            if group.contains(&key.as_str()) {
-                for other in group.iter().filter(|o| **o != key) {
-                    if let Some((_, name)) = other.rsplit_once('.') {
-                        if !user.contains_key(name) {
-                            base.remove(name);
-                        }
-                    }
-                }
+        for name in rivals(&key) {
+            if !user.contains_key(name) {
+                base.remove(name);
             }
         }
     }

@@ -188,6 +188,8 @@ impl Sweep {
             }
             scenario.strategies.run = st.to_vec();
         }
+        // The file's values become the base's `[vehicle]`. A sweep writes no provenance, so
+        // a peer's file's note (what it does not use) is shown by `emsopt run`, not here.
         scenario.resolve_vehicle(&base_dir)?;
         let base = toml::Table::try_from(&scenario)
             .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))?;

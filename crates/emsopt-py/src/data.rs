@@ -26,11 +26,14 @@ pub fn strategy_names() -> Vec<&'static str> {
 #[pyfunction]
 #[pyo3(signature = (cycle, vehicle = None))]
 pub fn energy(cycle: PathBuf, vehicle: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
-    let v = match vehicle {
-        None => Vehicle::default(),
+    let (v, note) = match vehicle {
+        None => (Vehicle::default(), None),
         Some(d) if d.is_instance_of::<PyDict>() => {
             let t = values::to_table("vehicle", d.cast::<PyDict>()?)?;
-            emsopt_io::scenario::vehicle_from_table("vehicle", t).map_err(errors::io)?
+            (
+                emsopt_io::scenario::vehicle_from_table("vehicle", t).map_err(errors::io)?,
+                None,
+            )
         }
         Some(p) => {
             let p: PathBuf = p.extract()?;
@@ -41,7 +44,8 @@ pub fn energy(cycle: PathBuf, vehicle: Option<&Bound<'_, PyAny>>) -> PyResult<St
     let (c, _) =
         emsopt_io::scenario::read_cycle(&source, Path::new(""), "cycle").map_err(errors::io)?;
     let e = wheel_energy(&v, &c);
-    Ok(emsopt_io::output::energy_json(&c, &e).to_string())
+    let notes: Vec<String> = note.into_iter().collect();
+    Ok(emsopt_io::output::energy_json(&c, &e, &notes).to_string())
 }
 
 fn listed<'py>(py: Python<'py>, list: &[Bundled]) -> PyResult<Vec<Bound<'py, PyDict>>> {
