@@ -19,7 +19,7 @@ macro_rules! bundled {
         Bundled {
             name: $name,
             file: $file,
-            text: include_str!(concat!("../../../data/", $file)),
+            text: include_str!(concat!("../data/", $file)),
             provenance: $prov,
         }
     };

@@ -1740,9 +1740,11 @@ mod tests {
 
     #[test]
     fn the_shipped_scenario_file_is_the_default() {
-        let text = include_str!("../../../scenarios/paper_artemis_rural.toml");
+        // The repository's copy (not part of this crate's package).
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_artemis_rural.toml");
+        let text = std::fs::read_to_string(path).unwrap();
         assert_eq!(
-            Scenario::parse("paper_artemis_rural.toml", text).unwrap(),
+            Scenario::parse("paper_artemis_rural.toml", &text).unwrap(),
             Scenario::default()
         );
     }

@@ -158,7 +158,7 @@ fn seeds(target: &str) -> Vec<String> {
     let data = |f: &str| {
         std::fs::read_to_string(
             Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../../data")
+                .join("data")
                 .join(f),
         )
         .unwrap()
