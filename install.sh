@@ -1,6 +1,7 @@
 #!/bin/sh
 # Installs emsopt and the FMU library that `emsopt fmu build` packs:
 #   PREFIX/bin/emsopt and PREFIX/lib/emsopt/libemsopt_fmu.so
+# and the licences they carry: PREFIX/share/doc/emsopt/ (LICENSE-*, THIRD_PARTY_NOTICES.md)
 # PREFIX defaults to cargo's install root ($CARGO_HOME, else ~/.cargo), whose bin/ is on the
 # PATH after a rustup install. Usage: ./install.sh, or PREFIX=/opt/emsopt ./install.sh
 set -eu
@@ -18,4 +19,6 @@ else
   echo "note: strip not found: the FMU library keeps its debug information (about 18 MB)" >&2
 fi
 mv "$PREFIX/lib/emsopt/libemsopt_fmu.so.tmp" "$PREFIX/lib/emsopt/libemsopt_fmu.so"
-echo "installed $PREFIX/bin/emsopt and $PREFIX/lib/emsopt/libemsopt_fmu.so"
+mkdir -p "$PREFIX/share/doc/emsopt"
+cp LICENSE-MIT LICENSE-APACHE THIRD_PARTY_NOTICES.md "$PREFIX/share/doc/emsopt/"
+echo "installed $PREFIX/bin/emsopt, $PREFIX/lib/emsopt/libemsopt_fmu.so and $PREFIX/share/doc/emsopt/"

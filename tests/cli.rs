@@ -978,6 +978,7 @@ fn every_path_the_docs_name_exists() {
         "deploy/",
         "examples/",
         "benches/",
+        "tools/",
     ];
     let mut checked = 0;
     for doc in ["ARCHITECTURE.md", "README.md", "docs/model.md"] {
