@@ -36,15 +36,18 @@ pub enum Error {
     },
 }
 
-/// An FMU built: its bytes and the library inside.
+/// An FMU built: its bytes and the libraries inside.
 #[derive(Clone, Debug)]
 pub struct Fmu {
     /// The `.fmu` file's bytes.
     pub bytes: Vec<u8>,
-    /// The shared library packed.
+    /// The Linux shared library packed (`binaries/linux64/`).
     pub library: PathBuf,
     /// Its size, bytes.
     pub library_bytes: usize,
+    /// The Windows DLL packed (`binaries/win64/`) and its size, bytes, when one was found
+    /// ([`find_win64_library`]).
+    pub win64: Option<(PathBuf, usize)>,
 }
 
 impl Starts {
@@ -84,12 +87,25 @@ pub fn build(
         cause,
     })?;
     check_library(&library, &so)?;
+    let win64 = match find_win64_library()? {
+        Some(p) => {
+            let dll = std::fs::read(&p).map_err(|cause| Error::Io {
+                path: p.display().to_string(),
+                action: "cannot read the win64 FMU library",
+                cause,
+            })?;
+            check_dll(&p, &dll)?;
+            Some((p, dll))
+        }
+        None => None,
+    };
     let (packed, data) = pack_data_files(&setup.scenario, base)?;
     let bytes = write_fmu(
         case,
         &packed.to_toml(),
         &Starts::of(&setup, case),
         &so,
+        win64.as_ref().map(|(_, d)| d.as_slice()),
         &data,
     )
     .map_err(|cause| Error::Io {
@@ -101,6 +117,7 @@ pub fn build(
         bytes,
         library,
         library_bytes: so.len(),
+        win64: win64.map(|(p, d)| (p, d.len())),
     })
 }
 
@@ -127,6 +144,98 @@ pub fn find_library() -> Result<PathBuf, Error> {
     .ok_or_else(|| Error::NoLibrary {
         exe: exe.display().to_string(),
     })
+}
+
+/// The FMU's Windows DLL, when there is one: `$EMSOPT_FMU_LIBRARY_WIN64` (which must
+/// exist), else `emsopt_fmu.dll` beside the running program, in its `../lib/emsopt/` (where
+/// `install.sh` puts it when a mingw-w64 toolchain is present) or where `cargo build
+/// --release -p emsopt-fmu --target x86_64-pc-windows-gnu` puts it next to a clone's
+/// `target/release/`. `None`: the FMU carries linux64 only.
+pub fn find_win64_library() -> Result<Option<PathBuf>, Error> {
+    if let Some(p) = std::env::var_os("EMSOPT_FMU_LIBRARY_WIN64") {
+        return Ok(Some(PathBuf::from(p)));
+    }
+    let Ok(exe) = std::env::current_exe() else {
+        return Ok(None);
+    };
+    let dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok([
+        dir.join("emsopt_fmu.dll"),
+        dir.join("../lib/emsopt/emsopt_fmu.dll"),
+        dir.join("../x86_64-pc-windows-gnu/release/emsopt_fmu.dll"),
+    ]
+    .into_iter()
+    .find(|p| p.exists()))
+}
+
+/// Checks that `bytes` (read from `path`) are a win64 FMU library: a PE32+ x86-64 DLL whose
+/// export table names `fmi2Instantiate`.
+pub fn check_dll(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let why = match pe_exports(bytes, b"fmi2Instantiate") {
+        Ok(true) => return Ok(()),
+        Ok(false) => "a DLL that does not export fmi2Instantiate",
+        Err(why) => why,
+    };
+    Err(Error::NotLibrary {
+        path: path.display().to_string(),
+        why,
+    })
+}
+
+/// Whether a PE32+ x86-64 DLL exports `name`; `Err` says why `bytes` are not such a DLL.
+/// Reads with bounds checks only.
+pub fn pe_exports(bytes: &[u8], name: &[u8]) -> Result<bool, &'static str> {
+    let get = |at: usize, n: usize| bytes.get(at..at.checked_add(n)?);
+    let u16_at = |at| get(at, 2).map(|b| u16::from_le_bytes([b[0], b[1]]));
+    let u32_at = |at| get(at, 4).map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])));
+    if get(0, 2) != Some(b"MZ") {
+        return Err("not a Windows PE file");
+    }
+    let bad = "a damaged PE file";
+    let pe = u32_at(0x3C).ok_or(bad)? as usize;
+    if get(pe, 4) != Some(b"PE\0\0") {
+        return Err("not a Windows PE file");
+    }
+    if u16_at(pe + 4) != Some(0x8664) {
+        return Err("a PE file not for x86-64");
+    }
+    let sections = u16_at(pe + 6).ok_or(bad)? as usize;
+    let opt_size = u16_at(pe + 20).ok_or(bad)? as usize;
+    if u16_at(pe + 22).ok_or(bad)? & 0x2000 == 0 {
+        return Err("a PE file but not a DLL");
+    }
+    let opt = pe + 24;
+    if u16_at(opt) != Some(0x20B) {
+        return Err("not a PE32+ (64-bit) file");
+    }
+    // Data directory 0, the export table: its RVA at offset 112 of the PE32+ optional header.
+    let export_rva = u32_at(opt + 112).ok_or(bad)? as usize;
+    if export_rva == 0 {
+        return Ok(false);
+    }
+    let table = opt.checked_add(opt_size).ok_or(bad)?;
+    let to_offset = |rva: usize| -> Option<usize> {
+        (0..sections).find_map(|k| {
+            let h = table.checked_add(k.checked_mul(40)?)?;
+            let (vsize, va) = (u32_at(h + 8)? as usize, u32_at(h + 12)? as usize);
+            let raw = u32_at(h + 20)? as usize;
+            (rva >= va && rva < va.checked_add(vsize.max(1))?).then(|| raw + (rva - va))
+        })
+    };
+    let dir = to_offset(export_rva).ok_or(bad)?;
+    let count = u32_at(dir + 24).ok_or(bad)? as usize;
+    let names = to_offset(u32_at(dir + 32).ok_or(bad)? as usize).ok_or(bad)?;
+    for k in 0..count {
+        let at = to_offset(u32_at(names + 4 * k).ok_or(bad)? as usize).ok_or(bad)?;
+        let found = bytes
+            .get(at..)
+            .and_then(|t| t.split(|&c| c == 0).next())
+            .is_some_and(|n| n == name);
+        if found {
+            return Ok(true);
+        }
+    }
+    Ok(false)
 }
 
 /// Files packed into an FMU's resources: `(path inside resources/, bytes)`.
@@ -227,6 +336,69 @@ pub fn elf_defines(bytes: &[u8], name: &[u8]) -> Result<bool, &'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A minimal PE32+ x86-64 DLL exporting `name`: headers, one section holding the
+    /// export directory, its name table and the name.
+    fn tiny_dll(name: &[u8], characteristics: u16) -> Vec<u8> {
+        let mut b = vec![0u8; 0x300];
+        let put16 =
+            |b: &mut Vec<u8>, at: usize, v: u16| b[at..at + 2].copy_from_slice(&v.to_le_bytes());
+        let put32 =
+            |b: &mut Vec<u8>, at: usize, v: u32| b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+        b[0..2].copy_from_slice(b"MZ");
+        put32(&mut b, 0x3C, 0x40);
+        b[0x40..0x44].copy_from_slice(b"PE\0\0");
+        put16(&mut b, 0x44, 0x8664);
+        put16(&mut b, 0x46, 1);
+        put16(&mut b, 0x54, 240);
+        put16(&mut b, 0x56, characteristics);
+        let opt = 0x58;
+        put16(&mut b, opt, 0x20B);
+        put32(&mut b, opt + 112, 0x1000);
+        let sec = opt + 240;
+        put32(&mut b, sec + 8, 0x100);
+        put32(&mut b, sec + 12, 0x1000);
+        put32(&mut b, sec + 16, 0x100);
+        put32(&mut b, sec + 20, 0x200);
+        put32(&mut b, 0x200 + 24, 1);
+        put32(&mut b, 0x200 + 32, 0x1040);
+        put32(&mut b, 0x240, 0x1050);
+        b[0x250..0x250 + name.len()].copy_from_slice(name);
+        b
+    }
+
+    #[test]
+    fn a_dll_is_recognised_by_its_export_table() {
+        let dll = tiny_dll(b"fmi2Instantiate", 0x2022);
+        assert_eq!(pe_exports(&dll, b"fmi2Instantiate"), Ok(true));
+        assert_eq!(pe_exports(&dll, b"fmi2DoStep"), Ok(false));
+        assert!(check_dll(Path::new("x.dll"), &dll).is_ok());
+        let e = check_dll(Path::new("x.dll"), &tiny_dll(b"other", 0x2022)).unwrap_err();
+        assert!(
+            e.to_string().contains("does not export fmi2Instantiate"),
+            "{e}"
+        );
+        assert_eq!(
+            pe_exports(&tiny_dll(b"fmi2Instantiate", 0x0022), b"fmi2Instantiate"),
+            Err("a PE file but not a DLL")
+        );
+        assert_eq!(
+            pe_exports(b"\x7fELF\x02\x01", b"x"),
+            Err("not a Windows PE file")
+        );
+        let mut short = dll.clone();
+        short.truncate(0x220);
+        assert_eq!(
+            pe_exports(&short, b"fmi2Instantiate"),
+            Err("a damaged PE file")
+        );
+        let mut arm = dll;
+        arm[0x44..0x46].copy_from_slice(&0xAA64u16.to_le_bytes());
+        assert_eq!(
+            pe_exports(&arm, b"fmi2Instantiate"),
+            Err("a PE file not for x86-64")
+        );
+    }
 
     #[test]
     fn anything_but_an_elf_shared_object_is_refused_with_why() {

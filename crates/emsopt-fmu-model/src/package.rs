@@ -18,7 +18,8 @@ pub const UNITS: &[(&str, &str)] = &[
     ("1/s", r#"s="-1""#),
 ];
 
-/// The model identifier: the shared library is `binaries/linux64/emsopt_fmu.so`.
+/// The model identifier: the shared library is `binaries/linux64/emsopt_fmu.so` (and
+/// `binaries/win64/emsopt_fmu.dll` when the FMU carries Windows too).
 pub const MODEL_IDENTIFIER: &str = "emsopt_fmu";
 
 /// Start values the model description gives (from the scenario).
@@ -201,6 +202,7 @@ slightly from the offline run (the λ-control loops correct it).</p>\n\
 
 /// Zips an FMU.
 ///
+/// `win64`: the Windows DLL, packed as `binaries/win64/emsopt_fmu.dll` when given.
 /// `data`: files the scenario names, as `(path inside resources/, bytes)`; the scenario's
 /// values must already name them by those paths (the FMU resolves them in `resources/`).
 pub fn write_fmu(
@@ -208,6 +210,7 @@ pub fn write_fmu(
     scenario_toml: &str,
     starts: &Starts,
     shared_library: &[u8],
+    win64: Option<&[u8]>,
     data: &[(String, Vec<u8>)],
 ) -> std::io::Result<Vec<u8>> {
     let case_n = case.number();
@@ -232,6 +235,10 @@ pub fn write_fmu(
     for (name, bytes) in files {
         zip.start_file(name, opts)?;
         zip.write_all(bytes)?;
+    }
+    if let Some(dll) = win64 {
+        zip.start_file("binaries/win64/emsopt_fmu.dll", opts)?;
+        zip.write_all(dll)?;
     }
     for (name, bytes) in data {
         zip.start_file(format!("resources/{name}"), opts)?;

@@ -1741,7 +1741,8 @@ mod tests {
     #[test]
     fn the_shipped_scenario_file_is_the_default() {
         // The repository's copy (not part of this crate's package).
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_artemis_rural.toml");
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_artemis_rural.toml");
         let text = std::fs::read_to_string(path).unwrap();
         assert_eq!(
             Scenario::parse("paper_artemis_rural.toml", &text).unwrap(),

@@ -156,12 +156,7 @@ fn scenario_target(text: &str, dir: &Path) -> Result<(), String> {
 
 fn seeds(target: &str) -> Vec<String> {
     let data = |f: &str| {
-        std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("data")
-                .join(f),
-        )
-        .unwrap()
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(f)).unwrap()
     };
     match target {
         "cycle" => vec![
