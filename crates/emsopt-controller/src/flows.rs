@@ -177,6 +177,11 @@ pub struct BusFlows {
     pub t_ice: f64,
     /// Fuel rate, kg/s.
     pub fuel_rate: f64,
+    /// Cost rate, kg/s: the fuel rate plus the priced pollutants' (paper Remark 1); the
+    /// fuel rate when none is priced.
+    pub cost_rate: f64,
+    /// HC, CO and NOx rates, kg/s (zeros when the engine has no pollutant maps).
+    pub emissions: [f64; 3],
     /// Brake power, W.
     pub p_brake: f64,
     /// Gearbox loss, W.

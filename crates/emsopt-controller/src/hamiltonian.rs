@@ -21,7 +21,7 @@ pub fn h_single(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 
 /// Case 1's `H = Q_lhv·ṁ_fuel − λ1·I_stored/Q_bat` of a step's flows, W.
 #[inline]
 pub fn hamiltonian_single(flows: &SingleFlows, lambda1: f64, lhv: f64, capacity_as: f64) -> f64 {
-    h_single(flows.fuel_rate, flows.i_stored, lambda1 / capacity_as, lhv)
+    h_single(flows.cost_rate, flows.i_stored, lambda1 / capacity_as, lhv)
 }
 
 /// `H_a` of case 2, W: `l1q = λ1/Q_bat` (V), `l2c = λ2/C_sc` (V), `pen = λd·Θ(U_c)` (W).
@@ -53,7 +53,7 @@ pub fn hamiltonian_dual(
     theta: f64,
 ) -> f64 {
     h_dual(
-        f.fuel_rate,
+        f.cost_rate,
         f.i_stored,
         f.i_sc,
         c.lambda1 / capacity_as,

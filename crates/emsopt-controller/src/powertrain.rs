@@ -65,12 +65,15 @@ impl<'a> PowertrainRef<'a> {
     where
         'a: 'b,
     {
+        let fuel = Cut {
+            axis: self.fuel.y,
+            values: fuel_cut,
+        };
         StepView {
             step: s,
-            fuel: Cut {
-                axis: self.fuel.y,
-                values: fuel_cut,
-            },
+            fuel,
+            cost: fuel,
+            emissions: None,
             eta: Cut {
                 axis: self.alt_efficiency.y,
                 values: eta_cut,

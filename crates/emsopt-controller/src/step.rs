@@ -131,6 +131,12 @@ pub struct StepView<'a> {
     pub step: &'a DriveStep,
     /// The fuel map `ṁ(T)` cut at the step's engine speed, kg/s.
     pub fuel: Cut<'a>,
+    /// What the energy management minimises, the cost map `ṁ + Σ w_i·ṁ_i(T)` (fuel plus
+    /// the priced pollutants, paper Remark 1) cut at the same speed on the same axis, kg/s;
+    /// the fuel cut itself when no pollutant is priced.
+    pub cost: Cut<'a>,
+    /// The HC, CO and NOx maps cut at the same speed, kg/s, when the engine has them.
+    pub emissions: Option<[Cut<'a>; 3]>,
     /// The alternator map `η(I)` cut at the step's alternator speed.
     pub eta: Cut<'a>,
     /// Q_lhv, J/kg.
@@ -148,16 +154,34 @@ impl StepView<'_> {
         fuel_rate(&self.fuel, self.step.fuel_cut, self.step.t_fuel_cut, t)
     }
 
-    /// d(fuel rate)/d(engine torque) at torque `t`, kg/(s·N·m), of [`fuel_rate`]: zero
-    /// where the fuel is cut or where a fuelled engine holds its zero-torque rate, the
-    /// Willans line's `ṁ(0)/(0 − T_cut)` between the cut-off torque and zero.
+    /// Cost rate at engine torque `t`, kg/s: [`StepView::fuel_rate`]'s rule on the cost map.
+    #[inline(always)]
+    pub fn cost_rate(&self, t: f64) -> f64 {
+        fuel_rate(&self.cost, self.step.fuel_cut, self.step.t_fuel_cut, t)
+    }
+
+    /// HC, CO and NOx rates at engine torque `t`, kg/s, by the fuel's rule (none while the
+    /// fuel is cut, the Willans line's share between the cut-off torque and zero); zeros
+    /// when the engine has no pollutant maps.
     #[inline]
-    pub fn fuel_slope(&self, t: f64) -> f64 {
+    pub fn emission_rates(&self, t: f64) -> [f64; 3] {
+        let s = self.step;
+        self.emissions.map_or([0.0; 3], |maps| {
+            maps.map(|m| fuel_rate(&m, s.fuel_cut, s.t_fuel_cut, t))
+        })
+    }
+
+    /// d(cost rate)/d(engine torque) at torque `t`, kg/(s·N·m), of [`StepView::cost_rate`]:
+    /// zero where the fuel is cut or where a fuelled engine holds its zero-torque rate, the
+    /// Willans line's `ṁ(0)/(0 − T_cut)` between the cut-off torque and zero. The fuel's own
+    /// slope when no pollutant is priced.
+    #[inline]
+    pub fn cost_slope(&self, t: f64) -> f64 {
         let s = self.step;
         if t > 0.0 {
-            self.fuel.slope(t)
+            self.cost.slope(t)
         } else if s.fuel_cut && t > s.t_fuel_cut {
-            self.fuel.at(0.0) / -s.t_fuel_cut
+            self.cost.at(0.0) / -s.t_fuel_cut
         } else {
             0.0
         }

@@ -102,6 +102,10 @@ pub struct Drive {
     pub gears_from_rule: bool,
     fuel_axis: Axis,
     fuel_cuts: Vec<f64>,
+    /// The cost map's cuts on the fuel axis, when a pollutant is priced.
+    cost_cuts: Option<Vec<f64>>,
+    /// The HC, CO and NOx maps' cuts, `[step][pollutant][torque node]`, when the engine has them.
+    emission_cuts: Option<Vec<f64>>,
     eta_axis: Axis,
     eta_cuts: Vec<f64>,
     /// Q_lhv, J/kg.
@@ -275,6 +279,22 @@ impl Drive {
                 &mut eta_cuts[k * eta_axis.len()..(k + 1) * eta_axis.len()],
             );
         }
+        let nf = fuel_axis.len();
+        let cuts = |maps: &[&crate::table::Table2]| {
+            let mut out = vec![0.0; steps.len() * maps.len() * nf];
+            for (k, s) in steps.iter().enumerate() {
+                for (m, map) in maps.iter().enumerate() {
+                    let at = (k * maps.len() + m) * nf;
+                    map.cut_at_x(s.omega_ice, &mut out[at..at + nf]);
+                }
+            }
+            out
+        };
+        let cost_cuts = e
+            .cost_map()
+            .map_err(|err| err.in_section("engine"))?
+            .map(|c| cuts(&[&c]));
+        let emission_cuts = e.emissions.as_ref().map(|m| cuts(&[&m.hc, &m.co, &m.nox]));
         Ok(Drive {
             cycle_name: cycle.name.clone(),
             steps,
@@ -282,6 +302,8 @@ impl Drive {
             gears_from_rule,
             fuel_axis,
             fuel_cuts,
+            cost_cuts,
+            emission_cuts,
             eta_axis,
             eta_cuts,
             lhv_j_per_kg: e.lhv_j_per_kg,
@@ -305,12 +327,25 @@ impl Drive {
     pub fn view(&self, k: usize) -> StepView<'_> {
         let nf = self.fuel_axis.len();
         let ne = self.eta_axis.len();
+        let axis = self.fuel_axis.as_ref();
+        let fuel = Cut {
+            axis,
+            values: &self.fuel_cuts[k * nf..(k + 1) * nf],
+        };
         StepView {
             step: &self.steps[k],
-            fuel: Cut {
-                axis: self.fuel_axis.as_ref(),
-                values: &self.fuel_cuts[k * nf..(k + 1) * nf],
-            },
+            fuel,
+            cost: self.cost_cuts.as_ref().map_or(fuel, |c| Cut {
+                axis,
+                values: &c[k * nf..(k + 1) * nf],
+            }),
+            emissions: self.emission_cuts.as_ref().map(|c| {
+                let at = |m: usize| Cut {
+                    axis,
+                    values: &c[(3 * k + m) * nf..(3 * k + m + 1) * nf],
+                };
+                [at(0), at(1), at(2)]
+            }),
             eta: Cut {
                 axis: self.eta_axis.as_ref(),
                 values: &self.eta_cuts[k * ne..(k + 1) * ne],
@@ -319,6 +354,11 @@ impl Drive {
             rho: self.pulley_ratio,
             u_alt_map: self.alt_map_voltage_v,
         }
+    }
+
+    /// Whether the engine has HC/CO/NOx maps (the steps' flows then carry their rates).
+    pub fn has_emissions(&self) -> bool {
+        self.emission_cuts.is_some()
     }
 
     /// Distance, m.

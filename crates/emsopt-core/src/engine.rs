@@ -30,6 +30,47 @@ pub struct Emissions {
     pub nox: Table2,
 }
 
+/// The prices of the pollutants in the energy management's cost (paper Remark 1):
+/// `cost = ṁ_fuel + w_HC·ṁ_HC + w_CO·ṁ_CO + w_NOx·ṁ_NOx`, each weight in kg of fuel per kg of
+/// that pollutant (≥ 0). All zero by default: the cost is the fuel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EmissionWeights {
+    /// w_HC, kg fuel per kg HC.
+    pub hc: f64,
+    /// w_CO, kg fuel per kg CO.
+    pub co: f64,
+    /// w_NOx, kg fuel per kg NOx.
+    pub nox: f64,
+}
+
+impl EmissionWeights {
+    /// `[hc, co, nox]`.
+    pub fn as_array(&self) -> [f64; 3] {
+        [self.hc, self.co, self.nox]
+    }
+
+    /// Whether any pollutant is priced.
+    pub fn any(&self) -> bool {
+        self.as_array().iter().any(|&w| w != 0.0)
+    }
+
+    /// Checks every weight is finite and ≥ 0.
+    pub fn validate(&self) -> Result<()> {
+        for (name, w) in ["hc", "co", "nox"].into_iter().zip(self.as_array()) {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(Error::Parameter {
+                    name: name.into(),
+                    value: w,
+                    problem: "must be a finite number ≥ 0 (kg of fuel per kg of the pollutant)"
+                        .into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A spark-ignition engine.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Engine {
@@ -55,6 +96,8 @@ pub struct Engine {
     pub fuel_density_kg_m3: f64,
     /// HC/CO/NOx maps when the data has them.
     pub emissions: Option<Emissions>,
+    /// The pollutants' prices in the cost the energy management minimises.
+    pub emission_weights: EmissionWeights,
 }
 
 /// The raw map of an engine: a full grid in speed × torque.
@@ -208,6 +251,7 @@ impl Engine {
             max_speed,
             fuel_cut_speed: spec.fuel_cut_speed,
             fuel_cut_rule: FuelCutRule::default(),
+            emission_weights: EmissionWeights::default(),
             lhv_j_per_kg: spec.lhv_j_per_kg,
             fuel_density_kg_m3: spec.fuel_density_kg_m3,
             emissions,
@@ -262,6 +306,49 @@ impl Engine {
             .fuel_cut_rule
             .threshold(self.min_torque.eval(w).min(0.0));
         emsopt_controller::step::fuel_rate(&AtSpeed { engine: self, w }, cut, t_cut, t)
+    }
+
+    /// The cost map `ṁ_fuel + Σ w_i·ṁ_i` on the fuel map's grid, kg/s, when a pollutant is
+    /// priced (`None`: the cost is the fuel). An error when a weight is not valid or is set
+    /// for an engine without pollutant maps.
+    pub fn cost_map(&self) -> Result<Option<Table2>> {
+        let w = self.emission_weights;
+        w.validate()?;
+        if !w.any() {
+            return Ok(None);
+        }
+        let Some(e) = &self.emissions else {
+            let (name, value) = ["hc", "co", "nox"]
+                .into_iter()
+                .zip(w.as_array())
+                .find(|&(_, v)| v != 0.0)
+                .unwrap_or(("hc", 0.0));
+            return Err(Error::Parameter {
+                name: name.into(),
+                value,
+                problem: format!(
+                    "engine '{}' has no HC/CO/NOx maps to price: use an engine whose map carries them (bundled: SI41, SI63) or set the weights to 0",
+                    self.name
+                ),
+            });
+        };
+        let [wh, wc, wn] = w.as_array();
+        let z: Vec<f64> = (0..self.fuel.values().len())
+            .map(|i| {
+                self.fuel.values()[i]
+                    + wh * e.hc.values()[i]
+                    + wc * e.co.values()[i]
+                    + wn * e.nox.values()[i]
+            })
+            .collect();
+        Table2::new(
+            &format!("{} cost map", self.name),
+            self.fuel.x_axis().nodes().to_vec(),
+            self.fuel.y_axis().nodes().to_vec(),
+            z,
+            self.fuel.policy(),
+        )
+        .map(Some)
     }
 
     /// Fuel-rate cut of the map at speed `w`: one value per torque node of

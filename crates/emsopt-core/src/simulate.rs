@@ -25,6 +25,11 @@ pub struct Totals {
     pub fuel_kg: f64,
     /// Fuel energy `Q_lhv·m_fuel`.
     pub fuel_j: f64,
+    /// What the energy management minimised, `Σ (ṁ_fuel + Σ_i w_i·ṁ_i)·Δt`, kg: the fuel
+    /// mass when no pollutant is priced.
+    pub cost_kg: f64,
+    /// HC, CO and NOx masses, kg (zeros when the engine has no pollutant maps).
+    pub emissions_kg: [f64; 3],
     /// Engine output `Σ T_ice·ω_ice·Δt` (negative parts: engine dragged).
     pub engine_out_j: f64,
     /// Engine output while fuelled and delivering torque.
@@ -141,6 +146,10 @@ impl Totals {
     fn add_bus(&mut self, s: &DriveStep, f: &crate::flows::BusFlows, lhv: f64) {
         let dt = s.dt_s;
         self.add_drivetrain(s, f.t_ice, f.fuel_rate, lhv);
+        self.cost_kg += f.cost_rate * dt;
+        for (m, rate) in self.emissions_kg.iter_mut().zip(f.emissions) {
+            *m += rate * dt;
+        }
         self.brake_j += f.p_brake * dt;
         self.gearbox_loss_j += f.p_gb_loss * dt;
         self.clutch_loss_j += f.p_clutch_loss * dt;

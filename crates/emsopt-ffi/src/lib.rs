@@ -377,6 +377,12 @@ pub fn build(
     let setup = scenario
         .build(label, base)
         .map_err(|e| (EmsoptStatus::Scenario, e.to_string()))?;
+    if setup.powertrain.engine.emission_weights.any() {
+        return Err((
+            EmsoptStatus::Scenario,
+            format!("{label}: engine.emission_weights: the controller on its own (C ABI, FMU, Python Controller) minimises fuel only; set the weights to 0 for it (emsopt run prices pollutants)"),
+        ));
+    }
     let initial = initial.unwrap_or_else(|| {
         let c = setup.scenario.controller_settings(case);
         (c.soc, c.u_c_v)

@@ -310,3 +310,26 @@ fn the_committed_header_is_what_cbindgen_makes() {
         "{path} is stale: regenerate it with EMSOPT_BLESS=1 cargo test -p emsopt-ffi --test abi header"
     );
 }
+
+/// The controller on its own minimises fuel only: a scenario that prices pollutants is
+/// refused by name, not run with the weights silently dropped.
+#[test]
+fn a_scenario_that_prices_pollutants_is_refused() {
+    let mut s = Scenario::default();
+    s.engine.source = "SI63".into();
+    s.engine.emission_weights.nox = 100.0;
+    let (status, msg) = build(
+        s,
+        "p.toml",
+        Path::new("."),
+        emsopt_core::case::Case::Single,
+        None,
+    )
+    .err()
+    .expect("refused");
+    assert_eq!(status, EmsoptStatus::Scenario);
+    assert!(
+        msg.contains("engine.emission_weights") && msg.contains("fuel only"),
+        "{msg}"
+    );
+}

@@ -69,6 +69,17 @@ impl std::fmt::Display for Cell {
     }
 }
 
+/// Which runs a pollutant column belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Emissions {
+    /// Every run.
+    Any,
+    /// Runs whose engine has HC/CO/NOx maps.
+    Maps,
+    /// Runs that price a pollutant (`engine.emission_weights`).
+    Priced,
+}
+
 /// One column.
 #[derive(Clone, Copy)]
 pub struct Column {
@@ -80,6 +91,9 @@ pub struct Column {
     pub description: &'static str,
     /// Only in case 2's files (the supercapacitor side).
     pub dual_only: bool,
+    /// Only where the engine has HC/CO/NOx maps ([`Emissions::Maps`]) or a pollutant is
+    /// priced ([`Emissions::Priced`]).
+    pub emissions: Emissions,
     /// Its value in a row; `None` where the row has no such column (case 1's rows for the
     /// supercapacitor's columns).
     pub get: fn(&Row) -> Option<Cell>,
@@ -103,7 +117,21 @@ macro_rules! col {
             unit: $unit,
             description: $desc,
             dual_only: false,
+            emissions: Emissions::Any,
             get: |$r: &Row| Some($v),
+        }
+    };
+}
+
+macro_rules! emis_col {
+    ($name:literal, $desc:literal, $when:ident, |$r:ident| $v:expr) => {
+        Column {
+            name: $name,
+            unit: "g/s",
+            description: $desc,
+            dual_only: false,
+            emissions: Emissions::$when,
+            get: |$r: &Row| Some(Cell::Number($v * 1e3)),
         }
     };
 }
@@ -115,6 +143,7 @@ macro_rules! sc_col {
             unit: $unit,
             description: $desc,
             dual_only: true,
+            emissions: Emissions::Any,
             get: |r: &Row| r.supercap.map(|$s| $v),
         }
     };
@@ -209,6 +238,30 @@ pub const COLUMNS: &[Column] = &[
     col!("fuel_rate_gps", "g/s", "fuel rate", |r| Cell::Number(
         r.bus.fuel_rate * 1e3
     )),
+    emis_col!(
+        "hc_rate_gps",
+        "hydrocarbon rate (engines with pollutant maps)",
+        Maps,
+        |r| r.bus.emissions[0]
+    ),
+    emis_col!(
+        "co_rate_gps",
+        "carbon monoxide rate (engines with pollutant maps)",
+        Maps,
+        |r| r.bus.emissions[1]
+    ),
+    emis_col!(
+        "nox_rate_gps",
+        "nitrogen oxides rate (engines with pollutant maps)",
+        Maps,
+        |r| r.bus.emissions[2]
+    ),
+    emis_col!(
+        "cost_rate_gps",
+        "cost rate minimised, fuel + Σ w_i·pollutant_i (when pollutants are priced)",
+        Priced,
+        |r| r.bus.cost_rate
+    ),
     col!("brake_power_kw", "kW", "friction brake power", |r| {
         Cell::Number(r.bus.p_brake / 1e3)
     }),

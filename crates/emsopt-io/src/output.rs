@@ -194,6 +194,15 @@ pub struct StrategySummary {
     pub fuel_g: f64,
     /// Fuel, L/100 km.
     pub fuel_l_per_100km: f64,
+    /// Hydrocarbons, g (when the engine has pollutant maps).
+    pub hc_g: Option<f64>,
+    /// Carbon monoxide, g (when the engine has pollutant maps).
+    pub co_g: Option<f64>,
+    /// Nitrogen oxides, g (when the engine has pollutant maps).
+    pub nox_g: Option<f64>,
+    /// What the energy management minimised when pollutants are priced (paper Remark 1),
+    /// `fuel + Σ w_i·emission_i`, g (`engine.emission_weights`; none when all are zero).
+    pub cost_g: Option<f64>,
     /// Saving against the case's baseline, %.
     pub saving_pct: Option<f64>,
     /// SOC(T) − SOC(0), % SOC.
@@ -332,6 +341,8 @@ impl Summary {
         let dist_km = setup.drive.distance_m() / 1000.0;
         let price = |case: Case| correction_price(study, case);
         let sc = &setup.scenario.supercap;
+        let emissions = setup.drive.has_emissions();
+        let priced = setup.powertrain.engine.emission_weights.any();
         let of = |method: Method, case: Case| {
             study
                 .results
@@ -364,6 +375,10 @@ impl Summary {
                     case: r.case(),
                     fuel_g,
                     fuel_l_per_100km: t.fuel_kg / density * 1e3 / dist_km * 100.0,
+                    hc_g: emissions.then_some(t.emissions_kg[0] * 1e3),
+                    co_g: emissions.then_some(t.emissions_kg[1] * 1e3),
+                    nox_g: emissions.then_some(t.emissions_kg[2] * 1e3),
+                    cost_g: priced.then_some(t.cost_kg * 1e3),
                     saving_pct: base.map(|(b, _)| (1.0 - t.fuel_kg / b) * 100.0),
                     delta_soc_pct: r.run.delta_soc() * 100.0,
                     delta_soc_sc_pct: match &r.run {
@@ -570,12 +585,24 @@ pub fn energy_json(
 }
 
 /// The columns of a strategy's time series: [`crate::columns::COLUMNS`], with case 2's
-/// DC/DC and supercapacitor columns for a case-2 strategy.
-pub fn timeseries_columns(r: &StrategyResult) -> Vec<&'static crate::columns::Column> {
+/// DC/DC and supercapacitor columns for a case-2 strategy, the pollutants' where the engine
+/// has their maps and the cost's where pollutants are priced.
+pub fn timeseries_columns(
+    setup: &Setup,
+    r: &StrategyResult,
+) -> Vec<&'static crate::columns::Column> {
+    use crate::columns::Emissions;
     let two = matches!(r.run, Run::Dual(_));
+    let maps = setup.drive.has_emissions();
+    let priced = setup.powertrain.engine.emission_weights.any();
     crate::columns::COLUMNS
         .iter()
         .filter(|c| two || !c.dual_only)
+        .filter(|c| match c.emissions {
+            Emissions::Any => true,
+            Emissions::Maps => maps,
+            Emissions::Priced => priced,
+        })
         .collect()
 }
 
@@ -629,7 +656,7 @@ pub fn for_each_row(setup: &Setup, r: &StrategyResult, mut f: impl FnMut(&crate:
 /// The time series of one strategy as CSV, the columns of [`timeseries_columns`].
 pub fn timeseries_csv(setup: &Setup, r: &StrategyResult) -> String {
     use crate::columns::Cell;
-    let columns = timeseries_columns(r);
+    let columns = timeseries_columns(setup, r);
     let mut out = String::with_capacity(320 * setup.drive.len());
     let names: Vec<&str> = columns.iter().map(|c| c.name).collect();
     out.push_str(&names.join(","));

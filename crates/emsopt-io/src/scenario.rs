@@ -155,6 +155,10 @@ pub struct EngineSection {
     pub lhv_mj_per_kg: f64,
     /// Fuel density, kg/L (ADVISOR: 0.749).
     pub fuel_density_kg_per_l: f64,
+    /// Pollutants priced in the cost the energy management minimises (paper Remark 1),
+    /// kg of fuel per kg of HC, CO, NOx; all 0 (the cost is the fuel) unless set. Needs an
+    /// engine whose map carries HC/CO/NOx (bundled: SI41, SI63).
+    pub emission_weights: emsopt_core::engine::EmissionWeights,
 }
 
 impl Default for EngineSection {
@@ -167,6 +171,7 @@ impl Default for EngineSection {
             fuel_cut_rule: FuelCutRule::ClosedThrottle,
             lhv_mj_per_kg: 42.6,
             fuel_density_kg_per_l: 0.749,
+            emission_weights: Default::default(),
         }
     }
 }
@@ -703,6 +708,16 @@ impl Resolver<'_> {
         };
 
         engine.fuel_cut_rule = e.fuel_cut_rule;
+        engine.emission_weights = e.emission_weights;
+        engine
+            .cost_map()
+            .map_err(Error::model_in(label, "emission_weights"))?;
+        if e.emission_weights.any() {
+            let [hc, co, nox] = e.emission_weights.as_array();
+            provenance.push(format!(
+                "cost: fuel + {hc}·HC + {co}·CO + {nox}·NOx (kg of fuel per kg, engine.emission_weights; paper Remark 1): every optimising strategy minimises it"
+            ));
+        }
         provenance.push(match e.fuel_cut_rule {
             FuelCutRule::ClosedThrottle => "fuel cut-off: at or below the closed-throttle torque T_ice,min(ω), part throttle on the Willans line between it and zero torque (engine.fuel_cut_rule = \"closed_throttle\")".to_string(),
             FuelCutRule::NonPositiveTorque => "fuel cut-off: at any engine torque ≤ 0, the first revision's rule that counts alternator energy in gentle decelerations as free (engine.fuel_cut_rule = \"non_positive_torque\", for comparison only)".to_string(),

@@ -154,7 +154,7 @@ impl PyRun {
             Str(Vec<&'static str>),
         }
         let r = self.result(strategy)?;
-        let cols = emsopt_io::output::timeseries_columns(r);
+        let cols = emsopt_io::output::timeseries_columns(&self.done.setup, r);
         let n = self.done.setup.drive.len();
         let mut data: Vec<Option<Data>> = cols.iter().map(|_| None).collect();
         emsopt_io::output::for_each_row(&self.done.setup, r, |row| {
@@ -195,7 +195,7 @@ impl PyRun {
     /// A strategy's time-series columns with their units, `(name, unit)`, without their data.
     fn units(&self, strategy: &str) -> PyResult<Vec<(&'static str, &'static str)>> {
         let r = self.result(strategy)?;
-        Ok(emsopt_io::output::timeseries_columns(r)
+        Ok(emsopt_io::output::timeseries_columns(&self.done.setup, r)
             .iter()
             .map(|c| (c.name, c.unit))
             .collect())

@@ -297,6 +297,8 @@ impl SingleNet<'_> {
                 t_alt: c.t_alt,
                 t_ice: c.t_ice,
                 fuel_rate: self.view.fuel_rate(c.t_ice),
+                cost_rate: self.view.cost_rate(c.t_ice),
+                emissions: self.view.emission_rates(c.t_ice),
                 p_brake: c.p_brake,
                 p_gb_loss,
                 p_clutch_loss,
@@ -389,7 +391,7 @@ impl<'a> SingleNet<'a> {
     /// The lean form of this step for the search.
     #[inline(always)]
     pub fn lean(&self) -> SingleSearchNet<SearchCut<'a>> {
-        self.lean_with(self.view.fuel.prepared(), self.view.eta.prepared())
+        self.lean_with(self.view.cost.prepared(), self.view.eta.prepared())
     }
 
     /// The lean form on [`EvenCut`]s when both maps' axes are evenly spaced: the search's
@@ -397,7 +399,7 @@ impl<'a> SingleNet<'a> {
     #[inline(always)]
     pub fn lean_even(&self) -> Option<SingleSearchNet<EvenCut<'a>>> {
         Some(self.lean_with(
-            self.view.fuel.prepared().even()?,
+            self.view.cost.prepared().even()?,
             self.view.eta.prepared().even()?,
         ))
     }
@@ -589,6 +591,8 @@ mod tests {
             let view = StepView {
                 step: &s,
                 fuel: Cut { axis: AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }, values: &FUEL },
+                cost: Cut { axis: AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }, values: &FUEL },
+                emissions: None,
                 eta: Cut {
                     axis: if even {
                         AxisRef { nodes: &I_NODES, uniform: Some(Uniform::new(1.0, 40.0, 4)) }
@@ -638,6 +642,14 @@ mod tests {
                 },
                 values: &FUEL,
             },
+            cost: Cut {
+                axis: AxisRef {
+                    nodes: &T_NODES,
+                    uniform: Some(Uniform::new(0.0, 40.0, 5)),
+                },
+                values: &FUEL,
+            },
+            emissions: None,
             eta: Cut {
                 axis: AxisRef {
                     nodes: &I_NODES,

@@ -396,19 +396,19 @@ impl<'a> DualNet<'a> {
     pub fn fuel_and_charge(&self, i_alt: f64, eta: f64, side: &ScSide) -> Option<(f64, f64)> {
         let bs = self.bat_side_with(i_alt, eta, side.p_dc_in)?;
         let (i_stored, _) = self.check(i_alt, &bs).ok()?;
-        Some((self.view.fuel_rate(bs.t_ice), i_stored))
+        Some((self.view.cost_rate(bs.t_ice), i_stored))
     }
 
     /// The lean form of this step for the search ([`DualSearchNet`]).
     #[inline(always)]
     pub fn lean(&self) -> DualSearchNet<SearchCut<'a>> {
-        self.lean_with(self.view.fuel.prepared())
+        self.lean_with(self.view.cost.prepared())
     }
 
     /// The lean form on an [`EvenCut`] when the fuel map's torque axis is evenly spaced.
     #[inline(always)]
     pub fn lean_even(&self) -> Option<DualSearchNet<EvenCut<'a>>> {
-        Some(self.lean_with(self.view.fuel.prepared().even()?))
+        Some(self.lean_with(self.view.cost.prepared().even()?))
     }
 
     #[inline(always)]
@@ -508,6 +508,8 @@ impl<'a> DualNet<'a> {
                 t_alt: bs.t_alt,
                 t_ice: bs.t_ice,
                 fuel_rate: self.view.fuel_rate(bs.t_ice),
+                cost_rate: self.view.cost_rate(bs.t_ice),
+                emissions: self.view.emission_rates(bs.t_ice),
                 p_brake: bs.p_brake,
                 p_gb_loss,
                 p_clutch_loss,
@@ -563,10 +565,10 @@ impl<'a> DualNet<'a> {
             0.0
         };
         // The engine torque follows the alternator torque unless the brakes' clamp holds it;
-        // `fuel_slope` is zero where the fuel is cut.
+        // `cost_slope` is zero where the fuel is cut.
         let follows = f.t_ice > s.t_ice_min || s.t_ps >= 0.0;
         let dfuel = if follows {
-            self.view.fuel_slope(f.t_ice) * self.view.rho * dt_alt
+            self.view.cost_slope(f.t_ice) * self.view.rho * dt_alt
         } else {
             0.0
         };
@@ -828,6 +830,15 @@ mod tests {
                     },
                     values: &FUEL,
                 },
+                cost: Cut {
+                    axis: if even {
+                        AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }
+                    } else {
+                        AxisRef { nodes: &T_UNEVEN, uniform: None }
+                    },
+                    values: &FUEL,
+                },
+                emissions: None,
                 eta: Cut {
                     axis: AxisRef { nodes: &I_NODES, uniform: Some(Uniform::new(1.0, 40.0, 4)) },
                     values: &ETA,
