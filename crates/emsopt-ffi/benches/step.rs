@@ -2,8 +2,9 @@
 //! RT1, 31 × 16 for RT2), at a mid-cycle operating point with the default 750 W auxiliary
 //! load drawn at the bus voltage.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_ffi::*;
+use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
     let m = EmsoptMeasurements {

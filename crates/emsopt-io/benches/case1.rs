@@ -1,7 +1,7 @@
 //! Case study 1 on the bundled default scenario (Artemis Rural Road, 1081 steps):
 //! one step's minimisation, one PMP pass, the OPTI1 solve, the RT1 run.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_core::case1::minimise_single;
 use emsopt_core::case1::{Bl1, Rt1};
 use emsopt_core::hamiltonian::lambda_from_s;
@@ -10,6 +10,7 @@ use emsopt_core::opti::{single_pmp_for, solve_opti1};
 use emsopt_core::simulate::simulate_single;
 use emsopt_core::single::{Single, TorqueFactorCache};
 use emsopt_io::scenario::Scenario;
+use std::hint::black_box;
 use std::path::Path;
 
 fn benches(c: &mut Criterion) {

@@ -1,12 +1,13 @@
 //! Case study 2 on the bundled default scenario: one 2-D minimisation, BL2, DP2, OPTI2, RT2.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_core::case2::minimise_dual;
 use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::Costates;
 use emsopt_core::simulate::simulate_dual;
 use emsopt_io::scenario::Scenario;
+use std::hint::black_box;
 use std::path::Path;
 
 fn benches(c: &mut Criterion) {
