@@ -388,7 +388,7 @@ pub struct SingleSearchNet<C> {
 }
 
 impl<'a> SingleNet<'a> {
-    /// The lean form of this step for the search.
+    /// The lean form of this step for the search, on the cost map ([`StepView::cost`]).
     #[inline(always)]
     pub fn lean(&self) -> SingleSearchNet<SearchCut<'a>> {
         self.lean_with(self.view.cost.prepared(), self.view.eta.prepared())
@@ -512,7 +512,8 @@ impl<C: Curve> SingleSearchNet<C> {
         (self.engine_torque(t_alt), self.stored(i_bat))
     }
 
-    /// Fuel rate (kg/s) at engine torque `t`, `None` above full load.
+    /// Cost rate (kg/s) at engine torque `t`, `None` above full load: the rate the search
+    /// minimises, on [`StepView::cost`] (the fuel rate when no pollutant is priced).
     #[inline(always)]
     pub fn fuel(&self, t: f64) -> Option<f64> {
         (t <= self.full_load).then(|| fuel_rate(&self.fuel, self.fuel_cut, self.t_fuel_cut, t))

@@ -399,7 +399,8 @@ impl<'a> DualNet<'a> {
         Some((self.view.cost_rate(bs.t_ice), i_stored))
     }
 
-    /// The lean form of this step for the search ([`DualSearchNet`]).
+    /// The lean form of this step for the search ([`DualSearchNet`]), on the cost map
+    /// ([`StepView::cost`]).
     #[inline(always)]
     pub fn lean(&self) -> DualSearchNet<SearchCut<'a>> {
         self.lean_with(self.view.cost.prepared())
@@ -686,7 +687,8 @@ impl<C: Curve> DualSearchNet<C> {
         (t, i_stored)
     }
 
-    /// Fuel rate (kg/s) at engine torque `t`, `None` above full load.
+    /// Cost rate (kg/s) at engine torque `t`, `None` above full load: the rate the search
+    /// minimises, on [`StepView::cost`] (the fuel rate when no pollutant is priced).
     #[inline(always)]
     pub fn fuel(&self, t: f64) -> Option<f64> {
         (t <= self.full_load).then(|| fuel_rate(&self.fuel, self.fuel_cut, self.t_fuel_cut, t))
