@@ -1763,6 +1763,14 @@ mod tests {
             Scenario::parse("paper_artemis_rural.toml", &text).unwrap(),
             Scenario::default()
         );
+        // And written out in full, as `emsopt scenario show` prints it (a new key is added
+        // to the file too): the text below its leading comment.
+        let body: String = text
+            .lines()
+            .skip_while(|l| l.starts_with('#') || l.is_empty())
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_eq!(body, Scenario::default().to_toml());
     }
 
     #[test]
