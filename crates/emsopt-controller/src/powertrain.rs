@@ -65,14 +65,13 @@ impl<'a> PowertrainRef<'a> {
     where
         'a: 'b,
     {
-        let fuel = Cut {
-            axis: self.fuel.y,
-            values: fuel_cut,
-        };
         StepView {
             step: s,
-            fuel,
-            cost: fuel,
+            fuel: Cut {
+                axis: self.fuel.y,
+                values: fuel_cut,
+            },
+            cost: None,
             emissions: None,
             eta: Cut {
                 axis: self.alt_efficiency.y,

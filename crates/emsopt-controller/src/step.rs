@@ -133,8 +133,9 @@ pub struct StepView<'a> {
     pub fuel: Cut<'a>,
     /// What the energy management minimises, the cost map `ṁ + Σ w_i·ṁ_i(T)` (fuel plus
     /// the priced pollutants, paper Remark 1) cut at the same speed on the same axis, kg/s;
-    /// the fuel cut itself when no pollutant is priced.
-    pub cost: Cut<'a>,
+    /// `None` when no pollutant is priced: the cost is then the fuel cut itself, looked up
+    /// once ([`StepView::cost_curve`]).
+    pub cost: Option<Cut<'a>>,
     /// The HC, CO and NOx maps cut at the same speed, kg/s, when the engine has them.
     pub emissions: Option<[Cut<'a>; 3]>,
     /// The alternator map `η(I)` cut at the step's alternator speed.
@@ -147,7 +148,22 @@ pub struct StepView<'a> {
     pub u_alt_map: f64,
 }
 
-impl StepView<'_> {
+impl<'a> StepView<'a> {
+    /// The curve the energy management minimises: the cost cut, or the fuel cut when no
+    /// pollutant is priced.
+    #[inline(always)]
+    pub fn cost_curve(&self) -> Cut<'a> {
+        self.cost.unwrap_or(self.fuel)
+    }
+
+    /// Fuel and cost rates at engine torque `t`, kg/s: one look-up when no pollutant is
+    /// priced.
+    #[inline(always)]
+    pub fn fuel_and_cost_rates(&self, t: f64) -> (f64, f64) {
+        let fuel = self.fuel_rate(t);
+        (fuel, self.cost.map_or(fuel, |_| self.cost_rate(t)))
+    }
+
     /// Fuel rate at engine torque `t`, kg/s, honouring the fuel cut-off ([`fuel_rate`]).
     #[inline(always)]
     pub fn fuel_rate(&self, t: f64) -> f64 {
@@ -157,7 +173,12 @@ impl StepView<'_> {
     /// Cost rate at engine torque `t`, kg/s: [`StepView::fuel_rate`]'s rule on the cost map.
     #[inline(always)]
     pub fn cost_rate(&self, t: f64) -> f64 {
-        fuel_rate(&self.cost, self.step.fuel_cut, self.step.t_fuel_cut, t)
+        fuel_rate(
+            &self.cost_curve(),
+            self.step.fuel_cut,
+            self.step.t_fuel_cut,
+            t,
+        )
     }
 
     /// HC, CO and NOx rates at engine torque `t`, kg/s, by the fuel's rule (none while the
@@ -177,11 +198,11 @@ impl StepView<'_> {
     /// slope when no pollutant is priced.
     #[inline]
     pub fn cost_slope(&self, t: f64) -> f64 {
-        let s = self.step;
+        let (s, cost) = (self.step, self.cost_curve());
         if t > 0.0 {
-            self.cost.slope(t)
+            cost.slope(t)
         } else if s.fuel_cut && t > s.t_fuel_cut {
-            self.cost.at(0.0) / -s.t_fuel_cut
+            cost.at(0.0) / -s.t_fuel_cut
         } else {
             0.0
         }
@@ -332,6 +353,42 @@ pub fn shaft(s: &DriveStep, rho_t_alt: f64) -> (f64, f64) {
         }
         Clutch::Open => (rho_t_alt, (-s.wheel_power_w).max(0.0)),
         _ => (demand, 0.0),
+    }
+}
+
+/// [`shaft`]'s torque rule with the step's tests made once, for the searches' lean nets.
+#[derive(Clone, Copy, Debug)]
+pub struct LeanShaft {
+    t_ps: f64,
+    t_ice_min: f64,
+    open: bool,
+    brake_clamp: bool,
+}
+
+impl LeanShaft {
+    /// The rule of step `s`.
+    #[inline(always)]
+    pub fn of(s: &DriveStep) -> Self {
+        LeanShaft {
+            t_ps: s.t_ps,
+            t_ice_min: s.t_ice_min,
+            open: s.clutch == Clutch::Open,
+            brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
+        }
+    }
+
+    /// `T_ice` for an alternator load `rho_t_alt = ρ·T_alt` at the engine shaft, N·m:
+    /// [`shaft`]'s torque, bit for bit.
+    #[inline(always)]
+    pub fn torque(&self, rho_t_alt: f64) -> f64 {
+        let demand = self.t_ps + rho_t_alt;
+        if self.open {
+            rho_t_alt
+        } else if self.brake_clamp && demand < self.t_ice_min {
+            self.t_ice_min
+        } else {
+            demand
+        }
     }
 }
 

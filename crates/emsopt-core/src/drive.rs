@@ -335,7 +335,7 @@ impl Drive {
         StepView {
             step: &self.steps[k],
             fuel,
-            cost: self.cost_cuts.as_ref().map_or(fuel, |c| Cut {
+            cost: self.cost_cuts.as_ref().map(|c| Cut {
                 axis,
                 values: &c[k * nf..(k + 1) * nf],
             }),

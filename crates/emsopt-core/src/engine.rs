@@ -333,13 +333,14 @@ impl Engine {
             });
         };
         let [wh, wc, wn] = w.as_array();
-        let z: Vec<f64> = (0..self.fuel.values().len())
-            .map(|i| {
-                self.fuel.values()[i]
-                    + wh * e.hc.values()[i]
-                    + wc * e.co.values()[i]
-                    + wn * e.nox.values()[i]
-            })
+        let z: Vec<f64> = self
+            .fuel
+            .values()
+            .iter()
+            .zip(e.hc.values())
+            .zip(e.co.values())
+            .zip(e.nox.values())
+            .map(|(((f, h), c), n)| f + wh * h + wc * c + wn * n)
             .collect();
         Table2::new(
             &format!("{} cost map", self.name),

@@ -11,7 +11,7 @@
 use crate::battery::{max_power, stored_current, BatteryAt, BatteryLimits};
 use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
 use crate::step::{
-    alternator_to_engine, drivetrain_losses, fuel_rate, torque_factor, Clutch, StepView,
+    alternator_to_engine, drivetrain_losses, fuel_rate, torque_factor, LeanShaft, StepView,
 };
 use crate::table::{Curve, EvenCut, SearchCut};
 
@@ -283,6 +283,7 @@ impl SingleNet<'_> {
             });
         }
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, c.t_ice - self.view.rho * c.t_alt);
+        let (fuel_rate, cost_rate) = self.view.fuel_and_cost_rates(c.t_ice);
         Ok(SingleFlows {
             bus: BusFlows {
                 i_alt,
@@ -296,8 +297,8 @@ impl SingleNet<'_> {
                 p_alt_m: c.p_alt_m,
                 t_alt: c.t_alt,
                 t_ice: c.t_ice,
-                fuel_rate: self.view.fuel_rate(c.t_ice),
-                cost_rate: self.view.cost_rate(c.t_ice),
+                fuel_rate,
+                cost_rate,
                 emissions: self.view.emission_rates(c.t_ice),
                 p_brake: c.p_brake,
                 p_gb_loss,
@@ -376,11 +377,8 @@ pub struct SingleSearchNet<C> {
     inv_omega_alt: f64,
     omega_alt: f64,
     rho: f64,
-    t_ps: f64,
-    t_ice_min: f64,
+    shaft: LeanShaft,
     full_load: f64,
-    open: bool,
-    brake_clamp: bool,
     fuel_cut: bool,
     t_fuel_cut: f64,
     fuel: C,
@@ -391,7 +389,7 @@ impl<'a> SingleNet<'a> {
     /// The lean form of this step for the search, on the cost map ([`StepView::cost`]).
     #[inline(always)]
     pub fn lean(&self) -> SingleSearchNet<SearchCut<'a>> {
-        self.lean_with(self.view.cost.prepared(), self.view.eta.prepared())
+        self.lean_with(self.view.cost_curve().prepared(), self.view.eta.prepared())
     }
 
     /// The lean form on [`EvenCut`]s when both maps' axes are evenly spaced: the search's
@@ -399,7 +397,7 @@ impl<'a> SingleNet<'a> {
     #[inline(always)]
     pub fn lean_even(&self) -> Option<SingleSearchNet<EvenCut<'a>>> {
         Some(self.lean_with(
-            self.view.cost.prepared().even()?,
+            self.view.cost_curve().prepared().even()?,
             self.view.eta.prepared().even()?,
         ))
     }
@@ -420,11 +418,8 @@ impl<'a> SingleNet<'a> {
             inv_omega_alt: self.inv_omega_alt,
             omega_alt: s.omega_alt,
             rho: self.view.rho,
-            t_ps: s.t_ps,
-            t_ice_min: s.t_ice_min,
+            shaft: LeanShaft::of(s),
             full_load: s.t_ice_max * (1.0 + tol) + tol,
-            open: s.clutch == Clutch::Open,
-            brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
             fuel_cut: s.fuel_cut,
             t_fuel_cut: s.t_fuel_cut,
             fuel,
@@ -438,14 +433,7 @@ impl<C: Curve> SingleSearchNet<C> {
     /// [`crate::step::shaft`]).
     #[inline(always)]
     fn engine_torque(&self, rho_t_alt: f64) -> f64 {
-        let demand = self.t_ps + rho_t_alt;
-        if self.open {
-            rho_t_alt
-        } else if self.brake_clamp && demand < self.t_ice_min {
-            self.t_ice_min
-        } else {
-            demand
-        }
+        self.shaft.torque(rho_t_alt)
     }
 
     /// Alternator efficiency at `i_alt` (1 at `i_alt ≤ 0`, where it is not used).
@@ -531,6 +519,7 @@ impl<C: Curve> SingleSearchNet<C> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::step::Clutch;
     use crate::step::DriveStep;
     use crate::table::{AxisRef, Cut, Uniform};
     use proptest::prelude::*;
@@ -592,7 +581,7 @@ mod tests {
             let view = StepView {
                 step: &s,
                 fuel: Cut { axis: AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }, values: &FUEL },
-                cost: Cut { axis: AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }, values: &FUEL },
+                cost: None,
                 emissions: None,
                 eta: Cut {
                     axis: if even {
@@ -643,13 +632,7 @@ mod tests {
                 },
                 values: &FUEL,
             },
-            cost: Cut {
-                axis: AxisRef {
-                    nodes: &T_NODES,
-                    uniform: Some(Uniform::new(0.0, 40.0, 5)),
-                },
-                values: &FUEL,
-            },
+            cost: None,
             emissions: None,
             eta: Cut {
                 axis: AxisRef {

@@ -19,7 +19,7 @@ use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infea
 use crate::hamiltonian::Costates;
 use crate::minimiser::{Linspace, MAX_AXIS_POINTS};
 use crate::step::{
-    alternator_to_engine, drivetrain_losses, fuel_rate, Clutch, DriveStep, StepView,
+    alternator_to_engine, drivetrain_losses, fuel_rate, DriveStep, LeanShaft, StepView,
 };
 use crate::supercap::{Dcdc, Supercap};
 use crate::table::{Curve, EvenCut, SearchCut};
@@ -403,13 +403,13 @@ impl<'a> DualNet<'a> {
     /// ([`StepView::cost`]).
     #[inline(always)]
     pub fn lean(&self) -> DualSearchNet<SearchCut<'a>> {
-        self.lean_with(self.view.cost.prepared())
+        self.lean_with(self.view.cost_curve().prepared())
     }
 
     /// The lean form on an [`EvenCut`] when the fuel map's torque axis is evenly spaced.
     #[inline(always)]
     pub fn lean_even(&self) -> Option<DualSearchNet<EvenCut<'a>>> {
-        Some(self.lean_with(self.view.cost.prepared().even()?))
+        Some(self.lean_with(self.view.cost_curve().prepared().even()?))
     }
 
     #[inline(always)]
@@ -425,10 +425,7 @@ impl<'a> DualNet<'a> {
             drag_w: s.p_alt_drag_w,
             inv_omega_alt: self.inv_omega_alt,
             rho: self.view.rho,
-            t_ps: s.t_ps,
-            t_ice_min: s.t_ice_min,
-            open: s.clutch == Clutch::Open,
-            brake_clamp: s.clutch == Clutch::Closed && s.t_ps < 0.0,
+            shaft: LeanShaft::of(s),
             i_alt_lo: -tol,
             i_alt_hi: s.i_alt_max + tol,
             prev: self.i_alt_prev.unwrap_or(f64::NEG_INFINITY),
@@ -494,6 +491,7 @@ impl<'a> DualNet<'a> {
         })?;
         let (i_stored, soc_next) = self.check(i_alt, &bs)?;
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, bs.t_ice - self.view.rho * bs.t_alt);
+        let (fuel_rate, cost_rate) = self.view.fuel_and_cost_rates(bs.t_ice);
         let p_dc_out = side.u_sc * side.i_dc;
         Ok(DualFlows {
             bus: BusFlows {
@@ -508,8 +506,8 @@ impl<'a> DualNet<'a> {
                 p_alt_m: bs.p_alt_m,
                 t_alt: bs.t_alt,
                 t_ice: bs.t_ice,
-                fuel_rate: self.view.fuel_rate(bs.t_ice),
-                cost_rate: self.view.cost_rate(bs.t_ice),
+                fuel_rate,
+                cost_rate,
                 emissions: self.view.emission_rates(bs.t_ice),
                 p_brake: bs.p_brake,
                 p_gb_loss,
@@ -599,10 +597,7 @@ pub struct DualSearchNet<C> {
     drag_w: f64,
     inv_omega_alt: f64,
     rho: f64,
-    t_ps: f64,
-    t_ice_min: f64,
-    open: bool,
-    brake_clamp: bool,
+    shaft: LeanShaft,
     i_alt_lo: f64,
     i_alt_hi: f64,
     /// The previous step's current (−∞ without a rate limit) and the largest rise, A.
@@ -661,15 +656,7 @@ impl<C: Curve> DualSearchNet<C> {
         } else {
             self.drag_w
         };
-        let rho_t_alt = self.rho * (p_alt_m * self.inv_omega_alt);
-        let demand = self.t_ps + rho_t_alt;
-        let t_ice = if self.open {
-            rho_t_alt
-        } else if self.brake_clamp && demand < self.t_ice_min {
-            self.t_ice_min
-        } else {
-            demand
-        };
+        let t_ice = self.shaft.torque(self.rho * (p_alt_m * self.inv_omega_alt));
         let i_stored = stored_current(self.charge_efficiency, i_bat);
         let soc_next = self.soc - i_stored * self.dt / self.capacity_as;
         let broken = i_alt < self.i_alt_lo
@@ -732,15 +719,13 @@ impl Default for AltScan {
 }
 
 /// A step's alternator candidates, with what depends on the current alone computed once:
-/// the current `I` (A), the efficiency `η(I)` (1 at 0 A) and the map term `U_map·I/η` (W).
+/// the current `I` (A) and the map term `U_map·I/η(I)` (W; η = 1 at 0 A).
 #[derive(Clone, Debug)]
 pub struct AltAxis {
     /// Number of candidates (≤ [`MAX_AXIS_POINTS`]).
     pub n: usize,
     /// Currents, A.
     pub i: [f64; MAX_AXIS_POINTS],
-    /// Efficiencies.
-    pub eta: [f64; MAX_AXIS_POINTS],
     w: [f64; MAX_AXIS_POINTS],
 }
 
@@ -752,13 +737,12 @@ impl AltAxis {
         let mut ax = AltAxis {
             n,
             i: [0.0; MAX_AXIS_POINTS],
-            eta: [1.0; MAX_AXIS_POINTS],
             w: [0.0; MAX_AXIS_POINTS],
         };
         for j in 0..n {
             let i = alt.get(j);
             let eta = view.alt_efficiency_or_one(i);
-            (ax.i[j], ax.eta[j], ax.w[j]) = (i, eta, view.u_alt_map * i / eta);
+            (ax.i[j], ax.w[j]) = (i, view.u_alt_map * i / eta);
         }
         ax
     }
@@ -767,6 +751,7 @@ impl AltAxis {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::step::Clutch;
     use crate::table::{AxisRef, Cut, Uniform};
     use proptest::prelude::*;
 
@@ -832,14 +817,7 @@ mod tests {
                     },
                     values: &FUEL,
                 },
-                cost: Cut {
-                    axis: if even {
-                        AxisRef { nodes: &T_NODES, uniform: Some(Uniform::new(0.0, 40.0, 5)) }
-                    } else {
-                        AxisRef { nodes: &T_UNEVEN, uniform: None }
-                    },
-                    values: &FUEL,
-                },
+                cost: None,
                 emissions: None,
                 eta: Cut {
                     axis: AxisRef { nodes: &I_NODES, uniform: Some(Uniform::new(1.0, 40.0, 4)) },
@@ -878,7 +856,7 @@ mod tests {
             let mut out = AltScan::default();
             p.lean().scan(&axis, &side, &mut out);
             for j in 0..axis.n {
-                let one = p.fuel_and_charge(axis.i[j], axis.eta[j], &side);
+                let one = p.fuel_and_charge(axis.i[j], view.alt_efficiency_or_one(axis.i[j]), &side);
                 let got = (out.fuel[j] < f64::INFINITY).then_some((out.fuel[j], out.stored[j]));
                 prop_assert_eq!(got, one, "candidate {}", j);
             }
