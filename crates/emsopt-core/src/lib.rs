@@ -10,7 +10,7 @@
 //! - the electric structures over a drive: [`single`] (single storage, case study 1) and
 //!   [`dual`] (dual storage, case study 2), whose steps are [`case1`]'s and [`case2`]'s nets;
 //! - the strategies as a type: [`strategy`] (`Strategy` = `Method` × `Case`);
-//! - the methods: [`shooting`] and [`opti`] (OPTI1 and OPTI2), [`dp`] (DP1 and DP2,
+//! - the methods: [`shooting`], [`envelope`] and [`opti`] (OPTI1 and OPTI2), [`dp`] (DP1 and DP2,
 //!   backward dynamic programming) and [`dp_rate`] (DP1 with the alternator current as a
 //!   state, under a rate limit);
 //! - the closed loop and its books: [`simulate`]; how far long work has got: [`progress`].
@@ -29,6 +29,7 @@ pub mod dp_rate;
 pub mod drive;
 pub mod dual;
 pub mod engine;
+pub mod envelope;
 pub mod error;
 pub mod gearbox;
 pub mod loads;

@@ -1,8 +1,12 @@
 //! OPTI1: the offline PMP optimum of case study 1. The constant co-state λ1 is found by
 //! shooting on the equivalence factor `s1 = −λ1/(U_oc(SOC0)·Q_bat)` so that ΔSOC = 0.
 
-use crate::case1::SinglePmp;
+use crate::case1::{
+    minimise_single_recording, SingleController, SingleDecision, SingleNet, SinglePmp,
+};
+use crate::envelope::Envelope;
 use crate::error::Result;
+use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::SearchGrid;
 use crate::shooting::{shoot, shoot_safeguarded, Outcome, ShootingSettings};
@@ -18,6 +22,18 @@ pub struct Opti1Settings {
     pub grid: SearchGrid,
     /// Shooting on s1; `tolerance` is on ΔSOC as a fraction (1e-4 = 0.01 % SOC).
     pub shooting: ShootingSettings,
+    /// Passes that read s1 off the [`Envelope`] of the pass before (the first at the middle
+    /// of `shooting.initial_bracket`) before the shooting takes over; 0: shooting only.
+    /// Without refinement only (the envelope is the grid's).
+    #[serde(default = "default_envelope_passes")]
+    pub envelope_passes: usize,
+}
+
+/// Off: on the bundled cycles the envelope passes take 3 to 4 passes where the shooting
+/// takes 6 to 12, but each costs about 40 % more (the hull of every step), so the default
+/// cycle, which the shooting solves in 6, is not faster (see the README).
+fn default_envelope_passes() -> usize {
+    0
 }
 
 impl Default for Opti1Settings {
@@ -29,6 +45,7 @@ impl Default for Opti1Settings {
                 tolerance: 1e-4,
                 max_evaluations: 100,
             },
+            envelope_passes: default_envelope_passes(),
         }
     }
 }
@@ -63,7 +80,13 @@ pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<O
     solve_opti1_with(net, soc0, settings, &crate::progress::Silent)
 }
 
-/// [`solve_opti1`], telling `progress` of every pass of the shooting.
+/// [`solve_opti1`], telling `progress` of every pass.
+///
+/// First up to `settings.envelope_passes` passes, each at the root of the [`Envelope`] of
+/// the pass before: a pass that ends within the tolerance is the solution, as it is for the
+/// shooting (every pass is exact; the envelope only chooses where to look). When none does,
+/// the shooting of [`Opti1Settings::shooting`] finds s1, starting from the envelope passes'
+/// closest points of each sign when there are both.
 pub fn solve_opti1_with(
     net: Single,
     soc0: f64,
@@ -77,10 +100,169 @@ pub fn solve_opti1_with(
         own = TorqueFactorCache::new(net.drive, settings.grid.points);
         net.with_cache(&own)
     };
-    // Every pass keeps its history, so the chosen one needs no extra pass.
-    progress.start("OPTI1 shooting (passes)", 0);
+    progress.start("OPTI1 passes", 0);
+    let by_envelope = by_envelope(net, soc0, settings, progress);
+    let r = match by_envelope {
+        Ok(Ahead::Solved(o)) => Ok(*o),
+        Ok(Ahead::Bracket(b, used)) => {
+            by_shooting(net, soc0, settings, b, progress).map(|mut o| {
+                o.iterations += used;
+                o
+            })
+        }
+        Err(e) => Err(e),
+    };
+    progress.finish();
+    r
+}
+
+/// What the envelope passes found.
+enum Ahead {
+    Solved(Box<Opti1>),
+    /// No pass within the tolerance: the shooting's first bracket and the passes used.
+    Bracket([f64; 2], usize),
+}
+
+/// The PMP controller that also records each step's [`Envelope`].
+struct EnvelopePmp<'e> {
+    pmp: SinglePmp,
+    envelope: &'e mut Envelope,
+    candidates: Vec<(f64, f64)>,
+}
+
+impl SingleController for EnvelopePmp<'_> {
+    fn decide(&mut self, p: &SingleNet) -> std::result::Result<SingleDecision, Infeasible> {
+        let lhv = p.view.lhv;
+        let cands = &mut self.candidates;
+        let mut n = 0;
+        let b = minimise_single_recording(p, self.pmp.lambda1, &self.pmp.grid, |start, m, x| {
+            if let Some(slots) = cands.get_mut(start..start + m.len()) {
+                for ((slot, &m), &x) in slots.iter_mut().zip(m).zip(x) {
+                    *slot = (x, lhv * m);
+                }
+                n = start + m.len();
+            }
+        })?;
+        self.envelope
+            .add_step(&cands[..n], p.view.step.dt_s / p.capacity_as());
+        Ok(SingleDecision {
+            i_alt: b.control,
+            lambda1: Some(self.pmp.lambda1),
+            s1: Some(self.pmp.s1),
+            hamiltonian: Some(b.value),
+        })
+    }
+}
+
+/// Up to `settings.envelope_passes` exact passes, each at the envelope root of the one
+/// before.
+fn by_envelope(
+    net: Single,
+    soc0: f64,
+    settings: &Opti1Settings,
+    progress: &dyn crate::progress::Progress,
+) -> Result<Ahead> {
+    let [lo, hi] = settings.shooting.initial_bracket;
     let tol = settings.shooting.tolerance;
-    let sh = shoot(&settings.shooting, |s1| {
+    let valid = lo.is_finite() && hi.is_finite() && lo < hi;
+    if settings.envelope_passes == 0 || settings.grid.refine_iterations > 0 || !valid {
+        return Ok(Ahead::Bracket([lo, hi], 0));
+    }
+    let u0 = net.battery.at(soc0).u_oc;
+    let mut envelope = Envelope::with_capacity(64 * net.len());
+    let mut candidates = vec![(0.0, 0.0); settings.grid.points.max(2)];
+    // The closest trial of each sign: (s1, ΔSOC).
+    let (mut below, mut above) = (None::<(f64, f64)>, None::<(f64, f64)>);
+    let mut s1 = 0.5 * (lo + hi);
+    // The last pass's (ΔSOC, and what its envelope predicted for this pass).
+    let mut last: Option<(f64, f64)> = None;
+    let mut used = 0;
+    // The window of c = s1·U_oc(SOC0) whose jumps each pass keeps: all of them for the
+    // first, then a few times the move expected.
+    let mut window = [f64::NEG_INFINITY, f64::INFINITY];
+    while used < settings.envelope_passes {
+        envelope.start(window);
+        let mut c = EnvelopePmp {
+            pmp: single_pmp_for(&net, soc0, s1, settings.grid),
+            envelope: &mut envelope,
+            candidates,
+        };
+        let r = simulate_single(net, &mut c, soc0, true, "OPTI1");
+        candidates = c.candidates;
+        used += 1;
+        progress.advance(1);
+        crate::progress::check(progress)?;
+        let run = match r {
+            Ok(run) => run,
+            // Drained or filled before the end: the shooting takes it from here.
+            Err(crate::Error::NoAdmissibleControl { .. }) => break,
+            Err(e) => return Err(e),
+        };
+        let r = run.delta_soc();
+        if r.abs() <= tol {
+            let c = single_pmp_for(&net, soc0, s1, settings.grid);
+            return Ok(Ahead::Solved(Box::new(Opti1 {
+                run,
+                lambda1: c.lambda1,
+                s1,
+                iterations: used,
+                other_side: None,
+            })));
+        }
+        if r < 0.0 {
+            below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
+        } else {
+            above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
+        }
+        // The trajectory answers a change of s1 by a share `gain` of what the frozen
+        // envelope predicts (the SOC it moves shifts U_oc, R and the charge acceptance):
+        // measured between the last two passes, it sets the envelope's target so that the
+        // pass lands on ΔSOC = 0, not the frozen model.
+        let gain = last
+            .map(|(r0, predicted)| (r - r0) / (predicted - r0))
+            .filter(|g| g.is_finite() && (0.2..=5.0).contains(g))
+            .unwrap_or(1.0);
+        let target = r - r / gain;
+        let c0 = s1 * u0;
+        let Some((c, predicted)) = envelope.root_near(c0, target, 0.5 * tol) else {
+            break;
+        };
+        last = Some((r, predicted));
+        let next = c / u0;
+        // The next root lies within a fraction of this move (a tenth, as a rule): half of it
+        // is kept, and a pass whose root lies beyond its window goes to the window's end.
+        let reach = 0.5 * (c - c0).abs().max(1e-9 * c.abs());
+        window = [c - reach, c + reach];
+        if !next.is_finite() || next == s1 {
+            break;
+        }
+        s1 = next;
+    }
+    let bracket = match (below, above) {
+        (Some(b), Some(a)) if b.0 < a.0 => [b.0, a.0],
+        // One side only: from the closest trial towards the root, as wide as the last move.
+        (Some(b), None) => [b.0, b.0 + (s1 - b.0).abs().max(1e-3 * b.0.abs()).max(1e-6)],
+        (None, Some(a)) => [a.0 - (a.0 - s1).abs().max(1e-3 * a.0.abs()).max(1e-6), a.0],
+        _ => [lo, hi],
+    };
+    Ok(Ahead::Bracket(bracket, used))
+}
+
+/// The shooting on s1 from the first bracket `bracket`.
+fn by_shooting(
+    net: Single,
+    soc0: f64,
+    settings: &Opti1Settings,
+    bracket: [f64; 2],
+    progress: &dyn crate::progress::Progress,
+) -> Result<Opti1> {
+    // Every pass keeps its history, so the chosen one needs no extra pass.
+    let tol = settings.shooting.tolerance;
+    let shooting = ShootingSettings {
+        initial_bracket: bracket,
+        ..settings.shooting
+    };
+    let sh = shoot(&shooting, |s1| {
         let mut c = single_pmp_for(&net, soc0, s1, settings.grid);
         let r = simulate_single(net, &mut c, soc0, true, "OPTI1");
         progress.advance(1);
@@ -96,9 +278,7 @@ pub fn solve_opti1_with(
             }
             Err(e) => Err(e),
         }
-    });
-    progress.finish();
-    let sh = sh?;
+    })?;
     let lhv = net.drive.lhv_j_per_kg;
     let (chosen, other) = match sh.outcome {
         Outcome::Converged(s) => (s, None),
@@ -153,6 +333,8 @@ fn case1_guess(net: crate::dual::Dual, soc0: f64, st: &Opti2Settings) -> Option<
     let settings = Opti1Settings {
         grid: SearchGrid::default(),
         shooting: st.battery,
+        // OPTI2's pieces start around this guess: the shooting's, as OPTI2 was tuned with.
+        envelope_passes: 0,
     };
     solve_opti1(Single::new(net.drive, net.battery), soc0, &settings)
         .ok()

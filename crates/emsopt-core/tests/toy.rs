@@ -215,22 +215,30 @@ fn opti1_is_charge_sustaining_and_beats_the_baseline() {
     let d = drive(&speeds);
     let b = battery(2.0);
     let net = Single::new(&d, &b);
-    let st = Opti1Settings {
-        grid: SearchGrid::default(),
-        shooting: ShootingSettings {
-            initial_bracket: [2.0, 4.0],
-            tolerance: 1e-5,
-            max_evaluations: 100,
-        },
-    };
-    let o = solve_opti1(net, 0.6, &st).unwrap();
-    let bl = simulate_single(net, &mut Bl1, 0.6, false, "BL1").unwrap();
-    assert!(o.run.delta_soc().abs() <= 1e-5 || o.other_side.is_some());
-    let lhv = d.lhv_j_per_kg;
-    let price = o.s1;
-    assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));
-    // λ1 and s1 agree with (45).
-    assert!((o.lambda1 - lambda_from_s(o.s1, 12.6, b.capacity_as)).abs() < 1e-6 * o.lambda1.abs());
+    // By the envelope passes and by the shooting alone.
+    for envelope_passes in [4, 0] {
+        let st = Opti1Settings {
+            grid: SearchGrid::default(),
+            shooting: ShootingSettings {
+                initial_bracket: [2.0, 4.0],
+                tolerance: 1e-5,
+                max_evaluations: 100,
+            },
+            envelope_passes,
+        };
+        let o = solve_opti1(net, 0.6, &st).unwrap();
+        let bl = simulate_single(net, &mut Bl1, 0.6, false, "BL1").unwrap();
+        assert!(o.run.delta_soc().abs() <= 1e-5 || o.other_side.is_some());
+        let lhv = d.lhv_j_per_kg;
+        let price = o.s1;
+        assert!(
+            o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv)
+        );
+        // λ1 and s1 agree with (45).
+        assert!(
+            (o.lambda1 - lambda_from_s(o.s1, 12.6, b.capacity_as)).abs() < 1e-6 * o.lambda1.abs()
+        );
+    }
 }
 
 #[test]

@@ -125,6 +125,13 @@ fn benches(c: &mut Criterion) {
     c.bench_function("OPTI1 solve, cold: search cache built in", |b| {
         b.iter(|| solve_opti1(plain, soc0, &settings))
     });
+    let by_envelope = emsopt_core::opti::Opti1Settings {
+        envelope_passes: 4,
+        ..settings
+    };
+    c.bench_function("OPTI1 solve, 4 envelope passes before the shooting", |b| {
+        b.iter(|| solve_opti1(net, soc0, &by_envelope))
+    });
 }
 
 criterion_group!(case1, benches);

@@ -541,15 +541,20 @@ pub struct Opti1Section {
     pub initial_bracket: [f64; 2],
     /// Most full passes of the cycle.
     pub max_evaluations: usize,
+    /// Passes at the root of the envelope of the pass before, before the shooting takes
+    /// over (0: shooting only; see `emsopt_core::envelope`).
+    pub envelope_passes: usize,
 }
 
 impl Default for Opti1Section {
     fn default() -> Self {
-        let d = Opti1Settings::default().shooting;
+        let o = Opti1Settings::default();
+        let d = o.shooting;
         Opti1Section {
             tolerance_soc_pct: d.tolerance * 100.0,
             initial_bracket: d.initial_bracket,
             max_evaluations: d.max_evaluations,
+            envelope_passes: o.envelope_passes,
         }
     }
 }
@@ -1462,6 +1467,7 @@ impl Scenario {
                 tolerance: o.tolerance_soc_pct / 100.0,
                 max_evaluations: o.max_evaluations,
             },
+            envelope_passes: o.envelope_passes,
         }
     }
 }
@@ -1594,6 +1600,13 @@ pub(crate) fn check_sizes(
             "each trial is a pass over the cycle",
         )?;
     }
+    range(
+        "strategies.opti1.envelope_passes",
+        st.opti1.envelope_passes,
+        0,
+        MAX_SHOOTING_EVALUATIONS,
+        "each is a pass over the cycle",
+    )?;
     let dp = &st.dp;
     range(
         "strategies.dp.soc_points",

@@ -403,3 +403,50 @@ fn past_the_cache_budget_opti1_rt1_and_dp1_give_the_cached_bits() {
     );
     assert_eq!(x, y);
 }
+
+/// OPTI1 by the envelope passes is OPTI1 by the shooting alone on every bundled cycle: a
+/// run within the tolerance, the corrected fuel the same within 1e-6 relative (printed:
+/// `cargo test --release -p emsopt-io --test case1 opti1_by_envelope -- --nocapture`), in
+/// no more passes.
+#[test]
+fn opti1_by_envelope_is_opti1_by_shooting_on_every_bundled_cycle() {
+    for c in emsopt_io::bundled::CYCLES {
+        let mut sc = Scenario::default();
+        sc.cycle.source = c.name.to_string();
+        let s = sc.build("envelope", Path::new(".")).unwrap();
+        let net = Single::new(&s.drive, &s.battery);
+        let soc0 = s.scenario.initial.soc_case1_pct / 100.0;
+        let mut st = s.scenario.opti1_settings();
+        let tol = st.shooting.tolerance;
+        st.envelope_passes = 4;
+        let by_envelope = solve_opti1(net, soc0, &st);
+        st.envelope_passes = 0;
+        let by_shooting = solve_opti1(net, soc0, &st);
+        let (e, sh) = match (by_envelope, by_shooting) {
+            (Ok(e), Ok(sh)) => (e, sh),
+            (Err(a), Err(b)) => {
+                assert_eq!(a.to_string(), b.to_string(), "{}", c.name);
+                continue;
+            }
+            (a, b) => panic!("{}: {a:?} against {b:?}", c.name),
+        };
+        let lhv = s.drive.lhv_j_per_kg;
+        let fe = e.run.totals.corrected_fuel_kg(e.s1, lhv);
+        let fs = sh.run.totals.corrected_fuel_kg(sh.s1, lhv);
+        let rel = (fe - fs).abs() / fs;
+        println!(
+            "{:>22}: envelope {} passes, s1 {:.6}, dSOC {:+.2e}, {:.6} g | shooting {} passes, s1 {:.6}, dSOC {:+.2e}, {:.6} g | rel {:.2e}",
+            c.name, e.iterations, e.s1, e.run.delta_soc(), fe * 1e3,
+            sh.iterations, sh.s1, sh.run.delta_soc(), fs * 1e3, rel
+        );
+        assert!(
+            e.run.delta_soc().abs() <= tol || e.other_side.is_some(),
+            "{}",
+            c.name
+        );
+        // Two runs inside the band differ by the grid's resolution of the optimum: on the
+        // bundled cycles by at most 9.8e-7 (us06).
+        assert!(rel <= 1e-6, "{}: {rel:e}", c.name);
+        assert!(e.iterations <= sh.iterations, "{}", c.name);
+    }
+}

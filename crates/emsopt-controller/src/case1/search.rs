@@ -64,7 +64,10 @@ pub fn scan<C: Curve>(
 }
 
 /// The candidate of `set` with the lowest `H` (ties keep the lowest index, so the result
-/// does not depend on floating-point noise in the order of evaluation).
+/// does not depend on floating-point noise in the order of evaluation). `record(start,
+/// cost, i_stored)`, when given, sees every chunk of candidates `start..`: their cost rates
+/// (kg/s, +∞ above full load) and stored currents (A); without it the loop is the plain
+/// search's.
 #[inline(always)]
 fn lean_argmin<C: Curve>(
     lean: &SingleSearchNet<C>,
@@ -72,19 +75,39 @@ fn lean_argmin<C: Curve>(
     factors: TorqueFactors,
     lq: f64,
     lhv: f64,
+    mut record: Option<impl FnMut(usize, &[f64], &[f64])>,
 ) -> Option<Best<f64>> {
     // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
     let mut best_v = f64::INFINITY;
     let mut best_j = usize::MAX;
     scan(lean, set, factors, |start, t, i_bat| {
         let (mut v_min, mut j_min) = (best_v, best_j);
-        for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
-            let v = lean
-                .fuel(t)
-                .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
+        let mut take = |k: usize, v: f64| {
             let better = v < v_min;
             v_min = if better { v } else { v_min };
             j_min = if better { start + k } else { j_min };
+        };
+        match record.as_mut() {
+            None => {
+                for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
+                    let v = lean
+                        .fuel(t)
+                        .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
+                    take(k, v);
+                }
+            }
+            Some(record) => {
+                let (mut cost, mut h) = ([0.0; CHUNK], [0.0; CHUNK]);
+                for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
+                    let fuel = lean.fuel(t);
+                    cost[k] = fuel.unwrap_or(f64::INFINITY);
+                    h[k] = fuel.map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
+                }
+                record(start, &cost[..t.len()], i_bat);
+                for (k, &v) in h[..t.len()].iter().enumerate() {
+                    take(k, v);
+                }
+            }
         }
         (best_v, best_j) = (v_min, j_min);
     });
@@ -114,14 +137,38 @@ pub fn minimise_single(
     lambda1: f64,
     grid: &SearchGrid,
 ) -> Result<Best<f64>, Infeasible> {
+    search(p, lambda1, grid, None::<fn(usize, &[f64], &[f64])>)
+}
+
+/// [`minimise_single`] (the same result, bit for bit), telling `record(start, cost_kg_per_s,
+/// i_stored_a)` of the grid candidates of the admissible interval in index order
+/// (increasing alternator current; cost +∞ above full load), a chunk at a time from
+/// candidate `start`. With refinement on, the refined points are not recorded.
+#[inline]
+pub fn minimise_single_recording(
+    p: &SingleNet,
+    lambda1: f64,
+    grid: &SearchGrid,
+    record: impl FnMut(usize, &[f64], &[f64]),
+) -> Result<Best<f64>, Infeasible> {
+    search(p, lambda1, grid, Some(record))
+}
+
+#[inline(always)]
+fn search(
+    p: &SingleNet,
+    lambda1: f64,
+    grid: &SearchGrid,
+    mut record: Option<impl FnMut(usize, &[f64], &[f64])>,
+) -> Result<Best<f64>, Infeasible> {
     let (lo, hi) = p.admissible()?;
     let set = Linspace::new(lo, hi, grid.points);
     let lhv = p.view.lhv;
     let lq = lambda1 / p.capacity_as();
     let factors = p.factors_for(set.n, lo, hi);
     let found = match p.lean_even() {
-        Some(even) => lean_argmin(&even, &set, factors, lq, lhv),
-        None => lean_argmin(&p.lean(), &set, factors, lq, lhv),
+        Some(even) => lean_argmin(&even, &set, factors, lq, lhv, record.as_mut()),
+        None => lean_argmin(&p.lean(), &set, factors, lq, lhv, record.as_mut()),
     };
     let best = match found {
         Some(b) => b,
