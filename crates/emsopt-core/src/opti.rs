@@ -154,6 +154,24 @@ impl SingleController for EnvelopePmp<'_> {
     }
 }
 
+/// One PMP pass at `s1` from `soc0`, with history, that also records its steps into
+/// `envelope` (over the window it was started with, [`Envelope::start`]): the run is
+/// [`simulate_single`]'s with [`single_pmp_for`], bit for bit.
+pub fn envelope_pass(
+    net: Single,
+    soc0: f64,
+    s1: f64,
+    grid: SearchGrid,
+    envelope: &mut Envelope,
+) -> Result<SingleRun> {
+    let mut c = EnvelopePmp {
+        pmp: single_pmp_for(&net, soc0, s1, grid),
+        envelope,
+        candidates: vec![(0.0, 0.0); grid.points.max(2)],
+    };
+    simulate_single(net, &mut c, soc0, true, "OPTI1")
+}
+
 /// Up to `settings.envelope_passes` exact passes, each at the envelope root of the one
 /// before.
 fn by_envelope(
@@ -170,7 +188,6 @@ fn by_envelope(
     }
     let u0 = net.battery.at(soc0).u_oc;
     let mut envelope = Envelope::with_capacity(64 * net.len());
-    let mut candidates = vec![(0.0, 0.0); settings.grid.points.max(2)];
     // The closest trial of each sign: (s1, ΔSOC).
     let (mut below, mut above) = (None::<(f64, f64)>, None::<(f64, f64)>);
     let mut s1 = 0.5 * (lo + hi);
@@ -182,13 +199,7 @@ fn by_envelope(
     let mut window = [f64::NEG_INFINITY, f64::INFINITY];
     while used < settings.envelope_passes {
         envelope.start(window);
-        let mut c = EnvelopePmp {
-            pmp: single_pmp_for(&net, soc0, s1, settings.grid),
-            envelope: &mut envelope,
-            candidates,
-        };
-        let r = simulate_single(net, &mut c, soc0, true, "OPTI1");
-        candidates = c.candidates;
+        let r = envelope_pass(net, soc0, s1, settings.grid, &mut envelope);
         used += 1;
         progress.advance(1);
         crate::progress::check(progress)?;

@@ -69,6 +69,21 @@ fn benches(c: &mut Criterion) {
             simulate_single(net, &mut ctl, soc0, false, "PMP")
         })
     });
+    let mut envelope = emsopt_core::envelope::Envelope::with_capacity(64 * net.len());
+    c.bench_function(
+        "PMP pass recording its envelope (1081 steps, 101 candidates, every c)",
+        |b| {
+            b.iter(|| {
+                envelope.start([f64::NEG_INFINITY, f64::INFINITY]);
+                emsopt_core::opti::envelope_pass(net, soc0, 3.34, sc.strategies.grid, &mut envelope)
+                    .map(|r| r.soc_end)
+            })
+        },
+    );
+    c.bench_function("envelope root over every c (1081 steps)", |b| {
+        let c0 = 3.34 * u;
+        b.iter(|| envelope.root_near(black_box(c0), 0.0, 5e-5))
+    });
     c.bench_function("RT1 run (1081 steps, 101 candidates)", |b| {
         b.iter(|| {
             let mut ctl = Rt1::new(
