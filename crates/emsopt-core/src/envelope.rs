@@ -210,6 +210,25 @@ impl Envelope {
                 return None;
             }
             hi - hi.abs().max(1.0)
+        } else if lo == hi && lo > start && lo < end {
+            // One jump crosses the band: its side nearer the target (at the jump itself the
+            // tie keeps the lower side; just above it, the upper).
+            let jump: f64 = above
+                .iter()
+                .chain(below.iter())
+                .filter(|j| j.0 == lo)
+                .map(|j| j.1)
+                .sum();
+            let under = if lo >= c0 {
+                f0 + above.iter().filter(|j| j.0 < lo).map(|j| j.1).sum::<f64>()
+            } else {
+                f0 - below.iter().filter(|j| j.0 >= lo).map(|j| j.1).sum::<f64>()
+            };
+            if (under + jump - target).abs() < (under - target).abs() {
+                lo + 1e-9 * lo.abs().max(1e-300)
+            } else {
+                lo
+            }
         } else {
             0.5 * (lo + hi)
         };
@@ -390,6 +409,11 @@ mod tests {
             // A band narrower than one jump: the jump that crosses it (the 6th).
             let r = root(&mut env, 0.0, 0.001);
             assert!((r - (10.0 + 5.0 / 19.0)).abs() < 1e-12, "{c0}: {r}");
+            // Its upper side when that is nearer the target.
+            let r = root(&mut env, 0.01, 0.001);
+            let sixth = 10.0 + 5.0 / 19.0;
+            assert!(r > sixth && r - sixth < 1e-7, "{c0}: {r}");
+            assert!((env.delta_soc(r) - 0.014).abs() < 1e-12);
             let r = root(&mut env, 0.0, 0.0055);
             assert!((r - (10.0 + 4.5 / 19.0)).abs() < 1e-12, "{c0}: {r}");
             // Aiming off zero: ΔSOC = +0.033 after the 7th jump, 0.052 after the 8th, which

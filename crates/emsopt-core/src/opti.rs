@@ -1,5 +1,6 @@
-//! OPTI1: the offline PMP optimum of case study 1. The constant co-state λ1 is found by
-//! shooting on the equivalence factor `s1 = −λ1/(U_oc(SOC0)·Q_bat)` so that ΔSOC = 0.
+//! OPTI1: the offline PMP optimum of case study 1. The constant co-state λ1 is found on the
+//! equivalence factor `s1 = −λ1/(U_oc(SOC0)·Q_bat)` so that ΔSOC = 0: by passes aimed at
+//! the root of the previous pass's [`Envelope`], then, if need be, by shooting.
 
 use crate::case1::{
     minimise_single_recording, SingleController, SingleDecision, SingleNet, SinglePmp,
@@ -29,11 +30,10 @@ pub struct Opti1Settings {
     pub envelope_passes: usize,
 }
 
-/// Off: on the bundled cycles the envelope passes take 3 to 4 passes where the shooting
-/// takes 6 to 12, but each costs about 40 % more (the hull of every step), so the default
-/// cycle, which the shooting solves in 6, is not faster (see the README).
+/// Eight: on the bundled cycles the envelope passes find s1 in 4 or 5 (two of them on a
+/// coarse grid) where the shooting takes 6 to 12.
 fn default_envelope_passes() -> usize {
-    0
+    8
 }
 
 impl Default for Opti1Settings {
@@ -59,7 +59,7 @@ pub struct Opti1 {
     pub lambda1: f64,
     /// s1, –.
     pub s1: f64,
-    /// Residual evaluations (full passes of the cycle) used.
+    /// Full passes of the cycle used (aimed, coarse ones included, and shot).
     pub iterations: usize,
     /// When ΔSOC(s1) jumped over zero: the other side's (s1, ΔSOC, corrected fuel kg).
     pub other_side: Option<(f64, f64, f64)>,
@@ -115,6 +115,9 @@ pub fn solve_opti1_with(
     progress.finish();
     r
 }
+
+/// Candidates of the envelope passes' coarse grid (see [`by_envelope`]).
+const COARSE_POINTS: usize = 11;
 
 /// What the envelope passes found.
 enum Ahead {
@@ -191,15 +194,34 @@ fn by_envelope(
     // The closest trial of each sign: (s1, ΔSOC).
     let (mut below, mut above) = (None::<(f64, f64)>, None::<(f64, f64)>);
     let mut s1 = 0.5 * (lo + hi);
-    // The last pass's (ΔSOC, and what its envelope predicted for this pass).
-    let mut last: Option<(f64, f64)> = None;
+    // The last pass's ΔSOC, what its envelope predicted for this pass, and its grid.
+    let mut last: Option<(f64, f64, bool)> = None;
+    let mut gain = 1.0;
     let mut used = 0;
+    // The first passes, far from the root, only guide: on a coarse grid, a few times
+    // cheaper, whose root lies close to the fine one's (on the bundled cycles within
+    // 0.01 in s1). Two of them, the second measuring the gain below, unless the first
+    // already lands near the root.
+    let mut coarse_left = if settings.grid.points > 2 * COARSE_POINTS {
+        2
+    } else {
+        0
+    };
     // The window of c = s1·U_oc(SOC0) whose jumps each pass keeps: all of them for the
-    // first, then a few times the move expected.
+    // first, then a fraction of the move expected.
     let mut window = [f64::NEG_INFINITY, f64::INFINITY];
     while used < settings.envelope_passes {
+        let coarse = coarse_left > 0;
+        let grid = if coarse {
+            SearchGrid {
+                points: COARSE_POINTS,
+                ..settings.grid
+            }
+        } else {
+            settings.grid
+        };
         envelope.start(window);
-        let r = envelope_pass(net, soc0, s1, settings.grid, &mut envelope);
+        let r = envelope_pass(net, soc0, s1, grid, &mut envelope);
         used += 1;
         progress.advance(1);
         crate::progress::check(progress)?;
@@ -210,39 +232,57 @@ fn by_envelope(
             Err(e) => return Err(e),
         };
         let r = run.delta_soc();
-        if r.abs() <= tol {
-            let c = single_pmp_for(&net, soc0, s1, settings.grid);
-            return Ok(Ahead::Solved(Box::new(Opti1 {
-                run,
-                lambda1: c.lambda1,
-                s1,
-                iterations: used,
-                other_side: None,
-            })));
-        }
-        if r < 0.0 {
-            below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
+        if coarse {
+            coarse_left -= 1;
+            if r.abs() <= 100.0 * tol {
+                coarse_left = 0;
+            }
         } else {
-            above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
+            if r.abs() <= tol {
+                let c = single_pmp_for(&net, soc0, s1, settings.grid);
+                return Ok(Ahead::Solved(Box::new(Opti1 {
+                    run,
+                    lambda1: c.lambda1,
+                    s1,
+                    iterations: used,
+                    other_side: None,
+                })));
+            }
+            if r < 0.0 {
+                below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
+            } else {
+                above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
+            }
+            // Aiming has stopped paying (a residual that jumps, say): the shooting goes on.
+            if matches!(last, Some((r0, _, false)) if r.abs() > 0.5 * r0.abs()) {
+                break;
+            }
         }
         // The trajectory answers a change of s1 by a share `gain` of what the frozen
         // envelope predicts (the SOC it moves shifts U_oc, R and the charge acceptance):
-        // measured between the last two passes, it sets the envelope's target so that the
-        // pass lands on ΔSOC = 0, not the frozen model.
-        let gain = last
-            .map(|(r0, predicted)| (r - r0) / (predicted - r0))
-            .filter(|g| g.is_finite() && (0.2..=5.0).contains(g))
-            .unwrap_or(1.0);
+        // measured between the last two passes on the same grid, it sets the envelope's
+        // target so that the next pass lands on ΔSOC = 0, not the frozen model.
+        if let Some((r0, predicted, was_coarse)) = last {
+            let g = (r - r0) / (predicted - r0);
+            if was_coarse == coarse && g.is_finite() && (0.2..=5.0).contains(&g) {
+                gain = g;
+            }
+        }
         let target = r - r / gain;
         let c0 = s1 * u0;
         let Some((c, predicted)) = envelope.root_near(c0, target, 0.5 * tol) else {
             break;
         };
-        last = Some((r, predicted));
+        last = Some((r, predicted, coarse));
         let next = c / u0;
         // The next root lies within a fraction of this move (a tenth, as a rule): half of it
         // is kept, and a pass whose root lies beyond its window goes to the window's end.
-        let reach = 0.5 * (c - c0).abs().max(1e-9 * c.abs());
+        // A coarse pass's root is the coarse grid's, off the fine one's by up to 0.01 in s1
+        // on the bundled cycles: the first fine pass keeps 2 % of c around it.
+        let mut reach = 0.5 * (c - c0).abs().max(1e-9 * c.abs());
+        if coarse {
+            reach = reach.max(0.02 * c.abs());
+        }
         window = [c - reach, c + reach];
         if !next.is_finite() || next == s1 {
             break;

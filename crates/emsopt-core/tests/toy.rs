@@ -216,7 +216,7 @@ fn opti1_is_charge_sustaining_and_beats_the_baseline() {
     let b = battery(2.0);
     let net = Single::new(&d, &b);
     // By the envelope passes and by the shooting alone.
-    for envelope_passes in [4, 0] {
+    for envelope_passes in [8, 0] {
         let st = Opti1Settings {
             grid: SearchGrid::default(),
             shooting: ShootingSettings {

@@ -141,12 +141,13 @@ fn benches(c: &mut Criterion) {
         b.iter(|| solve_opti1(plain, soc0, &settings))
     });
     let by_envelope = emsopt_core::opti::Opti1Settings {
-        envelope_passes: 4,
+        envelope_passes: 8,
         ..settings
     };
-    c.bench_function("OPTI1 solve, 4 envelope passes before the shooting", |b| {
-        b.iter(|| solve_opti1(net, soc0, &by_envelope))
-    });
+    c.bench_function(
+        "OPTI1 solve, up to 8 envelope passes before the shooting",
+        |b| b.iter(|| solve_opti1(net, soc0, &by_envelope)),
+    );
 }
 
 criterion_group!(case1, benches);

@@ -418,7 +418,7 @@ fn opti1_by_envelope_is_opti1_by_shooting_on_every_bundled_cycle() {
         let soc0 = s.scenario.initial.soc_case1_pct / 100.0;
         let mut st = s.scenario.opti1_settings();
         let tol = st.shooting.tolerance;
-        st.envelope_passes = 4;
+        st.envelope_passes = 8;
         let by_envelope = solve_opti1(net, soc0, &st);
         st.envelope_passes = 0;
         let by_shooting = solve_opti1(net, soc0, &st);
@@ -444,8 +444,13 @@ fn opti1_by_envelope_is_opti1_by_shooting_on_every_bundled_cycle() {
             "{}",
             c.name
         );
+        // The result is the PMP pass at its s1 on the scenario's grid, bit for bit (not a
+        // coarse guiding pass, nor an envelope's estimate).
+        let mut pmp = single_pmp_for(&net, soc0, e.s1, st.grid);
+        let again = simulate_single(net, &mut pmp, soc0, false, "OPTI1").unwrap();
+        assert_eq!(again.totals, e.run.totals, "{}", c.name);
         // Two runs inside the band differ by the grid's resolution of the optimum: on the
-        // bundled cycles by at most 9.8e-7 (us06).
+        // bundled cycles by at most 5.9e-7 (the Artemis Rural Road).
         assert!(rel <= 1e-6, "{}: {rel:e}", c.name);
         assert!(e.iterations <= sh.iterations, "{}", c.name);
     }
