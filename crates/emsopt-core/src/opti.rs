@@ -190,7 +190,7 @@ fn by_envelope(
         return Ok(Ahead::Bracket([lo, hi], 0));
     }
     let u0 = net.battery.at(soc0).u_oc;
-    let mut envelope = Envelope::with_capacity(64 * net.len());
+    let mut envelope = Envelope::with_capacity(8 * net.len());
     // The closest trial of each sign: (s1, ΔSOC).
     let (mut below, mut above) = (None::<(f64, f64)>, None::<(f64, f64)>);
     let mut s1 = 0.5 * (lo + hi);
@@ -200,13 +200,14 @@ fn by_envelope(
     let mut used = 0;
     // The first passes, far from the root, only guide: on a coarse grid, a few times
     // cheaper, whose root lies close to the fine one's (on the bundled cycles within
-    // 0.01 in s1). Two of them, the second measuring the gain below, unless the first
-    // already lands near the root.
+    // 0.01 in s1). At least two, the second measuring the gain below, unless the first
+    // lands within 100 tolerances; more while they end over 300 tolerances off, up to four.
     let mut coarse_left = if settings.grid.points > 2 * COARSE_POINTS {
-        2
+        4
     } else {
         0
     };
+    let mut coarse_done = 0;
     // The window of c = s1·U_oc(SOC0) whose jumps each pass keeps: all of them for the
     // first, then a fraction of the move expected.
     let mut window = [f64::NEG_INFINITY, f64::INFINITY];
@@ -227,14 +228,41 @@ fn by_envelope(
         crate::progress::check(progress)?;
         let run = match r {
             Ok(run) => run,
-            // Drained or filled before the end: the shooting takes it from here.
+            // Drained or filled before the end (a long trip from a far-off s1): the SOC
+            // reached bounds the root as in the shooting, and the part driven, aimed at
+            // sustaining its charge, guides the next pass.
+            Err(crate::Error::NoAdmissibleControl { soc, .. }) if !envelope.is_empty() => {
+                let r = soc - soc0;
+                if coarse {
+                    coarse_left -= 1;
+                    coarse_done += 1;
+                }
+                if r < 0.0 {
+                    below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
+                } else {
+                    above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
+                }
+                let c0 = s1 * u0;
+                let Some((c, _)) = envelope.root_near(c0, 0.0, 0.5 * tol) else {
+                    break;
+                };
+                last = None;
+                window = [f64::NEG_INFINITY, f64::INFINITY];
+                let next = c / u0;
+                if !next.is_finite() || next == s1 {
+                    break;
+                }
+                s1 = next;
+                continue;
+            }
             Err(crate::Error::NoAdmissibleControl { .. }) => break,
             Err(e) => return Err(e),
         };
         let r = run.delta_soc();
         if coarse {
             coarse_left -= 1;
-            if r.abs() <= 100.0 * tol {
+            coarse_done += 1;
+            if r.abs() <= 100.0 * tol || (coarse_done >= 2 && r.abs() <= 300.0 * tol) {
                 coarse_left = 0;
             }
         } else {
@@ -248,15 +276,17 @@ fn by_envelope(
                     other_side: None,
                 })));
             }
-            if r < 0.0 {
-                below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
-            } else {
-                above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
-            }
-            // Aiming has stopped paying (a residual that jumps, say): the shooting goes on.
-            if matches!(last, Some((r0, _, false)) if r.abs() > 0.5 * r0.abs()) {
-                break;
-            }
+        }
+        if r < 0.0 {
+            below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
+        } else {
+            above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
+        }
+        // Aiming has stopped paying (a residual that jumps, or a long trip whose SOC answers
+        // far from the frozen model): the shooting goes on.
+        if matches!(last, Some((r0, _, was_coarse)) if was_coarse == coarse && r.abs() > 0.5 * r0.abs())
+        {
+            break;
         }
         // The trajectory answers a change of s1 by a share `gain` of what the frozen
         // envelope predicts (the SOC it moves shifts U_oc, R and the charge acceptance):
@@ -264,7 +294,7 @@ fn by_envelope(
         // target so that the next pass lands on ΔSOC = 0, not the frozen model.
         if let Some((r0, predicted, was_coarse)) = last {
             let g = (r - r0) / (predicted - r0);
-            if was_coarse == coarse && g.is_finite() && (0.2..=5.0).contains(&g) {
+            if was_coarse == coarse && g.is_finite() && (0.05..=5.0).contains(&g) {
                 gain = g;
             }
         }
@@ -279,21 +309,32 @@ fn by_envelope(
         // is kept, and a pass whose root lies beyond its window goes to the window's end.
         // A coarse pass's root is the coarse grid's, off the fine one's by up to 0.01 in s1
         // on the bundled cycles: the first fine pass keeps 2 % of c around it.
+        // A root at the window's end may lie beyond it: the next pass keeps every c.
         let mut reach = 0.5 * (c - c0).abs().max(1e-9 * c.abs());
         if coarse {
             reach = reach.max(0.02 * c.abs());
         }
-        window = [c - reach, c + reach];
+        window = if c == window[0] || c == window[1] {
+            [f64::NEG_INFINITY, f64::INFINITY]
+        } else {
+            [c - reach, c + reach]
+        };
         if !next.is_finite() || next == s1 {
             break;
         }
         s1 = next;
     }
+    // The first bracket: the closest passes of each sign (a coarse pass's sign, far from
+    // the root, is the fine grid's; the shooting evaluates both ends again), else the
+    // settings' bracket narrowed by the side known, else from that side as wide as the
+    // last move.
+    let width = |x: f64| (s1 - x).abs().max(1e-3 * x.abs()).max(1e-6);
     let bracket = match (below, above) {
         (Some(b), Some(a)) if b.0 < a.0 => [b.0, a.0],
-        // One side only: from the closest trial towards the root, as wide as the last move.
-        (Some(b), None) => [b.0, b.0 + (s1 - b.0).abs().max(1e-3 * b.0.abs()).max(1e-6)],
-        (None, Some(a)) => [a.0 - (a.0 - s1).abs().max(1e-3 * a.0.abs()).max(1e-6), a.0],
+        (Some(b), None) if b.0 < hi => [b.0, hi],
+        (Some(b), None) => [b.0, b.0 + width(b.0)],
+        (None, Some(a)) if lo < a.0 => [lo, a.0],
+        (None, Some(a)) => [a.0 - width(a.0), a.0],
         _ => [lo, hi],
     };
     Ok(Ahead::Bracket(bracket, used))
