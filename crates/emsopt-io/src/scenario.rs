@@ -22,7 +22,7 @@ use emsopt_core::opti::Opti1Settings;
 use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::strategy::{Case, Method, Strategy};
 use emsopt_core::supercap::{Dcdc, Supercap, Validate};
-use emsopt_core::vehicle::Vehicle;
+use emsopt_core::vehicle::{Vehicle, ROAD_LOAD_FAMILIES};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -314,38 +314,23 @@ pub struct AuxSection {
     pub file: Option<String>,
 }
 
-/// Groups of alternative families of keys, of which a scenario gives one family: a value
+/// Sections whose keys come in alternative families, of which a scenario gives one: a value
 /// for a key of one family (in the user's file or a sweep's) removes the other families'
-/// keys from the base it completes.
-pub const ALTERNATIVE_KEYS: &[&[&[&str]]] = &[
-    &[
-        &["loads.aux.power_w"],
-        &["loads.aux.current_a"],
-        &["loads.aux.file"],
-    ],
-    &[
-        &[
-            "vehicle.drag_coefficient",
-            "vehicle.frontal_area_m2",
-            "vehicle.rolling_resistance",
-        ],
-        &[
-            "vehicle.f0_n",
-            "vehicle.f1_n_per_kmh",
-            "vehicle.f2_n_per_kmh2",
-        ],
-    ],
+/// keys from the base it completes. The vehicle's are the core's [`ROAD_LOAD_FAMILIES`].
+pub const ALTERNATIVE_KEYS: &[(&str, &[&[&str]])] = &[
+    ("loads.aux", &[&["power_w"], &["current_a"], &["file"]]),
+    ("vehicle", &[&ROAD_LOAD_FAMILIES[0], &ROAD_LOAD_FAMILIES[1]]),
 ];
 
-/// The keys (their last part, in the same section) of the families that rival `key`'s in
-/// [`ALTERNATIVE_KEYS`].
+/// The keys (their last part, in the same section) of the families that rival `key`'s
+/// (dotted) in [`ALTERNATIVE_KEYS`].
 fn rivals(key: &str) -> impl Iterator<Item = &'static str> + '_ {
+    let (section, name) = key.rsplit_once('.').unwrap_or(("", key));
     ALTERNATIVE_KEYS
         .iter()
-        .filter(move |g| g.iter().any(|f| f.contains(&key)))
-        .flat_map(move |g| g.iter().filter(move |f| !f.contains(&key)))
-        .flat_map(|f| f.iter())
-        .filter_map(|k| k.rsplit_once('.').map(|(_, name)| name))
+        .filter(move |(s, families)| *s == section && families.iter().any(|f| f.contains(&name)))
+        .flat_map(move |(_, families)| families.iter().filter(move |f| !f.contains(&name)))
+        .flat_map(|f| f.iter().copied())
 }
 
 /// The EU 2017/785 real-world electrical requirement, W.
