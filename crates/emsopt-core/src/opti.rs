@@ -24,8 +24,9 @@ pub struct Opti1Settings {
     /// Shooting on s1; `tolerance` is on ΔSOC as a fraction (1e-4 = 0.01 % SOC).
     pub shooting: ShootingSettings,
     /// Passes that read s1 off the [`Envelope`] of the pass before (the first at the middle
-    /// of `shooting.initial_bracket`) before the shooting takes over; 0: shooting only.
-    /// Without refinement only (the envelope is the grid's).
+    /// of `shooting.initial_bracket`, the first two or more on a coarse grid) before the
+    /// shooting takes over; 0: shooting only. Without refinement only (the envelope is the
+    /// grid's).
     #[serde(default = "default_envelope_passes")]
     pub envelope_passes: usize,
 }
@@ -83,10 +84,10 @@ pub fn solve_opti1(net: Single, soc0: f64, settings: &Opti1Settings) -> Result<O
 /// [`solve_opti1`], telling `progress` of every pass.
 ///
 /// First up to `settings.envelope_passes` passes, each at the root of the [`Envelope`] of
-/// the pass before: a pass that ends within the tolerance is the solution, as it is for the
-/// shooting (every pass is exact; the envelope only chooses where to look). When none does,
-/// the shooting of [`Opti1Settings::shooting`] finds s1, starting from the envelope passes'
-/// closest points of each sign when there are both.
+/// the pass before: a pass on the scenario's grid that ends within the tolerance is the
+/// solution, as it is for the shooting (every pass is exact; the envelope only chooses
+/// where to look). When none does, the shooting of [`Opti1Settings::shooting`] (its
+/// `max_evaluations` its own) finds s1 from the bracket those passes narrowed.
 pub fn solve_opti1_with(
     net: Single,
     soc0: f64,

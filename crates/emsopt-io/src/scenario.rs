@@ -524,7 +524,7 @@ pub struct Opti1Section {
     pub tolerance_soc_pct: f64,
     /// First bracket on the equivalence factor s1.
     pub initial_bracket: [f64; 2],
-    /// Most full passes of the cycle.
+    /// Most full passes of the cycle the shooting makes (after the envelope passes).
     pub max_evaluations: usize,
     /// Passes at the root of the envelope of the pass before, before the shooting takes
     /// over (0: shooting only; see `emsopt_core::envelope`).
