@@ -174,13 +174,7 @@ impl Envelope {
                 let c = first_reaching(
                     below,
                     |a, b| b.total_cmp(&a),
-                    |sum| {
-                        if strict {
-                            sum >= room
-                        } else {
-                            sum > room
-                        }
-                    },
+                    |sum| beyond(sum, room, !strict),
                 );
                 Some(c.unwrap_or(start))
             } else {
@@ -190,13 +184,7 @@ impl Envelope {
                 let c = first_reaching(
                     above,
                     |a, b| a.total_cmp(&b),
-                    |sum| {
-                        if strict {
-                            sum > need
-                        } else {
-                            sum >= need
-                        }
-                    },
+                    |sum| beyond(sum, need, strict),
                 );
                 c.or(end.is_finite().then_some(end))
             }
@@ -238,6 +226,15 @@ impl Envelope {
             f0 - below.iter().filter(|j| j.0 >= c).map(|j| j.1).sum::<f64>()
         };
         Some((c, f))
+    }
+}
+
+/// `sum > bound` when `strict`, else `sum ≥ bound`.
+fn beyond(sum: f64, bound: f64, strict: bool) -> bool {
+    if strict {
+        sum > bound
+    } else {
+        sum >= bound
     }
 }
 

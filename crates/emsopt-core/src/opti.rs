@@ -238,11 +238,7 @@ fn by_envelope(
                     coarse_left -= 1;
                     coarse_done += 1;
                 }
-                if r < 0.0 {
-                    below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
-                } else {
-                    above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
-                }
+                keep_closest(&mut below, &mut above, s1, r);
                 let c0 = s1 * u0;
                 let Some((c, _)) = envelope.root_near(c0, 0.0, 0.5 * tol) else {
                     break;
@@ -278,11 +274,7 @@ fn by_envelope(
                 })));
             }
         }
-        if r < 0.0 {
-            below = Some(below.map_or((s1, r), |b| if s1 > b.0 { (s1, r) } else { b }));
-        } else {
-            above = Some(above.map_or((s1, r), |a| if s1 < a.0 { (s1, r) } else { a }));
-        }
+        keep_closest(&mut below, &mut above, s1, r);
         // Aiming has stopped paying (a residual that jumps, or a long trip whose SOC answers
         // far from the frozen model): the shooting goes on.
         if matches!(last, Some((r0, _, was_coarse)) if was_coarse == coarse && r.abs() > 0.5 * r0.abs())
@@ -339,6 +331,18 @@ fn by_envelope(
         _ => [lo, hi],
     };
     Ok(Ahead::Bracket(bracket, used))
+}
+
+/// Keeps the trial `(s1, ΔSOC)` if it is the closest yet to the root on its side: the
+/// largest s1 below zero, the smallest above.
+fn keep_closest(below: &mut Option<(f64, f64)>, above: &mut Option<(f64, f64)>, s1: f64, r: f64) {
+    if r < 0.0 {
+        if below.is_none_or(|b| s1 > b.0) {
+            *below = Some((s1, r));
+        }
+    } else if above.is_none_or(|a| s1 < a.0) {
+        *above = Some((s1, r));
+    }
 }
 
 /// The shooting on s1 from the first bracket `bracket`.
