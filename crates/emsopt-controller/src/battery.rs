@@ -92,7 +92,7 @@ pub fn source_current(u0: f64, r: f64, k: f64, p: f64) -> Option<f64> {
     }
     let a = u0 - k * r;
     let d = a * a - 4.0 * r * p;
-    let den = (u0 + k * r) + libm::sqrt(d);
+    let den = (u0 + k * r) + crate::float::sqrt(d);
     (d >= 0.0 && den > 0.0).then(|| 2.0 * (k * u0 + p) / den)
 }
 

@@ -12,6 +12,7 @@
 //!   its speeds (of a cycle or measured);
 //! - [`battery`]: the battery's figures at one SOC, its limits;
 //! - [`supercap`]: the supercapacitor and the one-way DC/DC converter;
+//! - [`float`]: the square root, the same bits on every target;
 //! - [`flows`]: the flows both nets share at a step, the limits an operating point breaks;
 //! - [`hamiltonian`]: the Hamiltonians' arithmetic and `λ ↔ s`;
 //! - [`minimiser`]: the candidate grid, golden-section refinement, the search grids;
@@ -24,8 +25,9 @@
 //! - [`case2`]: battery and supercapacitor (BL2, PMP2, RT2).
 //!
 //! `emsopt-core` runs every strategy through these modules, and the C ABI and the FMU
-//! step them: there is one implementation. One `unsafe` block, in [`table`]'s even-axis
-//! segment index, turns a float already clamped into range into an index.
+//! step them: there is one implementation. Two `unsafe` blocks: [`table`]'s even-axis
+//! segment index turns a float already clamped into range into an index, and
+//! [`float::sqrt`] calls SSE2's square root on x86-64.
 
 #![no_std]
 #![deny(unsafe_code)]
@@ -34,6 +36,7 @@ pub mod battery;
 pub mod case;
 pub mod case1;
 pub mod case2;
+pub mod float;
 pub mod flows;
 pub mod hamiltonian;
 pub mod lambda_control;

@@ -643,7 +643,7 @@ impl<C: Curve> DualSearchNet<C> {
         // `source_current`'s arithmetic, its two outcomes as a mask.
         let a = b.u_oc - k * r;
         let d = a * a - 4.0 * r * p;
-        let den = (b.u_oc + k * r) + libm::sqrt(d);
+        let den = (b.u_oc + k * r) + crate::float::sqrt(d);
         let solvable = p == 0.0 || (d >= 0.0 && den > 0.0);
         let i_bat = if p == 0.0 {
             k
