@@ -409,8 +409,26 @@ fn main() -> ExitCode {
     }
 }
 
+/// `EMSOPT_CPU`: `baseline` runs the hot loops' baseline build only, for comparing it with
+/// the AVX2 build (the same bits); unset or `auto`, the best the processor has.
+fn cpu_from_env() -> Result<()> {
+    match std::env::var("EMSOPT_CPU") {
+        Err(std::env::VarError::NotPresent) => Ok(()),
+        Ok(v) if v == "auto" => Ok(()),
+        Ok(v) if v == "baseline" => {
+            emsopt_core::cpu::set_baseline_only(true);
+            Ok(())
+        }
+        Ok(v) => anyhow::bail!(
+            "EMSOPT_CPU = {v:?}: use \"baseline\" (the SSE2 build of the hot loops only) or \"auto\" (the best this processor runs; the same as leaving it unset)"
+        ),
+        Err(e) => anyhow::bail!("EMSOPT_CPU: {e}: use \"baseline\" or \"auto\""),
+    }
+}
+
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
+    cpu_from_env()?;
     let bars = Bars::new(cli.quiet);
     match cli.command {
         Command::Run(args) => run(args, &bars),

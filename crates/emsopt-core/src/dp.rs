@@ -109,7 +109,7 @@ impl Backward for Back1<'_> {
     fn step(&self, k: usize, next: &[f64], out: &mut [f64]) {
         sweep(out, |i| {
             let p = self.net.point(k, self.grid.get(i));
-            best_control(&p, &self.grid, next, self.controls).map_or(INFEASIBLE_KG, |(_, v)| v)
+            best_control_fast(&p, &self.grid, next, self.controls).map_or(INFEASIBLE_KG, |(_, v)| v)
         });
     }
 }
@@ -200,7 +200,18 @@ fn interp(grid: &Linspace, j: &[f64], x: f64) -> f64 {
     j[i] + t * (j[i + 1] - j[i])
 }
 
+crate::cpu::multiversion! {
+    /// [`best_control`] in the build the processor runs best ([`crate::cpu`]).
+    fn best_control_fast<'a>(
+        p: &SingleNet<'a>,
+        grid: &Linspace,
+        next: &[f64],
+        controls: usize,
+    ) -> Option<(f64, f64)> = best_control;
+}
+
 /// The control minimising stage fuel plus cost-to-go at one step, with its value.
+#[inline(always)]
 fn best_control(
     p: &SingleNet,
     grid: &Linspace,
@@ -276,7 +287,7 @@ impl SingleController for DpPolicy<'_, '_> {
     fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
         let (back, grid) = (&self.dp.back, &self.dp.back.grid);
         let next = self.segment.layer(&self.dp.layers, back, p.k + 1);
-        match best_control(p, grid, next, back.controls) {
+        match best_control_fast(p, grid, next, back.controls) {
             // Every control leaves the state grid or breaks a limit: say so, never follow it.
             Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
                 soc: p.soc,
@@ -384,7 +395,7 @@ impl Backward for Back2<'_> {
             let p = self
                 .net
                 .point(k, self.soc.get(idx / nu), self.u_c.get(idx % nu));
-            best_control2(&p, &axis, &self.soc, &self.u_c, next, &self.settings)
+            best_control2_fast(&p, &axis, &self.soc, &self.u_c, next, &self.settings)
                 .map_or(INFEASIBLE_KG, |(_, v)| v)
         });
     }
@@ -462,8 +473,21 @@ fn alt_axis(view: &emsopt_controller::step::StepView, st: &Dp2Settings) -> AltAx
     )
 }
 
+crate::cpu::multiversion! {
+    /// [`best_control2`] in the build the processor runs best ([`crate::cpu`]).
+    fn best_control2_fast<'a>(
+        p: &crate::case2::DualNet<'a>,
+        alt: &AltAxis,
+        gs: &Linspace,
+        gu: &Linspace,
+        next: &[f64],
+        st: &Dp2Settings,
+    ) -> Option<([f64; 2], f64)> = best_control2;
+}
+
 /// The control pair minimising stage fuel plus cost-to-go at one step, with its value;
 /// `alt` the step's alternator candidates ([`alt_axis`]).
+#[inline(always)]
 fn best_control2(
     p: &crate::case2::DualNet,
     alt: &AltAxis,
@@ -611,7 +635,7 @@ impl crate::case2::DualController for Dp2Policy<'_, '_> {
         let b = &self.dp.back;
         let next = self.segment.layer(&self.dp.layers, b, p.k + 1);
         let axis = alt_axis(&p.view, &b.settings);
-        match best_control2(p, &axis, &b.soc, &b.u_c, next, &b.settings) {
+        match best_control2_fast(p, &axis, &b.soc, &b.u_c, next, &b.settings) {
             Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
                 soc: p.soc,
                 min: b.soc.lo,

@@ -13,7 +13,8 @@
 //! - the methods: [`shooting`], [`envelope`] and [`opti`] (OPTI1 and OPTI2), [`dp`] (DP1 and DP2,
 //!   backward dynamic programming) and [`dp_rate`] (DP1 with the alternator current as a
 //!   state, under a rate limit);
-//! - the closed loop and its books: [`simulate`]; how far long work has got: [`progress`].
+//! - the closed loop and its books: [`simulate`]; how far long work has got: [`progress`];
+//!   which build of the hot loops runs (baseline or AVX2, the same bits): [`cpu`].
 //!
 //! What a controller in the car runs lives in the no_std `emsopt-controller` crate and is
 //! re-exported here as it is: [`case`], [`case1`] and [`case2`] (each case's net at one step,
@@ -22,6 +23,7 @@
 
 pub mod alternator;
 pub mod battery;
+pub mod cpu;
 pub mod cycle;
 pub mod dp;
 pub mod dp_layers;

@@ -135,6 +135,7 @@ struct EnvelopePmp<'e> {
 }
 
 impl SingleController for EnvelopePmp<'_> {
+    #[inline(always)]
     fn decide(&mut self, p: &SingleNet) -> std::result::Result<SingleDecision, Infeasible> {
         let lhv = p.view.lhv;
         let cands = &mut self.candidates;
@@ -500,6 +501,7 @@ impl DualPmpSegments {
 }
 
 impl crate::case2::DualController for DualPmpSegments {
+    #[inline(always)]
     fn decide(
         &mut self,
         p: &crate::case2::DualNet,

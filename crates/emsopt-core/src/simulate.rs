@@ -243,7 +243,7 @@ pub fn simulate_single<C: SingleController + ?Sized>(
                 s.i_alt_max
             ),
         };
-        let (d, f) = crate::case1::closed_loop_step(ctrl, &p).map_err(fail)?;
+        let (d, f) = crate::cpu::single_closed_loop_step(ctrl, &p).map_err(fail)?;
         totals.add1(s, &f, lhv);
         if let Some(h) = history.as_mut() {
             h.push(SingleRecord {
@@ -369,7 +369,7 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
             ),
         }
         };
-        let (d, f) = crate::case2::closed_loop_step(ctrl, &p).map_err(fail)?;
+        let (d, f) = crate::cpu::dual_closed_loop_step(ctrl, &p).map_err(fail)?;
         totals.add2(s, &f, lhv);
         if u_c <= sc.voltage_min_v + 1e-3 || u_c >= sc.voltage_max_v - 1e-3 {
             at_limits += s.dt_s;

@@ -1,6 +1,7 @@
 //! One controller step through the C ABI on the default model (101 candidate currents for
 //! RT1, 31 × 16 for RT2), at a mid-cycle operating point with the default 750 W auxiliary
-//! load drawn at the bus voltage.
+//! load drawn at the bus voltage; each in the build of the hot loops the processor runs best
+//! (AVX2 where it has it) and in the baseline (SSE2) build (`emsopt_core::cpu`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_ffi::*;
@@ -21,16 +22,19 @@ fn benches(c: &mut Criterion) {
         aux_power_w: 750.0,
         esc_power_w: 0.0,
     };
-    for case in [1, 2] {
+    for (case, baseline) in [(1, false), (1, true), (2, false), (2, true)] {
+        emsopt_core::cpu::set_baseline_only(baseline);
+        let build = if baseline { ", baseline build" } else { "" };
         let mut ctl = std::ptr::null_mut();
         let st = unsafe { emsopt_controller_from_scenario(std::ptr::null(), case, &mut ctl) };
         assert_eq!(st, EmsoptStatus::Ok);
         let mut u = EmsoptControls::default();
-        c.bench_function(&format!("RT{case} controller step (C ABI)"), |b| {
+        c.bench_function(&format!("RT{case} controller step (C ABI){build}"), |b| {
             b.iter(|| unsafe { emsopt_controller_step(ctl, black_box(&m), &mut u) })
         });
         unsafe { emsopt_controller_free(ctl) };
     }
+    emsopt_core::cpu::set_baseline_only(false);
 }
 
 criterion_group!(group, benches);

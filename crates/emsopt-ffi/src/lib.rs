@@ -14,8 +14,8 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use emsopt_controller::case::Case;
-use emsopt_controller::case1::{self, Rt1, SingleNet, TorqueFactors};
-use emsopt_controller::case2::{self, DualNet, Rt2};
+use emsopt_controller::case1::{Rt1, SingleNet, TorqueFactors};
+use emsopt_controller::case2::{DualNet, Rt2};
 use emsopt_controller::flows::Infeasible;
 use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
 use emsopt_io::scenario::{Scenario, Setup};
@@ -299,7 +299,8 @@ impl EmsoptController {
                 let factors = TorqueFactors::computed(sc.strategies.grid.points.max(2));
                 let p = SingleNet::new(0, view, soc, bat, limits).with_factors(factors);
                 let p = self.i_alt_prev.map_or(p, |i| p.after(i));
-                let (d, f) = case1::closed_loop_step(rt, &p).map_err(infeasible)?;
+                let (d, f) =
+                    emsopt_core::cpu::single_closed_loop_step(rt, &p).map_err(infeasible)?;
                 self.i_alt_prev = Some(f.i_alt);
                 Ok(EmsoptControls {
                     alternator_current_a: d.i_alt,
@@ -324,7 +325,7 @@ impl EmsoptController {
                 }
                 let p = DualNet::new(0, view, soc, u_c, bat, limits, &sc.supercap, &sc.dcdc);
                 let p = self.i_alt_prev.map_or(p, |i| p.after(i));
-                let (d, f) = case2::closed_loop_step(rt, &p).map_err(infeasible)?;
+                let (d, f) = emsopt_core::cpu::dual_closed_loop_step(rt, &p).map_err(infeasible)?;
                 self.i_alt_prev = Some(f.i_alt);
                 Ok(EmsoptControls {
                     alternator_current_a: d.i_alt,

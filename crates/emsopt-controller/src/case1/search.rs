@@ -131,7 +131,7 @@ fn h_at<C: Curve>(p: &SingleSearchNet<C>, i: f64, lambda_per_q: f64, lhv: f64) -
 /// golden-section refinement within one grid spacing of the best node. With torque
 /// factors for a grid of the same size and the whole `[0, I_alt,max]` admissible, the
 /// candidates' engine torques come from their factors.
-#[inline]
+#[inline(always)]
 pub fn minimise_single(
     p: &SingleNet,
     lambda1: f64,
@@ -144,7 +144,7 @@ pub fn minimise_single(
 /// i_stored_a)` of the grid candidates of the admissible interval in index order
 /// (increasing alternator current; cost +∞ above full load), a chunk at a time from
 /// candidate `start`. With refinement on, the refined points are not recorded.
-#[inline]
+#[inline(always)]
 pub fn minimise_single_recording(
     p: &SingleNet,
     lambda1: f64,

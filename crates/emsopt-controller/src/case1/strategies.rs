@@ -35,7 +35,7 @@ pub trait SingleController {
 /// One closed-loop step of `ctrl` on `p` (the net after the previous step's current):
 /// its decision, the flows the decision gives, and the controller advanced over the step.
 /// The body of every loop that runs a controller: the simulation, the C ABI and the FMU.
-#[inline]
+#[inline(always)]
 pub fn closed_loop_step<C: SingleController + ?Sized>(
     ctrl: &mut C,
     p: &SingleNet,
@@ -73,7 +73,7 @@ pub struct SinglePmp {
 }
 
 impl SingleController for SinglePmp {
-    #[inline]
+    #[inline(always)]
     fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
         let b = minimise_single(p, self.lambda1, &self.grid)?;
         Ok(SingleDecision {
@@ -106,7 +106,7 @@ impl Rt1 {
 }
 
 impl SingleController for Rt1 {
-    #[inline]
+    #[inline(always)]
     fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
         let (s, lambda1) = self.law.costate(p.soc);
         let b = minimise_single(p, lambda1, &self.grid)?;

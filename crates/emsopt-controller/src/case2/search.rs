@@ -11,6 +11,7 @@ use crate::table::Curve;
 /// alternator × DC/DC currents spanning their admissible ranges. What depends on one
 /// control only (the supercapacitor side per DC/DC current, the alternator efficiency per
 /// alternator current) is computed once per step.
+#[inline(always)]
 pub fn minimise_dual(
     p: &DualNet,
     c: &Costates,

@@ -47,7 +47,7 @@ pub trait DualController {
 /// its decision, the flows the decision gives, and the controller advanced over the step
 /// with them. The body of every loop that runs a controller: the simulation, OPTI2's
 /// pieces, the C ABI and the FMU.
-#[inline]
+#[inline(always)]
 pub fn closed_loop_step<C: DualController + ?Sized>(
     ctrl: &mut C,
     p: &DualNet,
@@ -143,6 +143,7 @@ pub struct DualPmp {
 }
 
 impl DualController for DualPmp {
+    #[inline(always)]
     fn decide(&mut self, p: &DualNet) -> Result<DualDecision, Infeasible> {
         let b = minimise_dual(p, &self.costates, &self.grid)?;
         let sc = p.supercap;
@@ -175,6 +176,7 @@ pub struct Rt2 {
 }
 
 impl DualController for Rt2 {
+    #[inline(always)]
     fn decide(&mut self, p: &DualNet) -> Result<DualDecision, Infeasible> {
         let sc = p.supercap;
         let e = self.law.costates(p.soc, sc.soc(p.u_c));

@@ -1,0 +1,118 @@
+//! Which build of the hot loops runs: on x86-64 the DP sweeps and the closed-loop
+//! simulations are compiled twice, for the baseline (SSE2) and for AVX2, and the AVX2 build
+//! runs where the processor has it (detected once, at run time).
+//!
+//! Both builds give the same bits: Rust's floating-point operations are IEEE 754's,
+//! correctly rounded in any encoding or vector width, and never contracted into fused
+//! multiply-adds or reassociated; only the instructions differ. A test runs every strategy
+//! under each build and compares the results bit for bit.
+
+use crate::case1::{SingleController, SingleDecision, SingleFlows, SingleNet};
+use crate::case2::{DualController, DualDecision, DualFlows, DualNet};
+use crate::flows::Infeasible;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
+
+/// Whether the AVX2 build runs: the processor has AVX2 and [`set_baseline_only`] has not
+/// turned it off.
+#[inline]
+pub fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        !BASELINE_ONLY.load(Ordering::Relaxed) && std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Runs the baseline build only (`true`) or the best the processor has (`false`, the
+/// default), from now on, in every thread: for comparing the two builds.
+pub fn set_baseline_only(baseline: bool) {
+    BASELINE_ONLY.store(baseline, Ordering::Relaxed);
+}
+
+/// Defines `fn $name(args) -> R` calling `$body(args)` (an `#[inline(always)]` function, so
+/// that all it inlines is built into each copy): the AVX2 copy where [`avx2`] says so, else
+/// the baseline one.
+macro_rules! multiversion {
+    (
+        $(#[$m:meta])*
+        $vis:vis fn $name:ident<$($lt:lifetime),*>($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty = $body:path;
+    ) => {
+        $(#[$m])*
+        #[inline]
+        $vis fn $name<$($lt),*>($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                #[allow(unsafe_code)]
+                unsafe fn avx2<$($lt),*>($($arg: $ty),*) -> $ret {
+                    $body($($arg),*)
+                }
+                if $crate::cpu::avx2() {
+                    // SAFETY: `avx2()` has just checked that this processor runs AVX2.
+                    #[allow(unsafe_code)]
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            $body($($arg),*)
+        }
+    };
+}
+pub(crate) use multiversion;
+
+/// [`crate::case1::closed_loop_step`] in the build the processor runs best
+/// (this module's): the step with the controller's search inlined, built for AVX2 where it
+/// runs. What the simulations, the C ABI and the FMU step with.
+#[inline]
+pub fn single_closed_loop_step<C: SingleController + ?Sized>(
+    ctrl: &mut C,
+    p: &SingleNet,
+) -> Result<(SingleDecision, SingleFlows), Infeasible> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        #[allow(unsafe_code)]
+        unsafe fn avx2<C: SingleController + ?Sized>(
+            ctrl: &mut C,
+            p: &SingleNet,
+        ) -> Result<(SingleDecision, SingleFlows), Infeasible> {
+            crate::case1::closed_loop_step(ctrl, p)
+        }
+        if crate::cpu::avx2() {
+            // SAFETY: `avx2()` has just checked that this processor runs AVX2.
+            #[allow(unsafe_code)]
+            return unsafe { avx2(ctrl, p) };
+        }
+    }
+    crate::case1::closed_loop_step(ctrl, p)
+}
+
+/// [`crate::case2::closed_loop_step`] in the build the processor runs best
+/// (this module's), as [`single_closed_loop_step`].
+#[inline]
+pub fn dual_closed_loop_step<C: DualController + ?Sized>(
+    ctrl: &mut C,
+    p: &DualNet,
+) -> Result<(DualDecision, DualFlows), Infeasible> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        #[allow(unsafe_code)]
+        unsafe fn avx2<C: DualController + ?Sized>(
+            ctrl: &mut C,
+            p: &DualNet,
+        ) -> Result<(DualDecision, DualFlows), Infeasible> {
+            crate::case2::closed_loop_step(ctrl, p)
+        }
+        if crate::cpu::avx2() {
+            // SAFETY: `avx2()` has just checked that this processor runs AVX2.
+            #[allow(unsafe_code)]
+            return unsafe { avx2(ctrl, p) };
+        }
+    }
+    crate::case2::closed_loop_step(ctrl, p)
+}
