@@ -249,10 +249,14 @@ pub struct SearchCut<'a> {
 }
 
 impl<'a> SearchCut<'a> {
-    /// The cut as an [`EvenCut`] when its axis is evenly spaced.
+    /// The cut as an [`EvenCut`] when its axis is evenly spaced and has one value per node
+    /// (its last segment, `n − 2`, is the last the values hold: what [`EvenCut::at`]'s
+    /// unchecked look-up rests on).
     #[inline(always)]
     pub fn even(&self) -> Option<EvenCut<'a>> {
-        self.cut.axis.uniform.map(|u| EvenCut {
+        let u = self.cut.axis.uniform?;
+        let n = self.cut.values.len();
+        (n >= 2 && u.last == (n - 2) as f64).then_some(EvenCut {
             values: self.cut.values,
             lo: self.lo,
             hi: self.hi,
@@ -283,11 +287,22 @@ pub struct EvenCut<'a> {
 }
 
 impl EvenCut<'_> {
-    /// Value at `x`, clamped to the axis: [`Cut::at`].
+    /// Value at `x`, clamped to the axis: [`Cut::at`]'s bits, without a bounds check (so
+    /// that a loop over candidates has no exit and may run in vector lanes).
     #[inline(always)]
+    #[allow(unsafe_code)]
     pub fn at(&self, x: f64) -> f64 {
         let (i, t) = self.u.locate(hold(x, self.lo, self.hi));
-        lerp(self.values, i, t)
+        // SAFETY: `locate` gives `i ≤ last` ([`segment_index`] holds it there), and
+        // [`SearchCut::even`], the only constructor, checked `last = values.len() − 2`:
+        // `i` and `i + 1` are both indices of `values`.
+        let (a, b) = unsafe {
+            (
+                *self.values.get_unchecked(i),
+                *self.values.get_unchecked(i + 1),
+            )
+        };
+        a + t * (b - a)
     }
 }
 
@@ -344,6 +359,22 @@ mod tests {
                     assert_eq!(e.at(x).to_bits(), cut.at(x).to_bits(), "x = {x}");
                 }
             }
+        }
+        // An even axis whose node count is not the values' gives no unchecked look-up:
+        // fewer values than nodes would be read past their end.
+        for (n_axis, n_values) in [(4, 3), (5, 4), (3, 4), (4, 1)] {
+            let axis = AxisRef {
+                nodes: &nodes[..n_axis.min(4)],
+                uniform: Some(Uniform::new(0.0, 1.0, n_axis)),
+            };
+            let cut = Cut {
+                axis,
+                values: &v[..n_values],
+            };
+            assert!(
+                cut.prepared().even().is_none(),
+                "{n_axis} nodes, {n_values} values"
+            );
         }
     }
 

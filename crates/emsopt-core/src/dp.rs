@@ -187,17 +187,26 @@ pub(crate) fn terminal_kappa(net: &Single, soc0: f64, s_max: f64, end_tolerance_
     price / (2.0 * (end_tolerance_pct / 100.0).max(1e-12))
 }
 
-/// `J(x)` interpolated on the grid; outside it, the edge value plus the infeasible cost.
-#[inline]
+/// `J(x)` interpolated on the grid (`j` holds one value per node); outside it, the edge
+/// value plus the infeasible cost. The indices are held to `j`'s length, so the optimiser
+/// drops the bounds checks (and the loops over candidates have no exit).
+#[inline(always)]
 fn interp(grid: &Linspace, j: &[f64], x: f64) -> f64 {
-    let n = grid.len();
-    let f = (x - grid.lo) / grid.spacing();
-    if !(f >= -1e-9 && f <= (n - 1) as f64 + 1e-9) {
-        return INFEASIBLE_KG + if f < 0.0 { j[0] } else { j[n - 1] };
+    let n = j.len();
+    debug_assert_eq!(n, grid.len());
+    if n < 2 {
+        return f64::NAN;
     }
+    let f = (x - grid.lo) / grid.spacing();
+    let edge = if f < 0.0 { j[0] } else { j[n - 1] };
     let i = ((f as i64).max(0) as usize).min(n - 2);
     let t = f - i as f64;
-    j[i] + t * (j[i + 1] - j[i])
+    let v = j[i] + t * (j[i + 1] - j[i]);
+    if f >= -1e-9 && f <= (n - 1) as f64 + 1e-9 {
+        v
+    } else {
+        INFEASIBLE_KG + edge
+    }
 }
 
 crate::cpu::multiversion! {
@@ -242,17 +251,23 @@ fn argmin1<C: emsopt_controller::table::Curve>(
     let dt = p.view.step.dt_s;
     let q = p.capacity_as();
     let (mut best_v, mut best_j) = (f64::INFINITY, usize::MAX);
-    scan(lean, set, factors, |start, t, i_bat| {
-        for (k, (&t, &ib)) in t.iter().zip(i_bat).enumerate() {
-            let v = match lean.fuel(t) {
-                Some(m) => m * dt + interp(grid, next, p.soc - ib * dt / q),
-                None => f64::INFINITY,
-            };
-            if v < best_v {
-                (best_v, best_j) = (v, start + k);
+    scan(
+        lean,
+        set,
+        factors,
+        #[inline(always)]
+        |start, t, i_bat| {
+            for (k, (&t, &ib)) in t.iter().zip(i_bat).enumerate() {
+                let v = match lean.fuel(t) {
+                    Some(m) => m * dt + interp(grid, next, p.soc - ib * dt / q),
+                    None => f64::INFINITY,
+                };
+                if v < best_v {
+                    (best_v, best_j) = (v, start + k);
+                }
             }
-        }
-    });
+        },
+    );
     (best_j, best_v)
 }
 

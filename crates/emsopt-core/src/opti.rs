@@ -140,14 +140,20 @@ impl SingleController for EnvelopePmp<'_> {
         let lhv = p.view.lhv;
         let cands = &mut self.candidates;
         let mut n = 0;
-        let b = minimise_single_recording(p, self.pmp.lambda1, &self.pmp.grid, |start, m, x| {
-            if let Some(slots) = cands.get_mut(start..start + m.len()) {
-                for ((slot, &m), &x) in slots.iter_mut().zip(m).zip(x) {
-                    *slot = (x, lhv * m);
+        let b = minimise_single_recording(
+            p,
+            self.pmp.lambda1,
+            &self.pmp.grid,
+            #[inline(always)]
+            |start, m, x| {
+                if let Some(slots) = cands.get_mut(start..start + m.len()) {
+                    for ((slot, &m), &x) in slots.iter_mut().zip(m).zip(x) {
+                        *slot = (x, lhv * m);
+                    }
+                    n = start + m.len();
                 }
-                n = start + m.len();
-            }
-        })?;
+            },
+        )?;
         self.envelope
             .add_step(&cands[..n], p.view.step.dt_s / p.capacity_as());
         Ok(SingleDecision {

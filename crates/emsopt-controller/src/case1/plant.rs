@@ -453,12 +453,30 @@ impl<C: Curve> SingleSearchNet<C> {
         stored_current(self.charge_efficiency, i_bat)
     }
 
-    /// The battery current and bus voltage at `i_alt`; `None` when the battery cannot
-    /// deliver the loads' power.
+    /// The battery current and bus voltage at `i_alt`, and whether the battery can deliver
+    /// the loads' power there (when not, the two figures are meaningless): the bits of
+    /// [`BatteryAt::bus_current`], in straight-line code (its outcomes as a mask) that a
+    /// loop over candidates can run in vector lanes.
     #[inline(always)]
-    fn bus(&self, i_alt: f64) -> Option<(f64, f64)> {
-        let (i_bat, r) = self.bat.bus_current(self.i_loads - i_alt, self.p_loads)?;
-        Some((i_bat, self.bat.u_oc - r * i_bat))
+    fn bus(&self, i_alt: f64) -> (bool, f64, f64) {
+        let b = &self.bat;
+        let (k, p) = (self.i_loads - i_alt, self.p_loads);
+        let r = if k * b.u_oc + p > 0.0 {
+            b.r_dis
+        } else {
+            b.r_chg
+        };
+        // `source_current`'s arithmetic.
+        let a = b.u_oc - k * r;
+        let d = a * a - 4.0 * r * p;
+        let den = (b.u_oc + k * r) + crate::float::sqrt(d);
+        let solvable = p == 0.0 || (d >= 0.0 && den > 0.0);
+        let i_bat = if p == 0.0 {
+            k
+        } else {
+            2.0 * (k * b.u_oc + p) / den
+        };
+        (solvable, i_bat, b.u_oc - r * i_bat)
     }
 
     /// Engine torque (N·m, before the full-load check; +∞ where the battery cannot deliver
@@ -466,18 +484,14 @@ impl<C: Curve> SingleSearchNet<C> {
     /// alternator current `i_alt` with efficiency `eta` there.
     #[inline(always)]
     pub fn torque(&self, i_alt: f64, eta: f64) -> (f64, f64) {
-        let Some((i_bat, u_bat)) = self.bus(i_alt) else {
-            return (f64::INFINITY, 0.0);
-        };
+        let (solvable, i_bat, u_bat) = self.bus(i_alt);
         let p_alt_m = if i_alt > 0.0 {
             self.drag_w + self.u_alt_map * i_alt / eta + (u_bat - self.u_alt_map) * i_alt
         } else {
             self.drag_w
         };
-        (
-            self.engine_torque(self.rho * (p_alt_m * self.inv_omega_alt)),
-            self.stored(i_bat),
-        )
+        let t = self.engine_torque(self.rho * (p_alt_m * self.inv_omega_alt));
+        Self::unless_unsolvable(solvable, t, self.stored(i_bat))
     }
 
     /// The torque factor at `i_alt` ([`crate::step::torque_factor`]), from the map.
@@ -491,13 +505,21 @@ impl<C: Curve> SingleSearchNet<C> {
     /// (ρ/ω)·I·(U_bat − U_map)`.
     #[inline(always)]
     pub fn torque_cached(&self, i_alt: f64, a: f64) -> (f64, f64) {
-        let Some((i_bat, u_bat)) = self.bus(i_alt) else {
-            return (f64::INFINITY, 0.0);
-        };
+        let (solvable, i_bat, u_bat) = self.bus(i_alt);
         let t_alt = self.drag_torque
             + a * self.u_alt_map
             + self.rho_over_omega * i_alt * (u_bat - self.u_alt_map);
-        (self.engine_torque(t_alt), self.stored(i_bat))
+        Self::unless_unsolvable(solvable, self.engine_torque(t_alt), self.stored(i_bat))
+    }
+
+    /// `(t, i_stored)`, or `(+∞, 0)` where the battery cannot deliver the loads' power.
+    #[inline(always)]
+    fn unless_unsolvable(solvable: bool, t: f64, i_stored: f64) -> (f64, f64) {
+        if solvable {
+            (t, i_stored)
+        } else {
+            (f64::INFINITY, 0.0)
+        }
     }
 
     /// Cost rate (kg/s) at engine torque `t`, `None` above full load: the rate the search

@@ -80,37 +80,43 @@ fn lean_argmin<C: Curve>(
     // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
     let mut best_v = f64::INFINITY;
     let mut best_j = usize::MAX;
-    scan(lean, set, factors, |start, t, i_bat| {
-        let (mut v_min, mut j_min) = (best_v, best_j);
-        let mut take = |k: usize, v: f64| {
-            let better = v < v_min;
-            v_min = if better { v } else { v_min };
-            j_min = if better { start + k } else { j_min };
-        };
-        match record.as_mut() {
-            None => {
-                for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
-                    let v = lean
-                        .fuel(t)
-                        .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
-                    take(k, v);
+    scan(
+        lean,
+        set,
+        factors,
+        #[inline(always)]
+        |start, t, i_bat| {
+            let (mut v_min, mut j_min) = (best_v, best_j);
+            let mut take = |k: usize, v: f64| {
+                let better = v < v_min;
+                v_min = if better { v } else { v_min };
+                j_min = if better { start + k } else { j_min };
+            };
+            match record.as_mut() {
+                None => {
+                    for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
+                        let v = lean
+                            .fuel(t)
+                            .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
+                        take(k, v);
+                    }
+                }
+                Some(record) => {
+                    let (mut cost, mut h) = ([0.0; CHUNK], [0.0; CHUNK]);
+                    for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
+                        let fuel = lean.fuel(t);
+                        cost[k] = fuel.unwrap_or(f64::INFINITY);
+                        h[k] = fuel.map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
+                    }
+                    record(start, &cost[..t.len()], i_bat);
+                    for (k, &v) in h[..t.len()].iter().enumerate() {
+                        take(k, v);
+                    }
                 }
             }
-            Some(record) => {
-                let (mut cost, mut h) = ([0.0; CHUNK], [0.0; CHUNK]);
-                for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
-                    let fuel = lean.fuel(t);
-                    cost[k] = fuel.unwrap_or(f64::INFINITY);
-                    h[k] = fuel.map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
-                }
-                record(start, &cost[..t.len()], i_bat);
-                for (k, &v) in h[..t.len()].iter().enumerate() {
-                    take(k, v);
-                }
-            }
-        }
-        (best_v, best_j) = (v_min, j_min);
-    });
+            (best_v, best_j) = (v_min, j_min);
+        },
+    );
     (best_j != usize::MAX).then(|| Best {
         control: set.get(best_j),
         value: best_v,
