@@ -54,6 +54,30 @@ impl BatteryAt {
         };
         source_current(self.u_oc, r, k, p).map(|i| (i, r))
     }
+
+    /// [`BatteryAt::bus_current`] in straight-line code, its two outcomes as a mask:
+    /// `(solvable, I_bat, R)`, the same bits where it gives `Some`, the two figures
+    /// meaningless where it gives `None`. What the searches' candidate loops run, so that
+    /// they can run in vector lanes.
+    #[inline(always)]
+    pub fn bus_current_masked(&self, k: f64, p: f64) -> (bool, f64, f64) {
+        let r = if k * self.u_oc + p > 0.0 {
+            self.r_dis
+        } else {
+            self.r_chg
+        };
+        // `source_current`'s arithmetic.
+        let a = self.u_oc - k * r;
+        let d = a * a - 4.0 * r * p;
+        let den = (self.u_oc + k * r) + crate::float::sqrt(d);
+        let solvable = p == 0.0 || (d >= 0.0 && den > 0.0);
+        let i = if p == 0.0 {
+            k
+        } else {
+            2.0 * (k * self.u_oc + p) / den
+        };
+        (solvable, i, r)
+    }
 }
 
 /// The current that moves the stored charge for battery current `i_bat` at coulombic
@@ -202,6 +226,30 @@ mod tests {
             i > 0.0 && r == 0.006,
             "750 W at 12.7 V needs 59 A: a discharge"
         );
+    }
+
+    proptest::proptest! {
+        /// The masked bus solve is `bus_current` bit for bit where that has a root, and
+        /// says unsolvable exactly where it has none; with and without a power part, on
+        /// both sides of the maximum power.
+        #[test]
+        fn the_masked_bus_current_is_bus_current(
+            u_oc in 10.0f64..16.0,
+            r_dis in 0.0f64..0.05,
+            r_chg in 0.0f64..0.05,
+            k in -200.0f64..200.0,
+            p in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0f64..5000.0, 1.0e3f64..1.0e5],
+        ) {
+            let b = BatteryAt { u_oc, r_dis, r_chg, charge_limit_a: 30.0 };
+            let (ok, i, r) = b.bus_current_masked(k, p);
+            match b.bus_current(k, p) {
+                Some((i_ref, r_ref)) => {
+                    proptest::prop_assert!(ok);
+                    proptest::prop_assert_eq!((i.to_bits(), r.to_bits()), (i_ref.to_bits(), r_ref.to_bits()));
+                }
+                None => proptest::prop_assert!(!ok),
+            }
+        }
     }
 
     #[test]

@@ -10,16 +10,7 @@ use std::path::Path;
 /// strategy, DP on coarse grids (a debug build runs them in seconds).
 fn setup() -> Setup {
     let mut sc = Scenario::default();
-    sc.strategies.run = vec![
-        Strategy::BL1,
-        Strategy::OPTI1,
-        Strategy::RT1,
-        Strategy::DP1,
-        Strategy::BL2,
-        Strategy::OPTI2,
-        Strategy::RT2,
-        Strategy::DP2,
-    ];
+    sc.strategies.run = Strategy::ALL.to_vec();
     sc.strategies.dp.soc_points = 101;
     sc.strategies.dp.control_points = 31;
     sc.strategies.dp2.soc_points = 11;

@@ -454,29 +454,14 @@ impl<C: Curve> SingleSearchNet<C> {
     }
 
     /// The battery current and bus voltage at `i_alt`, and whether the battery can deliver
-    /// the loads' power there (when not, the two figures are meaningless): the bits of
-    /// [`BatteryAt::bus_current`], in straight-line code (its outcomes as a mask) that a
-    /// loop over candidates can run in vector lanes.
+    /// the loads' power there (when not, the two figures are meaningless): straight-line
+    /// code ([`BatteryAt::bus_current_masked`]).
     #[inline(always)]
     fn bus(&self, i_alt: f64) -> (bool, f64, f64) {
-        let b = &self.bat;
-        let (k, p) = (self.i_loads - i_alt, self.p_loads);
-        let r = if k * b.u_oc + p > 0.0 {
-            b.r_dis
-        } else {
-            b.r_chg
-        };
-        // `source_current`'s arithmetic.
-        let a = b.u_oc - k * r;
-        let d = a * a - 4.0 * r * p;
-        let den = (b.u_oc + k * r) + crate::float::sqrt(d);
-        let solvable = p == 0.0 || (d >= 0.0 && den > 0.0);
-        let i_bat = if p == 0.0 {
-            k
-        } else {
-            2.0 * (k * b.u_oc + p) / den
-        };
-        (solvable, i_bat, b.u_oc - r * i_bat)
+        let (solvable, i_bat, r) = self
+            .bat
+            .bus_current_masked(self.i_loads - i_alt, self.p_loads);
+        (solvable, i_bat, self.bat.u_oc - r * i_bat)
     }
 
     /// Engine torque (N·m, before the full-load check; +∞ where the battery cannot deliver

@@ -633,23 +633,8 @@ impl<C: Curve> DualSearchNet<C> {
     #[inline(always)]
     fn torque_and_charge(&self, i_alt: f64, w: f64, side: &ScSide) -> (f64, f64) {
         let b = &self.bat;
-        let k = self.i_aux - i_alt;
-        let p = self.p_aux + side.p_dc_in;
-        let r = if k * b.u_oc + p > 0.0 {
-            b.r_dis
-        } else {
-            b.r_chg
-        };
-        // `source_current`'s arithmetic, its two outcomes as a mask.
-        let a = b.u_oc - k * r;
-        let d = a * a - 4.0 * r * p;
-        let den = (b.u_oc + k * r) + crate::float::sqrt(d);
-        let solvable = p == 0.0 || (d >= 0.0 && den > 0.0);
-        let i_bat = if p == 0.0 {
-            k
-        } else {
-            2.0 * (k * b.u_oc + p) / den
-        };
+        let (solvable, i_bat, r) =
+            b.bus_current_masked(self.i_aux - i_alt, self.p_aux + side.p_dc_in);
         let u_bat = b.u_oc - r * i_bat;
         let p_alt_m = if i_alt > 0.0 {
             self.drag_w + w + (u_bat - self.u_alt_map) * i_alt
