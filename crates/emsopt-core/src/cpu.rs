@@ -34,22 +34,22 @@ pub fn set_baseline_only(baseline: bool) {
     BASELINE_ONLY.store(baseline, Ordering::Relaxed);
 }
 
-/// Defines `fn $name(args) -> R` calling `$body(args)` (an `#[inline(always)]` function, so
-/// that all it inlines is built into each copy): the AVX2 copy where [`avx2`] says so, else
-/// the baseline one.
+/// Defines `fn $name<generics>(args) -> R` calling `$body(args)` (an `#[inline(always)]`
+/// function, so that all it inlines is built into each copy): the AVX2 copy where [`avx2`]
+/// says so, else the baseline one. The generics go in brackets, `fn f['a, C: Trait](…)`.
 macro_rules! multiversion {
     (
         $(#[$m:meta])*
-        $vis:vis fn $name:ident<$($lt:lifetime),*>($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty = $body:path;
+        $vis:vis fn $name:ident[$($gen:tt)*]($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty = $body:path;
     ) => {
         $(#[$m])*
         #[inline]
-        $vis fn $name<$($lt),*>($($arg: $ty),*) -> $ret {
+        $vis fn $name<$($gen)*>($($arg: $ty),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
                 #[allow(unsafe_code)]
-                unsafe fn avx2<$($lt),*>($($arg: $ty),*) -> $ret {
+                unsafe fn avx2<$($gen)*>($($arg: $ty),*) -> $ret {
                     $body($($arg),*)
                 }
                 if $crate::cpu::avx2() {
@@ -64,55 +64,21 @@ macro_rules! multiversion {
 }
 pub(crate) use multiversion;
 
-/// [`crate::case1::closed_loop_step`] in the build the processor runs best
-/// (this module's): the step with the controller's search inlined, built for AVX2 where it
-/// runs. What the simulations, the C ABI and the FMU step with.
-#[inline]
-pub fn single_closed_loop_step<C: SingleController + ?Sized>(
-    ctrl: &mut C,
-    p: &SingleNet,
-) -> Result<(SingleDecision, SingleFlows), Infeasible> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2")]
-        #[allow(unsafe_code)]
-        unsafe fn avx2<C: SingleController + ?Sized>(
-            ctrl: &mut C,
-            p: &SingleNet,
-        ) -> Result<(SingleDecision, SingleFlows), Infeasible> {
-            crate::case1::closed_loop_step(ctrl, p)
-        }
-        if crate::cpu::avx2() {
-            // SAFETY: `avx2()` has just checked that this processor runs AVX2.
-            #[allow(unsafe_code)]
-            return unsafe { avx2(ctrl, p) };
-        }
-    }
-    crate::case1::closed_loop_step(ctrl, p)
+multiversion! {
+    /// [`crate::case1::closed_loop_step`] in the build the processor runs best (this
+    /// module's): the step with the controller's search inlined, built for AVX2 where it
+    /// runs. What the simulations, the C ABI and the FMU step with.
+    pub fn single_closed_loop_step[C: SingleController + ?Sized](
+        ctrl: &mut C,
+        p: &SingleNet,
+    ) -> Result<(SingleDecision, SingleFlows), Infeasible> = crate::case1::closed_loop_step;
 }
 
-/// [`crate::case2::closed_loop_step`] in the build the processor runs best
-/// (this module's), as [`single_closed_loop_step`].
-#[inline]
-pub fn dual_closed_loop_step<C: DualController + ?Sized>(
-    ctrl: &mut C,
-    p: &DualNet,
-) -> Result<(DualDecision, DualFlows), Infeasible> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2")]
-        #[allow(unsafe_code)]
-        unsafe fn avx2<C: DualController + ?Sized>(
-            ctrl: &mut C,
-            p: &DualNet,
-        ) -> Result<(DualDecision, DualFlows), Infeasible> {
-            crate::case2::closed_loop_step(ctrl, p)
-        }
-        if crate::cpu::avx2() {
-            // SAFETY: `avx2()` has just checked that this processor runs AVX2.
-            #[allow(unsafe_code)]
-            return unsafe { avx2(ctrl, p) };
-        }
-    }
-    crate::case2::closed_loop_step(ctrl, p)
+multiversion! {
+    /// [`crate::case2::closed_loop_step`] in the build the processor runs best (this
+    /// module's), as [`single_closed_loop_step`].
+    pub fn dual_closed_loop_step[C: DualController + ?Sized](
+        ctrl: &mut C,
+        p: &DualNet,
+    ) -> Result<(DualDecision, DualFlows), Infeasible> = crate::case2::closed_loop_step;
 }

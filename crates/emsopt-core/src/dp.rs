@@ -211,7 +211,7 @@ fn interp(grid: &Linspace, j: &[f64], x: f64) -> f64 {
 
 crate::cpu::multiversion! {
     /// [`best_control`] in the build the processor runs best ([`crate::cpu`]).
-    fn best_control_fast<'a>(
+    fn best_control_fast['a](
         p: &SingleNet<'a>,
         grid: &Linspace,
         next: &[f64],
@@ -490,7 +490,7 @@ fn alt_axis(view: &emsopt_controller::step::StepView, st: &Dp2Settings) -> AltAx
 
 crate::cpu::multiversion! {
     /// [`best_control2`] in the build the processor runs best ([`crate::cpu`]).
-    fn best_control2_fast<'a>(
+    fn best_control2_fast['a](
         p: &crate::case2::DualNet<'a>,
         alt: &AltAxis,
         gs: &Linspace,
