@@ -90,6 +90,65 @@ pub struct Best<C> {
     pub index: usize,
 }
 
+/// The index and value of the lowest of `v`, the first of equal lowest values; a NaN or
+/// +∞ never wins, so `(usize::MAX, +∞)` when no value is below +∞. The same answer as the
+/// plain loop `if v[k] < best { best = v[k]; j = k }`, computed in four lanes that each keep
+/// their own running minimum (over `k ≡ lane mod 4`) and are merged at the end: the plain
+/// loop is one chain of dependent comparisons, four cycles a candidate; the lanes are
+/// independent, and the merge takes the lowest value, the lowest index among equals.
+#[inline(always)]
+pub fn first_min(v: &[f64]) -> (usize, f64) {
+    const L: usize = 4;
+    let mut lv = [f64::INFINITY; L];
+    let mut lj = [usize::MAX; L];
+    let mut take = |l: usize, k: usize, x: f64| {
+        let better = x < lv[l];
+        lv[l] = if better { x } else { lv[l] };
+        lj[l] = if better { k } else { lj[l] };
+    };
+    let quads = v.chunks_exact(L);
+    let rest = quads.remainder();
+    for (c, w) in quads.enumerate() {
+        for (l, &x) in w.iter().enumerate() {
+            take(l, c * L + l, x);
+        }
+    }
+    let base = v.len() - rest.len();
+    for (l, &x) in rest.iter().enumerate() {
+        take(l, base + l, x);
+    }
+    let (mut best_v, mut best_j) = (lv[0], lj[0]);
+    for l in 1..L {
+        if lv[l] < best_v || (lv[l] == best_v && lj[l] < best_j) {
+            (best_v, best_j) = (lv[l], lj[l]);
+        }
+    }
+    (best_j, best_v)
+}
+
+/// [`first_min`] over `n` values that `fill(start, out)` writes, `out[k]` being value
+/// `start + k`, a block of at most 32 at a time into a buffer on the stack (so that a long
+/// axis costs no large scratch to clear): the same index and value as [`first_min`] over
+/// all `n` at once.
+#[inline(always)]
+pub fn first_min_of(n: usize, mut fill: impl FnMut(usize, &mut [f64])) -> (usize, f64) {
+    const BLOCK: usize = 32;
+    let mut buf = [0.0; BLOCK];
+    let (mut best_j, mut best_v) = (usize::MAX, f64::INFINITY);
+    let mut start = 0;
+    while start < n {
+        let m = (n - start).min(BLOCK);
+        fill(start, &mut buf[..m]);
+        let (k, v) = first_min(&buf[..m]);
+        // Strictly lower only: an earlier block keeps its ties.
+        if v < best_v {
+            (best_j, best_v) = (start + k, v);
+        }
+        start += m;
+    }
+    (best_j, best_v)
+}
+
 /// Golden-section refinement of a 1-D minimum in `[lo, hi]` starting from `best`;
 /// returns the better of `best` and the refined point.
 pub fn refine_1d(
@@ -204,6 +263,69 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The plain loop [`first_min`] must agree with.
+    fn first_min_plain(v: &[f64]) -> (usize, f64) {
+        let (mut best_v, mut best_j) = (f64::INFINITY, usize::MAX);
+        for (k, &x) in v.iter().enumerate() {
+            if x < best_v {
+                (best_v, best_j) = (x, k);
+            }
+        }
+        (best_j, best_v)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+        /// The four lanes give the plain loop's index and value bits, over lengths that
+        /// fill the lanes unevenly and values drawn from a handful (so ties across lanes are
+        /// common), with NaN, ±∞ and both zeros among them.
+        #[test]
+        fn first_min_is_the_plain_loops(
+            picks in proptest::collection::vec(0usize..9, 0..40),
+        ) {
+            let pool = [
+                1.0, -1.0, 2.5, 0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1.0,
+            ];
+            let mut buf = [0.0; 40];
+            for (b, &i) in buf.iter_mut().zip(&picks) {
+                *b = pool[i];
+            }
+            let v = &buf[..picks.len()];
+            let (j, x) = first_min(v);
+            let (pj, px) = first_min_plain(v);
+            proptest::prop_assert_eq!(j, pj, "{:?}", v);
+            proptest::prop_assert_eq!(x.to_bits(), px.to_bits(), "{:?}", v);
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(500))]
+        /// In blocks, over lengths up to three blocks and a half, the answer of all at once.
+        #[test]
+        fn first_min_of_is_first_min(picks in proptest::collection::vec(0usize..6, 0..112)) {
+            let pool = [1.0, -1.0, 2.5, f64::NAN, f64::INFINITY, -1.0];
+            let mut buf = [0.0; 112];
+            for (b, &i) in buf.iter_mut().zip(&picks) {
+                *b = pool[i];
+            }
+            let v = &buf[..picks.len()];
+            let blocks = first_min_of(v.len(), |start, out| {
+                out.copy_from_slice(&v[start..start + out.len()])
+            });
+            let (j, x) = first_min_plain(v);
+            proptest::prop_assert_eq!(blocks.0, j);
+            proptest::prop_assert_eq!(blocks.1.to_bits(), x.to_bits());
+        }
+    }
+
+    #[test]
+    fn first_min_has_no_winner_among_nans_and_infinities() {
+        assert_eq!(first_min(&[]), (usize::MAX, f64::INFINITY));
+        let (j, x) = first_min(&[f64::NAN, f64::INFINITY, f64::NAN, f64::NAN, f64::INFINITY]);
+        assert_eq!((j, x), (usize::MAX, f64::INFINITY));
+        assert_eq!(first_min(&[3.0, 2.0, 2.0, 5.0, 2.0, 1.0, 1.0]).0, 5);
     }
 
     #[test]

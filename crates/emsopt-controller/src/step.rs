@@ -277,6 +277,54 @@ pub fn fuel_rate(fuel: &impl Curve, cut_off: bool, t_cut: f64, t: f64) -> f64 {
     }
 }
 
+/// Cost rates at engine torques `t` into `out` (`k < min(t.len(), out.len())`), kg/s:
+/// [`fuel_rate`]'s bits where `t[k]` is at most `full_load`, +∞ above it (and for a NaN
+/// torque). The search's chunk of candidates at once: the map read by [`Curve::at_each`],
+/// the rule applied in vector lanes.
+#[inline(always)]
+pub fn fuel_rates(
+    fuel: &impl Curve,
+    cut_off: bool,
+    t_cut: f64,
+    full_load: f64,
+    t: &[f64],
+    out: &mut [f64],
+) {
+    const BLOCK: usize = 32;
+    let mut x = [0.0; BLOCK];
+    let at_zero = if cut_off { fuel.at(0.0) } else { 0.0 };
+    for (t, out) in t.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
+        let m = t.len().min(out.len());
+        for k in 0..m {
+            x[k] = t[k].max(0.0);
+        }
+        fuel.at_each(&x[..m], out);
+        // `cut_off` is the same for the whole step: one loop each, no test per candidate.
+        if cut_off {
+            for k in 0..m {
+                let t = t[k];
+                let willans = at_zero * ((t - t_cut) / -t_cut);
+                let rate = if t <= t_cut {
+                    0.0
+                } else if t < 0.0 {
+                    willans
+                } else {
+                    out[k]
+                };
+                out[k] = if t <= full_load { rate } else { f64::INFINITY };
+            }
+        } else {
+            for k in 0..m {
+                out[k] = if t[k] <= full_load {
+                    out[k]
+                } else {
+                    f64::INFINITY
+                };
+            }
+        }
+    }
+}
+
 /// The alternator side of a step, from its current to the engine torque.
 #[derive(Clone, Copy, Debug)]
 pub struct AltToEngine {
@@ -303,6 +351,20 @@ pub fn torque_factor(eta: &impl Curve, rho: f64, omega_alt: f64, i: f64) -> f64 
         rho * i / (eta.at(i) * omega_alt)
     } else {
         0.0
+    }
+}
+
+/// [`torque_factor`] at each current of `i` into `out` (`k < min(i.len(), out.len())`),
+/// the same bits: the map read by [`Curve::at_each`], the quotient in vector lanes.
+#[inline(always)]
+pub fn torque_factors(eta: &impl Curve, rho: f64, omega_alt: f64, i: &[f64], out: &mut [f64]) {
+    eta.at_each(i, out);
+    for (o, &i) in out.iter_mut().zip(i) {
+        *o = if i > 0.0 {
+            rho * i / (*o * omega_alt)
+        } else {
+            0.0
+        };
     }
 }
 
@@ -403,5 +465,51 @@ pub fn drivetrain_losses(s: &DriveStep, t_shaft: f64) -> (f64, f64) {
             t_shaft * (s.omega_ice - s.omega_in),
         ),
         _ => (-t_shaft * s.omega_ice * (1.0 / s.eta_gb - 1.0), 0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table::{AxisRef, Uniform};
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(1000))]
+        /// [`fuel_rates`] gives [`fuel_rate`]'s bits below full load and +∞ above it (and
+        /// for NaN), with the cut-off on and off, torques below the cut-off torque, on the
+        /// Willans line, on the map and past full load, over lengths that cross its block.
+        #[test]
+        fn fuel_rates_is_fuel_rate_for_each_torque(
+            ts in proptest::collection::vec(
+                proptest::prop_oneof![
+                    -40.0f64..200.0,
+                    proptest::strategy::Just(-12.0),
+                    proptest::strategy::Just(0.0),
+                    proptest::strategy::Just(150.0),
+                    proptest::strategy::Just(f64::NAN),
+                    proptest::strategy::Just(f64::INFINITY),
+                ],
+                0..80,
+            ),
+            cut_off in proptest::bool::ANY,
+            even in proptest::bool::ANY,
+        ) {
+            let nodes = [0.0, 40.0, 80.0, 120.0, 160.0];
+            let fuel = [2.0e-4, 6.0e-4, 1.1e-3, 1.7e-3, 2.4e-3];
+            let uniform = even.then(|| Uniform::new(0.0, 40.0, 5));
+            let cut = Cut { axis: AxisRef { nodes: &nodes, uniform }, values: &fuel };
+            let (t_cut, full_load) = (-12.0, 150.0);
+            let mut out = [f64::NAN; 80];
+            fuel_rates(&cut, cut_off, t_cut, full_load, &ts, &mut out);
+            for (k, &t) in ts.iter().enumerate() {
+                let want = if t <= full_load {
+                    fuel_rate(&cut, cut_off, t_cut, t)
+                } else {
+                    f64::INFINITY
+                };
+                proptest::prop_assert_eq!(out[k].to_bits(), want.to_bits(), "t = {}", t);
+            }
+            proptest::prop_assert!(out[ts.len()..].iter().all(|o| o.is_nan()));
+        }
     }
 }

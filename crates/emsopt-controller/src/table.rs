@@ -194,7 +194,20 @@ impl Table2Ref<'_> {
 pub trait Curve {
     /// Value at `x`, clamped to the axis.
     fn at(&self, x: f64) -> f64;
+
+    /// `out[k] = self.at(x[k])` for each `k < min(x.len(), out.len())`, the same bits: the
+    /// search's look-ups for a chunk of candidates at once. [`EvenCut`]'s runs in vector
+    /// lanes.
+    #[inline(always)]
+    fn at_each(&self, x: &[f64], out: &mut [f64]) {
+        for (o, &x) in out.iter_mut().zip(x) {
+            *o = self.at(x);
+        }
+    }
 }
+
+/// Look-ups [`EvenCut::at_each`] does per pass (its scratch lives on the stack).
+const BLOCK: usize = 32;
 
 impl Curve for Cut<'_> {
     #[inline(always)]
@@ -214,6 +227,11 @@ impl Curve for EvenCut<'_> {
     #[inline(always)]
     fn at(&self, x: f64) -> f64 {
         EvenCut::at(self, x)
+    }
+
+    #[inline(always)]
+    fn at_each(&self, x: &[f64], out: &mut [f64]) {
+        EvenCut::at_each(self, x, out)
     }
 }
 
@@ -304,6 +322,38 @@ impl EvenCut<'_> {
         };
         a + t * (b - a)
     }
+
+    /// [`EvenCut::at`] of each `x[k]` into `out[k]`, `k < min(x.len(), out.len())`, the same
+    /// bits, in three passes a block at a time: locate every point (vector lanes), read
+    /// every point's two values (the one scalar pass: a gather), interpolate (vector lanes).
+    /// One look-up after another, the loads wait for the location and the arithmetic for the
+    /// loads; this way each pass runs at the processor's throughput.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub fn at_each(&self, x: &[f64], out: &mut [f64]) {
+        let (mut seg, mut t) = ([0u32; BLOCK], [0.0; BLOCK]);
+        let (mut a, mut b) = ([0.0; BLOCK], [0.0; BLOCK]);
+        for (x, out) in x.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
+            let m = x.len().min(out.len());
+            for k in 0..m {
+                let (i, f) = self.u.locate(hold(x[k], self.lo, self.hi));
+                (seg[k], t[k]) = (i as u32, f);
+            }
+            for k in 0..m {
+                let i = seg[k] as usize;
+                // SAFETY: as in [`EvenCut::at`]: `i ≤ last = values.len() − 2`.
+                (a[k], b[k]) = unsafe {
+                    (
+                        *self.values.get_unchecked(i),
+                        *self.values.get_unchecked(i + 1),
+                    )
+                };
+            }
+            for k in 0..m {
+                out[k] = a[k] + t[k] * (b[k] - a[k]);
+            }
+        }
+    }
 }
 
 impl Cut<'_> {
@@ -375,6 +425,47 @@ mod tests {
                 cut.prepared().even().is_none(),
                 "{n_axis} nodes, {n_values} values"
             );
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(1000))]
+        /// A chunk of look-ups at once gives each look-up's bits, on even and uneven axes,
+        /// for points inside, outside and at the axis's ends, NaN among them, and lengths
+        /// that cross the block of 32.
+        #[test]
+        fn at_each_is_at_for_each_point(
+            xs in proptest::collection::vec(
+                proptest::prop_oneof![
+                    -2.0f64..5.0,
+                    proptest::strategy::Just(0.0),
+                    proptest::strategy::Just(3.0),
+                    proptest::strategy::Just(f64::NAN),
+                    proptest::strategy::Just(f64::INFINITY),
+                ],
+                0..80,
+            ),
+        ) {
+            let nodes = [0.0, 1.0, 2.0, 3.0];
+            let v = [0.5, 10.0, 40.0, 90.0];
+            let mut out = [f64::NAN; 80];
+            for uniform in [Some(Uniform::new(0.0, 1.0, 4)), None] {
+                let cut = Cut { axis: AxisRef { nodes: &nodes, uniform }, values: &v };
+                let p = cut.prepared();
+                p.at_each(&xs, &mut out);
+                for (k, &x) in xs.iter().enumerate() {
+                    proptest::prop_assert_eq!(out[k].to_bits(), cut.at(x).to_bits(), "x = {}", x);
+                }
+                if let Some(e) = p.even() {
+                    out.fill(f64::NAN);
+                    e.at_each(&xs, &mut out);
+                    for (k, &x) in xs.iter().enumerate() {
+                        proptest::prop_assert_eq!(out[k].to_bits(), cut.at(x).to_bits(), "x = {}", x);
+                    }
+                    // Only the points given are written.
+                    proptest::prop_assert!(out[xs.len()..].iter().all(|o| o.is_nan()));
+                }
+            }
         }
     }
 
