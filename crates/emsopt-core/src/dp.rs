@@ -18,13 +18,13 @@
 //! (rayon); each state is computed independently, so the result does not depend on the
 //! number of threads.
 
-use crate::case1::{scan, SingleNet};
+use crate::case1::{scan, SingleNet, CHUNK};
 use crate::case1::{SingleController, SingleDecision};
 use crate::case2::{AltAxis, AltScan};
 use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
-use crate::minimiser::Linspace;
+use crate::minimiser::{first_min, first_min_of, Linspace, MAX_AXIS_POINTS};
 use crate::single::Single;
 use serde::{Deserialize, Serialize};
 
@@ -209,6 +209,47 @@ fn interp(grid: &Linspace, j: &[f64], x: f64) -> f64 {
     }
 }
 
+/// [`interp`] in place: each `xs[k]` replaced by `J(xs[k])`, the same bits, in passes a
+/// block of [`CHUNK`] at a time: locate every point (vector lanes, the division included),
+/// read the two values of each (the one scalar pass), interpolate and apply the edge rule
+/// (vector lanes). The index is held to the grid's last segment before the conversion, as
+/// [`interp`]'s saturating cast and clamp give.
+#[inline(always)]
+fn interp_each(grid: &Linspace, j: &[f64], xs: &mut [f64]) {
+    let n = j.len();
+    debug_assert_eq!(n, grid.len());
+    if n < 2 {
+        xs.fill(f64::NAN);
+        return;
+    }
+    let (lo, h, last, top) = (grid.lo, grid.spacing(), (n - 2) as f64, (n - 1) as f64);
+    let (first_j, last_j) = (j[0], j[n - 1]);
+    let (mut seg, mut t, mut f) = ([0i32; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+    let (mut a, mut b) = ([0.0; CHUNK], [0.0; CHUNK]);
+    for xs in xs.chunks_mut(CHUNK) {
+        let m = xs.len();
+        for k in 0..m {
+            let fk = (xs[k] - lo) / h;
+            // `max` turns a NaN into 0: `g` lies in `[0, n − 2]`, where the cast is exact.
+            let i = fk.max(0.0).min(last) as i32;
+            (seg[k], t[k], f[k]) = (i, fk - f64::from(i), fk);
+        }
+        for k in 0..m {
+            let i = seg[k] as usize;
+            (a[k], b[k]) = (j[i.min(n - 2)], j[i.min(n - 2) + 1]);
+        }
+        for k in 0..m {
+            let v = a[k] + t[k] * (b[k] - a[k]);
+            let edge = if f[k] < 0.0 { first_j } else { last_j };
+            xs[k] = if f[k] >= -1e-9 && f[k] <= top + 1e-9 {
+                v
+            } else {
+                INFEASIBLE_KG + edge
+            };
+        }
+    }
+}
+
 crate::cpu::multiversion! {
     /// [`best_control`] in the build the processor runs best ([`crate::cpu`]).
     fn best_control_fast['a](
@@ -257,14 +298,23 @@ fn argmin1<C: emsopt_controller::table::Curve>(
         factors,
         #[inline(always)]
         |start, t, i_bat| {
-            for (k, (&t, &ib)) in t.iter().zip(i_bat).enumerate() {
-                let v = match lean.fuel(t) {
-                    Some(m) => m * dt + interp(grid, next, p.soc - ib * dt / q),
-                    None => f64::INFINITY,
+            let m = t.len();
+            let (mut cost, mut v) = ([0.0; CHUNK], [0.0; CHUNK]);
+            lean.fuels(t, &mut cost[..m]);
+            for (x, &ib) in v.iter_mut().zip(i_bat) {
+                *x = p.soc - ib * dt / q;
+            }
+            interp_each(grid, next, &mut v[..m]);
+            for (v, &c) in v.iter_mut().zip(&cost) {
+                *v = if c < f64::INFINITY {
+                    c * dt + *v
+                } else {
+                    f64::INFINITY
                 };
-                if v < best_v {
-                    (best_v, best_j) = (v, start + k);
-                }
+            }
+            let (k, x) = first_min(&v[..m]);
+            if x < best_v {
+                (best_v, best_j) = (x, start + k);
             }
         },
     );
@@ -537,21 +587,25 @@ fn argmin2<C: emsopt_controller::table::Curve>(
     let q = p.limits.capacity_as;
     let (mut best_v, mut best_d, mut best_a) = (f64::INFINITY, usize::MAX, 0);
     let mut out = AltScan::default();
+    let n = alt.n.min(MAX_AXIS_POINTS);
     for jd in 0..dc.len() {
         let Some(side) = p.sc_side(dc.get(jd)) else {
             continue;
         };
         let y = AlongY::at(gu, side.u_c_next);
         lean.scan(alt, &side, &mut out);
-        for ja in 0..alt.n {
-            let v = if out.fuel[ja] < f64::INFINITY {
-                out.fuel[ja] * dt + y.interp(gs, next, p.soc - out.stored[ja] * dt / q)
-            } else {
-                f64::INFINITY
-            };
-            if v < best_v {
-                (best_v, best_d, best_a) = (v, jd, ja);
+        let (ja, x) = first_min_of(n, |start, v| {
+            let (fuel, stored) = (&out.fuel[start..], &out.stored[start..]);
+            for ((v, &fuel), &stored) in v.iter_mut().zip(fuel).zip(stored) {
+                *v = if fuel < f64::INFINITY {
+                    fuel * dt + y.interp(gs, next, p.soc - stored * dt / q)
+                } else {
+                    f64::INFINITY
+                };
             }
+        });
+        if x < best_v {
+            (best_v, best_d, best_a) = (x, jd, ja);
         }
     }
     (best_d, best_a, best_v)

@@ -11,7 +11,8 @@
 use crate::battery::{max_power, stored_current, BatteryAt, BatteryLimits};
 use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
 use crate::step::{
-    alternator_to_engine, drivetrain_losses, fuel_rate, torque_factor, LeanShaft, StepView,
+    alternator_to_engine, drivetrain_losses, fuel_rate, fuel_rates, torque_factor, torque_factors,
+    LeanShaft, StepView,
 };
 use crate::table::{Curve, EvenCut, SearchCut};
 
@@ -110,6 +111,16 @@ struct Chain {
     t_alt: f64,
     t_ice: f64,
     p_brake: f64,
+}
+
+/// What [`SingleNet::evaluate`]'s limit checks computed on the way.
+#[derive(Clone, Copy, Debug)]
+struct Checked {
+    i_alt: f64,
+    i_bat: f64,
+    i_stored: f64,
+    soc_next: f64,
+    c: Chain,
 }
 
 impl<'a> SingleNet<'a> {
@@ -248,9 +259,17 @@ impl SingleNet<'_> {
         t_ice > max * (1.0 + tol) + tol
     }
 
-    /// All flows for alternator current `i_alt`, or the first limit it breaks.
+    /// Whether alternator current `i_alt` keeps every limit (the first it breaks if not),
+    /// without the flows that [`SingleNet::evaluate`] adds: what [`SingleNet::admissible`]
+    /// needs.
     #[inline]
-    pub fn evaluate(&self, i_alt: f64) -> Result<SingleFlows, Infeasible> {
+    fn admits(&self, i_alt: f64) -> Result<(), Infeasible> {
+        self.checked(i_alt).map(|_| ())
+    }
+
+    /// [`SingleNet::evaluate`]'s limit checks, in its order, with the figures they computed.
+    #[inline(always)]
+    fn checked(&self, i_alt: f64) -> Result<Checked, Infeasible> {
         let s = self.view.step;
         let b = &self.limits;
         let tol = 1e-9;
@@ -282,6 +301,26 @@ impl SingleNet<'_> {
                 max_nm: s.t_ice_max,
             });
         }
+        Ok(Checked {
+            i_alt,
+            i_bat,
+            i_stored,
+            soc_next,
+            c,
+        })
+    }
+
+    /// All flows for alternator current `i_alt`, or the first limit it breaks.
+    #[inline]
+    pub fn evaluate(&self, i_alt: f64) -> Result<SingleFlows, Infeasible> {
+        let s = self.view.step;
+        let Checked {
+            i_alt,
+            i_bat,
+            i_stored,
+            soc_next,
+            c,
+        } = self.checked(i_alt)?;
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, c.t_ice - self.view.rho * c.t_alt);
         let (fuel_rate, cost_rate) = self.view.fuel_and_cost_rates(c.t_ice);
         Ok(SingleFlows {
@@ -314,6 +353,7 @@ impl SingleNet<'_> {
     /// current limits and charge acceptance, SOC limits (a charge stored at η_coul), the
     /// rate limit's ceiling, and
     /// (by bisection, only when it binds) full-load torque.
+    #[inline(always)]
     pub fn admissible(&self) -> Result<(f64, f64), Infeasible> {
         let s = self.view.step;
         let b = &self.limits;
@@ -334,22 +374,23 @@ impl SingleNet<'_> {
             .min(self.rate_ceiling());
         if lo > hi {
             // Report the binding limit at the control closest to feasibility.
-            return Err(self.evaluate(hi.max(0.0)).err().unwrap_or(
-                Infeasible::AlternatorCurrent {
+            return Err(self
+                .admits(hi.max(0.0))
+                .err()
+                .unwrap_or(Infeasible::AlternatorCurrent {
                     i_a: lo,
                     max_a: s.i_alt_max,
-                },
-            ));
+                }));
         }
-        if let Err(e) = self.evaluate(hi) {
+        if let Err(e) = self.admits(hi) {
             let Infeasible::EngineTorque { .. } = e else {
                 return Err(e);
             };
-            self.evaluate(lo)?;
+            self.admits(lo)?;
             let mut ok = lo;
             for _ in 0..60 {
                 let mid = 0.5 * (ok + hi);
-                if self.evaluate(mid).is_ok() {
+                if self.admits(mid).is_ok() {
                     ok = mid;
                 } else {
                     hi = mid;
@@ -446,6 +487,21 @@ impl<C: Curve> SingleSearchNet<C> {
         }
     }
 
+    /// [`SingleSearchNet::efficiency`] at each current of `i` into `out`, the same bits.
+    #[inline(always)]
+    pub fn efficiencies(&self, i: &[f64], out: &mut [f64]) {
+        self.eta.at_each(i, out);
+        for (o, &i) in out.iter_mut().zip(i) {
+            *o = if i > 0.0 { *o } else { 1.0 };
+        }
+    }
+
+    /// [`SingleSearchNet::factor`] at each current of `i` into `out`, the same bits.
+    #[inline(always)]
+    pub fn factors(&self, i: &[f64], out: &mut [f64]) {
+        torque_factors(&self.eta, self.rho, self.omega_alt, i, out);
+    }
+
     /// The current that moves the stored charge for battery current `i_bat`
     /// ([`BatteryLimits::stored_current`]).
     #[inline(always)]
@@ -512,6 +568,14 @@ impl<C: Curve> SingleSearchNet<C> {
     #[inline(always)]
     pub fn fuel(&self, t: f64) -> Option<f64> {
         (t <= self.full_load).then(|| fuel_rate(&self.fuel, self.fuel_cut, self.t_fuel_cut, t))
+    }
+
+    /// [`SingleSearchNet::fuel`] at each torque of `t` into `out`, +∞ for `None`: the same
+    /// bits, a chunk of candidates at once ([`fuel_rates`]).
+    #[inline(always)]
+    pub fn fuels(&self, t: &[f64], out: &mut [f64]) {
+        let (cut, t_cut) = (self.fuel_cut, self.t_fuel_cut);
+        fuel_rates(&self.fuel, cut, t_cut, self.full_load, t, out);
     }
 
     /// Fuel rate (kg/s) and stored-charge current (A, [`BusFlows::i_stored`]) for

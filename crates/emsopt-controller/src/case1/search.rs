@@ -4,11 +4,12 @@
 use super::plant::{SingleNet, SingleSearchNet, Source, TorqueFactors};
 use crate::flows::Infeasible;
 use crate::hamiltonian::h_single;
-use crate::minimiser::{refine_1d, Best, Linspace, SearchGrid};
+use crate::minimiser::{first_min, refine_1d, Best, Linspace, SearchGrid};
 use crate::table::Curve;
 
-/// Candidates evaluated per pass of [`scan`] (its scratch lives on the stack).
-const CHUNK: usize = 32;
+/// Candidates evaluated per pass of [`scan`] (its scratch lives on the stack): at most
+/// this many reach each call of its `visit`.
+pub const CHUNK: usize = 32;
 
 /// Every candidate of `set` through the step, in index order and in chunks:
 /// `visit(start, t_ice, i_bat)` with the engine torques (N·m, for
@@ -41,18 +42,14 @@ pub fn scan<C: Curve>(
                 }
             }
             Source::Computed(_) => {
-                for k in 0..m {
-                    a[k] = lean.factor(cur[k]);
-                }
+                lean.factors(&cur[..m], &mut a[..m]);
                 for k in 0..m {
                     (t[k], i_bat[k]) = lean.torque_cached(cur[k], a[k]);
                 }
             }
             Source::Map => {
                 // `a` holds the efficiencies here.
-                for k in 0..m {
-                    a[k] = lean.efficiency(cur[k]);
-                }
+                lean.efficiencies(&cur[..m], &mut a[..m]);
                 for k in 0..m {
                     (t[k], i_bat[k]) = lean.torque(cur[k], a[k]);
                 }
@@ -77,7 +74,8 @@ fn lean_argmin<C: Curve>(
     lhv: f64,
     mut record: Option<impl FnMut(usize, &[f64], &[f64])>,
 ) -> Option<Best<f64>> {
-    // Branch-free running minimum: an inadmissible candidate costs +∞, a NaN never wins.
+    // An inadmissible candidate costs +∞, a NaN never wins ([`first_min`]); a chunk's best
+    // replaces the best so far only when lower, so ties keep the lowest index.
     let mut best_v = f64::INFINITY;
     let mut best_j = usize::MAX;
     scan(
@@ -86,35 +84,19 @@ fn lean_argmin<C: Curve>(
         factors,
         #[inline(always)]
         |start, t, i_bat| {
-            let (mut v_min, mut j_min) = (best_v, best_j);
-            let mut take = |k: usize, v: f64| {
-                let better = v < v_min;
-                v_min = if better { v } else { v_min };
-                j_min = if better { start + k } else { j_min };
-            };
-            match record.as_mut() {
-                None => {
-                    for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
-                        let v = lean
-                            .fuel(t)
-                            .map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
-                        take(k, v);
-                    }
-                }
-                Some(record) => {
-                    let (mut cost, mut h) = ([0.0; CHUNK], [0.0; CHUNK]);
-                    for (k, (&t, &i_bat)) in t.iter().zip(i_bat).enumerate() {
-                        let fuel = lean.fuel(t);
-                        cost[k] = fuel.unwrap_or(f64::INFINITY);
-                        h[k] = fuel.map_or(f64::INFINITY, |fuel| h_single(fuel, i_bat, lq, lhv));
-                    }
-                    record(start, &cost[..t.len()], i_bat);
-                    for (k, &v) in h[..t.len()].iter().enumerate() {
-                        take(k, v);
-                    }
-                }
+            let m = t.len();
+            let (mut cost, mut h) = ([0.0; CHUNK], [0.0; CHUNK]);
+            lean.fuels(t, &mut cost[..m]);
+            for (h, (&cost, &i_bat)) in h.iter_mut().zip(cost.iter().zip(i_bat)) {
+                *h = h_or_infinite(cost, i_bat, lq, lhv);
             }
-            (best_v, best_j) = (v_min, j_min);
+            if let Some(record) = record.as_mut() {
+                record(start, &cost[..m], i_bat);
+            }
+            let (k, v) = first_min(&h[..m]);
+            if v < best_v {
+                (best_v, best_j) = (v, start + k);
+            }
         },
     );
     (best_j != usize::MAX).then(|| Best {
@@ -122,6 +104,16 @@ fn lean_argmin<C: Curve>(
         value: best_v,
         index: best_j,
     })
+}
+
+/// `H` of a candidate of cost rate `cost` (kg/s, +∞ above full load: then +∞).
+#[inline(always)]
+fn h_or_infinite(cost: f64, i_bat: f64, lq: f64, lhv: f64) -> f64 {
+    if cost < f64::INFINITY {
+        h_single(cost, i_bat, lq, lhv)
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// `H` at current `i` inside the admissible interval, `None` above full load. Always

@@ -19,7 +19,7 @@ use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infea
 use crate::hamiltonian::Costates;
 use crate::minimiser::{Linspace, MAX_AXIS_POINTS};
 use crate::step::{
-    alternator_to_engine, drivetrain_losses, fuel_rate, DriveStep, LeanShaft, StepView,
+    alternator_to_engine, drivetrain_losses, fuel_rate, fuel_rates, DriveStep, LeanShaft, StepView,
 };
 use crate::supercap::{Dcdc, Supercap};
 use crate::table::{Curve, EvenCut, SearchCut};
@@ -675,11 +675,17 @@ impl<C: Curve> DualSearchNet<C> {
     pub fn scan(&self, alt: &AltAxis, side: &ScSide, out: &mut AltScan) {
         let n = alt.n;
         for j in 0..n {
-            (out.fuel[j], out.stored[j]) = self.torque_and_charge(alt.i[j], alt.w[j], side);
+            (out.torque[j], out.stored[j]) = self.torque_and_charge(alt.i[j], alt.w[j], side);
         }
-        for f in out.fuel.iter_mut().take(n) {
-            *f = self.fuel(*f).unwrap_or(f64::INFINITY);
-        }
+        let (cut, t_cut) = (self.fuel_cut, self.t_fuel_cut);
+        fuel_rates(
+            &self.fuel,
+            cut,
+            t_cut,
+            self.full_load,
+            &out.torque[..n],
+            &mut out.fuel,
+        );
     }
 }
 
@@ -692,6 +698,8 @@ pub struct AltScan {
     pub fuel: [f64; MAX_AXIS_POINTS],
     /// Stored-charge currents, A.
     pub stored: [f64; MAX_AXIS_POINTS],
+    /// Engine torques on the way to the fuel rates, N·m.
+    torque: [f64; MAX_AXIS_POINTS],
 }
 
 impl Default for AltScan {
@@ -699,6 +707,7 @@ impl Default for AltScan {
         AltScan {
             fuel: [0.0; MAX_AXIS_POINTS],
             stored: [0.0; MAX_AXIS_POINTS],
+            torque: [0.0; MAX_AXIS_POINTS],
         }
     }
 }

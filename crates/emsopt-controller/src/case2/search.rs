@@ -4,7 +4,7 @@
 use super::plant::{AltAxis, AltScan, DualNet, DualSearchNet, ScSide};
 use crate::flows::Infeasible;
 use crate::hamiltonian::{h_dual, Costates};
-use crate::minimiser::{Best, DualSearchGrid, Linspace, MAX_AXIS_POINTS};
+use crate::minimiser::{first_min_of, Best, DualSearchGrid, Linspace, MAX_AXIS_POINTS};
 use crate::table::Curve;
 
 /// The control pair minimising `H_a` at one step: exhaustive search over the grid of
@@ -76,26 +76,35 @@ fn lean_argmin<C: Curve>(
     let mut best_v = f64::INFINITY;
     let mut best = (usize::MAX, 0usize);
     let mut out = AltScan::default();
+    let n = alt.n.min(MAX_AXIS_POINTS);
     for (j, side) in sides.iter().enumerate() {
         let Some(side) = side else { continue };
         lean.scan(alt, side, &mut out);
-        for i in 0..alt.n {
-            let v = if out.fuel[i] < f64::INFINITY {
-                h_dual(
-                    out.fuel[i],
-                    out.stored[i],
-                    side.i_sc,
-                    c.l1q,
-                    c.l2c,
-                    c.pen,
-                    c.lhv,
-                )
+        let h_of = |fuel: f64, stored: f64| {
+            if fuel < f64::INFINITY {
+                h_dual(fuel, stored, side.i_sc, c.l1q, c.l2c, c.pen, c.lhv)
             } else {
                 f64::INFINITY
-            };
-            if v < best_v || (v == best_v && i < best.0) {
-                best_v = v;
-                best = (i, j);
+            }
+        };
+        let h_at = |i: usize| h_of(out.fuel[i], out.stored[i]);
+        let (i, v) = first_min_of(n, |start, h| {
+            let (fuel, stored) = (&out.fuel[start..], &out.stored[start..]);
+            for ((h, &fuel), &stored) in h.iter_mut().zip(fuel).zip(stored) {
+                *h = h_of(fuel, stored);
+            }
+        });
+        if v < best_v || (v == best_v && i < best.0) {
+            best_v = v;
+            best = (i, j);
+        } else if v == f64::INFINITY && best_v == f64::INFINITY {
+            // No candidate of this DC/DC current is admissible. Taken one by one, the first
+            // +∞ ties the best so far while that is +∞ too, and is kept when it lies before
+            // it: so is it here, to the same bits as that loop.
+            if let Some(i) = (0..n).find(|&i| h_at(i) == f64::INFINITY) {
+                if i < best.0 {
+                    best = (i, j);
+                }
             }
         }
     }
