@@ -723,3 +723,39 @@ impl crate::case2::DualController for Dp2Policy<'_, '_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(1000))]
+        /// A chunk of cost-to-go look-ups at once gives each look-up's bits: inside the
+        /// grid, at its nodes and ends, within the 1e-9 tolerance outside them, beyond them
+        /// (the edge value plus the infeasible cost), NaN, over lengths that cross a chunk.
+        #[test]
+        fn interp_each_is_interp_for_each_point(
+            xs in proptest::collection::vec(
+                proptest::prop_oneof![
+                    0.55f64..0.85,
+                    proptest::strategy::Just(0.6),
+                    proptest::strategy::Just(0.8),
+                    proptest::strategy::Just(0.6 - 1e-12),
+                    proptest::strategy::Just(0.8 + 1e-12),
+                    proptest::strategy::Just(f64::NAN),
+                    proptest::strategy::Just(f64::NEG_INFINITY),
+                ],
+                0..80,
+            ),
+            points in 2usize..9,
+        ) {
+            let grid = Linspace::new(0.6, 0.8, points);
+            let j: Vec<f64> = (0..grid.len()).map(|i| 0.3 + (i as f64 * 0.7).sin()).collect();
+            let mut each = xs.clone();
+            interp_each(&grid, &j, &mut each);
+            for (&x, &v) in xs.iter().zip(&each) {
+                proptest::prop_assert_eq!(v.to_bits(), interp(&grid, &j, x).to_bits(), "x = {}", x);
+            }
+        }
+    }
+}
