@@ -528,6 +528,39 @@ impl AlongY {
             v + INFEASIBLE_KG
         }
     }
+
+    /// [`AlongY::interp`] in place: each `xs[k]` replaced by `J(xs[k], y)`, the same bits,
+    /// in passes a block of [`CHUNK`] at a time as [`interp_each`]: locate (vector lanes),
+    /// read the four corners (the one scalar pass), interpolate (vector lanes).
+    #[inline(always)]
+    fn interp_each(&self, gx: &Linspace, j: &[f64], xs: &mut [f64]) {
+        let (nx, ny, k, u) = (gx.len(), self.ny, self.k, self.u);
+        let (lo, h, last, top) = (gx.lo, gx.spacing(), (nx - 2) as f64, (nx - 1) as f64);
+        let (mut seg, mut t, mut inside) = ([0i32; CHUNK], [0.0; CHUNK], [false; CHUNK]);
+        let mut c = [[0.0; CHUNK]; 4];
+        for xs in xs.chunks_mut(CHUNK) {
+            let m = xs.len();
+            for q in 0..m {
+                let fx = (xs[q] - lo) / h;
+                inside[q] = self.inside && fx >= -1e-9 && fx <= top + 1e-9;
+                // `max` turns a NaN into 0: the floor lies in `[0, nx − 2]`, where the cast
+                // is exact, as `interp`'s saturating cast and clamp give.
+                let i = fx.max(0.0).min(last) as i32;
+                (seg[q], t[q]) = (i, (fx - f64::from(i)).clamp(0.0, 1.0));
+            }
+            for q in 0..m {
+                let i = (seg[q] as usize).min(nx - 2);
+                let (r0, r1) = (i * ny + k, (i + 1) * ny + k);
+                (c[0][q], c[1][q], c[2][q], c[3][q]) = (j[r0], j[r0 + 1], j[r1], j[r1 + 1]);
+            }
+            for q in 0..m {
+                let a = c[0][q] + u * (c[1][q] - c[0][q]);
+                let b = c[2][q] + u * (c[3][q] - c[2][q]);
+                let v = a + t[q] * (b - a);
+                xs[q] = if inside[q] { v } else { v + INFEASIBLE_KG };
+            }
+        }
+    }
 }
 
 /// DP2's alternator candidates at a step: `alt_points` currents over `[0, I_alt,max]`.
@@ -594,16 +627,24 @@ fn argmin2<C: emsopt_controller::table::Curve>(
         };
         let y = AlongY::at(gu, side.u_c_next);
         lean.scan(alt, &side, &mut out);
-        let (ja, x) = first_min_of(n, |start, v| {
-            let (fuel, stored) = (&out.fuel[start..], &out.stored[start..]);
-            for ((v, &fuel), &stored) in v.iter_mut().zip(fuel).zip(stored) {
-                *v = if fuel < f64::INFINITY {
-                    fuel * dt + y.interp(gs, next, p.soc - stored * dt / q)
-                } else {
-                    f64::INFINITY
-                };
-            }
-        });
+        let (ja, x) = first_min_of(
+            n,
+            #[inline(always)]
+            |start, v| {
+                let (fuel, stored) = (&out.fuel[start..], &out.stored[start..]);
+                for (x, &stored) in v.iter_mut().zip(stored) {
+                    *x = p.soc - stored * dt / q;
+                }
+                y.interp_each(gs, next, v);
+                for (v, &fuel) in v.iter_mut().zip(fuel) {
+                    *v = if fuel < f64::INFINITY {
+                        fuel * dt + *v
+                    } else {
+                        f64::INFINITY
+                    };
+                }
+            },
+        );
         if x < best_v {
             (best_v, best_d, best_a) = (x, jd, ja);
         }
@@ -755,6 +796,33 @@ mod tests {
             interp_each(&grid, &j, &mut each);
             for (&x, &v) in xs.iter().zip(&each) {
                 proptest::prop_assert_eq!(v.to_bits(), interp(&grid, &j, x).to_bits(), "x = {}", x);
+            }
+        }
+
+        /// DP2's bilinear look-up a chunk at a time gives each look-up's bits, at U_c inside,
+        /// at and beyond the U_c grid too.
+        #[test]
+        fn along_y_interp_each_is_interp_for_each_point(
+            xs in proptest::collection::vec(
+                proptest::prop_oneof![
+                    0.55f64..0.85,
+                    proptest::strategy::Just(0.6),
+                    proptest::strategy::Just(0.8 + 1e-12),
+                    proptest::strategy::Just(f64::NAN),
+                ],
+                0..80,
+            ),
+            y in proptest::prop_oneof![9.0f64..17.0, proptest::strategy::Just(16.0)],
+            points in 2usize..7,
+        ) {
+            let (gx, gy) = (Linspace::new(0.6, 0.8, points), Linspace::new(10.0, 16.0, 4));
+            let j: Vec<f64> = (0..gx.len() * gy.len()).map(|i| (i as f64 * 0.37).cos()).collect();
+            let along = AlongY::at(&gy, y);
+            let mut each = xs.clone();
+            along.interp_each(&gx, &j, &mut each);
+            for (&x, &v) in xs.iter().zip(&each) {
+                let one = interp2(&gx, &gy, &j, x, y);
+                proptest::prop_assert_eq!(v.to_bits(), one.to_bits(), "x = {}, y = {}", x, y);
             }
         }
     }

@@ -88,12 +88,16 @@ fn lean_argmin<C: Curve>(
             }
         };
         let h_at = |i: usize| h_of(out.fuel[i], out.stored[i]);
-        let (i, v) = first_min_of(n, |start, h| {
-            let (fuel, stored) = (&out.fuel[start..], &out.stored[start..]);
-            for ((h, &fuel), &stored) in h.iter_mut().zip(fuel).zip(stored) {
-                *h = h_of(fuel, stored);
-            }
-        });
+        let (i, v) = first_min_of(
+            n,
+            #[inline(always)]
+            |start, h| {
+                let (fuel, stored) = (&out.fuel[start..], &out.stored[start..]);
+                for ((h, &fuel), &stored) in h.iter_mut().zip(fuel).zip(stored) {
+                    *h = h_of(fuel, stored);
+                }
+            },
+        );
         if v < best_v || (v == best_v && i < best.0) {
             best_v = v;
             best = (i, j);
