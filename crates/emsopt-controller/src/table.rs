@@ -331,13 +331,21 @@ impl EvenCut<'_> {
     #[inline(always)]
     #[allow(unsafe_code)]
     pub fn at_each(&self, x: &[f64], out: &mut [f64]) {
-        let (mut seg, mut t) = ([0u32; BLOCK], [0.0; BLOCK]);
+        let (mut seg, mut t) = ([0i32; BLOCK], [0.0; BLOCK]);
         let (mut a, mut b) = ([0.0; BLOCK], [0.0; BLOCK]);
+        let u = self.u;
         for (x, out) in x.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
             let m = x.len().min(out.len());
             for k in 0..m {
-                let (i, f) = self.u.locate(hold(x[k], self.lo, self.hi));
-                (seg[k], t[k]) = (i as u32, f);
+                // [`Uniform::locate`] with the index converted to an `i32`, the conversion
+                // both builds have in vector lanes (a `u32`'s costs a dozen instructions in
+                // the baseline build): the same index and fraction.
+                let f = (hold(x[k], self.lo, self.hi) - u.x0) * u.inv_dx;
+                let g = f.max(0.0).min(u.last);
+                // SAFETY: as in [`segment_index`]: `g` is not NaN and lies in
+                // `[0, last] ⊂ [0, i32::MAX]`.
+                let i = unsafe { g.to_int_unchecked::<i32>() };
+                (seg[k], t[k]) = (i, f - f64::from(i));
             }
             for k in 0..m {
                 let i = seg[k] as usize;
