@@ -63,8 +63,7 @@ pub fn scan<C: Curve>(
 /// The candidate of `set` with the lowest `H` (ties keep the lowest index, so the result
 /// does not depend on floating-point noise in the order of evaluation). `record(start,
 /// cost, i_stored)`, when given, sees every chunk of candidates `start..`: their cost rates
-/// (kg/s, +∞ above full load) and stored currents (A); without it the loop is the plain
-/// search's.
+/// (kg/s, +∞ above full load) and stored currents (A), the same whether or not it is given.
 #[inline(always)]
 fn lean_argmin<C: Curve>(
     lean: &SingleSearchNet<C>,
