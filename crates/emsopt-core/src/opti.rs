@@ -536,10 +536,12 @@ enum Trial {
     Dry(usize),
 }
 
-/// A λ2 plan over a stretch of the cycle: `(first step, λ2 there)` per piece, whether every
-/// piece converged, and the state it ends in (`None`: it runs dry).
+/// A λ2 plan over a stretch of the cycle: `(first step, λ2 there)` per piece, U_c (V) at
+/// each piece's first step, whether every piece converged, and the state it ends in
+/// (`None`: not known, or it runs dry).
 struct Plan {
     starts: Vec<(usize, f64)>,
+    u_c: Vec<f64>,
     converged: bool,
     end: Option<State>,
 }
@@ -549,6 +551,25 @@ const MAX_SPLITS: usize = 40;
 
 /// Half-width of the s2 bracket around a piece's price from the previous s1 trial.
 const WARM_HALF_WIDTH: f64 = 0.002;
+
+/// PMP2 at λ1 (`s1`) following the λ2 plan `starts`.
+fn plan_controller(
+    lambda1: f64,
+    s1: f64,
+    st: &Opti2Settings,
+    starts: Vec<(usize, f64)>,
+) -> DualPmpSegments {
+    let pmp = crate::case2::DualPmp {
+        costates: crate::hamiltonian::Costates {
+            lambda1,
+            lambda2: starts.first().map_or(0.0, |s| s.1),
+            lambda_d: st.lambda_d,
+        },
+        s: (s1, 0.0),
+        grid: st.grid,
+    };
+    DualPmpSegments::new(pmp, starts)
+}
 
 struct Segments<'a> {
     net: crate::dual::Dual<'a>,
@@ -562,16 +583,7 @@ struct Segments<'a> {
 
 impl Segments<'_> {
     fn controller(&self, starts: Vec<(usize, f64)>) -> DualPmpSegments {
-        let pmp = crate::case2::DualPmp {
-            costates: crate::hamiltonian::Costates {
-                lambda1: self.lambda1,
-                lambda2: starts.first().map_or(0.0, |s| s.1),
-                lambda_d: self.st.lambda_d,
-            },
-            s: (self.s1, 0.0),
-            grid: self.st.grid,
-        };
-        DualPmpSegments::new(pmp, starts)
+        plan_controller(self.lambda1, self.s1, self.st, starts)
     }
 
     fn trial(
@@ -644,7 +656,7 @@ impl Segments<'_> {
         let mut bounds: Vec<usize> = splits.iter().copied().filter(|&k| k > 0 && k < n).collect();
         bounds.push(n);
         let (mut a, mut state) = (0usize, (soc0, u_c0, None));
-        let mut starts = Vec::new();
+        let (mut starts, mut u_c) = (Vec::new(), Vec::new());
         let mut all_ok = true;
         for &b in &bounds {
             let target = if b == n { u_c0 } else { self.need(b, state.0) };
@@ -654,11 +666,13 @@ impl Segments<'_> {
                 None => return Ok(None),
             }
             starts.extend(piece.starts);
+            u_c.extend(piece.u_c);
             all_ok &= piece.converged;
             a = b;
         }
         Ok(Some(Plan {
             starts,
+            u_c,
             converged: all_ok,
             end: Some(state),
         }))
@@ -682,6 +696,7 @@ impl Segments<'_> {
         let dry = self.net.supercap.hard_min_v - target - 1.0;
         let fallback = |s2: f64| Plan {
             starts: vec![(a, lam(s2))],
+            u_c: vec![u_a],
             converged: false,
             end: None,
         };
@@ -708,6 +723,7 @@ impl Segments<'_> {
                 };
                 return Ok(Plan {
                     starts: vec![(a, lam(s.x))],
+                    u_c: vec![u_a],
                     converged: true,
                     end,
                 });
@@ -727,6 +743,7 @@ impl Segments<'_> {
         let second = self.solve(k, b, at_k, target, depth + 1)?;
         Ok(Plan {
             starts: [first.starts, second.starts].concat(),
+            u_c: [first.u_c, second.u_c].concat(),
             converged: first.converged
                 && second.converged
                 && matches!(above.payload, Trial::Ran(..)),
@@ -791,21 +808,27 @@ pub fn solve_opti2_with(
             Some(p) => p,
             None => seg.solve(0, n, (soc0, u_c0, None), u_c0, 0)?,
         };
-        let mut c = seg.controller(plan.starts.clone());
-        let run = crate::simulate::simulate_dual(net, &mut c, soc0, u_c0, true, "OPTI2")?;
-        let history = run.history.as_deref().unwrap_or(&[]);
+        // The plan's end state is its pieces' (the same steps from the same states, bit for
+        // bit, as one pass of the whole plan); only a plan whose end is not known is run.
+        let soc_end = match plan.end {
+            Some(end) => end.0,
+            None => {
+                let mut c = seg.controller(plan.starts.clone());
+                let run = crate::simulate::simulate_dual(net, &mut c, soc0, u_c0, false, "OPTI2")?;
+                passes.set(passes.get() + 1);
+                run.soc_end
+            }
+        };
         *hint.borrow_mut() = plan
             .starts
             .iter()
-            .map(|&(k, lam2)| {
-                let u_k = history.get(k).map_or(u_c0, |r| r.u_c);
-                (k, -lam2 / (u_k * c_sc))
-            })
+            .zip(&plan.u_c)
+            .map(|(&(k, lam2), &u_k)| (k, -lam2 / (u_k * c_sc)))
             .collect();
-        passes.set(passes.get() + seg.passes.get() + 1);
+        passes.set(passes.get() + seg.passes.get());
         progress.advance(1);
         crate::progress::check(progress)?;
-        Ok((run.delta_soc(), (plan.starts, run, plan.converged)))
+        Ok((soc_end - soc0, plan.starts))
     });
     progress.finish();
     let outer = outer?;
@@ -819,14 +842,19 @@ pub fn solve_opti2_with(
             }
         }
     };
-    let (plan, run, _pieces_ok) = shot.payload;
+    let plan = shot.payload;
+    let lambda1 = lambda_from_s(shot.x, u_oc, net.battery.capacity_as);
+    let mut c = plan_controller(lambda1, shot.x, st, plan.clone());
+    let run = crate::simulate::simulate_dual(net, &mut c, soc0, u_c0, true, "OPTI2")?;
+    passes.set(passes.get() + 1);
+    debug_assert_eq!(run.delta_soc().to_bits(), shot.residual.to_bits());
     // Converged means what the user asked for: both end states within their tolerances.
     let converged = (conv || run.delta_soc().abs() <= st.battery.tolerance)
         && run.delta_soc().abs() <= st.battery.tolerance
         && run.delta_u_c().abs() <= st.supercap.tolerance;
     let lambda2_0 = plan.first().map_or(0.0, |p| p.1);
     Ok(Opti2 {
-        lambda1: lambda_from_s(shot.x, u_oc, net.battery.capacity_as),
+        lambda1,
         lambda2_0,
         s: (shot.x, -lambda2_0 / (u_c0 * net.supercap.capacitance_f)),
         iterations: passes.get(),
