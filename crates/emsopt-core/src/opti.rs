@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::SearchGrid;
-use crate::shooting::{shoot, shoot_safeguarded, Outcome, ShootingSettings};
+use crate::shooting::{shoot, shoot_aimed, shoot_safeguarded, Aim, Outcome, ShootingSettings};
 use crate::simulate::{simulate_single, SingleRun};
 use crate::single::{Single, TorqueFactorCache};
 use serde::{Deserialize, Serialize};
@@ -430,6 +430,17 @@ pub struct Opti2Settings {
     /// same drive and battery (a cheap relaxation: the eSC drawn from the battery), instead
     /// of `battery.initial_bracket`, which stays the fallback if that solve fails.
     pub s1_warm_half_width: f64,
+    /// Aimed searches: the s1 search starts at case study 1's optimum (with a warm start)
+    /// and steps by secants, and each piece's s2 search starts at its price in the previous
+    /// s1 trial and steps along that search's last slope ([`shoot_aimed`]); off: brackets
+    /// (± `s1_warm_half_width` and ± 0.002 around the same starts) expanded, then Illinois.
+    /// The same optimum within the tolerances, in fewer passes.
+    #[serde(default = "aimed")]
+    pub aim: bool,
+}
+
+fn aimed() -> bool {
+    true
 }
 
 /// Case study 1's s1 on the drive and battery of `net`, as a first guess for OPTI2.
@@ -542,6 +553,9 @@ enum Trial {
 struct Plan {
     starts: Vec<(usize, f64)>,
     u_c: Vec<f64>,
+    /// Per piece, the slope of U_c at its end against its s2 where its search ended, V
+    /// (NaN: not known).
+    slopes: Vec<f64>,
     converged: bool,
     end: Option<State>,
 }
@@ -549,7 +563,8 @@ struct Plan {
 /// Most nested splits of the cycle into constrained segments.
 const MAX_SPLITS: usize = 40;
 
-/// Half-width of the s2 bracket around a piece's price from the previous s1 trial.
+/// Half-width of the s2 bracket around a piece's price from the previous s1 trial (the
+/// aimed search's longest first step).
 const WARM_HALF_WIDTH: f64 = 0.002;
 
 /// PMP2 at λ1 (`s1`) following the λ2 plan `starts`.
@@ -576,8 +591,8 @@ struct Segments<'a> {
     st: &'a Opti2Settings,
     s1: f64,
     lambda1: f64,
-    /// `(first step, s2 there)` per piece, from the previous s1 trial.
-    hint: &'a [(usize, f64)],
+    /// `(first step, s2 there, slope of its search)` per piece, from the previous s1 trial.
+    hint: &'a [(usize, f64, f64)],
     passes: std::cell::Cell<usize>,
 }
 
@@ -656,7 +671,7 @@ impl Segments<'_> {
         let mut bounds: Vec<usize> = splits.iter().copied().filter(|&k| k > 0 && k < n).collect();
         bounds.push(n);
         let (mut a, mut state) = (0usize, (soc0, u_c0, None));
-        let (mut starts, mut u_c) = (Vec::new(), Vec::new());
+        let (mut starts, mut u_c, mut slopes) = (Vec::new(), Vec::new(), Vec::new());
         let mut all_ok = true;
         for &b in &bounds {
             let target = if b == n { u_c0 } else { self.need(b, state.0) };
@@ -667,29 +682,40 @@ impl Segments<'_> {
             }
             starts.extend(piece.starts);
             u_c.extend(piece.u_c);
+            slopes.extend(piece.slopes);
             all_ok &= piece.converged;
             a = b;
         }
         Ok(Some(Plan {
             starts,
             u_c,
+            slopes,
             converged: all_ok,
             end: Some(state),
         }))
     }
 
-    /// The first s2 bracket for the piece starting at `a`: around the previous trial's
-    /// price for it, else the configured one.
-    fn bracket(&self, a: usize) -> ShootingSettings {
-        let mut st = self.st.supercap;
-        if let Some(&(_, s2)) = self.hint.iter().find(|h| h.0 == a) {
-            st.initial_bracket = [s2 - WARM_HALF_WIDTH, s2 + WARM_HALF_WIDTH];
-        }
-        st
+    /// The previous trial's price and slope for the piece starting at `a`.
+    fn hinted(&self, a: usize) -> Option<(f64, f64)> {
+        self.hint.iter().find(|h| h.0 == a).map(|h| (h.1, h.2))
     }
 
     /// λ2 plan over `a..b` from `start` reaching `target` at `b`.
     fn solve(&self, a: usize, b: usize, start: State, target: f64, depth: usize) -> Result<Plan> {
+        self.solve_from(a, b, start, target, depth, None)
+    }
+
+    /// [`Self::solve`], aimed (when aiming) at the price `from` where the previous trial
+    /// has none for this piece.
+    fn solve_from(
+        &self,
+        a: usize,
+        b: usize,
+        start: State,
+        target: f64,
+        depth: usize,
+        from: Option<f64>,
+    ) -> Result<Plan> {
         let (soc, u_a, _) = start;
         let c_sc = self.net.supercap.capacitance_f;
         let lam = |s2: f64| -s2 * u_a * c_sc;
@@ -697,17 +723,46 @@ impl Segments<'_> {
         let fallback = |s2: f64| Plan {
             starts: vec![(a, lam(s2))],
             u_c: vec![u_a],
+            slopes: vec![f64::NAN],
             converged: false,
             end: None,
         };
-        // A jump located to 1e-4 (relative) is enough to find where the supercapacitor runs dry.
-        let sh = match shoot_safeguarded(&self.bracket(a), 0.5, 1e-4, |s2| {
+        // The slope of the last two residuals of trials that ran (the previous s1 trial's
+        // until there are two; one across a dry run is a jump's, not a slope).
+        let from = from.filter(|_| self.st.aim).map(|s2| (s2, f64::NAN));
+        let hinted = self.hinted(a).or(from);
+        let slope = std::cell::Cell::new(hinted.map_or(f64::NAN, |h| h.1));
+        let last = std::cell::Cell::new(None::<(f64, f64)>);
+        let residual = |s2: f64| {
             let t = self.trial(vec![(a, lam(s2))], a..b, start)?;
-            Ok(match t {
-                Trial::Ran((_, u, _)) => (u - target, t),
-                Trial::Dry(k) => (dry - 1e-9 * (b - k) as f64, t),
-            })
-        }) {
+            let r = match t {
+                Trial::Ran((_, u, _)) => u - target,
+                Trial::Dry(k) => dry - 1e-9 * (b - k) as f64,
+            };
+            let ran = matches!(t, Trial::Ran(..)).then_some((s2, r));
+            if let (Some((x0, r0)), Some(_)) = (last.replace(ran), ran) {
+                slope.set((r - r0) / (s2 - x0));
+            }
+            Ok((r, t))
+        };
+        // A jump located to 1e-4 (relative) is enough to find where the supercapacitor runs dry.
+        let searched = match hinted {
+            Some((s2, sl)) if self.st.aim => {
+                let aim = Aim {
+                    x0: s2,
+                    slope: sl,
+                    max_step: WARM_HALF_WIDTH,
+                };
+                shoot_aimed(&self.st.supercap, aim, 0.5, 1e-4, residual)
+            }
+            Some((s2, _)) => {
+                let mut st = self.st.supercap;
+                st.initial_bracket = [s2 - WARM_HALF_WIDTH, s2 + WARM_HALF_WIDTH];
+                shoot_safeguarded(&st, 0.5, 1e-4, residual)
+            }
+            None => shoot_safeguarded(&self.st.supercap, 0.5, 1e-4, residual),
+        };
+        let sh = match searched {
             Ok(sh) => sh,
             // No bracket or no convergence on this piece: keep the last price, not converged.
             Err(crate::Error::Shooting(_)) => {
@@ -724,6 +779,7 @@ impl Segments<'_> {
                 return Ok(Plan {
                     starts: vec![(a, lam(s.x))],
                     u_c: vec![u_a],
+                    slopes: vec![slope.get()],
                     converged: true,
                     end,
                 });
@@ -736,7 +792,9 @@ impl Segments<'_> {
             Trial::Dry(k) if depth < MAX_SPLITS && k > a && k < b => k,
             _ => return Ok(fallback(above.x)),
         };
-        let first = self.solve(a, k, start, self.need(k, soc), depth + 1)?;
+        // The first piece's price lies close to the jump's: there the supercapacitor just
+        // lasts until k.
+        let first = self.solve_from(a, k, start, self.need(k, soc), depth + 1, Some(below.x))?;
         let Some(at_k) = self.end_of(first.end, &first.starts, a..k, start)? else {
             return Ok(fallback(above.x));
         };
@@ -744,6 +802,7 @@ impl Segments<'_> {
         Ok(Plan {
             starts: [first.starts, second.starts].concat(),
             u_c: [first.u_c, second.u_c].concat(),
+            slopes: [first.slopes, second.slopes].concat(),
             converged: first.converged
                 && second.converged
                 && matches!(above.payload, Trial::Ran(..)),
@@ -776,20 +835,94 @@ pub fn solve_opti2_with(
 ) -> Result<Opti2> {
     let u_oc = net.battery.at(soc0).u_oc;
     let passes = std::cell::Cell::new(0usize);
+    let guess = (st.s1_warm_half_width > 0.0)
+        .then(|| case1_guess(net, soc0, st))
+        .flatten();
+    progress.start("OPTI2 shooting (s1 trials)", 0);
+    // The aimed searches take another path to the root than the bracketed ones, through
+    // other λ2 plans: where one of those cannot be driven (the supercapacitor runs dry) or a
+    // search finds no root, the bracketed searches run instead, from the start.
+    let outer = match search_s1(net, soc0, u_c0, st, guess, &passes, progress) {
+        Err(crate::Error::NoAdmissibleControl { .. } | crate::Error::Shooting(_)) if st.aim => {
+            let bracketed = Opti2Settings { aim: false, ..*st };
+            search_s1(net, soc0, u_c0, &bracketed, guess, &passes, progress)
+        }
+        other => other,
+    };
+    progress.finish();
+    let outer = outer?;
+    let (shot, conv) = match outer.outcome {
+        Outcome::Converged(s) => (s, true),
+        Outcome::Jump { below, above } => {
+            if below.residual.abs() <= above.residual.abs() {
+                (below, false)
+            } else {
+                (above, false)
+            }
+        }
+    };
+    let plan = shot.payload;
+    let lambda1 = lambda_from_s(shot.x, u_oc, net.battery.capacity_as);
+    let mut c = plan_controller(lambda1, shot.x, st, plan.clone());
+    let run = crate::simulate::simulate_dual(net, &mut c, soc0, u_c0, true, "OPTI2")?;
+    passes.set(passes.get() + 1);
+    debug_assert_eq!(run.delta_soc().to_bits(), shot.residual.to_bits());
+    // Converged means what the user asked for: both end states within their tolerances.
+    let converged = (conv || run.delta_soc().abs() <= st.battery.tolerance)
+        && run.delta_soc().abs() <= st.battery.tolerance
+        && run.delta_u_c().abs() <= st.supercap.tolerance;
+    let lambda2_0 = plan.first().map_or(0.0, |p| p.1);
+    Ok(Opti2 {
+        lambda1,
+        lambda2_0,
+        s: (shot.x, -lambda2_0 / (u_c0 * net.supercap.capacitance_f)),
+        iterations: passes.get(),
+        converged,
+        run,
+        segments: plan.iter().map(|p| p.0).collect(),
+    })
+}
+
+/// OPTI2's shooting on s1 from `guess` (case study 1's s1, else the settings' bracket),
+/// each trial a λ2 plan (the payload); `passes` counts the passes over parts of the cycle.
+fn search_s1(
+    net: crate::dual::Dual,
+    soc0: f64,
+    u_c0: f64,
+    st: &Opti2Settings,
+    guess: Option<f64>,
+    passes: &std::cell::Cell<usize>,
+    progress: &dyn crate::progress::Progress,
+) -> Result<crate::shooting::Shooting<Vec<(usize, f64)>>> {
+    let u_oc = net.battery.at(soc0).u_oc;
     let n = net.len();
     let c_sc = net.supercap.capacitance_f;
     // The split steps and their prices barely move with s1: each trial starts from the
     // previous one's plan, as `(first step, s2 there)`.
-    let hint: std::cell::RefCell<Vec<(usize, f64)>> = std::cell::RefCell::new(Vec::new());
-    let mut outer_settings = st.battery;
-    if st.s1_warm_half_width > 0.0 {
-        if let Some(g) = case1_guess(net, soc0, st) {
-            outer_settings.initial_bracket = [g - st.s1_warm_half_width, g + st.s1_warm_half_width];
-        }
-    }
-    progress.start("OPTI2 shooting (s1 trials)", 0);
-    let outer = shoot_safeguarded(&outer_settings, 0.5, 1e-12, |s1| {
-        let known = hint.borrow().clone();
+    // Aimed, each piece's price moves with s1 as it moved between the last two trials
+    // (a piece's s2 follows s1 closely: about 0.7 per unit on the default scenario).
+    let hint: std::cell::RefCell<Vec<(usize, f64, f64)>> = std::cell::RefCell::new(Vec::new());
+    let last_two: std::cell::RefCell<[Option<(f64, Vec<(usize, f64, f64)>)>; 2]> =
+        std::cell::RefCell::new([None, None]);
+    let trial = |s1: f64| {
+        let known = match &*last_two.borrow() {
+            [Some((s1a, a)), Some((s1b, b))] if st.aim && s1a != s1b => a
+                .iter()
+                .map(|&(k, s2, slope)| {
+                    let moved = b
+                        .iter()
+                        .find(|h| h.0 == k)
+                        .map(|h| (s2 - h.1) / (s1a - s1b));
+                    match moved {
+                        Some(d) if (s2 + d * (s1 - s1a)).is_finite() => {
+                            (k, s2 + d * (s1 - s1a), slope)
+                        }
+                        _ => (k, s2, slope),
+                    }
+                })
+                .collect(),
+            _ => hint.borrow().clone(),
+        };
         let seg = Segments {
             net,
             st,
@@ -823,43 +956,33 @@ pub fn solve_opti2_with(
             .starts
             .iter()
             .zip(&plan.u_c)
-            .map(|(&(k, lam2), &u_k)| (k, -lam2 / (u_k * c_sc)))
+            .zip(&plan.slopes)
+            .map(|((&(k, lam2), &u_k), &slope)| (k, -lam2 / (u_k * c_sc), slope))
             .collect();
+        {
+            let mut two = last_two.borrow_mut();
+            two[1] = two[0].take();
+            two[0] = Some((s1, hint.borrow().clone()));
+        }
         passes.set(passes.get() + seg.passes.get());
         progress.advance(1);
         crate::progress::check(progress)?;
         Ok((soc_end - soc0, plan.starts))
-    });
-    progress.finish();
-    let outer = outer?;
-    let (shot, conv) = match outer.outcome {
-        Outcome::Converged(s) => (s, true),
-        Outcome::Jump { below, above } => {
-            if below.residual.abs() <= above.residual.abs() {
-                (below, false)
-            } else {
-                (above, false)
-            }
-        }
     };
-    let plan = shot.payload;
-    let lambda1 = lambda_from_s(shot.x, u_oc, net.battery.capacity_as);
-    let mut c = plan_controller(lambda1, shot.x, st, plan.clone());
-    let run = crate::simulate::simulate_dual(net, &mut c, soc0, u_c0, true, "OPTI2")?;
-    passes.set(passes.get() + 1);
-    debug_assert_eq!(run.delta_soc().to_bits(), shot.residual.to_bits());
-    // Converged means what the user asked for: both end states within their tolerances.
-    let converged = (conv || run.delta_soc().abs() <= st.battery.tolerance)
-        && run.delta_soc().abs() <= st.battery.tolerance
-        && run.delta_u_c().abs() <= st.supercap.tolerance;
-    let lambda2_0 = plan.first().map_or(0.0, |p| p.1);
-    Ok(Opti2 {
-        lambda1,
-        lambda2_0,
-        s: (shot.x, -lambda2_0 / (u_c0 * net.supercap.capacitance_f)),
-        iterations: passes.get(),
-        converged,
-        run,
-        segments: plan.iter().map(|p| p.0).collect(),
-    })
+    match guess {
+        Some(g) if st.aim => {
+            let aim = Aim {
+                x0: g,
+                slope: f64::NAN,
+                max_step: st.s1_warm_half_width,
+            };
+            shoot_aimed(&st.battery, aim, 0.5, 1e-12, trial)
+        }
+        Some(g) => {
+            let mut outer_settings = st.battery;
+            outer_settings.initial_bracket = [g - st.s1_warm_half_width, g + st.s1_warm_half_width];
+            shoot_safeguarded(&outer_settings, 0.5, 1e-12, trial)
+        }
+        None => shoot_safeguarded(&st.battery, 0.5, 1e-12, trial),
+    }
 }

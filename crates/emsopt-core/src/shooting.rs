@@ -141,9 +141,131 @@ pub fn shoot_safeguarded<T>(
             }
         }
     }
-    // Illinois: regula falsi, halving the weight of an end that stays twice in a row;
-    // optionally safeguarded by bisection (a residual that jumps, as discrete controls make
-    // it, stalls regula falsi).
+    illinois(settings, ratio, jump_width, a, b, n, eval)
+}
+
+/// Where [`shoot_aimed`] starts: an argument and what is known of the residual's slope
+/// there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aim {
+    /// The first argument.
+    pub x0: f64,
+    /// The residual's expected slope `dr/dx` near `x0` (from a nearby search), used only
+    /// when finite and positive.
+    pub slope: f64,
+    /// The first step's largest length (the whole step without a slope), > 0.
+    pub max_step: f64,
+}
+
+/// [`shoot_safeguarded`] started from an aimed argument instead of a bracket, for a search
+/// that knows roughly where the root is and how the residual slopes there (a search
+/// repeated as a parameter moves). The first evaluation is at `aim.x0`; the next where the
+/// line of slope `aim.slope` through it crosses zero (at most `aim.max_step` away, the
+/// whole step without a usable slope); then secant steps, each at most four times as long
+/// as the one before (twice, when the residual did not move), until the residual changes
+/// sign, and from that bracket the Illinois
+/// phase of [`shoot_safeguarded`]. `settings.initial_bracket` is not used. Errors when no
+/// sign change is found within `settings.max_evaluations` or a residual is not finite.
+pub fn shoot_aimed<T>(
+    settings: &ShootingSettings,
+    aim: Aim,
+    ratio: f64,
+    jump_width: f64,
+    f: impl Fn(f64) -> Result<(f64, T)>,
+) -> Result<Shooting<T>> {
+    let tol = settings.tolerance;
+    let valid = aim.x0.is_finite() && aim.max_step.is_finite() && aim.max_step > 0.0 && tol > 0.0;
+    if !valid {
+        return Err(Error::Shooting(format!(
+            "need a finite start, a positive step and a positive tolerance, got {}, {} and {tol}",
+            aim.x0, aim.max_step
+        )));
+    }
+    let eval = |x: f64| -> Result<Shot<T>> {
+        let (r, payload) = f(x)?;
+        if !r.is_finite() {
+            return Err(Error::Shooting(format!("residual at x = {x} is {r}")));
+        }
+        Ok(Shot {
+            x,
+            residual: r,
+            payload,
+        })
+    };
+    let done = |s: Shot<T>, n: usize| Shooting {
+        outcome: Outcome::Converged(s),
+        evaluations: n,
+    };
+    let mut p = eval(aim.x0)?;
+    let mut n = 1usize;
+    if p.residual.abs() <= tol {
+        return Ok(done(p, n));
+    }
+    let usable = |s: f64| s.is_finite() && s > 0.0;
+    let mut slope = aim.slope;
+    let mut reach = aim.max_step;
+    loop {
+        if n >= settings.max_evaluations {
+            return Err(Error::Shooting(format!(
+                "no sign change of the residual from x = {} after {n} evaluations (residual {:+.3e} at x = {}); \
+                 the state cannot be sustained in this range: check the component sizes",
+                aim.x0, p.residual, p.x
+            )));
+        }
+        let toward = -p.residual.signum() * reach;
+        let step = if usable(slope) {
+            (-p.residual / slope).clamp(-reach, reach)
+        } else {
+            toward
+        };
+        // A step too short to move the argument (a slope far too steep) goes the whole reach.
+        let x = if p.x + step == p.x {
+            p.x + toward
+        } else {
+            p.x + step
+        };
+        let q = eval(x)?;
+        n += 1;
+        if q.residual.abs() <= tol {
+            return Ok(done(q, n));
+        }
+        if q.residual.signum() != p.residual.signum() {
+            let (a, b) = if p.x < q.x { (p, q) } else { (q, p) };
+            return illinois(settings, ratio, jump_width, a, b, n, eval);
+        }
+        // A residual that did not move (discrete controls make it a staircase) says nothing of
+        // the slope: the next step doubles this one.
+        let secant = (q.residual - p.residual) / (q.x - p.x);
+        let moved = (q.x - p.x).abs();
+        if usable(secant) {
+            slope = secant;
+            reach = 4.0 * moved;
+        } else {
+            slope = f64::NAN;
+            reach = 2.0 * moved;
+        }
+        p = q;
+    }
+}
+
+/// The Illinois phase: regula falsi on the bracket `a` (residual < 0) .. `b` (> 0), `n`
+/// evaluations already spent, halving the weight of an end that stays twice in a row;
+/// optionally safeguarded by bisection (a residual that jumps, as discrete controls make
+/// it, stalls regula falsi).
+fn illinois<T>(
+    settings: &ShootingSettings,
+    ratio: f64,
+    jump_width: f64,
+    mut a: Shot<T>,
+    mut b: Shot<T>,
+    mut n: usize,
+    eval: impl Fn(f64) -> Result<Shot<T>>,
+) -> Result<Shooting<T>> {
+    let tol = settings.tolerance;
+    let done = |s: Shot<T>, n: usize| Shooting {
+        outcome: Outcome::Converged(s),
+        evaluations: n,
+    };
     let (mut fa, mut fb) = (a.residual, b.residual);
     let mut side = 0i8;
     let mut bisect = false;
@@ -223,6 +345,76 @@ mod tests {
                 assert_eq!(below.residual, -1.0);
             }
             _ => panic!(),
+        }
+    }
+
+    fn aim(x0: f64, slope: f64, max_step: f64) -> Aim {
+        Aim {
+            x0,
+            slope,
+            max_step,
+        }
+    }
+
+    fn converged(r: &Shooting<()>) -> f64 {
+        match r.outcome {
+            Outcome::Converged(ref c) => c.x,
+            _ => panic!("no convergence: {r:?}"),
+        }
+    }
+
+    #[test]
+    fn an_aimed_search_with_the_true_slope_of_a_line_takes_two_evaluations() {
+        let line = |x: f64| Ok((3.0 * (x - 1.25), ()));
+        let r = shoot_aimed(&s(0.0, 0.0), aim(0.0, 3.0, 10.0), 0.5, 1e-12, line).unwrap();
+        assert!((converged(&r) - 1.25).abs() < 1e-10);
+        assert_eq!(r.evaluations, 2);
+        // At the root already: one.
+        let r = shoot_aimed(&s(0.0, 0.0), aim(1.25, 3.0, 10.0), 0.5, 1e-12, line).unwrap();
+        assert_eq!(r.evaluations, 1);
+    }
+
+    #[test]
+    fn an_aimed_search_finds_far_roots_with_poor_slopes_or_none() {
+        let f = |x: f64| Ok(((x - 7.3).powi(3) + (x - 7.3), ()));
+        for slope in [f64::NAN, -1.0, 0.0, 1e-6, 1.0, 1e6, f64::INFINITY] {
+            for (x0, step) in [(0.0, 0.01), (20.0, 1.0), (7.0, 100.0)] {
+                let r = shoot_aimed(&s(0.0, 0.0), aim(x0, slope, step), 0.5, 1e-12, f)
+                    .unwrap_or_else(|e| panic!("slope {slope}, from {x0}: {e}"));
+                assert!(
+                    (converged(&r) - 7.3).abs() < 1e-8,
+                    "slope {slope}, from {x0}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_aimed_search_crosses_plateaus_and_reports_a_jump() {
+        // A staircase over a flat start: the secant says nothing there, the steps double.
+        let stairs = |x: f64| Ok(((x * 4.0).floor() - 40.5, x));
+        let r = shoot_aimed(&s(0.0, 0.0), aim(0.0, 1.0, 0.01), 0.5, 1e-12, stairs).unwrap();
+        match r.outcome {
+            Outcome::Jump { below, above } => {
+                assert!(below.x < 10.25 && above.x >= 10.25 && above.x - below.x < 1e-9);
+                assert_eq!((below.residual, above.residual), (-0.5, 0.5));
+            }
+            _ => panic!("{r:?}"),
+        }
+    }
+
+    #[test]
+    fn an_aimed_search_without_a_sign_change_or_with_a_bad_start_is_an_error() {
+        let mut st = s(0.0, 0.0);
+        st.max_evaluations = 10;
+        let e = shoot_aimed(&st, aim(0.0, 1.0, 1.0), 0.5, 1e-12, |_| Ok((-1.0, ()))).unwrap_err();
+        assert!(e.to_string().contains("no sign change"), "{e}");
+        for bad in [
+            aim(f64::NAN, 1.0, 1.0),
+            aim(0.0, 1.0, 0.0),
+            aim(0.0, 1.0, f64::INFINITY),
+        ] {
+            assert!(shoot_aimed(&st, bad, 0.5, 1e-12, |x| Ok((x, ()))).is_err());
         }
     }
 

@@ -591,6 +591,7 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
             max_evaluations: 80,
         },
         s1_warm_half_width: 0.0,
+        aim: true,
     };
     // PMP with λ2 following its dynamics is a necessary condition only; where no voltage
     // limit binds (200 F: 0.15 V a step) its runs lie on the brute-force Pareto front of

@@ -433,6 +433,9 @@ pub struct Opti2Section {
     pub bracket_s2: [f64; 2],
     /// Start the s1 search at case study 1's optimum ± this (0: off, use bracket_s1).
     pub s1_warm_half_width: f64,
+    /// Aimed searches (secant steps from the warm starts) instead of brackets around them:
+    /// the same optimum within the tolerances, in fewer passes.
+    pub aim: bool,
     /// Most s1 trials.
     pub max_s1_evaluations: usize,
     /// Most passes of one piece's s2 shooting.
@@ -448,6 +451,7 @@ impl Default for Opti2Section {
             bracket_s1: [2.0, 4.0],
             bracket_s2: [2.0, 4.0],
             s1_warm_half_width: 0.01,
+            aim: true,
             max_s1_evaluations: 60,
             max_s2_evaluations: 60,
         }
@@ -1410,6 +1414,7 @@ impl Scenario {
                 max_evaluations: o.max_s2_evaluations,
             },
             s1_warm_half_width: o.s1_warm_half_width,
+            aim: o.aim,
         }
     }
 

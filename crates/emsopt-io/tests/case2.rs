@@ -339,3 +339,50 @@ fn opti2_converges_on_a_short_cycle_and_beats_the_baseline() {
     assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));
     assert!(o.run.totals.balance_residual_j().abs() < 1e-9 * o.run.totals.fuel_j);
 }
+
+#[test]
+fn opti2_aimed_and_bracketed_reach_the_same_optimum() {
+    use emsopt_core::opti::solve_opti2;
+    let s = setup();
+    let sc = &s.scenario;
+    // The first 480 s of the Artemis Rural Road: bursts enough for the plan to split.
+    let mut cycle = s.cycle.clone();
+    cycle.time_s.truncate(481);
+    cycle.speed_mps.truncate(481);
+    let aux = emsopt_core::drive::LoadProfile::ConstantPower(sc.loads.aux.power_w.unwrap());
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let drive = emsopt_core::drive::Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
+    let n = Dual {
+        drive: &drive,
+        battery: &s.battery,
+        supercap: &sc.supercap,
+        dcdc: &sc.dcdc,
+    };
+    let (soc0, u0) = (
+        sc.initial.soc_case2_pct / 100.0,
+        sc.initial.supercap_voltage_v,
+    );
+    let aimed = sc.opti2_settings();
+    assert!(aimed.aim, "aiming is the default");
+    let bracketed = emsopt_core::opti::Opti2Settings {
+        aim: false,
+        ..aimed
+    };
+    let a = solve_opti2(n, soc0, u0, &aimed).unwrap();
+    let b = solve_opti2(n, soc0, u0, &bracketed).unwrap();
+    assert!(a.converged && b.converged);
+    // Both end within the tolerances, so they differ by at most what those are worth: the
+    // corrected fuel at one price takes the stored energy's difference out, and what is
+    // left is the step-wise choices' discreteness, well below 1e-5.
+    let lhv = drive.lhv_j_per_kg;
+    let price = b.s.0;
+    let (fa, fb) = (
+        a.run.totals.corrected_fuel_kg(price, lhv),
+        b.run.totals.corrected_fuel_kg(price, lhv),
+    );
+    assert!(
+        (fa - fb).abs() <= 1e-5 * fb,
+        "aimed {fa} kg, bracketed {fb} kg"
+    );
+    assert!((a.s.0 - b.s.0).abs() <= 0.01, "s1 {} vs {}", a.s.0, b.s.0);
+}
