@@ -560,6 +560,10 @@ struct Plan {
     end: Option<State>,
 }
 
+/// `(first step, s2 there, the slope of U_c at the end against s2 where its search ended)`
+/// per piece of a plan.
+type Prices = Vec<(usize, f64, f64)>;
+
 /// Most nested splits of the cycle into constrained segments.
 const MAX_SPLITS: usize = 40;
 
@@ -591,8 +595,8 @@ struct Segments<'a> {
     st: &'a Opti2Settings,
     s1: f64,
     lambda1: f64,
-    /// `(first step, s2 there, slope of its search)` per piece, from the previous s1 trial.
-    hint: &'a [(usize, f64, f64)],
+    /// Each piece's price in the previous s1 trial.
+    hint: &'a Prices,
     passes: std::cell::Cell<usize>,
 }
 
@@ -901,8 +905,8 @@ fn search_s1(
     // previous one's plan, as `(first step, s2 there)`.
     // Aimed, each piece's price moves with s1 as it moved between the last two trials
     // (a piece's s2 follows s1 closely: about 0.7 per unit on the default scenario).
-    let hint: std::cell::RefCell<Vec<(usize, f64, f64)>> = std::cell::RefCell::new(Vec::new());
-    let last_two: std::cell::RefCell<[Option<(f64, Vec<(usize, f64, f64)>)>; 2]> =
+    let hint: std::cell::RefCell<Prices> = std::cell::RefCell::new(Vec::new());
+    let last_two: std::cell::RefCell<[Option<(f64, Prices)>; 2]> =
         std::cell::RefCell::new([None, None]);
     let trial = |s1: f64| {
         let known = match &*last_two.borrow() {
