@@ -18,13 +18,13 @@
 //! (rayon); each state is computed independently, so the result does not depend on the
 //! number of threads.
 
-use crate::case1::{scan, SingleNet, CHUNK};
+use crate::case1::{scan_first_min, SingleNet, CHUNK};
 use crate::case1::{SingleController, SingleDecision};
 use crate::case2::{AltAxis, AltScan};
 use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
-use crate::minimiser::{first_min, first_min_of, Linspace, MAX_AXIS_POINTS};
+use crate::minimiser::{first_min_of, Linspace, MAX_AXIS_POINTS};
 use crate::single::Single;
 use serde::{Deserialize, Serialize};
 
@@ -291,34 +291,25 @@ fn argmin1<C: emsopt_controller::table::Curve>(
 ) -> (usize, f64) {
     let dt = p.view.step.dt_s;
     let q = p.capacity_as();
-    let (mut best_v, mut best_j) = (f64::INFINITY, usize::MAX);
-    scan(
+    scan_first_min(
         lean,
         set,
         factors,
         #[inline(always)]
-        |start, t, i_bat| {
-            let m = t.len();
-            let (mut cost, mut v) = ([0.0; CHUNK], [0.0; CHUNK]);
-            lean.fuels(t, &mut cost[..m]);
+        |_, cost, i_bat, v| {
             for (x, &ib) in v.iter_mut().zip(i_bat) {
                 *x = p.soc - ib * dt / q;
             }
-            interp_each(grid, next, &mut v[..m]);
-            for (v, &c) in v.iter_mut().zip(&cost) {
+            interp_each(grid, next, v);
+            for (v, &c) in v.iter_mut().zip(cost) {
                 *v = if c < f64::INFINITY {
                     c * dt + *v
                 } else {
                     f64::INFINITY
                 };
             }
-            let (k, x) = first_min(&v[..m]);
-            if x < best_v {
-                (best_v, best_j) = (x, start + k);
-            }
         },
-    );
-    (best_j, best_v)
+    )
 }
 
 impl<'a> Dp1<'a> {

@@ -60,9 +60,43 @@ pub fn scan<C: Curve>(
     }
 }
 
-/// The candidate of `set` with the lowest `H` (ties keep the lowest index, so the result
-/// does not depend on floating-point noise in the order of evaluation). `record(start,
-/// cost, i_stored)`, when given, sees every chunk of candidates `start..`: their cost rates
+/// The candidate of `set` with the lowest value and that value, ties keeping the lowest
+/// index (so the result does not depend on floating-point noise in the order of
+/// evaluation); `usize::MAX` and +∞ when every value is +∞ or NaN. [`scan`]'s chunks with
+/// their cost rates (kg/s, +∞ above full load, [`SingleSearchNet::fuels`]):
+/// `value(start, cost, i_bat, out)` writes the values of candidates `start..` into `out`.
+/// The one minimisation of the step-wise search (H) and of DP1 (stage cost plus
+/// cost-to-go).
+#[inline(always)]
+pub fn scan_first_min<C: Curve>(
+    lean: &SingleSearchNet<C>,
+    set: &Linspace,
+    factors: TorqueFactors,
+    mut value: impl FnMut(usize, &[f64], &[f64], &mut [f64]),
+) -> (usize, f64) {
+    // A chunk's best replaces the best so far only when lower, so ties keep the lowest index.
+    let (mut best_v, mut best_j) = (f64::INFINITY, usize::MAX);
+    scan(
+        lean,
+        set,
+        factors,
+        #[inline(always)]
+        |start, t, i_bat| {
+            let m = t.len();
+            let (mut cost, mut v) = ([0.0; CHUNK], [0.0; CHUNK]);
+            lean.fuels(t, &mut cost[..m]);
+            value(start, &cost[..m], i_bat, &mut v[..m]);
+            let (k, x) = first_min(&v[..m]);
+            if x < best_v {
+                (best_v, best_j) = (x, start + k);
+            }
+        },
+    );
+    (best_j, best_v)
+}
+
+/// The candidate of `set` with the lowest `H` ([`scan_first_min`]). `record(start, cost,
+/// i_stored)`, when given, sees every chunk of candidates `start..`: their cost rates
 /// (kg/s, +∞ above full load) and stored currents (A), the same whether or not it is given.
 #[inline(always)]
 fn lean_argmin<C: Curve>(
@@ -73,28 +107,18 @@ fn lean_argmin<C: Curve>(
     lhv: f64,
     mut record: Option<impl FnMut(usize, &[f64], &[f64])>,
 ) -> Option<Best<f64>> {
-    // An inadmissible candidate costs +∞, a NaN never wins ([`first_min`]); a chunk's best
-    // replaces the best so far only when lower, so ties keep the lowest index.
-    let mut best_v = f64::INFINITY;
-    let mut best_j = usize::MAX;
-    scan(
+    // An inadmissible candidate costs +∞, a NaN never wins ([`first_min`]).
+    let (best_j, best_v) = scan_first_min(
         lean,
         set,
         factors,
         #[inline(always)]
-        |start, t, i_bat| {
-            let m = t.len();
-            let (mut cost, mut h) = ([0.0; CHUNK], [0.0; CHUNK]);
-            lean.fuels(t, &mut cost[..m]);
+        |start, cost, i_bat, h| {
             for (h, (&cost, &i_bat)) in h.iter_mut().zip(cost.iter().zip(i_bat)) {
                 *h = h_or_infinite(cost, i_bat, lq, lhv);
             }
             if let Some(record) = record.as_mut() {
-                record(start, &cost[..m], i_bat);
-            }
-            let (k, v) = first_min(&h[..m]);
-            if v < best_v {
-                (best_v, best_j) = (v, start + k);
+                record(start, cost, i_bat);
             }
         },
     );
