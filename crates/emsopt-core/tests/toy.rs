@@ -397,6 +397,89 @@ fn tiny_dual_drive() -> Drive {
 }
 
 #[test]
+fn dual_minimum_is_the_first_lowest_candidate_in_alternator_outermost_order() {
+    use emsopt_core::case2::minimise_dual;
+    use emsopt_core::dual::Dual;
+    use emsopt_core::hamiltonian::{hamiltonian_dual, Costates};
+    use emsopt_core::minimiser::DualSearchGrid;
+    use emsopt_core::supercap::{Dcdc, Supercap};
+    let d = tiny_dual_drive();
+    let b = battery(60.0);
+    let sc = Supercap {
+        capacitance_f: 20.0,
+        ..Supercap::default()
+    };
+    let dc = Dcdc::default();
+    let net = Dual {
+        drive: &d,
+        battery: &b,
+        supercap: &sc,
+        dcdc: &dc,
+    };
+    let grid = DualSearchGrid {
+        alt_points: 9,
+        dc_points: 7,
+    };
+    let mut searched = 0;
+    for k in 0..d.len() {
+        // U_c from the hard floor, where few DC/DC currents are admissible, to the top.
+        for (soc, u_c) in [(0.5, 13.05), (0.7, 13.6), (0.7, 14.8), (0.6, 16.4)] {
+            let p = net.point(k, soc, u_c);
+            let (Ok((dlo, dhi)), (alo, ahi)) = (p.dc_range(), p.alt_range()) else {
+                continue;
+            };
+            let (alt, dcs) = (Linspace::new(alo, ahi, 9), Linspace::new(dlo, dhi, 7));
+            for (s1, s2, lambda_d) in [
+                (0.0, 0.0, 0.0),
+                (2.5, 3.0, 0.0),
+                (4.0, 1.0, 5.0),
+                (3.0, 6.0, 0.0),
+            ] {
+                let c = Costates {
+                    lambda1: lambda_from_s(s1, 12.6, b.capacity_as),
+                    lambda2: -s2 * u_c * sc.capacitance_f,
+                    lambda_d,
+                };
+                let h = |u: [f64; 2]| {
+                    p.evaluate(u).ok().map(|f| {
+                        let theta = sc.penalty(u_c);
+                        hamiltonian_dual(
+                            &f,
+                            &c,
+                            d.lhv_j_per_kg,
+                            b.capacity_as,
+                            sc.capacitance_f,
+                            theta,
+                        )
+                    })
+                };
+                // One candidate at a time through the plant's own flows: the first lowest,
+                // alternator current outermost.
+                let mut want: Option<(f64, usize)> = None;
+                for i in 0..alt.len() {
+                    for j in 0..dcs.len() {
+                        if let Some(v) = h([alt.get(i), dcs.get(j)]) {
+                            if want.is_none_or(|(w, _)| v < w) {
+                                want = Some((v, i * dcs.len() + j));
+                            }
+                        }
+                    }
+                }
+                let got = minimise_dual(&p, &c, &grid)
+                    .ok()
+                    .map(|b| (b.value, b.index));
+                assert_eq!(got, want, "step {k}, SOC {soc}, U_c {u_c}, s ({s1}, {s2})");
+                searched += 1;
+            }
+        }
+    }
+    assert!(
+        searched >= 40,
+        "only {searched} searches had an admissible DC/DC range"
+    );
+}
+
+#[test]
 fn dp2_equals_brute_force_on_a_tiny_problem() {
     use emsopt_core::dp::{solve_dp2, Dp2Settings};
     use emsopt_core::dual::Dual;
