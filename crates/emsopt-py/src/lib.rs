@@ -11,11 +11,13 @@
 //! - [`run`]: `run()` and its `Run`: summary, time series, outputs;
 //! - [`sweep`]: the function `sweep()`;
 //! - [`controller`]: `Controller`, RT1/RT2 step by step, as the C ABI;
-//! - [`data`]: `energy()` and `bundled()`.
+//! - [`data`]: `energy()` and `bundled()`;
+//! - [`cpu`]: `set_cpu()` and `cpu()`, which build of the hot loops runs.
 
 use pyo3::prelude::*;
 
 pub mod controller;
+pub mod cpu;
 pub mod data;
 pub mod errors;
 pub mod run;
@@ -37,5 +39,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(data::energy, m)?)?;
     m.add_function(wrap_pyfunction!(data::bundled, m)?)?;
     m.add_function(wrap_pyfunction!(data::strategy_names, m)?)?;
+    m.add_function(wrap_pyfunction!(cpu::set_cpu, m)?)?;
+    m.add_function(wrap_pyfunction!(cpu::cpu, m)?)?;
     errors::register(py, m)
 }

@@ -54,9 +54,11 @@ __all__ = [
     "ScenarioError",
     "StrategyError",
     "bundled",
+    "cpu",
     "energy",
     "measurements",
     "run",
+    "set_cpu",
     "strategies",
     "sweep",
 ]
@@ -95,6 +97,28 @@ def _progress(progress: Progress) -> Optional[ProgressCallback]:
             bar.update(done - bar.n)
 
     return show
+
+
+def set_cpu(build: str) -> None:
+    """Runs ``build`` of the hot loops from now on, in every thread: ``"baseline"`` (the
+    SSE2 build only) or ``"auto"`` (the best this processor runs, the default). Both builds
+    give the same numbers, bit for bit; only the time differs. The environment variable
+    ``EMSOPT_CPU``, read when the package is imported, does the same, as for the
+    command-line program. Raises ``ValueError`` for any other name."""
+    _native.set_cpu(build)
+
+
+def cpu() -> str:
+    """The build of the hot loops that runs now: ``"avx2"`` or ``"baseline"``."""
+    return _native.cpu()
+
+
+_env_cpu = os.environ.get("EMSOPT_CPU")
+if _env_cpu is not None:
+    try:
+        _native.set_cpu(_env_cpu)
+    except ValueError as e:
+        raise ValueError(f"the environment variable EMSOPT_CPU: {e}") from None
 
 
 def strategies() -> List[str]:
