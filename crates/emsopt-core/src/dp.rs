@@ -21,7 +21,7 @@
 use crate::case1::{scan_first_min, SingleNet, CHUNK};
 use crate::case1::{SingleController, SingleDecision};
 use crate::case2::{AltAxis, AltScan};
-use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
+use crate::dp_layers::{sweep, sweep_with, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::{first_min_of, Linspace, MAX_AXIS_POINTS};
@@ -447,11 +447,11 @@ impl Backward for Back2<'_> {
     fn step(&self, k: usize, next: &[f64], out: &mut [f64]) {
         let nu = self.u_c.len();
         let axis = alt_axis(&self.net.drive.view(k), &self.settings);
-        sweep(out, |idx| {
+        sweep_with(out, AltScan::default, |scan, idx| {
             let p = self
                 .net
                 .point(k, self.soc.get(idx / nu), self.u_c.get(idx % nu));
-            best_control2_fast(&p, &axis, &self.soc, &self.u_c, next, &self.settings)
+            best_control2_fast(&p, &axis, &self.soc, &self.u_c, next, &self.settings, scan)
                 .map_or(INFEASIBLE_KG, |(_, v)| v)
         });
     }
@@ -571,11 +571,14 @@ crate::cpu::multiversion! {
         gu: &Linspace,
         next: &[f64],
         st: &Dp2Settings,
+        scan: &mut AltScan,
     ) -> Option<([f64; 2], f64)> = best_control2;
 }
 
 /// The control pair minimising stage fuel plus cost-to-go at one step, with its value;
-/// `alt` the step's alternator candidates ([`alt_axis`]).
+/// `alt` the step's alternator candidates ([`alt_axis`]), `scan` scratch (a state reads
+/// only what its own scans wrote there, so one serves a thread's states: a fresh one per
+/// state would zero 6 KB each time).
 #[inline(always)]
 fn best_control2(
     p: &crate::case2::DualNet,
@@ -584,12 +587,13 @@ fn best_control2(
     gu: &Linspace,
     next: &[f64],
     st: &Dp2Settings,
+    scan: &mut AltScan,
 ) -> Option<([f64; 2], f64)> {
     let (dlo, dhi) = p.dc_range().ok()?;
     let dc = Linspace::new(dlo, dhi, st.dc_points);
     let (jd, ja, v) = match p.lean_even() {
-        Some(even) => argmin2(&even, p, alt, &dc, gs, gu, next),
-        None => argmin2(&p.lean(), p, alt, &dc, gs, gu, next),
+        Some(even) => argmin2(&even, p, alt, &dc, gs, gu, next, scan),
+        None => argmin2(&p.lean(), p, alt, &dc, gs, gu, next, scan),
     };
     (jd != usize::MAX).then(|| ([alt.i[ja], dc.get(jd)], v))
 }
@@ -606,18 +610,18 @@ fn argmin2<C: emsopt_controller::table::Curve>(
     gs: &Linspace,
     gu: &Linspace,
     next: &[f64],
+    out: &mut AltScan,
 ) -> (usize, usize, f64) {
     let dt = p.view.step.dt_s;
     let q = p.limits.capacity_as;
     let (mut best_v, mut best_d, mut best_a) = (f64::INFINITY, usize::MAX, 0);
-    let mut out = AltScan::default();
     let n = alt.n.min(MAX_AXIS_POINTS);
     for jd in 0..dc.len() {
         let Some(side) = p.sc_side(dc.get(jd)) else {
             continue;
         };
         let y = AlongY::at(gu, side.u_c_next);
-        lean.scan(alt, &side, &mut out);
+        lean.scan(alt, &side, out);
         let (ja, x) = first_min_of(
             n,
             #[inline(always)]
@@ -736,7 +740,8 @@ impl crate::case2::DualController for Dp2Policy<'_, '_> {
         let b = &self.dp.back;
         let next = self.segment.layer(&self.dp.layers, b, p.k + 1);
         let axis = alt_axis(&p.view, &b.settings);
-        match best_control2_fast(p, &axis, &b.soc, &b.u_c, next, &b.settings) {
+        let mut scan = AltScan::default();
+        match best_control2_fast(p, &axis, &b.soc, &b.u_c, next, &b.settings, &mut scan) {
             Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
                 soc: p.soc,
                 min: b.soc.lo,

@@ -29,6 +29,19 @@ pub(crate) fn sweep(out: &mut [f64], f: impl Fn(usize) -> f64 + Sync) {
     out.par_iter_mut().enumerate().for_each(|(i, c)| *c = f(i));
 }
 
+/// [`sweep`] with scratch: `f(scratch, state index) -> cost`, a scratch from `init` per
+/// piece of work rayon splits the states into (not per state). Each state's cost must not
+/// depend on what earlier states left in it.
+pub(crate) fn sweep_with<S>(
+    out: &mut [f64],
+    init: impl Fn() -> S + Sync + Send,
+    f: impl Fn(&mut S, usize) -> f64 + Sync,
+) {
+    out.par_iter_mut()
+        .enumerate()
+        .for_each_init(init, |s, (i, c)| *c = f(s, i));
+}
+
 /// The kept layers of a solved DP.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layers {

@@ -533,6 +533,15 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
         total <= best * (1.0 + 1e-5),
         "DP2 {total} vs brute force {best}"
     );
+    // One thread or several: the same bits (each thread's states share one scratch).
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let again = pool.install(|| solve_dp2(net, soc0, u0, &st)).unwrap();
+        assert!(again == dp, "{threads} threads");
+    }
 }
 
 mod dp_property {
