@@ -592,23 +592,21 @@ fn best_control2(
     let (dlo, dhi) = p.dc_range().ok()?;
     let dc = Linspace::new(dlo, dhi, st.dc_points);
     let (jd, ja, v) = match p.lean_even() {
-        Some(even) => argmin2(&even, p, alt, &dc, gs, gu, next, scan),
-        None => argmin2(&p.lean(), p, alt, &dc, gs, gu, next, scan),
+        Some(even) => argmin2(&even, p, (alt, &dc), (gs, gu), next, scan),
+        None => argmin2(&p.lean(), p, (alt, &dc), (gs, gu), next, scan),
     };
     (jd != usize::MAX).then(|| ([alt.i[ja], dc.get(jd)], v))
 }
 
 /// [`best_control2`]'s search: `(jd, ja, value)` of the lowest stage fuel plus cost-to-go,
 /// ties keeping the first in DC/DC-outermost order; `jd = usize::MAX` when no pair is
-/// admissible.
+/// admissible. `(gs, gu)`: the SOC and U_c grids of the cost-to-go `next`.
 #[inline(always)]
 fn argmin2<C: emsopt_controller::table::Curve>(
     lean: &crate::case2::DualSearchNet<C>,
     p: &crate::case2::DualNet,
-    alt: &AltAxis,
-    dc: &Linspace,
-    gs: &Linspace,
-    gu: &Linspace,
+    (alt, dc): (&AltAxis, &Linspace),
+    (gs, gu): (&Linspace, &Linspace),
     next: &[f64],
     out: &mut AltScan,
 ) -> (usize, usize, f64) {

@@ -430,17 +430,15 @@ pub struct Opti2Settings {
     /// same drive and battery (a cheap relaxation: the eSC drawn from the battery), instead
     /// of `battery.initial_bracket`, which stays the fallback if that solve fails.
     pub s1_warm_half_width: f64,
-    /// Aimed searches: the s1 search starts at case study 1's optimum (with a warm start)
-    /// and steps by secants, and each piece's s2 search starts at its price in the previous
-    /// s1 trial and steps along that search's last slope ([`shoot_aimed`]); off: brackets
-    /// (± `s1_warm_half_width` and ± 0.002 around the same starts) expanded, then Illinois.
-    /// The same optimum within the tolerances, in fewer passes.
-    #[serde(default = "aimed")]
+    /// Aimed searches (off by default): the s1 search starts at case study 1's optimum
+    /// (with a warm start) and steps by secants, and each piece's s2 search starts at its
+    /// price in the previous s1 trial and steps along that search's last slope
+    /// ([`shoot_aimed`]); off: brackets (± `s1_warm_half_width` and ± 0.002 around the
+    /// same starts) expanded, then Illinois. The same optimum within the tolerances; fewer
+    /// passes on the default scenario, but where a secant step lands on a plan that cannot
+    /// be driven, the bracketed searches run after it from the start (then slower).
+    #[serde(default)]
     pub aim: bool,
-}
-
-fn aimed() -> bool {
-    true
 }
 
 /// Case study 1's s1 on the drive and battery of `net`, as a first guess for OPTI2.

@@ -434,7 +434,8 @@ pub struct Opti2Section {
     /// Start the s1 search at case study 1's optimum ± this (0: off, use bracket_s1).
     pub s1_warm_half_width: f64,
     /// Aimed searches (secant steps from the warm starts) instead of brackets around them:
-    /// the same optimum within the tolerances, in fewer passes.
+    /// the same optimum within the tolerances, in fewer passes where they succeed (off by
+    /// default: where one fails, the bracketed searches run after it).
     pub aim: bool,
     /// Most s1 trials.
     pub max_s1_evaluations: usize,
@@ -451,7 +452,7 @@ impl Default for Opti2Section {
             bracket_s1: [2.0, 4.0],
             bracket_s2: [2.0, 4.0],
             s1_warm_half_width: 0.01,
-            aim: true,
+            aim: false,
             max_s1_evaluations: 60,
             max_s2_evaluations: 60,
         }

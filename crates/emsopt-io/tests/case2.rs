@@ -362,11 +362,11 @@ fn opti2_aimed_and_bracketed_reach_the_same_optimum() {
         sc.initial.soc_case2_pct / 100.0,
         sc.initial.supercap_voltage_v,
     );
-    let aimed = sc.opti2_settings();
-    assert!(aimed.aim, "aiming is the default");
-    let bracketed = emsopt_core::opti::Opti2Settings {
-        aim: false,
-        ..aimed
+    let bracketed = sc.opti2_settings();
+    assert!(!bracketed.aim, "bracketed is the default");
+    let aimed = emsopt_core::opti::Opti2Settings {
+        aim: true,
+        ..bracketed
     };
     let a = solve_opti2(n, soc0, u0, &aimed).unwrap();
     let b = solve_opti2(n, soc0, u0, &bracketed).unwrap();
