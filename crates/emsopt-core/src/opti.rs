@@ -729,10 +729,10 @@ impl Segments<'_> {
             converged: false,
             end: None,
         };
-        // The slope of the last two residuals of trials that ran (the previous s1 trial's
-        // until there are two; one across a dry run is a jump's, not a slope).
         let from = from.filter(|_| self.st.aim).map(|s2| (s2, f64::NAN));
         let hinted = self.hinted(a).or(from);
+        // The slope of the last two residuals of trials that ran (the previous s1 trial's
+        // until there are two; one across a dry run is a jump's, not a slope).
         let slope = std::cell::Cell::new(hinted.map_or(f64::NAN, |h| h.1));
         let last = std::cell::Cell::new(None::<(f64, f64)>);
         let residual = |s2: f64| {

@@ -81,21 +81,7 @@ pub fn shoot_safeguarded<T>(
             "need a finite bracket lo < hi and a positive tolerance, got [{lo}, {hi}] and {tol}"
         )));
     }
-    let eval = |x: f64| -> Result<Shot<T>> {
-        let (r, payload) = f(x)?;
-        if !r.is_finite() {
-            return Err(Error::Shooting(format!("residual at x = {x} is {r}")));
-        }
-        Ok(Shot {
-            x,
-            residual: r,
-            payload,
-        })
-    };
-    let done = |s: Shot<T>, n: usize| Shooting {
-        outcome: Outcome::Converged(s),
-        evaluations: n,
-    };
+    let eval = |x: f64| shot(&f, x);
     // The better of two shots when both meet the tolerance: smaller |r|, then smaller x.
     let pick = |a: Shot<T>, b: Shot<T>| {
         if b.residual.abs() < a.residual.abs() {
@@ -107,9 +93,9 @@ pub fn shoot_safeguarded<T>(
     let (mut a, mut b) = (eval(lo)?, eval(hi)?);
     let mut n = 2usize;
     match (a.residual.abs() <= tol, b.residual.abs() <= tol) {
-        (true, true) => return Ok(done(pick(a, b), n)),
-        (true, false) => return Ok(done(a, n)),
-        (false, true) => return Ok(done(b, n)),
+        (true, true) => return Ok(converged(pick(a, b), n)),
+        (true, false) => return Ok(converged(a, n)),
+        (false, true) => return Ok(converged(b, n)),
         _ => {}
     }
     // Expand until the residual changes sign, doubling the width each time.
@@ -129,7 +115,7 @@ pub fn shoot_safeguarded<T>(
             b = a;
             a = eval(lo)?;
             if a.residual.abs() <= tol {
-                return Ok(done(a, n));
+                return Ok(converged(a, n));
             }
         } else {
             lo = hi;
@@ -137,11 +123,32 @@ pub fn shoot_safeguarded<T>(
             a = b;
             b = eval(hi)?;
             if b.residual.abs() <= tol {
-                return Ok(done(b, n));
+                return Ok(converged(b, n));
             }
         }
     }
     illinois(settings, ratio, jump_width, a, b, n, eval)
+}
+
+/// `f(x)` as a shot; a residual that is not finite is an error.
+fn shot<T>(f: &impl Fn(f64) -> Result<(f64, T)>, x: f64) -> Result<Shot<T>> {
+    let (r, payload) = f(x)?;
+    if !r.is_finite() {
+        return Err(Error::Shooting(format!("residual at x = {x} is {r}")));
+    }
+    Ok(Shot {
+        x,
+        residual: r,
+        payload,
+    })
+}
+
+/// A search that met the tolerance at `s` after `n` evaluations.
+fn converged<T>(s: Shot<T>, n: usize) -> Shooting<T> {
+    Shooting {
+        outcome: Outcome::Converged(s),
+        evaluations: n,
+    }
 }
 
 /// Where [`shoot_aimed`] starts: an argument and what is known of the residual's slope
@@ -181,25 +188,11 @@ pub fn shoot_aimed<T>(
             aim.x0, aim.max_step
         )));
     }
-    let eval = |x: f64| -> Result<Shot<T>> {
-        let (r, payload) = f(x)?;
-        if !r.is_finite() {
-            return Err(Error::Shooting(format!("residual at x = {x} is {r}")));
-        }
-        Ok(Shot {
-            x,
-            residual: r,
-            payload,
-        })
-    };
-    let done = |s: Shot<T>, n: usize| Shooting {
-        outcome: Outcome::Converged(s),
-        evaluations: n,
-    };
+    let eval = |x: f64| shot(&f, x);
     let mut p = eval(aim.x0)?;
     let mut n = 1usize;
     if p.residual.abs() <= tol {
-        return Ok(done(p, n));
+        return Ok(converged(p, n));
     }
     let usable = |s: f64| s.is_finite() && s > 0.0;
     let mut slope = aim.slope;
@@ -227,7 +220,7 @@ pub fn shoot_aimed<T>(
         let q = eval(x)?;
         n += 1;
         if q.residual.abs() <= tol {
-            return Ok(done(q, n));
+            return Ok(converged(q, n));
         }
         if q.residual.signum() != p.residual.signum() {
             let (a, b) = if p.x < q.x { (p, q) } else { (q, p) };
@@ -262,10 +255,6 @@ fn illinois<T>(
     eval: impl Fn(f64) -> Result<Shot<T>>,
 ) -> Result<Shooting<T>> {
     let tol = settings.tolerance;
-    let done = |s: Shot<T>, n: usize| Shooting {
-        outcome: Outcome::Converged(s),
-        evaluations: n,
-    };
     let (mut fa, mut fb) = (a.residual, b.residual);
     let mut side = 0i8;
     let mut bisect = false;
@@ -288,7 +277,7 @@ fn illinois<T>(
         let c = eval(x)?;
         n += 1;
         if c.residual.abs() <= tol {
-            return Ok(done(c, n));
+            return Ok(converged(c, n));
         }
         if c.residual < 0.0 {
             fa = c.residual;
@@ -356,7 +345,7 @@ mod tests {
         }
     }
 
-    fn converged(r: &Shooting<()>) -> f64 {
+    fn root_of(r: &Shooting<()>) -> f64 {
         match r.outcome {
             Outcome::Converged(ref c) => c.x,
             _ => panic!("no convergence: {r:?}"),
@@ -367,7 +356,7 @@ mod tests {
     fn an_aimed_search_with_the_true_slope_of_a_line_takes_two_evaluations() {
         let line = |x: f64| Ok((3.0 * (x - 1.25), ()));
         let r = shoot_aimed(&s(0.0, 0.0), aim(0.0, 3.0, 10.0), 0.5, 1e-12, line).unwrap();
-        assert!((converged(&r) - 1.25).abs() < 1e-10);
+        assert!((root_of(&r) - 1.25).abs() < 1e-10);
         assert_eq!(r.evaluations, 2);
         // At the root already: one.
         let r = shoot_aimed(&s(0.0, 0.0), aim(1.25, 3.0, 10.0), 0.5, 1e-12, line).unwrap();
@@ -381,10 +370,7 @@ mod tests {
             for (x0, step) in [(0.0, 0.01), (20.0, 1.0), (7.0, 100.0)] {
                 let r = shoot_aimed(&s(0.0, 0.0), aim(x0, slope, step), 0.5, 1e-12, f)
                     .unwrap_or_else(|e| panic!("slope {slope}, from {x0}: {e}"));
-                assert!(
-                    (converged(&r) - 7.3).abs() < 1e-8,
-                    "slope {slope}, from {x0}"
-                );
+                assert!((root_of(&r) - 7.3).abs() < 1e-8, "slope {slope}, from {x0}");
             }
         }
     }
