@@ -58,6 +58,45 @@ fn lerp(values: &[f64], i: usize, t: f64) -> f64 {
     w[0] + t * (w[1] - w[0])
 }
 
+/// `f` held to `[0, last]` (`last` not NaN), a NaN `f` to 0: `f.max(0.0).min(last)`'s
+/// value (but for the sign of a zero, which no index sees), in one instruction each way on
+/// x86-64 (`maxpd`, `minpd`: their operand order is this select's).
+#[inline(always)]
+fn held_index(f: f64, last: f64) -> f64 {
+    let g = if f > 0.0 { f } else { 0.0 };
+    if g < last {
+        g
+    } else {
+        last
+    }
+}
+
+/// The last segment's index, `n − 2`, of an evenly spaced axis of `n ≥ 2` nodes (0 for
+/// fewer), as a float in `[0, i32::MAX]`: what [`LastSegment::floor`]'s conversion rests on,
+/// hence built only here.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LastSegment(f64);
+
+impl LastSegment {
+    /// The last segment of `n` nodes (held to `i32::MAX`).
+    #[inline]
+    pub fn of(n: usize) -> Self {
+        LastSegment(n.saturating_sub(2).min(i32::MAX as usize) as f64)
+    }
+
+    /// `(f as i32).max(0).min(last)`, the same integer for every `f` (NaN gives 0), but in
+    /// vector lanes: the operand is held to `[0, last]` first, so the conversion needs no
+    /// saturation, where the saturating cast's NaN test keeps a loop in scalar code.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub fn floor(self, f: f64) -> i32 {
+        let g = held_index(f, self.0);
+        // SAFETY: `held_index` returns 0 for a NaN `f` and `self.0` is not NaN, so `g` is
+        // not NaN; it lies in `[0, self.0] ⊂ [0, i32::MAX]` (`of`), so its truncation fits.
+        unsafe { g.to_int_unchecked::<i32>() }
+    }
+}
+
 /// `⌊f⌋` held to `[0, last]` (NaN gives 0), as an index and as a float: the segment
 /// holding `f` on an evenly spaced axis. Equal to `(f as i32).max(0).min(last)` for every
 /// `f`, in about half the instructions (x86-64: eight instead of fourteen): the operand
@@ -67,8 +106,8 @@ fn lerp(values: &[f64], i: usize, t: f64) -> f64 {
 #[allow(unsafe_code)]
 fn segment_index(f: f64, last: f64) -> (usize, f64) {
     debug_assert!((0.0..=i32::MAX as f64).contains(&last));
-    let g = f.max(0.0).min(last);
-    // SAFETY: `f64::max` returns 0 for a NaN `f`, so `g` is not NaN; it lies in
+    let g = held_index(f, last);
+    // SAFETY: `held_index` returns 0 for a NaN `f`, so `g` is not NaN; it lies in
     // `[0, last] ⊂ [0, i32::MAX]` (the caller's bound), so its truncation fits a `u32`.
     let i = unsafe { g.to_int_unchecked::<u32>() };
     (i as usize, f64::from(i))
@@ -341,7 +380,7 @@ impl EvenCut<'_> {
                 // both builds have in vector lanes (a `u32`'s costs a dozen instructions in
                 // the baseline build): the same index and fraction.
                 let f = (hold(x[k], self.lo, self.hi) - u.x0) * u.inv_dx;
-                let g = f.max(0.0).min(u.last);
+                let g = held_index(f, u.last);
                 // SAFETY: as in [`segment_index`]: `g` is not NaN and lies in
                 // `[0, last] ⊂ [0, i32::MAX]`.
                 let i = unsafe { g.to_int_unchecked::<i32>() };
@@ -516,5 +555,60 @@ mod tests {
         let huge = Uniform::new(0.0, 1.0, usize::MAX);
         assert_eq!(segment_index(1e300, huge.last).0, i32::MAX as usize);
         assert_eq!(Uniform::new(0.0, 1.0, 1).last, 0.0);
+    }
+
+    #[test]
+    fn last_segment_floor_is_the_saturating_cast_held() {
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            -0.999,
+            0.999_999_999_999_999_9,
+            2.0,
+            2.5,
+            1e300,
+            -1e300,
+        ];
+        for n in [0, 1, 2, 3, 4, 1001, usize::MAX] {
+            let last = LastSegment::of(n);
+            let top = n.saturating_sub(2).min(i32::MAX as usize) as i32;
+            for &f in &specials {
+                assert_eq!(last.floor(f), (f as i32).max(0).min(top), "f = {f}, n = {n}");
+            }
+            for k in 0..5000 {
+                let f = -3.0 + k as f64 * 1.37e-3 * (1.0 + top.min(2000) as f64);
+                assert_eq!(last.floor(f), (f as i32).max(0).min(top), "f = {f}, n = {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn held_index_is_max_then_min() {
+        let fs = [
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            -1e-300,
+            1e-300,
+            0.5,
+            2.999_999_999_999_999_6,
+            3.0,
+            3.000_000_000_000_000_4,
+            1e300,
+            -1e300,
+        ];
+        for last in [0.0, 1.0, 3.0, i32::MAX as f64] {
+            for &f in &fs {
+                let (got, want) = (held_index(f, last), f.max(0.0).min(last));
+                // Equal values, and so equal indices; a zero's sign is the only freedom.
+                assert!(got == want && !got.is_nan(), "f = {f}, last = {last}: {got} against {want}");
+                assert_eq!(got as i64, want as i64);
+            }
+        }
     }
 }

@@ -26,6 +26,7 @@ use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::{first_min_of, Linspace, MAX_AXIS_POINTS};
 use crate::single::Single;
+use emsopt_controller::table::LastSegment;
 use serde::{Deserialize, Serialize};
 
 /// Cost of an infeasible control or state, kg: far above any cycle's fuel, finite.
@@ -222,7 +223,7 @@ fn interp_each(grid: &Linspace, j: &[f64], xs: &mut [f64]) {
         xs.fill(f64::NAN);
         return;
     }
-    let (lo, h, last, top) = (grid.lo, grid.spacing(), (n - 2) as f64, (n - 1) as f64);
+    let (lo, h, last, top) = (grid.lo, grid.spacing(), LastSegment::of(n), (n - 1) as f64);
     let (first_j, last_j) = (j[0], j[n - 1]);
     let (mut seg, mut t, mut f) = ([0i32; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
     let (mut a, mut b) = ([0.0; CHUNK], [0.0; CHUNK]);
@@ -230,8 +231,7 @@ fn interp_each(grid: &Linspace, j: &[f64], xs: &mut [f64]) {
         let m = xs.len();
         for k in 0..m {
             let fk = (xs[k] - lo) / h;
-            // `max` turns a NaN into 0: `g` lies in `[0, n − 2]`, where the cast is exact.
-            let i = fk.max(0.0).min(last) as i32;
+            let i = last.floor(fk);
             (seg[k], t[k], f[k]) = (i, fk - f64::from(i), fk);
         }
         for k in 0..m {
@@ -526,7 +526,7 @@ impl AlongY {
     #[inline(always)]
     fn interp_each(&self, gx: &Linspace, j: &[f64], xs: &mut [f64]) {
         let (nx, ny, k, u) = (gx.len(), self.ny, self.k, self.u);
-        let (lo, h, last, top) = (gx.lo, gx.spacing(), (nx - 2) as f64, (nx - 1) as f64);
+        let (lo, h, last, top) = (gx.lo, gx.spacing(), LastSegment::of(nx), (nx - 1) as f64);
         let (mut seg, mut t, mut inside) = ([0i32; CHUNK], [0.0; CHUNK], [false; CHUNK]);
         let mut c = [[0.0; CHUNK]; 4];
         for xs in xs.chunks_mut(CHUNK) {
@@ -534,9 +534,8 @@ impl AlongY {
             for q in 0..m {
                 let fx = (xs[q] - lo) / h;
                 inside[q] = self.inside && fx >= -1e-9 && fx <= top + 1e-9;
-                // `max` turns a NaN into 0: the floor lies in `[0, nx − 2]`, where the cast
-                // is exact, as `interp`'s saturating cast and clamp give.
-                let i = fx.max(0.0).min(last) as i32;
+                // `interp`'s saturating cast and clamp give the same index.
+                let i = last.floor(fx);
                 (seg[q], t[q]) = (i, (fx - f64::from(i)).clamp(0.0, 1.0));
             }
             for q in 0..m {
