@@ -575,11 +575,19 @@ mod tests {
             let last = LastSegment::of(n);
             let top = n.saturating_sub(2).min(i32::MAX as usize) as i32;
             for &f in &specials {
-                assert_eq!(last.floor(f), (f as i32).max(0).min(top), "f = {f}, n = {n}");
+                assert_eq!(
+                    last.floor(f),
+                    (f as i32).max(0).min(top),
+                    "f = {f}, n = {n}"
+                );
             }
             for k in 0..5000 {
                 let f = -3.0 + k as f64 * 1.37e-3 * (1.0 + top.min(2000) as f64);
-                assert_eq!(last.floor(f), (f as i32).max(0).min(top), "f = {f}, n = {n}");
+                assert_eq!(
+                    last.floor(f),
+                    (f as i32).max(0).min(top),
+                    "f = {f}, n = {n}"
+                );
             }
         }
     }
@@ -606,7 +614,10 @@ mod tests {
             for &f in &fs {
                 let (got, want) = (held_index(f, last), f.max(0.0).min(last));
                 // Equal values, and so equal indices; a zero's sign is the only freedom.
-                assert!(got == want && !got.is_nan(), "f = {f}, last = {last}: {got} against {want}");
+                assert!(
+                    got == want && !got.is_nan(),
+                    "f = {f}, last = {last}: {got} against {want}"
+                );
                 assert_eq!(got as i64, want as i64);
             }
         }

@@ -152,7 +152,7 @@ pub fn solve_dp_rate(
             .enumerate()
             .for_each(|(i, row)| {
                 let p = net.point(k, soc.get(i));
-                fill_row(&p, &soc, &current, next, row);
+                fill_row_fast(&p, &soc, &current, next, row);
             });
         progress.advance(1);
         if progress.cancelled() {
@@ -166,7 +166,7 @@ pub fn solve_dp_rate(
 
 /// `J(x, u)` bilinear on the grids; off the SOC grid, the edge value plus the infeasible
 /// cost (as DP1); `u` is inside the current grid by construction (clamped at its ends).
-#[inline]
+#[inline(always)]
 fn interp2(soc: &Linspace, current: &Linspace, j: &[f64], x: f64, u: f64) -> f64 {
     let (n, m) = (soc.len(), current.len());
     let f = (x - soc.lo) / soc.spacing();
@@ -182,7 +182,7 @@ fn interp2(soc: &Linspace, current: &Linspace, j: &[f64], x: f64, u: f64) -> f64
 }
 
 /// One SOC row `J(x_i, ·)` interpolated linearly at current `u`.
-#[inline]
+#[inline(always)]
 fn column(current: &Linspace, row: &[f64], u: f64) -> f64 {
     let m = current.len();
     let g = ((u - current.lo) / current.spacing()).clamp(0.0, (m - 1) as f64);
@@ -192,14 +192,26 @@ fn column(current: &Linspace, row: &[f64], u: f64) -> f64 {
 }
 
 /// Stage fuel plus cost-to-go of control `u` at `p`, kg; `None` above full load.
-#[inline]
+#[inline(always)]
 fn value(p: &SingleNet, soc: &Linspace, current: &Linspace, next: &[f64], u: f64) -> Option<f64> {
     let (m, ib) = p.lean().fuel_and_charge(u)?;
     let dt = p.view.step.dt_s;
     Some(m * dt + interp2(soc, current, next, p.soc - ib * dt / p.capacity_as(), u))
 }
 
+crate::cpu::multiversion! {
+    /// [`fill_row`] in the build the processor runs best ([`crate::cpu`]).
+    fn fill_row_fast['a](
+        p: &SingleNet<'a>,
+        soc: &Linspace,
+        current: &Linspace,
+        next: &[f64],
+        row: &mut [f64],
+    ) -> () = fill_row;
+}
+
 /// `J_k(x, ·)` for every previous current on the grid.
+#[inline(always)]
 fn fill_row(p: &SingleNet, soc: &Linspace, current: &Linspace, next: &[f64], row: &mut [f64]) {
     let Ok((lo, hi)) = p.admissible() else {
         row.fill(INFEASIBLE_KG);

@@ -1,5 +1,6 @@
 //! Both builds of the hot loops (`emsopt_core::cpu`: baseline SSE2 and, where the processor
-//! has it, AVX2) give every strategy's run bit for bit. One test in its own binary: the
+//! has it, AVX2) give every strategy's run bit for bit, with and without the alternator
+//! rate limit (then DP1 is `dp_rate`'s). One test in its own binary: the
 //! switch between the builds is process-wide.
 
 use emsopt_core::strategy::Strategy;
@@ -17,6 +18,26 @@ fn setup() -> Setup {
     sc.strategies.dp2.u_c_points = 11;
     sc.strategies.dp2.alt_points = 9;
     sc.strategies.dp2.dc_points = 5;
+    short(sc)
+}
+
+/// The default scenario with an alternator rate limit: DP1 then runs over SOC × current
+/// (`emsopt_core::dp_rate`), every strategy keeps the limit.
+fn rate_limited_setup() -> Setup {
+    let mut sc = Scenario::default();
+    // DP2 does not model the limit (the study refuses it).
+    sc.strategies.run = Strategy::ALL
+        .into_iter()
+        .filter(|&s| s != Strategy::DP2)
+        .collect();
+    sc.alternator.current_rate_limit_a_per_s = Some(10.0);
+    sc.strategies.dp_rate.soc_points = 41;
+    sc.strategies.dp_rate.current_points = 21;
+    short(sc)
+}
+
+/// `sc` on the first 300 s of its cycle (eSC bursts included).
+fn short(sc: Scenario) -> Setup {
     let mut s = sc.build("cpu builds", Path::new(".")).unwrap();
     s.cycle.time_s.truncate(301);
     s.cycle.speed_mps.truncate(301);
@@ -34,7 +55,7 @@ fn run(s: &Setup, baseline: bool) -> Vec<String> {
     emsopt_core::cpu::set_baseline_only(baseline);
     let study = emsopt_io::study::run(s).unwrap();
     assert!(study.failures.is_empty(), "{:?}", study.failures);
-    assert_eq!(study.results.len(), 8);
+    assert_eq!(study.results.len(), s.scenario.strategies.run.len());
     study
         .results
         .iter()
@@ -60,9 +81,14 @@ fn baseline_and_avx2_builds_give_the_same_bits() {
     if !emsopt_core::cpu::avx2() {
         println!("this processor has no AVX2: only the baseline build runs here");
     }
-    let s = setup();
-    let avx2 = run(&s, false);
-    let baseline = run(&s, true);
+    for s in [setup(), rate_limited_setup()] {
+        compare(&s);
+    }
+}
+
+fn compare(s: &Setup) {
+    let avx2 = run(s, false);
+    let baseline = run(s, true);
     assert!(
         !emsopt_core::cpu::avx2(),
         "the switch turns the AVX2 build off"
