@@ -6,9 +6,8 @@
 pub struct Uniform {
     x0: f64,
     inv_dx: f64,
-    /// Index of the last segment, `n − 2`, as a float: in `[0, i32::MAX]` by construction,
-    /// which [`segment_index`]'s soundness rests on (hence private).
-    last: f64,
+    /// Index of the last segment, `n − 2`.
+    last: LastSegment,
 }
 
 impl Uniform {
@@ -17,7 +16,7 @@ impl Uniform {
         Uniform {
             x0,
             inv_dx: 1.0 / dx,
-            last: n.saturating_sub(2).min(i32::MAX as usize) as f64,
+            last: LastSegment::of(n),
         }
     }
 
@@ -98,18 +97,12 @@ impl LastSegment {
 }
 
 /// `⌊f⌋` held to `[0, last]` (NaN gives 0), as an index and as a float: the segment
-/// holding `f` on an evenly spaced axis. Equal to `(f as i32).max(0).min(last)` for every
-/// `f`, in about half the instructions (x86-64: eight instead of fourteen): the operand
-/// is clamped before the conversion, so the conversion needs no saturation. `last` must lie in
-/// `[0, i32::MAX]` (as [`Uniform`]'s does).
+/// holding `f` on an evenly spaced axis ([`LastSegment::floor`]).
 #[inline(always)]
-#[allow(unsafe_code)]
-fn segment_index(f: f64, last: f64) -> (usize, f64) {
-    debug_assert!((0.0..=i32::MAX as f64).contains(&last));
-    let g = held_index(f, last);
-    // SAFETY: `held_index` returns 0 for a NaN `f`, so `g` is not NaN; it lies in
-    // `[0, last] ⊂ [0, i32::MAX]` (the caller's bound), so its truncation fits a `u32`.
-    let i = unsafe { g.to_int_unchecked::<u32>() };
+fn segment_index(f: f64, last: LastSegment) -> (usize, f64) {
+    // `floor` gives an `i` in `[0, last]`, non-negative: the same value as a `u32`, whose
+    // range lets the look-ups' bounds checks go.
+    let i = last.floor(f) as u32;
     (i as usize, f64::from(i))
 }
 
@@ -313,7 +306,7 @@ impl<'a> SearchCut<'a> {
     pub fn even(&self) -> Option<EvenCut<'a>> {
         let u = self.cut.axis.uniform?;
         let n = self.cut.values.len();
-        (n >= 2 && u.last == (n - 2) as f64).then_some(EvenCut {
+        (n >= 2 && u.last.0 == (n - 2) as f64).then_some(EvenCut {
             values: self.cut.values,
             lo: self.lo,
             hi: self.hi,
@@ -376,14 +369,10 @@ impl EvenCut<'_> {
         for (x, out) in x.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
             let m = x.len().min(out.len());
             for k in 0..m {
-                // [`Uniform::locate`] with the index converted to an `i32`, the conversion
-                // both builds have in vector lanes (a `u32`'s costs a dozen instructions in
-                // the baseline build): the same index and fraction.
+                // [`Uniform::locate`] with the index kept as an `i32`, which both builds
+                // convert in vector lanes: the same index and fraction.
                 let f = (hold(x[k], self.lo, self.hi) - u.x0) * u.inv_dx;
-                let g = held_index(f, u.last);
-                // SAFETY: as in [`segment_index`]: `g` is not NaN and lies in
-                // `[0, last] ⊂ [0, i32::MAX]`.
-                let i = unsafe { g.to_int_unchecked::<i32>() };
+                let i = u.last.floor(f);
                 (seg[k], t[k]) = (i, f - f64::from(i));
             }
             for k in 0..m {
@@ -541,20 +530,21 @@ mod tests {
             f64::MAX,
             f64::MIN_POSITIVE,
         ];
-        for last in [0.0, 1.0, 5.0, 1000.0] {
+        for n in [2, 3, 7, 1002] {
+            let (seg, last) = (LastSegment::of(n), (n - 2) as f64);
             for &f in &specials {
-                let (i, i_f) = segment_index(f, last);
+                let (i, i_f) = segment_index(f, seg);
                 assert_eq!(i, reference(f, last), "f = {f}, last = {last}");
                 assert_eq!(i_f, i as f64);
             }
             for k in 0..20_000 {
                 let f = -3.0 + k as f64 * 1.37e-3 * (1.0 + last);
-                assert_eq!(segment_index(f, last).0, reference(f, last), "f = {f}");
+                assert_eq!(segment_index(f, seg).0, reference(f, last), "f = {f}");
             }
         }
         let huge = Uniform::new(0.0, 1.0, usize::MAX);
         assert_eq!(segment_index(1e300, huge.last).0, i32::MAX as usize);
-        assert_eq!(Uniform::new(0.0, 1.0, 1).last, 0.0);
+        assert_eq!(Uniform::new(0.0, 1.0, 1).last.0, 0.0);
     }
 
     #[test]
