@@ -526,6 +526,7 @@ impl AlongY {
     #[inline(always)]
     fn interp_each(&self, gx: &Linspace, j: &[f64], xs: &mut [f64]) {
         let (nx, ny, k, u) = (gx.len(), self.ny, self.k, self.u);
+        assert!(nx >= 2 && ny >= 2 && k <= ny - 2 && j.len() >= nx * ny);
         let (lo, h, last, top) = (gx.lo, gx.spacing(), LastSegment::of(nx), (nx - 1) as f64);
         let (mut seg, mut t, mut inside) = ([0i32; CHUNK], [0.0; CHUNK], [false; CHUNK]);
         let mut c = [[0.0; CHUNK]; 4];
@@ -541,7 +542,18 @@ impl AlongY {
             for q in 0..m {
                 let i = (seg[q] as usize).min(nx - 2);
                 let (r0, r1) = (i * ny + k, (i + 1) * ny + k);
-                (c[0][q], c[1][q], c[2][q], c[3][q]) = (j[r0], j[r0 + 1], j[r1], j[r1 + 1]);
+                // SAFETY: `i ≤ nx − 2` and `k ≤ ny − 2` (`AlongY::at`), so the highest index,
+                // `r1 + 1 = (i + 1)·ny + k + 1`, is at most `nx·ny − 1`, inside `j` (checked
+                // above).
+                #[allow(unsafe_code)]
+                unsafe {
+                    (c[0][q], c[1][q], c[2][q], c[3][q]) = (
+                        *j.get_unchecked(r0),
+                        *j.get_unchecked(r0 + 1),
+                        *j.get_unchecked(r1),
+                        *j.get_unchecked(r1 + 1),
+                    );
+                }
             }
             for q in 0..m {
                 let a = c[0][q] + u * (c[1][q] - c[0][q]);
