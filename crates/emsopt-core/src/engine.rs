@@ -80,8 +80,17 @@ pub struct Engine {
     pub fuel: Table2,
     /// Full-load torque `T_ice,max(ω)`, N·m.
     pub max_torque: Table1,
-    /// Closed-throttle (drag) torque `T_ice,min(ω) ≤ 0`, N·m.
+    /// The drag torque with the fuel cut, `T_ice,min(ω) ≤ 0`, N·m: the zero-fuel torque
+    /// from [`Engine::zero_fuel`]'s source, times the overrun policy's drag share. The fuel
+    /// is cut at or below it; between it and the map the engine is fuelled on a line.
     pub min_torque: Table1,
+    /// Where the zero-fuel torque came from.
+    pub zero_fuel: ZeroFuelTorque,
+    /// Of [`Engine::min_torque`]'s speed nodes, how many took their zero-fuel torque from the
+    /// map's own Willans line (the others from the closed-throttle table).
+    pub zero_fuel_from_map: usize,
+    /// The ECU's throttle in overrun.
+    pub overrun: Overrun,
     /// Idle speed, rad/s.
     pub idle_speed: f64,
     /// Highest speed, rad/s.
@@ -130,6 +139,87 @@ pub struct EngineSpec {
     pub lhv_j_per_kg: f64,
     /// Fuel density, kg/m³.
     pub fuel_density_kg_m3: f64,
+    /// Where the zero-fuel (motoring) torque comes from.
+    pub zero_fuel: ZeroFuelTorque,
+    /// What the ECU does with the throttle in overrun (fuel cut).
+    pub overrun: Overrun,
+}
+
+/// Where the engine's zero-fuel torque comes from: the torque at which a fuelled engine's
+/// fuel reaches zero, which is also the torque it delivers with the fuel cut (spec section 1,
+/// third revision: the two are one quantity, from one source).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZeroFuelTorque {
+    /// The Willans line of the map's two lightest rows, extrapolated to zero fuel at each
+    /// speed node: `T_0 = T_1 − ṁ(T_1)·(T_2 − T_1)/(ṁ(T_2) − ṁ(T_1))`. Between `T_0` and the
+    /// map the marginal fuel is the map's lightest-load slope. Where a node's rows do not
+    /// cross zero fuel below zero torque (padding: constant BSFC), that node takes the
+    /// closed-throttle table's value; [`Engine::zero_fuel_nodes`] counts them.
+    #[default]
+    Map,
+    /// The torque-limits file's closed-throttle column (for SI41/SI95 ADVISOR's motoring
+    /// correlation). It lies below the map's own line for SI95, so the line from it to the
+    /// map is flatter than the map: the engine beats its own map at light load. Kept to
+    /// compare with earlier results.
+    ClosedThrottleTable,
+}
+
+impl ZeroFuelTorque {
+    /// The name used in scenario files and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ZeroFuelTorque::Map => "map",
+            ZeroFuelTorque::ClosedThrottleTable => "closed_throttle_table",
+        }
+    }
+}
+
+/// What the ECU does with the throttle while the fuel is cut in overrun.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "policy")]
+pub enum Overrun {
+    /// The throttle stays closed: the engine drags at its zero-fuel torque `T_0(ω)`.
+    ThrottleClosed,
+    /// The throttle opens to cut the pumping loss: the engine drags at
+    /// `drag_share · T_0(ω)` (0 < share ≤ 1, the friction's share of the motoring torque),
+    /// so the fuel is cut from that torque down. Between it and the map the fuel follows the
+    /// line from zero fuel there to the map's lightest row: steeper than the map's slope.
+    ThrottleOpen {
+        /// The friction's share of the closed-throttle motoring torque.
+        drag_share: f64,
+    },
+}
+
+impl Overrun {
+    /// The factor on `T_0` that gives the drag torque with the fuel cut.
+    pub fn drag_share(self) -> f64 {
+        match self {
+            Overrun::ThrottleClosed => 1.0,
+            Overrun::ThrottleOpen { drag_share } => drag_share,
+        }
+    }
+
+    /// The name used in scenario files and outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Overrun::ThrottleClosed => "throttle_closed",
+            Overrun::ThrottleOpen { .. } => "throttle_open",
+        }
+    }
+}
+
+/// The zero-fuel torque at one speed node by the Willans line through the map's rows
+/// `(t1, m1)` and `(t2, m2)`, N·m; `None` when the line does not reach zero fuel below zero
+/// torque (no positive slope, or a crossing at or above zero) or reaches it absurdly low
+/// (below `floor`).
+fn willans_zero_fuel(t1: f64, m1: f64, t2: f64, m2: f64, floor: f64) -> Option<f64> {
+    let slope = (m2 - m1) / (t2 - t1);
+    if slope.is_nan() || slope <= 0.0 {
+        return None;
+    }
+    let t0 = t1 - m1 / slope;
+    (t0 < -1e-9 && t0 >= floor).then_some(t0)
 }
 
 impl Engine {
@@ -142,19 +232,18 @@ impl Engine {
             spec.max_torque.1,
             OutOfRange::Clamp,
         )?;
-        let min_torque = Table1::new(
+        let table = Table1::new(
             &format!("{name} closed-throttle torque"),
             spec.min_torque.0,
             spec.min_torque.1,
             OutOfRange::Clamp,
         )?;
-        if let Some(i) = min_torque.values().iter().position(|&t| t > 0.0) {
-            return Err(Error::Table {
-                table: min_torque.name().into(),
-                problem: format!(
-                    "node {i} is {} N·m; the closed-throttle torque must be ≤ 0",
-                    min_torque.values()[i]
-                ),
+        let share = spec.overrun.drag_share();
+        if !(share > 0.0 && share <= 1.0) {
+            return Err(Error::Parameter {
+                name: "open_throttle_drag_share".into(),
+                value: share,
+                problem: "must be in (0, 1]: the friction's share of the motoring torque".into(),
             });
         }
         let (nw, nt) = (map.speed.len(), map.torque.len());
@@ -179,6 +268,78 @@ impl Engine {
                 ),
             });
         }
+        if let Some(i) = table.values().iter().position(|&t| t > 0.0) {
+            return Err(Error::Table {
+                table: table.name().into(),
+                problem: format!(
+                    "node {i} is {} N·m; the closed-throttle torque must be ≤ 0",
+                    table.values()[i]
+                ),
+            });
+        }
+        // The zero-fuel torque, then the drag with the fuel cut. From the map it is taken on
+        // a speed axis 16 times finer than the map's, each node from the map's rows
+        // interpolated at its speed, so that between the map's speeds the line to zero fuel
+        // stays the continuation of the map's first segment (a table on the map's own nodes
+        // would interpolate the cut torque and the zero-torque fuel separately, and their
+        // ratio falls up to 3 % below the map's slope between SI95's nodes).
+        let mut from_map = 0;
+        let min_torque = match spec.zero_fuel {
+            ZeroFuelTorque::ClosedThrottleTable if share == 1.0 => table,
+            ZeroFuelTorque::ClosedThrottleTable => Table1::new(
+                &format!("{name} drag torque with the fuel cut"),
+                table.axis().nodes().to_vec(),
+                table.values().iter().map(|t| t * share).collect(),
+                OutOfRange::Clamp,
+            )?,
+            ZeroFuelTorque::Map => {
+                const FINER: usize = 16;
+                let row = |j: usize, w: f64| -> f64 {
+                    let k = map
+                        .speed
+                        .partition_point(|&x| x <= w)
+                        .clamp(1, nw.max(2) - 1);
+                    if nw < 2 {
+                        return map.fuel[j];
+                    }
+                    let (w0, w1) = (map.speed[k - 1], map.speed[k]);
+                    let f = ((w - w0) / (w1 - w0)).clamp(0.0, 1.0);
+                    map.fuel[(k - 1) * nt + j] * (1.0 - f) + map.fuel[k * nt + j] * f
+                };
+                let mut speeds = Vec::with_capacity((nw.max(1) - 1) * FINER + 1);
+                for i in 0..nw {
+                    speeds.push(map.speed[i]);
+                    if i + 1 < nw {
+                        let (w0, w1) = (map.speed[i], map.speed[i + 1]);
+                        speeds.extend((1..FINER).map(|k| w0 + (w1 - w0) * k as f64 / FINER as f64));
+                    }
+                }
+                let drag = speeds
+                    .iter()
+                    .map(|&w| {
+                        let by_map = (nt >= 2)
+                            .then(|| {
+                                willans_zero_fuel(
+                                    map.torque[0],
+                                    row(0, w),
+                                    map.torque[1],
+                                    row(1, w),
+                                    -max_torque.eval(w).abs(),
+                                )
+                            })
+                            .flatten();
+                        from_map += usize::from(by_map.is_some());
+                        by_map.unwrap_or_else(|| table.eval(w).min(0.0)) * share
+                    })
+                    .collect();
+                Table1::new(
+                    &format!("{name} zero-fuel torque"),
+                    speeds,
+                    drag,
+                    OutOfRange::Clamp,
+                )?
+            }
+        };
         let (torque, fuel, emissions) = if map.torque.first().is_some_and(|&t| t > 0.0) {
             if nt < 2 {
                 return Err(Error::Table {
@@ -247,6 +408,9 @@ impl Engine {
             fuel: fuel_table,
             max_torque,
             min_torque,
+            zero_fuel: spec.zero_fuel,
+            zero_fuel_from_map: from_map,
+            overrun: spec.overrun,
             idle_speed: spec.idle_speed,
             max_speed,
             fuel_cut_speed: spec.fuel_cut_speed,
@@ -398,6 +562,8 @@ pub(crate) mod tests {
                 fuel_cut_speed: 110.0,
                 lhv_j_per_kg: 42.6e6,
                 fuel_density_kg_m3: 749.0,
+                zero_fuel: ZeroFuelTorque::ClosedThrottleTable,
+                overrun: Overrun::ThrottleClosed,
             },
         )
         .unwrap()
@@ -471,6 +637,8 @@ pub(crate) mod tests {
                 fuel_cut_speed: 120.0,
                 lhv_j_per_kg: 42.6e6,
                 fuel_density_kg_m3: 749.0,
+                zero_fuel: ZeroFuelTorque::ClosedThrottleTable,
+                overrun: Overrun::ThrottleClosed,
             },
         )
         .unwrap();
@@ -495,6 +663,8 @@ pub(crate) mod tests {
                     fuel_cut_speed: 120.0,
                     lhv_j_per_kg: 42.6e6,
                     fuel_density_kg_m3: 749.0,
+                    zero_fuel: ZeroFuelTorque::ClosedThrottleTable,
+                    overrun: Overrun::ThrottleClosed,
                 },
             )
         };

@@ -47,6 +47,8 @@ pub fn engine() -> Engine {
             fuel_cut_speed: 115.0,
             lhv_j_per_kg: 42.6e6,
             fuel_density_kg_m3: 749.0,
+            zero_fuel: emsopt_core::engine::ZeroFuelTorque::ClosedThrottleTable,
+            overrun: emsopt_core::engine::Overrun::ThrottleClosed,
         },
     )
     .unwrap()

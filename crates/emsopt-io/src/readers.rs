@@ -292,6 +292,8 @@ pub fn engine(map: &CsvFile, limits: &CsvFile, spec: EngineSpecEdge) -> Result<E
             fuel_cut_speed: spec.fuel_cut_speed_rpm * RPM,
             lhv_j_per_kg: spec.lhv_mj_per_kg * 1e6,
             fuel_density_kg_m3: spec.fuel_density_kg_per_l * 1000.0,
+            zero_fuel: spec.zero_fuel,
+            overrun: spec.overrun,
         },
     )
     .map_err(Error::model(format!("{} / {}", map.label, limits.label)))
@@ -310,6 +312,10 @@ pub struct EngineSpecEdge {
     pub lhv_mj_per_kg: f64,
     /// Density, kg/L.
     pub fuel_density_kg_per_l: f64,
+    /// Where the zero-fuel torque comes from.
+    pub zero_fuel: emsopt_core::engine::ZeroFuelTorque,
+    /// The ECU's throttle in overrun.
+    pub overrun: emsopt_core::engine::Overrun,
 }
 
 /// A battery table `soc` (fraction or `soc_pct`), `voc_v`, `r_dis_ohm`, `r_chg_ohm`.

@@ -12,7 +12,7 @@ use emsopt_core::battery::Battery;
 use emsopt_core::case2::{Bl2Settings, Rt2Gains};
 use emsopt_core::cycle::Cycle;
 use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
-use emsopt_core::engine::{Engine, FuelCutRule};
+use emsopt_core::engine::{Engine, FuelCutRule, Overrun, ZeroFuelTorque};
 use emsopt_core::error::Number;
 use emsopt_core::gearbox::{Gearbox, ShiftRule};
 use emsopt_core::lambda_control::PiGains;
@@ -161,6 +161,19 @@ pub struct EngineSection {
     /// or `"non_positive_torque"` (the first revision's rule, any torque ≤ 0, kept for
     /// comparison).
     pub fuel_cut_rule: FuelCutRule,
+    /// Where the zero-fuel (motoring) torque comes from: `"map"` (the Willans line of the
+    /// map's two lightest rows extrapolated to zero fuel, per speed node: one engine from
+    /// zero fuel to the map; spec section 1) or `"closed_throttle_table"` (the limits file's
+    /// closed-throttle column, ADVISOR's motoring correlation; for SI95 it lets the engine
+    /// beat its own map at light load, kept for comparison).
+    pub zero_fuel_torque: ZeroFuelTorque,
+    /// What the ECU does with the throttle while the fuel is cut in overrun:
+    /// `"throttle_closed"` (the engine drags at its zero-fuel torque) or `"throttle_open"`
+    /// (opened to cut the pumping loss: it drags at `open_throttle_drag_share` of it).
+    pub overrun: OverrunPolicy,
+    /// With `overrun = "throttle_open"`: the friction's share of the motoring torque, in
+    /// (0, 1] (ASSUMED 0.6: pumping is roughly 40 % of the motoring loss at closed throttle).
+    pub open_throttle_drag_share: f64,
     /// Lower heating value, MJ/kg (ADVISOR: 42.6).
     pub lhv_mj_per_kg: f64,
     /// Fuel density, kg/L (ADVISOR: 0.749).
@@ -179,11 +192,54 @@ impl Default for EngineSection {
             idle_speed_rpm: 800.0,
             fuel_cut_speed_rpm: 1100.0,
             fuel_cut_rule: FuelCutRule::ClosedThrottle,
+            zero_fuel_torque: ZeroFuelTorque::Map,
+            overrun: OverrunPolicy::ThrottleClosed,
+            open_throttle_drag_share: 0.6,
             lhv_mj_per_kg: 42.6,
             fuel_density_kg_per_l: 0.749,
             emission_weights: Default::default(),
         }
     }
+}
+
+/// The provenance line of an engine's zero-fuel torque and overrun policy.
+fn zero_fuel_provenance(engine: &Engine) -> String {
+    let nodes = engine.min_torque.axis().nodes().len();
+    let t = engine.min_torque.values();
+    let (lo, hi) = t
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let source = match engine.zero_fuel {
+        ZeroFuelTorque::Map if engine.zero_fuel_from_map == nodes => {
+            "the map's own Willans line (its two lightest rows) extrapolated to zero fuel at every speed".to_string()
+        }
+        ZeroFuelTorque::Map => format!(
+            "the map's own Willans line at {} of {nodes} speeds, the closed-throttle table at the others (the map's rows there do not reach zero fuel below zero torque)",
+            engine.zero_fuel_from_map
+        ),
+        ZeroFuelTorque::ClosedThrottleTable => "the torque-limits file's closed-throttle column (engine.zero_fuel_torque = \"closed_throttle_table\", for comparison: below the map's own line the engine beats its map at light load)".to_string(),
+    };
+    let overrun = match engine.overrun {
+        Overrun::ThrottleClosed => "the throttle closed (engine.overrun = \"throttle_closed\"): the engine drags at its zero-fuel torque".to_string(),
+        Overrun::ThrottleOpen { drag_share } => format!(
+            "the throttle opened to cut pumping (engine.overrun = \"throttle_open\"): the engine drags at {drag_share} of its zero-fuel torque (ASSUMED share)"
+        ),
+    };
+    format!(
+        "engine zero-fuel torque: {source}; in overrun {overrun}; drag with the fuel cut {lo:.1} to {hi:.1} N·m"
+    )
+}
+
+/// `engine.overrun`: the ECU's throttle while the fuel is cut.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OverrunPolicy {
+    /// Closed: the engine drags at its zero-fuel torque.
+    ThrottleClosed,
+    /// Opened to cut the pumping loss: it drags at `open_throttle_drag_share` of it.
+    ThrottleOpen,
 }
 
 /// `[alternator]`.
@@ -588,7 +644,7 @@ impl Default for StrategiesSection {
             rt1: PiGains {
                 s0: 3.6,
                 kp: 640.0,
-                ki: 0.1,
+                ki: 0.01,
             },
             bl2: Bl2Settings::default(),
             grid2: DualSearchGrid::default(),
@@ -768,6 +824,12 @@ impl Resolver<'_> {
                 "positive",
             ),
             (
+                "open_throttle_drag_share",
+                e.open_throttle_drag_share,
+                e.open_throttle_drag_share > 0.0 && e.open_throttle_drag_share <= 1.0,
+                "in (0, 1]: the friction's share of the motoring torque",
+            ),
+            (
                 "fuel_density_kg_per_l",
                 e.fuel_density_kg_per_l,
                 e.fuel_density_kg_per_l > 0.0,
@@ -787,6 +849,13 @@ impl Resolver<'_> {
             fuel_cut_speed_rpm: e.fuel_cut_speed_rpm,
             lhv_mj_per_kg: e.lhv_mj_per_kg,
             fuel_density_kg_per_l: e.fuel_density_kg_per_l,
+            zero_fuel: e.zero_fuel_torque,
+            overrun: match e.overrun {
+                OverrunPolicy::ThrottleClosed => Overrun::ThrottleClosed,
+                OverrunPolicy::ThrottleOpen => Overrun::ThrottleOpen {
+                    drag_share: e.open_throttle_drag_share,
+                },
+            },
         };
         let mut engine: Engine = if DataRef::is_file(&e.source) {
             let limits = e.torque_limits.as_ref().ok_or_else(|| Error::Scenario {
@@ -832,6 +901,7 @@ impl Resolver<'_> {
                 "cost: fuel + {hc}·HC + {co}·CO + {nox}·NOx (kg of fuel per kg, engine.emission_weights; paper Remark 1): every optimising strategy minimises it"
             ));
         }
+        provenance.push(zero_fuel_provenance(&engine));
         provenance.push(match e.fuel_cut_rule {
             FuelCutRule::ClosedThrottle => "fuel cut-off: at or below the closed-throttle torque T_ice,min(ω), part throttle on the Willans line between it and zero torque (engine.fuel_cut_rule = \"closed_throttle\")".to_string(),
             FuelCutRule::NonPositiveTorque => "fuel cut-off: at any engine torque ≤ 0, the first revision's rule that counts alternator energy in gentle decelerations as free (engine.fuel_cut_rule = \"non_positive_torque\", for comparison only)".to_string(),
