@@ -22,11 +22,14 @@ pub struct Supercap {
     pub resistance_ohm: f64,
     /// Lower end of the operating band U_c,min, V, above the battery voltage (assumed).
     pub voltage_min_v: f64,
-    /// Upper end of the operating band U_c,max, V (the module's rated 16 V).
+    /// Upper end of the operating band U_c,max, V (the module's rated 16 V; the paper's band
+    /// tops out at 16.2 V).
     pub voltage_max_v: f64,
     /// Hard lower limit, V: below it the eSC cannot be fed (assumed).
     pub hard_min_v: f64,
-    /// Hard upper limit, V (the module's absolute maximum 17 V, less a margin: assumed).
+    /// Hard upper limit, V: the module's rated 16 V (BMOD0500 P016 datasheet; its absolute
+    /// maximum is 17 V for 1 s). The paper's band top, 16.2 V, is an option: set both this
+    /// and `voltage_max_v` to 16.2.
     pub hard_max_v: f64,
     /// Discharge current limit, A (BMOD0500: 2000 A peak for 1 s; assumed continuous).
     pub current_max_a: f64,
@@ -43,7 +46,7 @@ impl Default for Supercap {
             voltage_min_v: 13.5,
             voltage_max_v: 16.0,
             hard_min_v: 13.0,
-            hard_max_v: 16.5,
+            hard_max_v: 16.0,
             current_max_a: 600.0,
             battery_margin_v: 0.1,
         }

@@ -486,6 +486,11 @@ pub struct Opti2 {
     pub lambda2_0: f64,
     /// s1 and s2(0).
     pub s: (f64, f64),
+    /// The supercapacitor's equivalence factor on the last step, `−λ2/(C_sc·U_c(T))`: the
+    /// marginal fuel price of a joule left in it at the end (λ2(T) is the multiplier of
+    /// the end condition on U_c), what a net change of its energy is corrected at. NaN
+    /// when the run has no steps.
+    pub s2_end: f64,
     /// Full passes of the cycle used.
     pub iterations: usize,
     /// Whether both tolerances were met (else the closest run found is reported).
@@ -864,11 +869,15 @@ pub fn solve_opti2_with(
     progress.start("OPTI2 shooting (s1 trials)", 0);
     // The aimed searches take another path to the root than the bracketed ones, through
     // other λ2 plans: where one of those cannot be driven (the supercapacitor runs dry) or a
-    // search finds no root, the bracketed searches run instead, from the start.
+    // search finds no root, the other search runs instead, from the start (the bracketed
+    // after the aimed, the aimed after the bracketed); the first error stands if both fail.
     let outer = match search_s1(net, soc0, u_c0, st, guess, &passes, progress) {
-        Err(crate::Error::NoAdmissibleControl { .. } | crate::Error::Shooting(_)) if st.aim => {
-            let bracketed = Opti2Settings { aim: false, ..*st };
-            search_s1(net, soc0, u_c0, &bracketed, guess, &passes, progress)
+        Err(e @ (crate::Error::NoAdmissibleControl { .. } | crate::Error::Shooting(_))) => {
+            let other = Opti2Settings {
+                aim: !st.aim,
+                ..*st
+            };
+            search_s1(net, soc0, u_c0, &other, guess, &passes, progress).map_err(|_| e)
         }
         other => other,
     };
@@ -895,7 +904,16 @@ pub fn solve_opti2_with(
         && run.delta_soc().abs() <= st.battery.tolerance
         && run.delta_u_c().abs() <= st.supercap.tolerance;
     let lambda2_0 = plan.first().map_or(0.0, |p| p.1);
+    let s2_end = run
+        .history
+        .as_ref()
+        .and_then(|h| h.last())
+        .and_then(|r| r.decision.lambda2)
+        .map_or(f64::NAN, |l2| {
+            -l2 / (net.supercap.capacitance_f * run.u_c_end)
+        });
     Ok(Opti2 {
+        s2_end,
         lambda1,
         lambda2_0,
         s: (shot.x, -lambda2_0 / (u_c0 * net.supercap.capacitance_f)),

@@ -132,6 +132,12 @@ impl Totals {
         self.fuel_kg - s * (self.battery_inner_j + self.supercap_j) / lhv
     }
 
+    /// Fuel corrected with each store's energy at its own price, kg:
+    /// `m_corr = m_fuel − (s_bat·ΔE_bat + s_sc·ΔE_sc) / Q_lhv`.
+    pub fn corrected_fuel_each_kg(&self, s_battery: f64, s_supercap: f64, lhv: f64) -> f64 {
+        self.fuel_kg - (s_battery * self.battery_inner_j + s_supercap * self.supercap_j) / lhv
+    }
+
     fn add_drivetrain(&mut self, s: &DriveStep, t_ice: f64, fuel_rate: f64, lhv: f64) {
         let dt = s.dt_s;
         let p_ice = t_ice * s.omega_ice;

@@ -244,8 +244,12 @@ pub struct StrategySummary {
     pub supercap_energy_residual_j: Option<f64>,
     /// Fuel corrected for the net change of stored energy, g.
     pub fuel_corrected_g: f64,
-    /// Fuel price of a joule stored used for the correction (equivalence factor), –.
+    /// Fuel price of a joule stored in the battery used for the correction (equivalence
+    /// factor), –.
     pub correction_factor: f64,
+    /// Fuel price of a joule stored in the supercapacitor used for the correction (case 2), –.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub correction_factor_supercap: Option<f64>,
     /// Saving of the corrected fuel against the baseline's corrected fuel, %.
     pub corrected_saving_pct: Option<f64>,
     /// Co-state λ1 (constant for OPTI, final estimate for RT), J (`−s·U_oc·Q_bat`).
@@ -308,13 +312,16 @@ pub struct Summary {
 }
 
 /// Method of the stored-energy correction, as said in every summary.
-pub const CORRECTION_METHOD: &str = "fuel_corrected_g = fuel_g − s · ΔE_stored / Q_lhv, where ΔE_stored is the \
-change of the battery's inner energy Σ U_oc·(−I_stored)·Δt over the cycle (I_stored the charge stored: \
-I_bat discharging, η_coul·I_bat charging) and s the fuel price of a stored joule (battery inner energy \
-and, in case 2, the supercapacitor's ½·C·U_c² change, summed as Σ Ū_c·(−I_sc)·Δt at the mid-step \
-voltage, which equals it). All strategies of a case share one s: that case's OPTI equivalence factor when it ran \
-(the marginal price of stored energy at the optimum), else the other case's, else 1/(η̄_engine·η̄_alternator) \
-of the baseline run (the mean price along its chain).";
+pub const CORRECTION_METHOD: &str = "fuel_corrected_g = fuel_g − (s · ΔE_bat + s_sc · ΔE_sc) / Q_lhv, where ΔE_bat \
+is the change of the battery's inner energy Σ U_oc·(−I_stored)·Δt over the cycle (I_stored the charge stored: \
+I_bat discharging, η_coul·I_bat charging), ΔE_sc the supercapacitor's ½·C·U_c² change (summed as \
+Σ Ū_c·(−I_sc)·Δt at the mid-step voltage, which equals it), and each store's energy is priced at its own \
+marginal fuel price at the case's optimum. The battery's s, shared by all strategies of a case: that case's OPTI \
+equivalence factor when it converged, else the other case's, else 1/(η̄_engine·η̄_alternator) of the baseline run \
+(the mean price along its chain). The supercapacitor's s_sc: OPTI2's −λ2/(C·U_c) on the cycle's last step \
+(λ2 at the end is the multiplier of the end condition on U_c; where ΔU_c jumps over zero with s2, as when free \
+braking energy can fill the supercapacitor or not at the same fuel, that price is where it jumps), else the \
+battery's s.";
 
 /// The price of stored energy used for a case, and where it comes from.
 pub fn correction_price(study: &Study, case: Case) -> (f64, &'static str) {
@@ -355,6 +362,30 @@ pub fn correction_price(study: &Study, case: Case) -> (f64, &'static str) {
     }
 }
 
+/// The price of the supercapacitor's stored energy (case 2), and where it comes from: OPTI2's
+/// equivalence factor on its last step when OPTI2 ran, else the battery's price for case 2.
+pub fn supercap_price(study: &Study) -> (f64, &'static str) {
+    study
+        .results
+        .iter()
+        .find(|r| r.strategy == Strategy::OPTI2)
+        .and_then(|r| r.s_supercap)
+        .map_or_else(
+            || {
+                (
+                    correction_price(study, Case::Dual).0,
+                    "the battery's price (OPTI2 did not run)",
+                )
+            },
+            |s| {
+                (
+                    s,
+                    "OPTI2's supercapacitor equivalence factor at the cycle's end",
+                )
+            },
+        )
+}
+
 impl Summary {
     /// Builds the summary of a study.
     pub fn new(setup: &Setup, study: &Study) -> Summary {
@@ -371,17 +402,16 @@ impl Summary {
                 .iter()
                 .find(move |r| r.strategy == Strategy::new(method, case))
         };
+        let s_sc = supercap_price(study).0;
+        // Each store at its own price; case 1 has no supercapacitor energy to price.
+        let corrected = |t: &emsopt_core::simulate::Totals, case: Case| {
+            t.corrected_fuel_each_kg(price(case).0, s_sc, lhv)
+        };
         let dp = |case: Case| {
-            of(Method::DynamicProgramming, case)
-                .map(|r| r.totals().corrected_fuel_kg(price(case).0, lhv) * 1e3)
+            of(Method::DynamicProgramming, case).map(|r| corrected(r.totals(), case) * 1e3)
         };
         let baseline = |case: Case| {
-            of(Method::Baseline, case).map(|r| {
-                (
-                    r.totals().fuel_kg,
-                    r.totals().corrected_fuel_kg(price(case).0, lhv),
-                )
-            })
+            of(Method::Baseline, case).map(|r| (r.totals().fuel_kg, corrected(r.totals(), case)))
         };
         let strategies = study
             .results
@@ -390,7 +420,7 @@ impl Summary {
                 let t = r.totals();
                 let fuel_g = t.fuel_kg * 1e3;
                 let (s_corr, _) = price(r.case());
-                let corr_g = t.corrected_fuel_kg(s_corr, lhv) * 1e3;
+                let corr_g = corrected(t, r.case()) * 1e3;
                 let base = baseline(r.case());
                 StrategySummary {
                     strategy: r.strategy,
@@ -430,6 +460,7 @@ impl Summary {
                     },
                     fuel_corrected_g: corr_g,
                     correction_factor: s_corr,
+                    correction_factor_supercap: (r.case() == Case::Dual).then_some(s_sc),
                     corrected_saving_pct: base.map(|(_, b)| (1.0 - corr_g / 1e3 / b) * 100.0),
                     lambda_j: r.lambda,
                     s: r.s,
@@ -470,6 +501,10 @@ impl Summary {
                             price(case).1
                         ));
                     }
+                }
+                if study.results.iter().any(|r| r.case() == Case::Dual) {
+                    let (s, why) = supercap_price(study);
+                    m.push_str(&format!(" Supercapacitor: s_sc = {s:.4}, {why}."));
                 }
                 m
             },
@@ -754,6 +789,7 @@ mod tests {
             iterations: None,
             other_side: None,
             converged,
+            s_supercap: None,
         };
         let study = Study {
             results: vec![

@@ -59,6 +59,9 @@ pub struct StrategyResult {
     pub other_side: Option<(f64, f64, f64)>,
     /// For OPTI2: whether both tolerances were met.
     pub converged: Option<bool>,
+    /// For OPTI2: the supercapacitor's equivalence factor at the cycle's end, the price a
+    /// net change of its energy is corrected at ([`emsopt_core::opti::Opti2::s2_end`]).
+    pub s_supercap: Option<f64>,
 }
 
 impl StrategyResult {
@@ -73,6 +76,7 @@ impl StrategyResult {
             iterations: None,
             other_side: None,
             converged: None,
+            s_supercap: None,
         }
     }
 
@@ -443,6 +447,7 @@ impl Context<'_> {
                     s: Some(o.s.0),
                     iterations: Some(o.iterations),
                     converged: Some(o.converged),
+                    s_supercap: o.s2_end.is_finite().then_some(o.s2_end),
                     ..two(o.run)
                 }
             }
