@@ -3,22 +3,21 @@
 //! battery loop keeps RT1's gains.
 //!
 //! Objective per gain set: mean over the training cycles of the fuel corrected for both
-//! stores' energy change (priced at OPTI1's equivalence factor on that cycle), plus 0.1 g
-//! per % of mean |ΔSOC_sc| (of the band) as a light charge-sustaining penalty. The default
-//! is the best set that fills the supercapacitor mainly from braking, as the paper's RT2
-//! does: at least half of its DC/DC energy (over the training cycles) taken while the fuel
-//! is cut, and it must also run on every training cycle with a module of half the
-//! capacitance (250 F). Such a soft loop needs the reserve term (refill while fuelled
-//! below a voltage); without it a soft loop runs a small module dry before a burst. Printed
-//! beside it for comparison: the best set by the objective alone, which refills while
-//! fuelled after each burst.
+//! stores' energy change, each at its own price on that cycle as the summary prices it (the
+//! battery's at OPTI1's equivalence factor, the supercapacitor's at OPTI2's at the cycle's
+//! end), plus 0.1 g per % of mean |ΔSOC_sc| (of the band) as a light charge-sustaining
+//! penalty. A set qualifies only if it holds the supercapacitor as the paper's RT2 does,
+//! |ΔSOC_sc| ≤ 5 % on every training cycle, and runs on every training cycle with a module
+//! of half the capacitance (250 F). Printed beside it: the share of its DC/DC energy taken
+//! while the fuel is cut (a result, not a constraint), and the best set by the objective
+//! alone.
 //!
 //! Run: `cargo run --release -p emsopt-io --example tune_rt2`
 
 use emsopt_core::case2::{Reserve, Rt2, Rt2Gains};
 use emsopt_core::dual::Dual;
 use emsopt_core::lambda_control::PiGains;
-use emsopt_core::opti::solve_opti1;
+use emsopt_core::opti::{solve_opti1, solve_opti2};
 use emsopt_core::simulate::simulate_dual;
 use emsopt_core::single::Single;
 use emsopt_io::scenario::{CycleSection, Scenario};
@@ -47,21 +46,31 @@ fn main() {
                 .expect("training scenario builds")
         })
         .collect();
-    let prices: Vec<f64> = setups
+    let prices: Vec<(f64, f64)> = setups
         .iter()
         .map(|s| {
             let net = Single::new(&s.drive, &s.battery);
-            solve_opti1(net, soc1, &base.opti1_settings())
+            let s1 = solve_opti1(net, soc1, &base.opti1_settings())
                 .expect("OPTI1 solves")
-                .s1
+                .s1;
+            let dual = Dual {
+                drive: &s.drive,
+                battery: &s.battery,
+                supercap: &base.supercap,
+                dcdc: &base.dcdc,
+            };
+            let s2 = solve_opti2(dual, soc2, u0, &base.opti2_settings())
+                .expect("OPTI2 solves")
+                .s2_end;
+            (s1, s2)
         })
         .collect();
-    type Found = (f64, Rt2Gains, f64, f64, f64);
+    type Found = (f64, Rt2Gains, f64, f64, f64, f64);
     let mut best: Option<Found> = None;
     let mut free: Option<Found> = None;
     let mut sets = Vec::new();
-    for s0 in [2.0, 2.4, 2.8, 3.2, 3.6, 4.0] {
-        for kp in [0.0, 5.0, 20.0, 80.0, 320.0] {
+    for s0 in [0.0, 0.8, 1.6, 2.0, 2.4, 2.8, 3.2, 3.6, 4.0] {
+        for kp in [0.0, 5.0, 20.0, 80.0, 320.0, 1280.0] {
             for ki in [0.0, 0.002, 0.01, 0.05, 0.2] {
                 sets.push((
                     PiGains { s0, kp, ki },
@@ -92,9 +101,9 @@ fn main() {
             supercap,
             reserve,
         };
-        let (mut fuel, mut dsc, mut ok) = (0.0, 0.0, true);
+        let (mut fuel, mut dsc, mut ok, mut worst) = (0.0, 0.0, true, 0f64);
         let (mut dc_cut, mut dc_all) = (0.0, 0.0);
-        for (s, &price) in setups.iter().zip(&prices) {
+        for (s, &(s1, s2)) in setups.iter().zip(&prices) {
             let net = Dual {
                 drive: &s.drive,
                 battery: &s.battery,
@@ -104,8 +113,13 @@ fn main() {
             let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
             match simulate_dual(net, &mut c, soc2, u0, false, "RT2") {
                 Ok(r) => {
-                    fuel += r.totals.corrected_fuel_kg(price, s.drive.lhv_j_per_kg) * 1e3;
-                    dsc += (base.supercap.soc(r.u_c_end) - base.supercap.soc(u0)).abs() * 100.0;
+                    fuel += r
+                        .totals
+                        .corrected_fuel_each_kg(s1, s2, s.drive.lhv_j_per_kg)
+                        * 1e3;
+                    let d = (base.supercap.soc(r.u_c_end) - base.supercap.soc(u0)).abs() * 100.0;
+                    dsc += d;
+                    worst = worst.max(d);
                     dc_cut += r.totals.dcdc_in_cut_j;
                     dc_all += r.totals.dcdc_in_j;
                 }
@@ -136,21 +150,24 @@ fn main() {
         let n = setups.len() as f64;
         let score = fuel / n + 0.1 * dsc / n;
         let share = dc_cut / dc_all.max(1e-9) * 100.0;
-        let this = (score, gains, fuel / n, dsc / n, share);
+        let this = (score, gains, fuel / n, dsc / n, share, worst);
         if free.is_none_or(|b| score < b.0) {
             free = Some(this);
         }
-        if share >= 50.0 && best.is_none_or(|b| score < b.0) && survives_half() {
+        if worst <= 5.0 && best.is_none_or(|b| score < b.0) && survives_half() {
             best = Some(this);
         }
     }
     for (what, found) in [
-        ("default (best filling mainly from braking)", best),
+        (
+            "default (best holding |ΔSOC_sc| ≤ 5 % on every cycle)",
+            best,
+        ),
         ("best by the objective alone (for comparison)", free),
     ] {
         match found {
-            Some((score, g, fuel, dsc, share)) => println!(
-                "{what} supercapacitor loop: s0 = {}, kp = {}, ki = {}, reserve below {} V with kp {}: mean corrected fuel {fuel:.3} g, mean |ΔSOC_sc| {dsc:.3} %, DC/DC energy while the fuel is cut {share:.1} %, score {score:.3}",
+            Some((score, g, fuel, dsc, share, worst)) => println!(
+                "{what} supercapacitor loop: s0 = {}, kp = {}, ki = {}, reserve below {} V with kp {}: mean corrected fuel {fuel:.3} g, mean |ΔSOC_sc| {dsc:.3} % (largest {worst:.2} %), DC/DC energy while the fuel is cut {share:.1} %, score {score:.3}",
                 g.supercap.s0, g.supercap.kp, g.supercap.ki, g.reserve.voltage_v, g.reserve.kp
             ),
             None => println!("{what}: no gain set qualifies on every training cycle"),
