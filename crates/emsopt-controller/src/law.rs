@@ -44,12 +44,13 @@ impl Rt1Law {
 }
 
 /// RT2's law: one PI loop on SOC for λ1, one on the supercapacitor state SOC_sc for λ2,
-/// `λ̃2 = −s̃2·U_c(0)·C_sc`, with an optional one-sided reserve term on s̃2:
+/// `λ̃2 = −s̃2·U_c(0)·C_sc`, with optional one-sided reserve and ceiling terms on s̃2:
 ///
-/// `s̃2 = s0 + K_p·e + K_i·∫e dτ + K_r·max(0, SOC_sc,r − SOC_sc)`,
+/// `s̃2 = s0 + K_p·e + K_i·∫e dτ + K_r·max(0, SOC_sc,r − SOC_sc) − K_c·max(0, SOC_sc − SOC_sc,c)`,
 ///
 /// so that a soft loop, which leaves the refilling to the braking phases, still refills
-/// while fuelled once the supercapacitor falls below the energy the next eSC burst needs.
+/// while fuelled once the supercapacitor falls below the energy the next eSC burst needs,
+/// and stops taking even free braking energy once it is above its ceiling.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rt2Law {
     /// Loop on the battery SOC (s1).
@@ -58,6 +59,8 @@ pub struct Rt2Law {
     pub supercap: LambdaControl,
     /// The reserve term on s2 (`gain` 0: off).
     pub reserve: ReserveTerm,
+    /// The ceiling term on s2 (`gain` 0: off).
+    pub ceiling: CeilingTerm,
     /// `U_oc(SOC_sp)·Q_bat`, J.
     pub scale1: f64,
     /// `U_c(0)·C_sc`, J/V.
@@ -81,6 +84,23 @@ impl ReserveTerm {
     }
 }
 
+/// The ceiling term `−K_c·max(0, SOC_sc − SOC_sc,c)` of RT2's supercapacitor loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CeilingTerm {
+    /// SOC_sc,c, the state above which the term acts, fraction of the usable band.
+    pub soc_sc: f64,
+    /// K_c, per unit of SOC_sc.
+    pub gain: f64,
+}
+
+impl CeilingTerm {
+    /// The term's share of s̃2 at measured SOC_sc (≤ 0).
+    #[inline]
+    pub fn estimate(&self, soc_sc: f64) -> f64 {
+        -self.gain * (soc_sc - self.soc_sc).max(0.0)
+    }
+}
+
 /// What [`Rt2Law::costates`] gives: the equivalence factors and co-states.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CostatesEstimate {
@@ -99,7 +119,9 @@ impl Rt2Law {
     #[inline]
     pub fn costates(&self, soc: f64, soc_sc: f64) -> CostatesEstimate {
         let s1 = self.battery.estimate(soc);
-        let s2 = self.supercap.estimate(soc_sc) + self.reserve.estimate(soc_sc);
+        let s2 = self.supercap.estimate(soc_sc)
+            + self.reserve.estimate(soc_sc)
+            + self.ceiling.estimate(soc_sc);
         CostatesEstimate {
             s1,
             s2,
@@ -144,6 +166,7 @@ mod tests {
             battery: LambdaControl::new(g, 0.8),
             supercap: LambdaControl::new(g, 0.5),
             reserve: r,
+            ceiling: CeilingTerm::default(),
             scale1: 1.0,
             scale2: 10.0,
         };
@@ -151,5 +174,32 @@ mod tests {
         assert!((e.s2 - 3.0).abs() < 1e-12);
         assert!((e.lambda2 + 30.0).abs() < 1e-12);
         assert_eq!(law.costates(0.8, 0.7).s2, 2.0);
+    }
+
+    #[test]
+    fn ceiling_acts_only_above_its_state() {
+        let c = CeilingTerm {
+            soc_sc: 0.6,
+            gain: 50.0,
+        };
+        assert_eq!(c.estimate(0.6), 0.0);
+        assert_eq!(c.estimate(0.3), 0.0);
+        assert!((c.estimate(0.62) + 1.0).abs() < 1e-12);
+        let g = PiGains {
+            s0: 2.0,
+            kp: 0.0,
+            ki: 0.0,
+        };
+        let law = Rt2Law {
+            battery: LambdaControl::new(g, 0.8),
+            supercap: LambdaControl::new(g, 0.5),
+            reserve: ReserveTerm::default(),
+            ceiling: c,
+            scale1: 1.0,
+            scale2: 10.0,
+        };
+        // 4 % above the ceiling: s2 = 2 − 50·0.04 = 0, the supercapacitor's energy worthless.
+        assert!(law.costates(0.8, 0.64).s2.abs() < 1e-12);
+        assert_eq!(law.costates(0.8, 0.5).s2, 2.0);
     }
 }

@@ -28,7 +28,7 @@ fn column<'a>(rows: &'a [Vec<&'a str>], head: &[&str], name: &str) -> Vec<&'a st
 /// controller carries its own estimate of the polarisation. RT2 with a stronger
 /// supercapacitor reserve (as tuned for the unregulated plant it lets the supercapacitor fall
 /// below the regulated battery's highest voltage plus the margin).
-const REGULATED: &str = "[alternator]\nregulator_max_v = 14.5\n[battery.polarisation]\nenabled = true\n[strategies.rt2.reserve]\nvoltage_v = 15.6\nkp = 20.0\n";
+const REGULATED: &str = "[alternator]\nregulator_max_v = 14.5\n[battery.polarisation]\nenabled = true\n[strategies.rt2.reserve]\nvoltage_v = 15.6\nkp = 20.0\n[strategies.rt2.ceiling]\nkp = 0.0\n";
 
 /// Replays the run of `case` on `scenario` (TOML text; empty: the bundled default).
 fn replay(case: i32, scenario: &str) {

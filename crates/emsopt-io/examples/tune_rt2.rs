@@ -14,7 +14,7 @@
 //!
 //! Run: `cargo run --release -p emsopt-io --example tune_rt2`
 
-use emsopt_core::case2::{Reserve, Rt2, Rt2Gains};
+use emsopt_core::case2::{Ceiling, Reserve, Rt2, Rt2Gains};
 use emsopt_core::dual::Dual;
 use emsopt_core::lambda_control::PiGains;
 use emsopt_core::opti::{solve_opti1, solve_opti2};
@@ -69,6 +69,7 @@ fn main() {
     let mut best: Option<Found> = None;
     let mut free: Option<Found> = None;
     let mut sets = Vec::new();
+    let off = Ceiling::default();
     for s0 in [0.0, 0.8, 1.6, 2.0, 2.4, 2.8, 3.2, 3.6, 4.0] {
         for kp in [0.0, 5.0, 20.0, 80.0, 320.0, 1280.0] {
             for ki in [0.0, 0.002, 0.01, 0.05, 0.2] {
@@ -78,28 +79,40 @@ fn main() {
                         kp: 0.0,
                         ..Reserve::default()
                     },
+                    off,
                 ));
             }
         }
     }
     // The soft loops that leave the refilling to braking, each with a reserve below which
-    // it refills while fuelled.
+    // it refills while fuelled and a ceiling above which it stops taking braking energy.
     for s0 in [1.6, 2.0, 2.4] {
         for kp in [0.0, 5.0] {
             for ki in [0.0, 0.002] {
-                for voltage_v in [14.6, 15.0, 15.4] {
+                for voltage_v in [14.6, 14.8, 14.9, 15.0, 15.4] {
                     for rkp in [5.0, 20.0, 80.0] {
-                        sets.push((PiGains { s0, kp, ki }, Reserve { voltage_v, kp: rkp }));
+                        let reserve = Reserve { voltage_v, kp: rkp };
+                        sets.push((PiGains { s0, kp, ki }, reserve, off));
+                        for cv in [14.95, 15.0, 15.05] {
+                            for ckp in [80.0, 320.0] {
+                                let ceiling = Ceiling {
+                                    voltage_v: cv,
+                                    kp: ckp,
+                                };
+                                sets.push((PiGains { s0, kp, ki }, reserve, ceiling));
+                            }
+                        }
                     }
                 }
             }
         }
     }
-    for (supercap, reserve) in sets {
+    for (supercap, reserve, ceiling) in sets {
         let gains = Rt2Gains {
             battery: base.strategies.rt2.battery,
             supercap,
             reserve,
+            ceiling,
         };
         let (mut fuel, mut dsc, mut ok, mut worst) = (0.0, 0.0, true, 0f64);
         let (mut dc_cut, mut dc_all) = (0.0, 0.0);
@@ -167,8 +180,9 @@ fn main() {
     ] {
         match found {
             Some((score, g, fuel, dsc, share, worst)) => println!(
-                "{what} supercapacitor loop: s0 = {}, kp = {}, ki = {}, reserve below {} V with kp {}: mean corrected fuel {fuel:.3} g, mean |ΔSOC_sc| {dsc:.3} % (largest {worst:.2} %), DC/DC energy while the fuel is cut {share:.1} %, score {score:.3}",
-                g.supercap.s0, g.supercap.kp, g.supercap.ki, g.reserve.voltage_v, g.reserve.kp
+                "{what} supercapacitor loop: s0 = {}, kp = {}, ki = {}, reserve below {} V with kp {}, ceiling above {} V with kp {}: mean corrected fuel {fuel:.3} g, mean |ΔSOC_sc| {dsc:.3} % (largest {worst:.2} %), DC/DC energy while the fuel is cut {share:.1} %, score {score:.3}",
+                g.supercap.s0, g.supercap.kp, g.supercap.ki, g.reserve.voltage_v, g.reserve.kp,
+                g.ceiling.voltage_v, g.ceiling.kp
             ),
             None => println!("{what}: no gain set qualifies on every training cycle"),
         }

@@ -1,7 +1,7 @@
-//! Fair corrections on every bundled cycle: with each store's energy priced at its own
-//! marginal price (the battery's at the case's OPTI equivalence factor, the supercapacitor's
-//! at OPTI2's at the cycle's end), no strategy's corrected fuel falls below its case's
-//! offline optimum. Ignored in the debug suite (OPTI2 on ten cycles takes minutes there);
+//! Every bundled cycle: with each store's energy priced at its own marginal price (the
+//! battery's at the case's OPTI equivalence factor, the supercapacitor's at OPTI2's at the
+//! cycle's end), no strategy's corrected fuel falls below its case's offline optimum; and
+//! RT2 holds the supercapacitor as the paper's does, |ΔSOC_sc| ≤ 5 %. Ignored in the debug suite (OPTI2 on ten cycles takes minutes there);
 //! CI runs it in a release build:
 //! `cargo test --release -p emsopt-io --test bundled_cycles -- --ignored`.
 
@@ -12,7 +12,7 @@ use std::path::Path;
 
 #[test]
 #[ignore = "minutes in a debug build; CI runs it with --release"]
-fn no_strategy_corrects_below_its_cases_optimum_on_any_bundled_cycle() {
+fn no_strategy_corrects_below_its_optimum_and_rt2_holds_the_supercapacitor() {
     let mut failures = Vec::new();
     for cycle in emsopt_io::bundled::CYCLES {
         let mut sc = Scenario {
@@ -40,6 +40,12 @@ fn no_strategy_corrects_below_its_cases_optimum_on_any_bundled_cycle() {
         );
         let summary = Summary::new(&setup, &study);
         for r in &summary.strategies {
+            if r.strategy == Strategy::RT2 {
+                let d = r.delta_soc_sc_pct.unwrap();
+                if d.abs() > 5.0 {
+                    failures.push(format!("{}: RT2 ends ΔSOC_sc {d:+.2} %", cycle.name));
+                }
+            }
             let opti = summary
                 .strategies
                 .iter()

@@ -15,12 +15,13 @@ const TOP_V: f64 = 14.5;
 
 /// The regulated net: BL1 at 14.3 V, BL2 with its rule (at a set point it drains the
 /// supercapacitor below its floor during eSC bursts), RT2 with a stronger supercapacitor
-/// reserve (as tuned for the unregulated plant it lets the supercapacitor fall below the
-/// battery's highest voltage plus the margin, which the regulated bus lifts to 14.6 V;
-/// its retuning comes with the default switch, docs/model.md).
+/// reserve and no ceiling (as tuned for the unregulated plant, its ceiling at 14.95 V holds
+/// the supercapacitor below the battery's highest voltage plus the margin, which the
+/// regulated bus lifts to 14.6 V, and a burst then runs it under; its retuning comes with
+/// the default switch, docs/model.md).
 fn regulated() -> Scenario {
     let text = format!(
-        "[alternator]\nregulator_max_v = {TOP_V}\n[battery.polarisation]\nenabled = true\n[strategies.bl1]\nsetpoint_v = 14.3\n[strategies.rt2.reserve]\nvoltage_v = 15.6\nkp = 20.0\n"
+        "[alternator]\nregulator_max_v = {TOP_V}\n[battery.polarisation]\nenabled = true\n[strategies.bl1]\nsetpoint_v = 14.3\n[strategies.rt2.reserve]\nvoltage_v = 15.6\nkp = 20.0\n[strategies.rt2.ceiling]\nkp = 0.0\n"
     );
     Scenario::parse("regulated.toml", &text).unwrap()
 }

@@ -11,7 +11,7 @@ use super::search::minimise_dual;
 use crate::flows::Infeasible;
 use crate::hamiltonian::Costates;
 use crate::lambda_control::{LambdaControl, PiGains};
-use crate::law::{ReserveTerm, Rt2Law};
+use crate::law::{CeilingTerm, ReserveTerm, Rt2Law};
 use crate::minimiser::DualSearchGrid;
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
@@ -231,6 +231,31 @@ pub struct Rt2Gains {
     pub supercap: PiGains,
     /// The reserve term added to the supercapacitor loop.
     pub reserve: Reserve,
+    /// The ceiling term subtracted from the supercapacitor loop.
+    pub ceiling: Ceiling,
+}
+
+/// RT2's supercapacitor ceiling: above `voltage_v` the loop's s2 falls by
+/// `kp·(SOC_sc − SOC_sc(voltage_v))`, so that free braking energy stops filling a
+/// supercapacitor that is already above it (`kp` 0: off).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct Ceiling {
+    /// Supercapacitor voltage above which the ceiling term acts, V.
+    pub voltage_v: f64,
+    /// Gain K_c, per unit of SOC_sc (fraction of the usable band).
+    pub kp: f64,
+}
+
+impl Default for Ceiling {
+    /// Off.
+    fn default() -> Self {
+        Ceiling {
+            voltage_v: 16.0,
+            kp: 0.0,
+        }
+    }
 }
 
 /// RT2's supercapacitor reserve: below `voltage_v` the loop's s2 rises by
@@ -246,23 +271,22 @@ pub struct Reserve {
 }
 
 impl Default for Reserve {
-    /// RT2's default reserve (tuned with its loop, [`Rt2Gains::default`]).
+    /// Off (RT2's tuned reserve is in [`Rt2Gains::default`]).
     fn default() -> Self {
         Reserve {
             voltage_v: 15.0,
-            kp: 5.0,
+            kp: 0.0,
         }
     }
 }
 
 impl Default for Rt2Gains {
-    /// Battery loop as RT1's defaults; supercapacitor loop and reserve tuned on WLTC 3b,
-    /// NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis Rural Road, as the best set
-    /// that takes at least half of its DC/DC energy while the fuel is cut and survives a
-    /// 250 F module. The tuner now asks for |ΔSOC_sc| ≤ 5 % on every training cycle
-    /// instead (`cargo run --release -p emsopt-io --example tune_rt2`); the sets that meet
-    /// it fall 0.8–1.0 % behind OPTI2 on the Artemis Rural Road (these: 0.08 %), so these
-    /// gains stay until RT2's law changes (docs/model.md).
+    /// Battery loop as RT1's defaults; supercapacitor loop, reserve and ceiling tuned on
+    /// WLTC 3b, NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis Rural Road, as the
+    /// best set by corrected fuel (each store at its own price) that holds |ΔSOC_sc| ≤ 5 %
+    /// on every training cycle and survives a 250 F module
+    /// (`cargo run --release -p emsopt-io --example tune_rt2`): no PI action, s2 = 2 plus
+    /// the reserve below 15.4 V (K_r = 5) less the ceiling above 14.95 V (K_c = 320).
     fn default() -> Self {
         Rt2Gains {
             battery: PiGains {
@@ -271,11 +295,18 @@ impl Default for Rt2Gains {
                 ki: 0.01,
             },
             supercap: PiGains {
-                s0: 1.6,
-                kp: 5.0,
-                ki: 0.002,
+                s0: 2.0,
+                kp: 0.0,
+                ki: 0.0,
             },
-            reserve: Reserve::default(),
+            reserve: Reserve {
+                voltage_v: 15.4,
+                kp: 5.0,
+            },
+            ceiling: Ceiling {
+                voltage_v: 14.95,
+                kp: 320.0,
+            },
         }
     }
 }
@@ -292,6 +323,10 @@ impl Rt2 {
                 reserve: ReserveTerm {
                     soc_sc: sc.soc(gains.reserve.voltage_v),
                     gain: gains.reserve.kp,
+                },
+                ceiling: CeilingTerm {
+                    soc_sc: sc.soc(gains.ceiling.voltage_v),
+                    gain: gains.ceiling.kp,
                 },
                 scale1: start.bat.u_oc * start.limits.capacity_as,
                 scale2: start.u_c * sc.capacitance_f,
