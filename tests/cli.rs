@@ -1308,3 +1308,78 @@ fn user_values_are_named_by_their_key_before_any_solve() {
     );
     must_contain(&e, &["car.json", "'.json' is neither", ".toml", ".yaml"]);
 }
+
+#[test]
+fn a_sampled_design_runs_as_its_points_list_and_is_reproducible() {
+    let d = tempfile::tempdir().unwrap();
+    let design = |sampler: &str, seed: u64| {
+        format!(
+            "strategies = [\"BL1\", \"RT1\"]\n[design]\nsampler = \"{sampler}\"\ncount = 8\nseed = {seed}\n[design.ranges]\n\"battery.capacity_ah\" = [40.0, 100.0]\n\"alternator.claw_pole.rated_current_a\" = [110, 150]\n"
+        )
+    };
+    for sampler in ["latin_hypercube", "sobol"] {
+        write(d.path(), "a.toml", &design(sampler, 3));
+        write(d.path(), "b.toml", &design(sampler, 3));
+        write(d.path(), "c.toml", &design(sampler, 4));
+        let keys = |name: &str| {
+            let out = format!("{sampler}_{name}_out");
+            succeeds(&["sweep", name, "--out", &out], d.path());
+            // Points finish in any order: the set is what a seed fixes.
+            let mut k = jsonl_keys(&d.path().join(format!("{out}/results.jsonl")));
+            k.sort();
+            k
+        };
+        let (a, b, c) = (keys("a.toml"), keys("b.toml"), keys("c.toml"));
+        assert_eq!(a.len(), 8, "{sampler}: {a:?}");
+        assert_eq!(
+            a, b,
+            "{sampler}: the same seed gives the same points, to the bit"
+        );
+        assert_ne!(a, c, "{sampler}: another seed, other points");
+        // Every point inside its ranges, each key's 8 values in 8 different eighths.
+        let mut eighths = std::collections::HashSet::new();
+        for k in &a {
+            let cap: f64 = k
+                .split(';')
+                .find_map(|kv| kv.strip_prefix("battery.capacity_ah="))
+                .unwrap()
+                .parse()
+                .unwrap();
+            assert!((40.0..100.0).contains(&cap), "{k}");
+            eighths.insert(((cap - 40.0) / 60.0 * 8.0) as usize);
+        }
+        assert_eq!(eighths.len(), 8, "{sampler}: {a:?}");
+        // A rerun resumes: nothing left to run.
+        let out = emsopt(
+            &["sweep", "a.toml", "--out", &format!("{sampler}_a.toml_out")],
+            d.path(),
+        );
+        assert!(out.status.success());
+        must_contain(
+            &String::from_utf8_lossy(&out.stdout),
+            &["ran 0", "skipped 8 already done"],
+        );
+    }
+    write(
+        d.path(),
+        "bad.toml",
+        "[design]\nsampler = \"sobol\"\ncount = 4\nseed = 1\n[design.ranges]\n\"battery.capacity_ah\" = [100.0, 40.0]\n",
+    );
+    must_contain(
+        &fails(&["sweep", "bad.toml"], d.path()),
+        &[
+            "bad.toml",
+            "design.ranges.\"battery.capacity_ah\"",
+            "low < high",
+        ],
+    );
+    write(
+        d.path(),
+        "both.toml",
+        "[axes]\n\"battery.capacity_ah\" = [40]\n[design]\nsampler = \"sobol\"\ncount = 4\nseed = 1\n[design.ranges]\n\"battery.capacity_ah\" = [40.0, 100.0]\n",
+    );
+    must_contain(
+        &fails(&["sweep", "both.toml"], d.path()),
+        &["[design] with [axes]"],
+    );
+}

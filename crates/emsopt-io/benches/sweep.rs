@@ -54,6 +54,24 @@ fn planning(c: &mut Criterion) {
             shard.len()
         })
     });
+    for sampler in ["latin_hypercube", "sobol"] {
+        let text = format!(
+            "strategies = [\"BL2\", \"OPTI2\", \"RT2\"]\n[design]\nsampler = \"{sampler}\"\ncount = 100000\nseed = 1\n[design.ranges]\n\"battery.capacity_ah\" = [40.0, 100.0]\n\"supercap.capacitance_f\" = [500.0, 1000.0]\n"
+        );
+        g.bench_function(
+            format!("100 000-point {sampler} design, shard 1 of 1000"),
+            |b| {
+                b.iter(|| {
+                    let sw =
+                        Sweep::parse("design", &text, Path::new(".")).expect("the design parses");
+                    let shard = sw.shard(1, 1000);
+                    sw.check_values(shard.iter().copied())
+                        .expect("its values build");
+                    shard.len()
+                })
+            },
+        );
+    }
     g.finish();
 }
 

@@ -9,12 +9,14 @@
 //! - [`runner`]: the whole of `emsopt run` from scenario to summary, for every front end;
 //! - [`output`]: summary JSON, time-series CSV, written atomically;
 //! - [`columns`]: the time series' columns, one table of name, unit and value;
-//! - [`sweep`]: design sweeps over scenario keys, resumable and shardable.
+//! - [`sweep`]: design sweeps over scenario keys, resumable and shardable;
+//! - [`design`]: sampled sweep designs (Latin hypercube, Sobol), reproducible from a seed.
 
 pub mod bounded;
 pub mod bundled;
 pub mod columns;
 pub mod csvio;
+pub mod design;
 pub mod error;
 pub mod fastsim;
 pub mod output;

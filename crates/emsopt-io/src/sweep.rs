@@ -12,7 +12,9 @@
 //! "cycle.source" = ["artemis_rural_road", "wltc_class3b"]
 //! ```
 //!
-//! or, instead of `[axes]`, an explicit list: `points = [{ "battery.capacity_ah" = 40 }, …]`.
+//! or, instead of `[axes]`, an explicit list: `points = [{ "battery.capacity_ah" = 40 }, …]`,
+//! or a sampled design, `[design]` (Latin hypercube or Sobol over `[low, high]` ranges,
+//! reproducible from its seed: [`crate::design`]), which becomes such a list.
 //!
 //! A results folder is bound to what produced it: `sweep.json` records a fingerprint
 //! (SHA-256) of the emsopt version, the resolved base scenario (its strategies included),
@@ -70,6 +72,7 @@ struct SweepFile {
     strategies: Option<Vec<Strategy>>,
     axes: Option<toml::Table>,
     points: Option<Vec<toml::Table>>,
+    design: Option<crate::design::Design>,
 }
 
 /// One point of a sweep: values for some scenario keys.
@@ -156,13 +159,20 @@ impl Sweep {
             }
             None => (Scenario::default(), dir.to_path_buf()),
         };
+        let sampled = match (&f.design, &f.points, &f.axes) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                return Err(bad(label, "[design] with [axes] or points: give one (axes: full factorial; points: an explicit list; design: sampled points)".into()))
+            }
+            (Some(d), None, None) => Some(d.points(label, MAX_POINTS)?),
+            (None, _, _) => None,
+        };
         Sweep::new(
             label,
             scenario,
             &base_dir,
             f.strategies.as_deref(),
             f.axes.as_ref(),
-            f.points.as_deref(),
+            sampled.as_deref().or(f.points.as_deref()),
         )
     }
 
@@ -197,7 +207,7 @@ impl Sweep {
                 return Err(bad(label, "both [axes] and points: give one (axes: full factorial; points: an explicit list)".into()))
             }
             (None, None) => {
-                return Err(bad(label, "no [axes] and no points: nothing to sweep. Add e.g. [axes] \"battery.capacity_ah\" = [40, 70, 100]".into()))
+                return Err(bad(label, "no [axes], points or [design]: nothing to sweep. Add e.g. [axes] \"battery.capacity_ah\" = [40, 70, 100]".into()))
             }
             (Some(a), None) => factorial(label, a)?,
             (None, Some(list)) => listed(label, list)?,
