@@ -132,9 +132,9 @@ impl Design {
             .collect()
     }
 
-    /// The design's points as an explicit list (one table per point, the keys in the order
-    /// of `ranges`), or an error naming the setting.
-    pub fn points(&self, label: &str, max_points: usize) -> Result<Vec<toml::Table>> {
+    /// The design's keys (in the order of `ranges`) and its points' values, point-major
+    /// (one value per key a point), or an error naming the setting.
+    pub fn values(&self, label: &str, max_points: usize) -> Result<(Vec<String>, Vec<f64>)> {
         if self.count == 0 || self.count > max_points {
             return Err(bad(
                 label,
@@ -145,21 +145,17 @@ impl Design {
             ));
         }
         let ranges = self.checked_ranges(label)?;
-        let unit = match self.sampler {
+        let mut unit = match self.sampler {
             Sampler::LatinHypercube => latin_hypercube(self.count, ranges.len(), self.seed),
             Sampler::Sobol => sobol(self.count, ranges.len(), self.seed)
                 .map_err(|m| bad(label, format!("design: {m}")))?,
         };
-        Ok(unit
-            .chunks(ranges.len())
-            .map(|u| {
-                ranges
-                    .iter()
-                    .zip(u)
-                    .map(|((k, lo, hi), &x)| (k.clone(), toml::Value::Float(lo + (hi - lo) * x)))
-                    .collect()
-            })
-            .collect())
+        for point in unit.chunks_mut(ranges.len()) {
+            for ((_, lo, hi), x) in ranges.iter().zip(point) {
+                *x = lo + (hi - lo) * *x;
+            }
+        }
+        Ok((ranges.into_iter().map(|(k, _, _)| k).collect(), unit))
     }
 }
 

@@ -159,21 +159,22 @@ impl Sweep {
             }
             None => (Scenario::default(), dir.to_path_buf()),
         };
-        let sampled = match (&f.design, &f.points, &f.axes) {
+        match (&f.design, &f.points, &f.axes) {
             (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
-                return Err(bad(label, "[design] with [axes] or points: give one (axes: full factorial; points: an explicit list; design: sampled points)".into()))
+                Err(bad(label, "[design] with [axes] or points: give one (axes: full factorial; points: an explicit list; design: sampled points)".into()))
             }
-            (Some(d), None, None) => Some(d.points(label, MAX_POINTS)?),
-            (None, _, _) => None,
-        };
-        Sweep::new(
-            label,
-            scenario,
-            &base_dir,
-            f.strategies.as_deref(),
-            f.axes.as_ref(),
-            sampled.as_deref().or(f.points.as_deref()),
-        )
+            (Some(d), None, None) => {
+                Sweep::sampled(label, scenario, &base_dir, f.strategies.as_deref(), d)
+            }
+            (None, _, _) => Sweep::new(
+                label,
+                scenario,
+                &base_dir,
+                f.strategies.as_deref(),
+                f.axes.as_ref(),
+                f.points.as_deref(),
+            ),
+        }
     }
 
     /// A sweep of `scenario` (its paths relative to `base_dir`): `strategies` in place of
@@ -190,18 +191,7 @@ impl Sweep {
         axes: Option<&toml::Table>,
         points: Option<&[toml::Table]>,
     ) -> Result<Sweep> {
-        let base_dir = base_dir.to_path_buf();
-        if let Some(st) = strategies {
-            if st.is_empty() {
-                return Err(bad(label, "strategies = []: name at least one strategy, e.g. [\"BL1\", \"OPTI1\", \"RT1\"]".into()));
-            }
-            scenario.strategies.run = st.to_vec();
-        }
-        // The file's values become the base's `[vehicle]`. A sweep writes no provenance, so
-        // a peer's file's note (what it does not use) is shown by `emsopt run`, not here.
-        scenario.resolve_vehicle(&base_dir)?;
-        let base = toml::Table::try_from(&scenario)
-            .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))?;
+        let base = prepare(label, &mut scenario, base_dir, strategies)?;
         let (axes, points) = match (axes, points) {
             (Some(_), Some(_)) => {
                 return Err(bad(label, "both [axes] and points: give one (axes: full factorial; points: an explicit list)".into()))
@@ -212,6 +202,45 @@ impl Sweep {
             (Some(a), None) => factorial(label, a)?,
             (None, Some(list)) => listed(label, list)?,
         };
+        Sweep::of_points(label, scenario, base_dir.to_path_buf(), base, axes, points)
+    }
+
+    /// A sweep of `scenario` over a sampled design ([`crate::design`]): its points are made
+    /// directly, without a points list in between.
+    pub fn sampled(
+        label: &str,
+        mut scenario: Scenario,
+        base_dir: &Path,
+        strategies: Option<&[Strategy]>,
+        design: &crate::design::Design,
+    ) -> Result<Sweep> {
+        let base = prepare(label, &mut scenario, base_dir, strategies)?;
+        let (axes, values) = design.values(label, MAX_POINTS)?;
+        let points: Vec<Point> = values
+            .chunks(axes.len())
+            .enumerate()
+            .map(|(i, v)| {
+                point(
+                    i,
+                    axes.iter()
+                        .zip(v)
+                        .map(|(k, &x)| (k.clone(), toml::Value::Float(x)))
+                        .collect(),
+                )
+            })
+            .collect();
+        unique(label, &points)?;
+        Sweep::of_points(label, scenario, base_dir.to_path_buf(), base, axes, points)
+    }
+
+    fn of_points(
+        label: &str,
+        scenario: Scenario,
+        base_dir: PathBuf,
+        base: toml::Table,
+        axes: Vec<String>,
+        points: Vec<Point>,
+    ) -> Result<Sweep> {
         let manifest = manifest(label, &base, &base_dir, &points, &scenario.strategies.run)?;
         let sweep = Sweep {
             label: label.to_string(),
@@ -459,6 +488,36 @@ fn listed(label: &str, list: &[toml::Table]) -> Result<(Vec<String>, Vec<Point>)
             point(i, params)
         })
         .collect();
+    unique(label, &points)?;
+    Ok((names, points))
+}
+
+/// The base scenario of a sweep as a table: `strategies` in place of its own, its vehicle
+/// file's values as its `[vehicle]` (a sweep writes no provenance, so a peer's file's note,
+/// what it does not use, is shown by `emsopt run`, not here).
+fn prepare(
+    label: &str,
+    scenario: &mut Scenario,
+    base_dir: &Path,
+    strategies: Option<&[Strategy]>,
+) -> Result<toml::Table> {
+    if let Some(st) = strategies {
+        if st.is_empty() {
+            return Err(bad(
+                label,
+                "strategies = []: name at least one strategy, e.g. [\"BL1\", \"OPTI1\", \"RT1\"]"
+                    .into(),
+            ));
+        }
+        scenario.strategies.run = st.to_vec();
+    }
+    scenario.resolve_vehicle(base_dir)?;
+    toml::Table::try_from(&*scenario)
+        .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))
+}
+
+/// Refuses two points with the same key, by hashing (linear in the points).
+fn unique(label: &str, points: &[Point]) -> Result<()> {
     let mut first: std::collections::HashMap<&str, usize> =
         std::collections::HashMap::with_capacity(points.len());
     for (i, p) in points.iter().enumerate() {
@@ -472,7 +531,7 @@ fn listed(label: &str, list: &[toml::Table]) -> Result<(Vec<String>, Vec<Point>)
             ));
         }
     }
-    Ok((names, points))
+    Ok(())
 }
 
 fn point(index: usize, params: Vec<(String, toml::Value)>) -> Point {
