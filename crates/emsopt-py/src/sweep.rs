@@ -1,5 +1,5 @@
-//! `emsopt.sweep()`: the points of a sweep file's `[axes]` or `points`, run in memory
-//! through `emsopt_io::sweep`, with its checks and its numbers.
+//! `emsopt.sweep()`: the points of a sweep file's `[axes]`, `points` or `[design]`, run in
+//! memory through `emsopt_io::sweep`, with its checks and its numbers.
 
 use crate::errors;
 use crate::run::strategies_of;
@@ -12,11 +12,14 @@ use pyo3::types::{PyDict, PyList};
 
 /// Runs a sweep of `base` (the bundled default when `None`) over `axes` (a dict of dotted
 /// key to a list of values: the full factorial, the last key fastest) or `points` (a list
-/// of dicts of dotted key to value), on `threads` threads (default: one per core). Returns
+/// of dicts of dotted key to value) or `design` (a sweep file's `[design]` as a dict:
+/// sampler, count, seed, ranges), on `threads` threads (default: one per core). Returns
 /// the joined table as JSON text: a list of rows, one per point and strategy, as
 /// `results.csv`. Every (key, value) is checked before any point runs.
 #[pyfunction]
-#[pyo3(signature = (base = None, axes = None, points = None, strategies = None, threads = None, progress = None))]
+#[pyo3(signature = (base = None, axes = None, points = None, strategies = None, threads = None, progress = None, design = None))]
+// The arguments are Python's keyword arguments, each optional.
+#[allow(clippy::too_many_arguments)]
 pub fn sweep(
     py: Python<'_>,
     base: Option<&PyScenario>,
@@ -25,6 +28,7 @@ pub fn sweep(
     strategies: Option<Vec<String>>,
     threads: Option<usize>,
     progress: Option<&Bound<'_, PyAny>>,
+    design: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<String> {
     let base = base.cloned().unwrap_or_else(PyScenario::bundled_default);
     let strategies = strategies.map(|n| strategies_of(&n)).transpose()?;
@@ -45,14 +49,39 @@ pub fn sweep(
         })
         .transpose()?;
     let label = format!("sweep of {}", base.label);
-    let sw = Sweep::new(
-        &label,
-        base.scenario,
-        &base.base,
-        strategies.as_deref(),
-        axes.as_ref(),
-        points.as_deref(),
-    )
+    let sw = match design {
+        Some(_) if axes.is_some() || points.is_some() => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "{label}: design with axes or points: give one"
+            )))
+        }
+        Some(d) => {
+            let design: emsopt_io::design::Design =
+                toml::Value::Table(values::to_table("design", d)?)
+                    .try_into()
+                    .map_err(|e: toml::de::Error| {
+                        pyo3::exceptions::PyValueError::new_err(format!(
+                            "{label}: design: {}",
+                            e.message()
+                        ))
+                    })?;
+            Sweep::sampled(
+                &label,
+                base.scenario,
+                &base.base,
+                strategies.as_deref(),
+                &design,
+            )
+        }
+        None => Sweep::new(
+            &label,
+            base.scenario,
+            &base.base,
+            strategies.as_deref(),
+            axes.as_ref(),
+            points.as_deref(),
+        ),
+    }
     .map_err(errors::io)?;
     let records =
         detached(py, progress, |w| sweeps::run_in_memory(&sw, threads, w))?.map_err(errors::io)?;

@@ -64,3 +64,25 @@ def test_as_frame():
     pd = pytest.importorskip("pandas")
     df = emsopt.sweep(axes={"battery.capacity_ah": [40]}, strategies=["BL1"], as_frame=True)
     assert isinstance(df, pd.DataFrame) and list(df["name"]) == ["BL1"]
+
+
+def test_a_sampled_design_is_the_clis_and_reproducible(cli, tmp_path):
+    design = {"sampler": "latin_hypercube", "count": 4, "seed": 11,
+              "ranges": {"battery.capacity_ah": [40.0, 100.0]}}
+    f = tmp_path / "d.toml"
+    f.write_text(
+        'strategies = ["BL1", "RT1"]\n[design]\nsampler = "latin_hypercube"\ncount = 4\n'
+        'seed = 11\n[design.ranges]\n"battery.capacity_ah" = [40.0, 100.0]\n'
+    )
+    p = cli("sweep", f, "--out", tmp_path / "out")
+    assert p.returncode == 0, p.stderr
+    want = list(csv.DictReader(io.StringIO((tmp_path / "out" / "results.csv").read_text())))
+    rows = emsopt.sweep(design=design, strategies=["BL1", "RT1"])
+    assert [r["point"] for r in rows] == [r["point"] for r in want]
+    assert len({r["point"] for r in rows}) == 4
+    again = emsopt.sweep(design=design, strategies=["BL1", "RT1"])
+    assert [r["point"] for r in again] == [r["point"] for r in rows]
+    with pytest.raises(ValueError, match="design with axes or points"):
+        emsopt.sweep(design=design, axes={"battery.capacity_ah": [40]})
+    with pytest.raises(Exception, match="low < high"):
+        emsopt.sweep(design={**design, "ranges": {"battery.capacity_ah": [100.0, 40.0]}})

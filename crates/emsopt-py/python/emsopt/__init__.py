@@ -241,12 +241,15 @@ def run(scenario: Optional[Scenario] = None, strategies: Optional[Sequence[str]]
 def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[Any]]] = None,
           points: Optional[Sequence[Mapping[str, Any]]] = None,
           strategies: Optional[Sequence[str]] = None, threads: Optional[int] = None,
-          progress: Progress = None, as_frame: bool = False) -> Any:
+          progress: Progress = None, as_frame: bool = False,
+          design: Optional[Mapping[str, Any]] = None) -> Any:
     """Runs a design sweep as ``emsopt sweep`` does, in memory.
 
     base: the scenario swept (the bundled default when None).
     axes: ``{dotted key: [values]}``, the full factorial (the last key fastest), or
-    points: ``[{dotted key: value, ...}, ...]``, an explicit list (give one of the two).
+    points: ``[{dotted key: value, ...}, ...]``, an explicit list, or
+    design: a sweep file's ``[design]``, ``{"sampler": "latin_hypercube" or "sobol",
+    "count": n, "seed": s, "ranges": {dotted key: [low, high]}}`` (give one of the three).
     strategies: names in place of the base's ``strategies.run``.
     threads: worker threads (default: one per core); the numbers do not depend on it.
 
@@ -258,7 +261,7 @@ def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[
     text = _native.sweep(base, None if axes is None else dict(axes),
                          None if points is None else [dict(p) for p in points],
                          _names("strategies", strategies), threads,
-                         _progress(progress))
+                         _progress(progress), None if design is None else dict(design))
     rows = json.loads(text)
     if as_frame:
         try:
