@@ -870,14 +870,18 @@ pub fn solve_opti2_with(
     // The aimed searches take another path to the root than the bracketed ones, through
     // other λ2 plans: where one of those cannot be driven (the supercapacitor runs dry) or a
     // search finds no root, the other search runs instead, from the start (the bracketed
-    // after the aimed, the aimed after the bracketed); the first error stands if both fail.
+    // after the aimed, the aimed after the bracketed); if both fail, the bracketed search's
+    // error (the default method's) is the one reported.
     let outer = match search_s1(net, soc0, u_c0, st, guess, &passes, progress) {
         Err(e @ (crate::Error::NoAdmissibleControl { .. } | crate::Error::Shooting(_))) => {
             let other = Opti2Settings {
                 aim: !st.aim,
                 ..*st
             };
-            search_s1(net, soc0, u_c0, &other, guess, &passes, progress).map_err(|_| e)
+            match search_s1(net, soc0, u_c0, &other, guess, &passes, progress) {
+                Err(_) if !st.aim => Err(e),
+                second => second,
+            }
         }
         other => other,
     };

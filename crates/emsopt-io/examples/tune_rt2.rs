@@ -69,7 +69,10 @@ fn main() {
     let mut best: Option<Found> = None;
     let mut free: Option<Found> = None;
     let mut sets = Vec::new();
-    let off = Ceiling::default();
+    let off = Ceiling {
+        kp: 0.0,
+        ..Ceiling::default()
+    };
     for s0 in [0.0, 0.8, 1.6, 2.0, 2.4, 2.8, 3.2, 3.6, 4.0] {
         for kp in [0.0, 5.0, 20.0, 80.0, 320.0, 1280.0] {
             for ki in [0.0, 0.002, 0.01, 0.05, 0.2] {

@@ -400,3 +400,22 @@ fn opti2_aimed_and_bracketed_reach_the_same_optimum() {
     );
     assert!((a.s.0 - b.s.0).abs() <= 0.01, "s1 {} vs {}", a.s.0, b.s.0);
 }
+
+#[test]
+fn a_partly_given_rt2_term_keeps_its_other_tuned_gain() {
+    let sc = emsopt_io::scenario::Scenario::parse(
+        "t.toml",
+        "[strategies.rt2.ceiling]\nvoltage_v = 15.5\n[strategies.rt2.reserve]\nkp = 20.0\n",
+    )
+    .unwrap();
+    let tuned = emsopt_core::case2::Rt2Gains::default();
+    let g = sc.strategies.rt2;
+    assert_eq!(g.ceiling.voltage_v, 15.5);
+    assert_eq!(
+        g.ceiling.kp, tuned.ceiling.kp,
+        "setting the voltage keeps the gain"
+    );
+    assert_eq!(g.reserve.kp, 20.0);
+    assert_eq!(g.reserve.voltage_v, tuned.reserve.voltage_v);
+    assert!(tuned.ceiling.kp > 0.0 && tuned.reserve.kp > 0.0);
+}

@@ -249,11 +249,12 @@ pub struct Ceiling {
 }
 
 impl Default for Ceiling {
-    /// Off.
+    /// RT2's tuned ceiling ([`Rt2Gains::default`]): a key left out of
+    /// `[strategies.rt2.ceiling]` keeps its tuned value.
     fn default() -> Self {
         Ceiling {
-            voltage_v: 16.0,
-            kp: 0.0,
+            voltage_v: 14.95,
+            kp: 320.0,
         }
     }
 }
@@ -271,11 +272,12 @@ pub struct Reserve {
 }
 
 impl Default for Reserve {
-    /// Off (RT2's tuned reserve is in [`Rt2Gains::default`]).
+    /// RT2's tuned reserve ([`Rt2Gains::default`]): a key left out of
+    /// `[strategies.rt2.reserve]` keeps its tuned value.
     fn default() -> Self {
         Reserve {
-            voltage_v: 15.0,
-            kp: 0.0,
+            voltage_v: 15.4,
+            kp: 5.0,
         }
     }
 }
@@ -299,14 +301,8 @@ impl Default for Rt2Gains {
                 kp: 0.0,
                 ki: 0.0,
             },
-            reserve: Reserve {
-                voltage_v: 15.4,
-                kp: 5.0,
-            },
-            ceiling: Ceiling {
-                voltage_v: 14.95,
-                kp: 320.0,
-            },
+            reserve: Reserve::default(),
+            ceiling: Ceiling::default(),
         }
     }
 }
