@@ -247,8 +247,8 @@ pub struct StrategySummary {
     /// Fuel price of a joule stored in the battery used for the correction (equivalence
     /// factor), –.
     pub correction_factor: f64,
-    /// Fuel price of a joule stored in the supercapacitor used for the correction (case 2), –.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Fuel price of a joule stored in the supercapacitor used for the correction, – (case
+    /// 2 only).
     pub correction_factor_supercap: Option<f64>,
     /// Saving of the corrected fuel against the baseline's corrected fuel, %.
     pub corrected_saving_pct: Option<f64>,
