@@ -155,7 +155,7 @@ pub enum ZeroFuelTorque {
     /// speed node: `T_0 = T_1 − ṁ(T_1)·(T_2 − T_1)/(ṁ(T_2) − ṁ(T_1))`. Between `T_0` and the
     /// map the marginal fuel is the map's lightest-load slope. Where a node's rows do not
     /// cross zero fuel below zero torque (padding: constant BSFC), that node takes the
-    /// closed-throttle table's value; [`Engine::zero_fuel_nodes`] counts them.
+    /// closed-throttle table's value; [`Engine::zero_fuel_from_map`] counts the others.
     #[default]
     Map,
     /// The torque-limits file's closed-throttle column (for SI41/SI95 ADVISOR's motoring
@@ -163,16 +163,6 @@ pub enum ZeroFuelTorque {
     /// map is flatter than the map: the engine beats its own map at light load. Kept to
     /// compare with earlier results.
     ClosedThrottleTable,
-}
-
-impl ZeroFuelTorque {
-    /// The name used in scenario files and outputs.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ZeroFuelTorque::Map => "map",
-            ZeroFuelTorque::ClosedThrottleTable => "closed_throttle_table",
-        }
-    }
 }
 
 /// What the ECU does with the throttle while the fuel is cut in overrun.
@@ -197,14 +187,6 @@ impl Overrun {
         match self {
             Overrun::ThrottleClosed => 1.0,
             Overrun::ThrottleOpen { drag_share } => drag_share,
-        }
-    }
-
-    /// The name used in scenario files and outputs.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Overrun::ThrottleClosed => "throttle_closed",
-            Overrun::ThrottleOpen { .. } => "throttle_open",
         }
     }
 }

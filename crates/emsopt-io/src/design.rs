@@ -25,6 +25,10 @@ use serde::Deserialize;
 /// Most keys a design may sample.
 pub const MAX_KEYS: usize = 1000;
 
+/// Most values (points × keys) a design may make: each becomes a point's parameter, about
+/// 100 bytes held while the sweep runs.
+pub const MAX_VALUES: usize = 4_000_000;
+
 /// `[design]` of a sweep file.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -145,6 +149,17 @@ impl Design {
             ));
         }
         let ranges = self.checked_ranges(label)?;
+        if self.count.saturating_mul(ranges.len()) > MAX_VALUES {
+            return Err(bad(
+                label,
+                format!(
+                    "design.count = {} × {} keys = {} values, at most {MAX_VALUES}: fewer points or keys, or split the design into sweeps",
+                    self.count,
+                    ranges.len(),
+                    self.count.saturating_mul(ranges.len())
+                ),
+            ));
+        }
         let mut unit = match self.sampler {
             Sampler::LatinHypercube => latin_hypercube(self.count, ranges.len(), self.seed),
             Sampler::Sobol => sobol(self.count, ranges.len(), self.seed)
@@ -245,6 +260,31 @@ mod tests {
         }
         assert_eq!(x, latin_hypercube(n, d, 42), "the same seed, the same bits");
         assert_ne!(x, latin_hypercube(n, d, 43));
+    }
+
+    #[test]
+    fn a_design_too_large_is_refused_before_it_is_made() {
+        let mut ranges = toml::Table::new();
+        for k in 0..5 {
+            ranges.insert(
+                format!("k{k}"),
+                toml::Value::Array(vec![0.0.into(), 1.0.into()]),
+            );
+        }
+        let d = Design {
+            sampler: Sampler::Sobol,
+            count: 1_000_000,
+            seed: 0,
+            ranges,
+        };
+        let e = d.values("big.toml", 1_000_000).unwrap_err().to_string();
+        assert!(e.contains("5000000 values"), "{e}");
+        assert!(Design {
+            count: 0,
+            ..d.clone()
+        }
+        .values("t", 10)
+        .is_err());
     }
 
     #[test]
