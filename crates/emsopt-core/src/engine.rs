@@ -166,8 +166,7 @@ pub enum ZeroFuelTorque {
 }
 
 /// What the ECU does with the throttle while the fuel is cut in overrun.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case", tag = "policy")]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Overrun {
     /// The throttle stays closed: the engine drags at its zero-fuel torque `T_0(ω)`.
     ThrottleClosed,
@@ -276,17 +275,19 @@ impl Engine {
             )?,
             ZeroFuelTorque::Map => {
                 const FINER: usize = 16;
-                let row = |j: usize, w: f64| -> f64 {
-                    let k = map
-                        .speed
-                        .partition_point(|&x| x <= w)
-                        .clamp(1, nw.max(2) - 1);
-                    if nw < 2 {
-                        return map.fuel[j];
-                    }
-                    let (w0, w1) = (map.speed[k - 1], map.speed[k]);
-                    let f = ((w - w0) / (w1 - w0)).clamp(0.0, 1.0);
-                    map.fuel[(k - 1) * nt + j] * (1.0 - f) + map.fuel[k * nt + j] * f
+                // The map's two lightest rows over speed, interpolated as the map is.
+                let row = |j: usize| {
+                    Table1::new(
+                        &format!("{name} fuel map row {j}"),
+                        map.speed.clone(),
+                        (0..nw).map(|i| map.fuel[i * nt + j]).collect(),
+                        OutOfRange::Clamp,
+                    )
+                };
+                let rows = if nt >= 2 {
+                    Some((row(0)?, row(1)?))
+                } else {
+                    None
                 };
                 let mut speeds = Vec::with_capacity((nw.max(1) - 1) * FINER + 1);
                 for i in 0..nw {
@@ -299,17 +300,15 @@ impl Engine {
                 let drag = speeds
                     .iter()
                     .map(|&w| {
-                        let by_map = (nt >= 2)
-                            .then(|| {
-                                willans_zero_fuel(
-                                    map.torque[0],
-                                    row(0, w),
-                                    map.torque[1],
-                                    row(1, w),
-                                    -max_torque.eval(w).abs(),
-                                )
-                            })
-                            .flatten();
+                        let by_map = rows.as_ref().and_then(|(r1, r2)| {
+                            willans_zero_fuel(
+                                map.torque[0],
+                                r1.eval(w),
+                                map.torque[1],
+                                r2.eval(w),
+                                -max_torque.eval(w).abs(),
+                            )
+                        });
                         from_map += usize::from(by_map.is_some());
                         by_map.unwrap_or_else(|| table.eval(w).min(0.0)) * share
                     })
