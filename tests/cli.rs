@@ -285,12 +285,25 @@ fn battery_file_needs_its_coulombic_efficiency_and_a_sound_acceptance() {
             &["battery.coulombic_efficiency", "1.2", "(0, 1]"][..],
         ),
         (
-            "[battery.charge_acceptance]\nsoc_pct = [0, 50, 100]\na_per_ah = [0.5, -0.1, 0.1]\n",
+            "[battery.charge_acceptance]\nenabled = true\nsoc_pct = [0, 50, 100]\na_per_ah = [0.5, -0.1, 0.1]\n",
             &["battery.charge_acceptance", "-0.1", "≥ 0"][..],
         ),
         (
-            "[battery.charge_acceptance]\nsoc_pct = [0, 100]\na_per_ah = [0.5, 0.4, 0.1]\n",
+            "[battery.charge_acceptance]\nenabled = true\nsoc_pct = [0, 100]\na_per_ah = [0.5, 0.4, 0.1]\n",
             &["battery.charge_acceptance"][..],
+        ),
+        // Values of a part that is switched off would do nothing: refused, naming the switch.
+        (
+            "[battery.charge_acceptance]\na_per_ah = [0.8, 0.8, 0.65, 0.5, 0.35, 0.2, 0.1]\n",
+            &["battery.charge_acceptance", "enabled = false", "enabled = true"][..],
+        ),
+        (
+            "[battery.polarisation]\nenabled = false\ntau_s = 3.0\n",
+            &["battery.polarisation", "enabled = false"][..],
+        ),
+        (
+            "[alternator]\nregulated = false\nregulator_max_v = 14.5\n",
+            &["regulator_max_v", "regulated = false"][..],
         ),
     ] {
         write(d.path(), "s.toml", toml);
@@ -301,7 +314,7 @@ fn battery_file_needs_its_coulombic_efficiency_and_a_sound_acceptance() {
     write(
         d.path(),
         "s.toml",
-        "[battery.charge_acceptance]\na_per_ah = [0.8, 0.8, 0.65, 0.5, 0.35, 0.2, 0.1]\n",
+        "[battery.charge_acceptance]\nenabled = true\na_per_ah = [0.8, 0.8, 0.65, 0.5, 0.35, 0.2, 0.1]\n",
     );
     let shown = succeeds(&["scenario", "show", "s.toml"], d.path());
     assert!(
@@ -400,7 +413,7 @@ fn one_strategy_failing_keeps_the_others_results() {
     write(
         d.path(),
         "s.toml",
-        "[alternator]\ncurrent_rate_limit_a_per_s = 10.0\n[strategies]\nrun = [\"BL1\", \"DP2\", \"RT1\"]\n",
+        "[alternator]\ncurrent_rate_limit_a_per_s = 10.0\n[battery.polarisation]\nenabled = false\n[strategies]\nrun = [\"BL1\", \"DP2\", \"RT1\"]\n",
     );
     let out = emsopt(
         &["run", "s.toml", "--out", "o", "--no-report", "--json"],
@@ -449,7 +462,8 @@ fn runs_are_deterministic_across_runs_and_thread_counts() {
         }
         walk(v);
     };
-    write(d.path(), "s.toml", "[strategies]\nrun = [\"BL1\", \"OPTI1\", \"RT1\", \"DP1\", \"BL2\", \"RT2\"]\n[strategies.dp]\nsoc_points = 201\n");
+    // DP1 over SOC × the polarisation (the default plant's), on a small grid.
+    write(d.path(), "s.toml", "[strategies]\nrun = [\"BL1\", \"OPTI1\", \"RT1\", \"DP1\", \"BL2\", \"RT2\"]\n[strategies.dp_polarised]\nsoc_points = 21\npolarisation_points = 5\ncontrol_points = 11\n");
     let mut outs = Vec::new();
     for (i, threads) in ["1", "2", "2"].iter().enumerate() {
         let dir = format!("o{i}");

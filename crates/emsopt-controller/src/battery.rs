@@ -194,6 +194,10 @@ pub struct BatteryAt {
     /// (≥ 0; a charge is `I_bat ≥ −charge_limit_a`): its charge acceptance `k_acc(SOC)·Q_nom`
     /// and, on a regulated bus, what keeps the bus at or below the regulator's top.
     pub charge_limit_a: f64,
+    /// The regulator's lowest bus voltage, V (−∞: no lower edge): while the alternator
+    /// delivers short of its maximum, the step's mean bus voltage stays at or above it
+    /// ([`BatteryAt::regulated`]).
+    pub bus_min_v: f64,
     /// The polarisation branch over the step.
     pub pol: PolarisationStep,
 }
@@ -210,6 +214,7 @@ impl BatteryAt {
             r0_dis: r_dis,
             r0_chg: r_chg,
             charge_limit_a,
+            bus_min_v: f64::NEG_INFINITY,
             pol: PolarisationStep::NONE,
         }
     }
@@ -230,22 +235,32 @@ impl BatteryAt {
         }
     }
 
-    /// These figures on a bus regulated at or below `u_max` (V): the charge current is also
-    /// bounded by what keeps the terminal voltage at or below `u_max` throughout the step.
+    /// These figures on a bus regulated inside `[u_min, u_max]` (V; −∞ and +∞ for no edge).
+    /// The lower edge is kept as [`BatteryAt::bus_min_v`], a test on each alternator current
+    /// (it makes the admissible set `{0} ∪ [I_min, I_hi]`, not an interval). The upper: the
+    /// charge current is also bounded by what keeps the terminal voltage at or below `u_max`
+    /// throughout the step.
     /// Under a constant current each branch's voltage moves monotonically towards `R_j·I`;
     /// with every branch charging-polarised or relaxing the same way the voltage's extremes
     /// are at the step's ends, `U(0) = U_oc − Σ U_j(0) − R_chg·I` and
     /// `U(Δt) = U_oc − Σ e_j·U_j(0) − (R_chg + Σ R_j·(1 − e_j))·I`, both linear in `I`. Never
     /// below 0: the bound does not ask for a discharge.
     #[inline]
-    pub fn regulated(self, u_max: f64) -> Self {
+    pub fn regulated(self, u_min: f64, u_max: f64) -> Self {
+        let s = BatteryAt {
+            bus_min_v: u_min,
+            ..self
+        };
+        if !u_max.is_finite() {
+            return s;
+        }
         let [a, b] = self.pol.branches;
         let at_start = (u_max - self.u_oc + (a.u0 + b.u0)) / self.r0_chg;
         let at_end = (u_max - self.u_oc + (a.decay * a.u0 + b.decay * b.u0))
             / (self.r0_chg + (a.r_chg * (1.0 - a.decay) + b.r_chg * (1.0 - b.decay)));
         BatteryAt {
             charge_limit_a: self.charge_limit_a.min(at_start.min(at_end).max(0.0)),
-            ..self
+            ..s
         }
     }
 
@@ -402,8 +417,9 @@ pub struct BatteryRef<'a> {
     pub r_dis: Table1Ref<'a>,
     /// `R_chg(SOC)`, Ω.
     pub r_chg: Table1Ref<'a>,
-    /// Charge acceptance `k_acc(SOC)`, A per Ah of capacity.
-    pub acceptance: Table1Ref<'a>,
+    /// Static charge acceptance `k_acc(SOC)`, A per Ah of capacity (`None`: no static cap,
+    /// the charge bounded by the current limit and, on a regulated bus, the regulator).
+    pub acceptance: Option<Table1Ref<'a>>,
     /// Capacity Q_nom the acceptance is per, Ah.
     pub capacity_ah: f64,
 }
@@ -416,7 +432,8 @@ impl BatteryRef<'_> {
             self.ocv.eval(soc),
             self.r_dis.eval(soc),
             self.r_chg.eval(soc),
-            self.acceptance.eval(soc) * self.capacity_ah,
+            self.acceptance
+                .map_or(f64::INFINITY, |a| a.eval(soc) * self.capacity_ah),
         )
     }
 }
@@ -549,7 +566,7 @@ mod tests {
     #[test]
     fn polarised_figures_and_the_regulated_charge_limit() {
         let raw = BatteryAt::unpolarised(12.7, 0.0054, 0.0057, f64::INFINITY);
-        let unreg = raw.regulated(f64::INFINITY);
+        let unreg = raw.regulated(f64::NEG_INFINITY, f64::INFINITY);
         assert_eq!(unreg, raw, "no regulator, no change");
         let u0 = [-0.9, -0.3];
         let b = raw.polarised(&POL, u0, 1.0);
@@ -558,14 +575,16 @@ mod tests {
             assert!((b.voltage(i) - mean).abs() < 1e-12, "{i}");
         }
         assert_eq!(b.pol, PolarisationStep::new(&POL, u0, 1.0));
-        let reg = b.regulated(14.8);
+        let reg = b.regulated(f64::NEG_INFINITY, 14.8);
         let limit = reg.charge_limit_a;
         assert!(limit < 100.0, "the regulator binds: {limit} A");
         let top = |i: f64| reg.start_voltage(i).max(reg.end_voltage(i));
         assert!((top(-limit) - 14.8).abs() < 1e-12, "{}", top(-limit));
         assert!(top(-limit - 0.01) > 14.8);
         // A bus already at the top takes no charge, and is not asked to discharge.
-        let full = raw.polarised(&POL, [-1.6, -0.6], 1.0).regulated(14.8);
+        let full = raw
+            .polarised(&POL, [-1.6, -0.6], 1.0)
+            .regulated(f64::NEG_INFINITY, 14.8);
         assert_eq!(full.charge_limit_a, 0.0);
         // Zero resistances are the plain battery, bit for bit.
         let inert = Polarisation {

@@ -38,6 +38,10 @@ pub enum Infeasible {
     StoragePower { p_w: f64, max_w: f64 },
     /// DC/DC output current outside its limits, A.
     DcdcCurrent { i_a: f64, max_a: f64 },
+    /// An alternator current that leaves the bus (the step's mean voltage) below the
+    /// regulator's lowest voltage while the alternator delivers and is not saturated at its
+    /// maximum, V.
+    RegulatorWindow { i_a: f64, u_v: f64, min_v: f64 },
 }
 
 impl fmt::Display for Infeasible {
@@ -96,6 +100,10 @@ impl fmt::Display for Infeasible {
                     "storage power {p_w:.0} W beyond its limit U²/(4R) = {max_w:.0} W"
                 )
             }
+            Infeasible::RegulatorWindow { i_a, u_v, min_v } => write!(
+                f,
+                "alternator current {i_a:.2} A leaves the bus at {u_v:.3} V, below the regulator's lowest {min_v} V (deliver nothing, enough to hold it, or the alternator's maximum)"
+            ),
             Infeasible::DcdcCurrent { i_a, max_a } => {
                 write!(f, "DC/DC output current {i_a:.2} A outside [0, {max_a}] A")
             }
@@ -119,6 +127,49 @@ pub(crate) fn check_alternator_rise(
         }),
         _ => Ok(()),
     }
+}
+
+/// Checks that alternator current `i_alt` keeps the bus at `u_bus` (V, the step's mean)
+/// inside the regulator's window from below: at or above the battery's `bus_min_v`
+/// whenever the alternator delivers (`i_alt > 0`) and is not at a limit (`at_limit`: its
+/// maximum current, its rate limit's ceiling or the engine's full load), where the
+/// regulator saturates and the bus may sag. The admissible alternator currents of a step
+/// are then `{0} ∪ [I_min, I_hi] ∪ {I_hi}`.
+#[inline(always)]
+pub(crate) fn check_regulator_window(
+    bat: &BatteryAt,
+    i_alt: f64,
+    u_bus: f64,
+    at_limit: bool,
+) -> Result<(), Infeasible> {
+    if below_regulator_window(bat, i_alt, u_bus, at_limit) {
+        return Err(Infeasible::RegulatorWindow {
+            i_a: i_alt,
+            u_v: u_bus,
+            min_v: bat.bus_min_v,
+        });
+    }
+    Ok(())
+}
+
+/// [`check_regulator_window`]'s test alone, straight-line: what the search kernels mask.
+#[inline(always)]
+pub(crate) fn below_regulator_window(
+    bat: &BatteryAt,
+    i_alt: f64,
+    u_bus: f64,
+    at_limit: bool,
+) -> bool {
+    (i_alt > 0.0) & !at_limit & (u_bus < bat.bus_min_v - 1e-9)
+}
+
+/// Whether an alternator current `i_alt` (A) with engine torque `t_ice` (N·m) is at a limit
+/// of the step (`i_sat`, A: the alternator's maximum or its rate ceiling, whichever is lower;
+/// `t_max`, N·m: the engine's full load), where the regulator saturates.
+#[inline(always)]
+pub(crate) fn at_alternator_limit(i_alt: f64, i_sat: f64, t_ice: f64, t_max: f64) -> bool {
+    let tol = 1e-9;
+    (i_alt >= i_sat - tol) | (t_ice >= t_max * (1.0 - tol) - tol)
 }
 
 /// Checks a battery current against the static limits and the charge acceptance at

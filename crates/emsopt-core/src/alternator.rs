@@ -48,6 +48,11 @@ pub struct Alternator {
     /// charge current that would lift the battery's terminals above it is not admissible
     /// ([`Alternator::with_regulator`], [`BatteryAt::regulated`](crate::battery::BatteryAt::regulated)).
     pub regulator_max_v: f64,
+    /// The regulator's lowest bus voltage, V (−∞: no lower edge, the default): while the
+    /// alternator delivers short of its maximum the bus stays at or above it, so a step's
+    /// admissible currents are `{0} ∪ [I_min, I_hi]`
+    /// ([`BatteryAt::bus_min_v`](crate::battery::BatteryAt::bus_min_v)).
+    pub regulator_min_v: f64,
     /// Provenance of the tables.
     pub source: AlternatorSource,
 }
@@ -121,29 +126,43 @@ impl Alternator {
             map_voltage_v,
             rate_limit_a_per_s: f64::INFINITY,
             regulator_max_v: f64::INFINITY,
+            regulator_min_v: f64::NEG_INFINITY,
             source,
         })
     }
 
-    /// This alternator on a regulated bus whose voltage it holds at or below `max_v` (V,
-    /// within 12..=16 V, a 14 V net's regulator window), or unregulated with `None` (the
-    /// paper's current-source view).
-    pub fn with_regulator(self, max_v: Option<f64>) -> Result<Self> {
-        match max_v {
-            None => Ok(Alternator {
-                regulator_max_v: f64::INFINITY,
-                ..self
-            }),
-            Some(v) if (12.0..=16.0).contains(&v) => Ok(Alternator {
-                regulator_max_v: v,
-                ..self
-            }),
+    /// This alternator on a regulated bus whose voltage it holds inside
+    /// `[min_v, max_v]` (V, each within 10.6..=16 V, the range LIN alternators regulate in,
+    /// and `min_v < max_v`); an edge left out (`None`) is not modelled: no lower edge, or an
+    /// unregulated top (the paper's current-source view).
+    pub fn with_regulator(self, min_v: Option<f64>, max_v: Option<f64>) -> Result<Self> {
+        let check = |name: &str, v: Option<f64>, none: f64| {
+            match v {
+            None => Ok(none),
+            Some(v) if (10.6..=16.0).contains(&v) => Ok(v),
             Some(v) => Err(Error::Parameter {
-                name: "regulator_max_v".into(),
+                name: name.into(),
                 value: v,
-                problem: "must be a regulator's top voltage within 12..=16 V (LIN alternators regulate within about 10.6..16 V); leave the key out for an unregulated bus".into(),
+                problem: "must be a regulator's voltage within 10.6..=16 V (the range LIN alternators regulate in); leave the key out for no such edge".into(),
             }),
         }
+        };
+        let regulator_min_v = check("regulator_min_v", min_v, f64::NEG_INFINITY)?;
+        let regulator_max_v = check("regulator_max_v", max_v, f64::INFINITY)?;
+        if regulator_min_v >= regulator_max_v {
+            return Err(Error::Parameter {
+                name: "regulator_min_v".into(),
+                value: regulator_min_v,
+                problem: format!(
+                    "must be below regulator_max_v ({regulator_max_v} V): the window is [regulator_min_v, regulator_max_v]"
+                ),
+            });
+        }
+        Ok(Alternator {
+            regulator_min_v,
+            regulator_max_v,
+            ..self
+        })
     }
 
     /// This alternator with its current's rate of rise limited to `rate` A/s (> 0), or

@@ -35,8 +35,10 @@ pub struct Battery {
     pub current_min_a: f64,
     /// Highest current (strongest discharge), A.
     pub current_max_a: f64,
-    /// Dynamic charge acceptance `k_acc(SOC)`, A per Ah of capacity (≥ 0), SOC as a fraction.
-    pub charge_acceptance: Table1,
+    /// Static charge acceptance `k_acc(SOC)`, A per Ah of capacity (≥ 0), SOC as a fraction
+    /// (`None`: no static cap; on a regulated bus the regulator and the polarisation bound
+    /// the charge).
+    pub charge_acceptance: Option<Table1>,
     /// Coulombic efficiency of charging η_coul, (0, 1].
     pub charge_efficiency: f64,
     /// The polarisation branch (`None`: `U_bat = U_oc − R·I`, the paper's control model).
@@ -98,19 +100,16 @@ impl Battery {
                 "must be in (0, 1]: the share of a charge that is stored",
             );
         }
-        if let Some(i) = self
-            .charge_acceptance
-            .values()
-            .iter()
-            .position(|&v| v.is_nan() || v < 0.0)
-        {
-            return Err(Error::Table {
-                table: self.charge_acceptance.name().into(),
-                problem: format!(
-                    "value {i} is {} A/Ah; a charge acceptance must be ≥ 0",
-                    self.charge_acceptance.values()[i]
-                ),
-            });
+        if let Some(acc) = &self.charge_acceptance {
+            if let Some(i) = acc.values().iter().position(|&v| v.is_nan() || v < 0.0) {
+                return Err(Error::Table {
+                    table: acc.name().into(),
+                    problem: format!(
+                        "value {i} is {} A/Ah; a charge acceptance must be ≥ 0",
+                        acc.values()[i]
+                    ),
+                });
+            }
         }
         for (j, b) in self
             .polarisation
@@ -166,8 +165,8 @@ impl Battery {
         }
     }
 
-    /// The figures for a step of `dt_s` from state `(soc, u_p)` on a bus regulated at or
-    /// below `bus_max_v` (V; +∞: unregulated): [`Battery::at_state`], then
+    /// The figures for a step of `dt_s` from state `(soc, u_p)` on a bus regulated inside
+    /// `[bus_min_v, bus_max_v]` (V; −∞, +∞: no edge): [`Battery::at_state`], then
     /// [`BatteryAt::regulated`]. What every plant of a drive and the controller on its own
     /// evaluate.
     #[inline]
@@ -176,14 +175,11 @@ impl Battery {
         soc: f64,
         u_p: PolarisationState,
         dt_s: f64,
+        bus_min_v: f64,
         bus_max_v: f64,
     ) -> BatteryAt {
-        let b = self.at_state(soc, u_p, dt_s);
-        if bus_max_v.is_finite() {
-            b.regulated(bus_max_v)
-        } else {
-            b
-        }
+        self.at_state(soc, u_p, dt_s)
+            .regulated(bus_min_v, bus_max_v)
     }
 
     /// Capacity Q_nom, Ah.
@@ -211,7 +207,7 @@ impl Battery {
             ocv: self.ocv.as_ref(),
             r_dis: self.r_dis.as_ref(),
             r_chg: self.r_chg.as_ref(),
-            acceptance: self.charge_acceptance.as_ref(),
+            acceptance: self.charge_acceptance.as_ref().map(Table1::as_ref),
             capacity_ah: self.capacity_as / 3600.0,
         }
     }
@@ -271,8 +267,9 @@ pub(crate) mod tests {
             soc_max: 0.95,
             current_min_a: -150.0,
             current_max_a: 300.0,
-            charge_acceptance: Table1::new("acc", soc, vec![1.0, 0.6, 0.1], OutOfRange::Clamp)
-                .unwrap(),
+            charge_acceptance: Some(
+                Table1::new("acc", soc, vec![1.0, 0.6, 0.1], OutOfRange::Clamp).unwrap(),
+            ),
             charge_efficiency: 0.9,
             polarisation: None,
         }

@@ -60,7 +60,8 @@ impl Default for DpSettings {
     }
 }
 
-fn positive(name: &str, v: f64) -> crate::Result<()> {
+/// `v` a finite number above 0, or the parameter error naming `name`.
+pub(crate) fn positive(name: &str, v: f64) -> crate::Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {

@@ -68,13 +68,7 @@ impl DpRateSettings {
             ("s_max", self.s_max),
             ("end_tolerance_pct", self.end_tolerance_pct),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(crate::Error::Parameter {
-                    name: name.into(),
-                    value: v,
-                    problem: "must be a positive number".into(),
-                });
-            }
+            crate::dp::positive(name, v)?;
         }
         for (name, v) in [
             ("soc_points", self.soc_points),

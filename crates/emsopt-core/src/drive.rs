@@ -116,6 +116,8 @@ pub struct Drive {
     pub alt_map_voltage_v: f64,
     /// The regulator's highest bus voltage, V (+∞: an unregulated bus).
     pub bus_max_v: f64,
+    /// The regulator's lowest bus voltage, V (−∞: no lower edge).
+    pub bus_min_v: f64,
 }
 
 impl Drive {
@@ -312,6 +314,7 @@ impl Drive {
             pulley_ratio: pt.alternator.pulley_ratio,
             alt_map_voltage_v: pt.alternator.map_voltage_v,
             bus_max_v: pt.alternator.regulator_max_v,
+            bus_min_v: pt.alternator.regulator_min_v,
         })
     }
 
@@ -325,7 +328,7 @@ impl Drive {
         soc: f64,
         u_p: crate::battery::PolarisationState,
     ) -> crate::battery::BatteryAt {
-        battery.at_step(soc, u_p, self.steps[k].dt_s, self.bus_max_v)
+        battery.at_step(soc, u_p, self.steps[k].dt_s, self.bus_min_v, self.bus_max_v)
     }
 
     /// Number of steps.

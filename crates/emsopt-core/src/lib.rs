@@ -27,6 +27,7 @@ pub mod cpu;
 pub mod cycle;
 pub mod dp;
 pub mod dp_layers;
+pub mod dp_polarised;
 pub mod dp_rate;
 pub mod drive;
 pub mod dual;

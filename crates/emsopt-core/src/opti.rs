@@ -31,10 +31,14 @@ pub struct Opti1Settings {
     pub envelope_passes: usize,
 }
 
-/// Eight: on the bundled cycles the envelope passes find s1 in 4 or 5 (two of them on a
-/// coarse grid) where the shooting takes 6 to 12.
+/// None: on the polarising battery of the regulated net the charge a step takes depends on
+/// the polarisation the earlier steps left, which the envelope's frozen model of ΔSOC(c)
+/// does not see, and over the bundled cycles the envelope passes take 99 passes where the
+/// shooting alone takes 83 (`cargo test --release -p emsopt-io --test case1
+/// opti1_by_envelope -- --nocapture`). On the unpolarised battery they found s1 in 4 or 5
+/// where the shooting took 6 to 12; `envelope_passes = 8` turns them on.
 fn default_envelope_passes() -> usize {
-    8
+    0
 }
 
 impl Default for Opti1Settings {

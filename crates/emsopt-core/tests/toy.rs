@@ -68,7 +68,9 @@ pub fn battery(capacity_ah: f64) -> Battery {
         current_max_a: 500.0,
         // Falling with SOC (60 A for 0.5 Ah at 50 % SOC), binding in the brute-force checks
         // of case 1; charges stored at 90 %.
-        charge_acceptance: Table1::new("acc", soc, vec![200.0, 40.0], OutOfRange::Clamp).unwrap(),
+        charge_acceptance: Some(
+            Table1::new("acc", soc, vec![200.0, 40.0], OutOfRange::Clamp).unwrap(),
+        ),
         charge_efficiency: 0.9,
         polarisation: None,
     }
@@ -80,7 +82,7 @@ pub fn battery(capacity_ah: f64) -> Battery {
 pub fn roomy_battery(capacity_ah: f64) -> Battery {
     let b = battery(capacity_ah);
     Battery {
-        charge_acceptance: b.charge_acceptance.scaled(1e3),
+        charge_acceptance: b.charge_acceptance.map(|a| a.scaled(1e3)),
         ..b
     }
 }
@@ -795,4 +797,123 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
         o.run.delta_soc(),
         o.run.delta_u_c()
     );
+}
+
+/// DP1 over SOC × the polarisation (`dp_polarised`) on a polarising battery behind a
+/// regulated bus, against every sequence of 4 candidate currents over 7 steps (4^7 = 16384
+/// runs of the plant): its forward pass is one of those sequences, so it cannot beat the
+/// best, and its grids' error (trilinear cost-to-go) keeps it within 2e-4 of it. Its
+/// polarisation axes hold the branches' voltages along the winning run.
+#[test]
+fn dp_over_the_polarisation_equals_brute_force_on_a_tiny_problem() {
+    use emsopt_core::battery::{Polarisation, RcBranch};
+    use emsopt_core::dp_polarised::{solve_dp_polarised, DpPolarisedSettings};
+    let pt = Powertrain {
+        alternator: ClawPoleModel::default()
+            .build(2.5)
+            .unwrap()
+            .with_regulator(Some(12.0), Some(13.3))
+            .unwrap(),
+        ..powertrain()
+    };
+    let speeds = [30.0, 40.0, 48.0, 50.0, 44.0, 32.0, 20.0, 12.0];
+    let t: Vec<f64> = (0..speeds.len()).map(|i| i as f64).collect();
+    let v: Vec<f64> = speeds.iter().map(|s| s / 3.6).collect();
+    let c = Cycle::new("toy", t, v, None, None, MAX_GEAR).unwrap();
+    let d = Drive::new(
+        &pt,
+        &c,
+        &LoadProfile::Constant(40.0),
+        &LoadProfile::Constant(0.0),
+    )
+    .unwrap();
+    let b = Battery {
+        polarisation: Some(Polarisation {
+            branches: [
+                RcBranch {
+                    r_charge_ohm: 0.02,
+                    r_discharge_ohm: 0.004,
+                    tau_s: 2.0,
+                },
+                RcBranch {
+                    r_charge_ohm: 0.03,
+                    r_discharge_ohm: 0.006,
+                    tau_s: 10.0,
+                },
+            ],
+        }),
+        ..battery(0.5)
+    };
+    let net = Single::new(&d, &b);
+    let soc0 = 0.6;
+    let points = 4;
+    let st = DpPolarisedSettings {
+        soc_points: 601,
+        band_pct: 30.0,
+        polarisation_points: 17,
+        control_points: points,
+        s_max: 3.0,
+        end_tolerance_pct: 2.0,
+    };
+    let kappa =
+        st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+    let n = d.len();
+    let mut best = (f64::INFINITY, Vec::new());
+    let mut idx = vec![0usize; n];
+    loop {
+        let mut c = Replay { idx: &idx, points };
+        if let Ok(r) = simulate_single(net, &mut c, soc0, true, "replay") {
+            let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
+            if total < best.0 {
+                best = (
+                    total,
+                    r.history
+                        .iter()
+                        .flatten()
+                        .map(|h| h.flows.u_p_next)
+                        .collect(),
+                );
+            }
+        }
+        let mut k = 0;
+        while k < n {
+            idx[k] += 1;
+            if idx[k] < points {
+                break;
+            }
+            idx[k] = 0;
+            k += 1;
+        }
+        if k == n {
+            break;
+        }
+    }
+    let dp = solve_dp_polarised(net, soc0, &st, &emsopt_core::progress::Silent).unwrap();
+    let r = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
+    let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
+    eprintln!("DP {total} kg, brute force {} kg", best.0);
+    assert!(
+        total >= best.0 - 1e-12 * best.0,
+        "DP {total} below the brute-force optimum {}",
+        best.0
+    );
+    assert!(
+        total <= best.0 * (1.0 + 2e-4),
+        "DP {total} vs brute force {}",
+        best.0
+    );
+    let grids = dp.polarisation_grids();
+    for u in &best.1 {
+        for (j, g) in grids.iter().enumerate() {
+            assert!(
+                u[j] >= g.lo && u[j] <= g.hi,
+                "branch {j} at {} V outside its axis {}..{} V",
+                u[j],
+                g.lo,
+                g.hi
+            );
+        }
+    }
+    // The polarisation matters here: the branches charge-polarise along the best run.
+    assert!(best.1.iter().any(|u| u[0] < -0.05), "{:?}", best.1);
 }

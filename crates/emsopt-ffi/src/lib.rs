@@ -310,6 +310,7 @@ impl EmsoptController {
             soc,
             self.u_p,
             m.dt_s,
+            self.setup.powertrain.alternator.regulator_min_v,
             self.setup.powertrain.alternator.regulator_max_v,
         );
         let limits = self.setup.battery.limits();

@@ -7,10 +7,12 @@
 //! battery's at OPTI1's equivalence factor, the supercapacitor's at OPTI2's at the cycle's
 //! end), plus 0.1 g per % of mean |ΔSOC_sc| (of the band) as a light charge-sustaining
 //! penalty. A set qualifies only if it holds the supercapacitor as the paper's RT2 does,
-//! |ΔSOC_sc| ≤ 5 % on every training cycle, and runs on every training cycle with a module
-//! of half the capacitance (250 F). Printed beside it: the share of its DC/DC energy taken
-//! while the fuel is cut (a result, not a constraint), and the best set by the objective
-//! alone.
+//! |ΔSOC_sc| ≤ 3 % on every training cycle (a margin, so that the cycles it is not trained
+//! on stay within the 5 % of the paper's RT2), and runs on every training cycle with the eSC
+//! drawing 10 % more (a margin: RT2 cannot see a burst coming). Printed beside it: whether it runs with a module
+//! of three quarters the capacitance (on the regulated bus no gains do), the share of its
+//! DC/DC energy taken while the fuel is cut (a result, not a constraint), and the best set by
+//! the objective alone.
 //!
 //! Run: `cargo run --release -p emsopt-io --example tune_rt2`
 
@@ -42,6 +44,24 @@ fn main() {
                 },
                 ..base.clone()
             };
+            s.build(c, Path::new("."))
+                .expect("training scenario builds")
+        })
+        .collect();
+    // The same cycles with the eSC drawing 10 % more (2200 W): a set must ride these bursts
+    // too, a margin against loads a little above the assumed ones (RT2 cannot see a burst
+    // coming, so its reserve is its only defence).
+    let stronger: Vec<_> = TRAINING
+        .iter()
+        .map(|c| {
+            let mut s = Scenario {
+                cycle: CycleSection {
+                    source: (*c).into(),
+                    ..CycleSection::default()
+                },
+                ..base.clone()
+            };
+            s.loads.esc.generator.power_w *= 1.1;
             s.build(c, Path::new("."))
                 .expect("training scenario builds")
         })
@@ -92,11 +112,12 @@ fn main() {
     for s0 in [1.6, 2.0, 2.4] {
         for kp in [0.0, 5.0] {
             for ki in [0.0, 0.002] {
-                for voltage_v in [14.6, 14.8, 14.9, 15.0, 15.4] {
-                    for rkp in [5.0, 20.0, 80.0] {
+                // Above the floor the regulated bus sets (its top plus the margin, 15.1 V).
+                for voltage_v in [15.5, 15.6, 15.65, 15.7, 15.75] {
+                    for rkp in [20.0, 80.0, 320.0] {
                         let reserve = Reserve { voltage_v, kp: rkp };
                         sets.push((PiGains { s0, kp, ki }, reserve, off));
-                        for cv in [14.95, 15.0, 15.05] {
+                        for cv in [15.8, 15.85, 15.9] {
                             for ckp in [80.0, 320.0] {
                                 let ceiling = Ceiling {
                                     voltage_v: cv,
@@ -110,6 +131,31 @@ fn main() {
             }
         }
     }
+    // Whether gains run RT2 through every cycle of `setups` with the supercapacitor `sc`.
+    let runs_all = |setups: &[emsopt_io::scenario::Setup],
+                    sc: &emsopt_core::supercap::Supercap,
+                    gains: Rt2Gains| {
+        setups.iter().all(|s| {
+            let net = Dual {
+                drive: &s.drive,
+                battery: &s.battery,
+                supercap: sc,
+                dcdc: &base.dcdc,
+            };
+            let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
+            simulate_dual(net, &mut c, soc2, u0, false, "RT2").is_ok()
+        })
+    };
+    let smaller = emsopt_core::supercap::Supercap {
+        capacitance_f: 0.75 * base.supercap.capacitance_f,
+        ..base.supercap.clone()
+    };
+    // Whether the gains also run every training cycle with a module of three quarters the
+    // capacitance (375 F): a result printed, not a constraint. On the regulated bus a smaller
+    // module holds little above the floor (the regulator's top plus the margin, 15.1 V):
+    // 250 F hold 3.5 kJ even from 16 V, and an eSC burst takes 6 kJ of which the DC/DC gives
+    // at most 2.7 kJ.
+    let survives_smaller = |gains: Rt2Gains| runs_all(&setups, &smaller, gains);
     for (supercap, reserve, ceiling) in sets {
         let gains = Rt2Gains {
             battery: base.strategies.rt2.battery,
@@ -142,24 +188,6 @@ fn main() {
                 Err(_) => ok = false,
             }
         }
-        // A half-size module must survive the same gains (checked for the sets that would be
-        // chosen only: it doubles the cost).
-        let survives_half = || {
-            let half = emsopt_core::supercap::Supercap {
-                capacitance_f: 0.5 * base.supercap.capacitance_f,
-                ..base.supercap.clone()
-            };
-            setups.iter().all(|s| {
-                let net = Dual {
-                    drive: &s.drive,
-                    battery: &s.battery,
-                    supercap: &half,
-                    dcdc: &base.dcdc,
-                };
-                let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
-                simulate_dual(net, &mut c, soc2, u0, false, "RT2").is_ok()
-            })
-        };
         if !ok {
             continue;
         }
@@ -170,13 +198,24 @@ fn main() {
         if free.is_none_or(|b| score < b.0) {
             free = Some(this);
         }
-        if worst <= 5.0 && best.is_none_or(|b| score < b.0) && survives_half() {
+        let rides_stronger = || runs_all(&stronger, &base.supercap, gains);
+        if worst <= 3.0 && best.is_none_or(|b| score < b.0) && rides_stronger() {
             best = Some(this);
         }
     }
+    if let Some((_, g, ..)) = best {
+        println!(
+            "the chosen gains on a module of three quarters the capacitance: {}",
+            if survives_smaller(g) {
+                "run on every training cycle"
+            } else {
+                "fail on a training cycle (no gains hold a 375 F module above the regulated bus's floor through the bursts)"
+            }
+        );
+    }
     for (what, found) in [
         (
-            "default (best holding |ΔSOC_sc| ≤ 5 % on every cycle)",
+            "default (best holding |ΔSOC_sc| ≤ 3 % on every training cycle, riding a 10 % stronger eSC)",
             best,
         ),
         ("best by the objective alone (for comparison)", free),

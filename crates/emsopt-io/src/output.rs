@@ -769,7 +769,7 @@ mod tests {
     use super::*;
     use crate::scenario::Scenario;
     use crate::study::{Run, StrategyResult};
-    use emsopt_core::case1::Bl1;
+    use emsopt_core::case1::Bl1Voltage;
     use emsopt_core::simulate::simulate_single;
     use emsopt_core::single::Single;
 
@@ -779,7 +779,8 @@ mod tests {
             .build("d", std::path::Path::new("."))
             .unwrap();
         let net = Single::new(&setup.drive, &setup.battery);
-        let run = simulate_single(net, &mut Bl1, 0.8, false, "BL1").unwrap();
+        let mut bl1 = Bl1Voltage { setpoint_v: 14.3 };
+        let run = simulate_single(net, &mut bl1, 0.8, false, "BL1").unwrap();
         let r = |strategy: Strategy, s: Option<f64>, converged: Option<bool>| StrategyResult {
             strategy,
             run: Run::Single(run.clone()),

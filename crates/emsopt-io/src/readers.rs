@@ -390,13 +390,18 @@ fn bundled_scalar(scalars: &CsvFile, file: &str, column: &str) -> Result<f64> {
 pub fn battery(csv: &CsvFile, b: BatteryEdge) -> Result<Battery> {
     let (ocv, r_dis, r_chg) = battery_tables(csv)?;
     let key = "battery.charge_acceptance";
-    let charge_acceptance = Table1::new(
-        &format!("{key} (a_per_ah over soc_pct)"),
-        b.acceptance_soc_pct.iter().map(|p| p / 100.0).collect(),
-        b.acceptance_a_per_ah.clone(),
-        OutOfRange::Clamp,
-    )
-    .map_err(Error::model(key))?;
+    let charge_acceptance = match &b.acceptance {
+        None => None,
+        Some((soc_pct, a_per_ah)) => Some(
+            Table1::new(
+                &format!("{key} (a_per_ah over soc_pct)"),
+                soc_pct.iter().map(|p| p / 100.0).collect(),
+                a_per_ah.clone(),
+                OutOfRange::Clamp,
+            )
+            .map_err(Error::model(key))?,
+        ),
+    };
     let bat = Battery {
         name: b.name,
         ocv,
@@ -469,10 +474,9 @@ pub struct BatteryEdge {
     pub current_max_a: f64,
     /// Coulombic efficiency of charging, (0, 1].
     pub coulombic_efficiency: f64,
-    /// Charge acceptance: SOC points, %.
-    pub acceptance_soc_pct: Vec<f64>,
-    /// Charge acceptance at each point, A/Ah.
-    pub acceptance_a_per_ah: Vec<f64>,
+    /// The static charge acceptance: SOC points (%) and the accepted charge current at each
+    /// (A/Ah); `None`: no static cap.
+    pub acceptance: Option<(Vec<f64>, Vec<f64>)>,
     /// The polarisation branch, its resistances for the table's capacity (scaled with the
     /// capacity as the ohmic resistances are).
     pub polarisation: Option<emsopt_core::battery::Polarisation>,

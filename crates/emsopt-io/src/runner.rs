@@ -52,8 +52,10 @@ pub fn run_scenario(
         let rate_limited = scenario.alternator.current_rate_limit_a_per_s.is_some();
         let polarised = scenario.battery.polarisation.enabled;
         for dp in scenario.strategies.add_dp(rate_limited, polarised) {
-            notes.push(if polarised {
-                format!("--with-dp leaves {dp} out: it does not model the battery's polarisation (battery.polarisation.enabled)")
+            notes.push(if polarised && dp.case == Case::Dual {
+                format!("--with-dp leaves {dp} out: it does not carry the battery's polarisation (battery.polarisation.enabled; SOC × U_c × two branches is a 4-D grid), so it is no reference on this plant; docs/model.md measures what that costs")
+            } else if polarised {
+                format!("--with-dp leaves {dp} out: it models the battery's polarisation or the alternator's rate limit, not both")
             } else {
                 format!("--with-dp leaves {dp} out: it does not model the alternator's rate limit (alternator.current_rate_limit_a_per_s)")
             });

@@ -261,13 +261,20 @@ pub struct AlternatorSection {
     /// to run with it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub current_rate_limit_a_per_s: Option<f64>,
+    /// Whether the alternator's regulator holds the bus inside
+    /// `[regulator_min_v, regulator_max_v]` (on by default: the 14 V net); off, the
+    /// alternator is the paper's current source and the bus goes where the battery takes it.
+    pub regulated: bool,
     /// The regulator's highest bus voltage, V: no charge current may lift the battery's
-    /// terminals above it within a step (with `[battery.polarisation]`, the charge a
-    /// battery takes then decays as it polarises). Left out: an unregulated bus, the
-    /// paper's current-source alternator (the default until the regulated net is the
-    /// default plant; see docs/model.md).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub regulator_max_v: Option<f64>,
+    /// terminals above it within a step, so the charge a polarising battery takes decays as
+    /// it polarises. ASSUMED 15.0 V, the top of the window LIN-controlled alternators are
+    /// commanded in on a 14 V net (docs/model.md).
+    pub regulator_max_v: f64,
+    /// The regulator's lowest bus voltage, V: while the alternator delivers short of its
+    /// maximum, the bus (the step's mean voltage) stays at or above it, so a step's
+    /// admissible alternator currents are `{0} ∪ [I_min, I_hi]` (the regulator either
+    /// de-excites or holds the window). ASSUMED 12.8 V, the bottom of that window.
+    pub regulator_min_v: f64,
     /// The output voltage the measured map holds at, V (ISO 8854 / EU 2017/785: 14.3 V);
     /// its losses are applied at the actual bus voltage. The claw-pole model's is its
     /// `nominal_voltage_v`.
@@ -283,7 +290,9 @@ impl Default for AlternatorSection {
             efficiency_map: None,
             max_current: None,
             current_rate_limit_a_per_s: None,
-            regulator_max_v: None,
+            regulated: true,
+            regulator_max_v: 15.0,
+            regulator_min_v: 12.8,
             map_voltage_v: 14.3,
             claw_pole: ClawPoleModel::default(),
         }
@@ -331,7 +340,8 @@ pub struct BatterySection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PolarisationSection {
-    /// Whether the battery polarises (off by default: the paper's control model).
+    /// Whether the battery polarises (on by default; off: `U_bat = U_oc − R·I`, the paper's
+    /// control model).
     pub enabled: bool,
     /// The fast branch's `R·Q` while charging, Ω·Ah.
     pub r_charge_ohm_ah: f64,
@@ -356,7 +366,7 @@ impl Default for PolarisationSection {
     /// discharge branches at the ohmic resistance's size (0.38 and 0.7 Ω·Ah).
     fn default() -> Self {
         PolarisationSection {
-            enabled: false,
+            enabled: true,
             r_charge_ohm_ah: 5.7,
             r_discharge_ohm_ah: 0.38,
             tau_s: 5.0,
@@ -367,11 +377,16 @@ impl Default for PolarisationSection {
     }
 }
 
-/// `[battery.charge_acceptance]`: the strongest charge current a battery in service
-/// accepts, per Ah of capacity, over SOC (linear between the points, held beyond them).
+/// `[battery.charge_acceptance]`: a static cap on the charge current a battery in service
+/// accepts, per Ah of capacity, over SOC (linear between the points, held beyond them): an
+/// option, off by default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ChargeAcceptance {
+    /// Whether the static cap applies (off by default: on the regulated net the charge a
+    /// battery takes follows from the regulator's top and its polarisation, which give the
+    /// public dynamic charge acceptance figures; docs/model.md).
+    pub enabled: bool,
     /// SOC points, %, increasing.
     pub soc_pct: Vec<f64>,
     /// Accepted charge current at each point, A/Ah (≥ 0).
@@ -384,6 +399,7 @@ impl Default for ChargeAcceptance {
     /// of EN 50342-6, falling towards full charge (see data/components/SOURCES.md).
     fn default() -> Self {
         ChargeAcceptance {
+            enabled: false,
             soc_pct: vec![0.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0],
             a_per_ah: vec![0.8, 0.8, 0.65, 0.5, 0.35, 0.2, 0.05],
         }
@@ -495,7 +511,10 @@ pub struct InitialSection {
     pub soc_case1_pct: f64,
     /// Battery SOC at the start in case study 2, % (the paper's figures: about 90 %).
     pub soc_case2_pct: f64,
-    /// Supercapacitor voltage at the start in case study 2, V (assumed).
+    /// Supercapacitor voltage at the start in case study 2, V (ASSUMED 15.8 V: in the window
+    /// the regulated bus leaves it, from the floor at the regulator's top plus the margin,
+    /// 15.1 V, to the rated 16.0 V, high enough that an eSC burst (6 kJ) fits above the floor
+    /// with the DC/DC's help).
     pub supercap_voltage_v: f64,
 }
 
@@ -504,7 +523,7 @@ impl Default for InitialSection {
         InitialSection {
             soc_case1_pct: 80.0,
             soc_case2_pct: 90.0,
-            supercap_voltage_v: 15.0,
+            supercap_voltage_v: 15.8,
         }
     }
 }
@@ -538,18 +557,38 @@ pub struct StrategiesSection {
     pub dp2: emsopt_core::dp::Dp2Settings,
     /// DP1's grids when the alternator has a rate limit (SOC × previous current).
     pub dp_rate: emsopt_core::dp_rate::DpRateSettings,
+    /// DP1's grids on a polarising battery (SOC × each branch's voltage).
+    pub dp_polarised: emsopt_core::dp_polarised::DpPolarisedSettings,
 }
 
 /// `[strategies.bl1]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Bl1Section {
-    /// The bus voltage BL1's regulator holds, V (the paper's BL1: "tries to maintain a
-    /// constant alternator voltage"); left out: the alternator supplies the loads as they
-    /// come, the battery idle (the first revisions' BL1, the default until the regulated net
-    /// is the default plant).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub setpoint_v: Option<f64>,
+    /// How the alternator serves the bus: `"setpoint"`, the paper's BL1 ("tries to maintain
+    /// a constant alternator voltage"), the regulator holding the bus at `setpoint_v`; or
+    /// `"loads"`, the alternator supplying the loads as they come with the battery idle (the
+    /// first revisions' BL1, which never recharges).
+    pub rule: emsopt_core::case1::BusRule,
+    /// The bus voltage BL1's regulator holds, V (ASSUMED 14.3 V: no public figure for this
+    /// car; the ISO 8854 test voltage of alternators).
+    pub setpoint_v: f64,
+}
+
+impl Bl1Section {
+    /// The set point BL1 holds, V; `None` under the `"loads"` rule.
+    pub fn setpoint(&self) -> Option<f64> {
+        (self.rule == emsopt_core::case1::BusRule::Setpoint).then_some(self.setpoint_v)
+    }
+}
+
+impl Default for Bl1Section {
+    fn default() -> Self {
+        Bl1Section {
+            rule: emsopt_core::case1::BusRule::Setpoint,
+            setpoint_v: 14.3,
+        }
+    }
 }
 
 /// `[strategies.opti2]`.
@@ -615,7 +654,11 @@ impl StrategiesSection {
             if !self.runs_case(case) || self.runs(dp) {
                 continue;
             }
-            if polarised || (rate_limited && case == Case::Dual) {
+            let left = match case {
+                Case::Single => polarised && rate_limited,
+                Case::Dual => polarised || rate_limited,
+            };
+            if left {
                 left_out.push(dp);
             } else {
                 self.run.push(dp);
@@ -642,9 +685,9 @@ impl Default for StrategiesSection {
             // Tuned on WLTC 3b, NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis
             // Rural Road: `cargo run --release -p emsopt-io --example tune_rt1`.
             rt1: PiGains {
-                s0: 3.6,
-                kp: 640.0,
-                ki: 0.01,
+                s0: 3.8,
+                kp: 320.0,
+                ki: 0.1,
             },
             bl2: Bl2Settings::default(),
             grid2: DualSearchGrid::default(),
@@ -653,6 +696,7 @@ impl Default for StrategiesSection {
             dp: emsopt_core::dp::DpSettings::default(),
             dp2: emsopt_core::dp::Dp2Settings::default(),
             dp_rate: emsopt_core::dp_rate::DpRateSettings::default(),
+            dp_polarised: emsopt_core::dp_polarised::DpPolarisedSettings::default(),
         }
     }
 }
@@ -938,13 +982,31 @@ impl Resolver<'_> {
 
         let alternator = alternator
             .with_rate_limit(a.current_rate_limit_a_per_s)
-            .and_then(|a2| a2.with_regulator(a.regulator_max_v))
+            .and_then(|a2| {
+                if a.regulated {
+                    a2.with_regulator(Some(a.regulator_min_v), Some(a.regulator_max_v))
+                } else {
+                    Ok(a2)
+                }
+            })
             .map_err(Error::model(format!("{label}: alternator")))?;
-        if let Some(v) = a.regulator_max_v {
-            provenance.push(format!(
-                "regulated bus: no charge current lifts the battery's terminals above {v} V (alternator.regulator_max_v)"
-            ));
+        let d = AlternatorSection::default();
+        if !a.regulated
+            && (a.regulator_min_v != d.regulator_min_v || a.regulator_max_v != d.regulator_max_v)
+        {
+            return Err(Error::Scenario {
+                path: label.into(),
+                problem: "alternator: regulator_min_v or regulator_max_v given while alternator.regulated = false, so they would do nothing: set regulated = true, or leave them out".into(),
+            });
         }
+        provenance.push(if a.regulated {
+            format!(
+                "regulated bus: the regulator holds the bus inside [{}, {}] V (alternator.regulator_min_v, regulator_max_v; ASSUMED window of a LIN-controlled alternator): no charge lifts the battery's terminals above the top; while the alternator delivers short of its maximum the bus stays at or above the bottom",
+                a.regulator_min_v, a.regulator_max_v
+            )
+        } else {
+            "unregulated bus: the alternator is a current source, the bus goes where the battery takes it (alternator.regulated = false; the paper's control model)".to_string()
+        });
         if let Some(r) = a.current_rate_limit_a_per_s {
             provenance.push(format!(
                 "alternator current rate limit: rises of at most {r} A/s, falls free (alternator.current_rate_limit_a_per_s; ASSUMED load-response control, no public figure): every strategy respects it; OPTI with a constant co-state is then no longer exact; DP1 runs over SOC × current ([strategies.dp_rate]) as the reference, DP2 does not model it"
@@ -1008,10 +1070,38 @@ impl Resolver<'_> {
                 eta,
             )
         };
-        provenance.push(if b.charge_acceptance == ChargeAcceptance::default() {
-            "battery charge acceptance: ASSUMED curve (0.8 A/Ah up to 50 % SOC, 0.5 at 70 %, 0.2 at 90 %, 0.05 full), a judgement on the EN 50342-6 dynamic charge acceptance range; no public curve for this battery".to_string()
+        let acc = &b.charge_acceptance;
+        let given_off = |section: &str, what: &str| {
+            Error::Scenario {
+            path: label.into(),
+            problem: format!(
+                "{section}: {what} given while {section}.enabled = false, so they would do nothing: set enabled = true, or leave them out"
+            ),
+        }
+        };
+        let acc_default = ChargeAcceptance::default();
+        if !acc.enabled
+            && (acc.soc_pct != acc_default.soc_pct || acc.a_per_ah != acc_default.a_per_ah)
+        {
+            return Err(given_off(
+                "battery.charge_acceptance",
+                "soc_pct or a_per_ah",
+            ));
+        }
+        if !b.polarisation.enabled
+            && (PolarisationSection {
+                enabled: true,
+                ..b.polarisation.clone()
+            }) != PolarisationSection::default()
+        {
+            return Err(given_off("battery.polarisation", "branch values"));
+        }
+        provenance.push(if !acc.enabled {
+            "battery charge acceptance: no static cap (battery.charge_acceptance.enabled = false); the charge a battery takes is what the regulator's top lets in through the polarising battery".to_string()
+        } else if *acc == (ChargeAcceptance { enabled: true, ..ChargeAcceptance::default() }) {
+            "battery charge acceptance: static cap on, ASSUMED curve (0.8 A/Ah up to 50 % SOC, 0.5 at 70 %, 0.2 at 90 %, 0.05 full), a judgement on the EN 50342-6 dynamic charge acceptance range; no public curve for this battery".to_string()
         } else {
-            "battery charge acceptance: battery.charge_acceptance (user values)".to_string()
+            "battery charge acceptance: static cap on, battery.charge_acceptance (user values)".to_string()
         });
         let battery = readers::battery(
             &csv,
@@ -1025,8 +1115,12 @@ impl Resolver<'_> {
                 current_min_a: b.current_min_a,
                 current_max_a: b.current_max_a,
                 coulombic_efficiency: coulombic,
-                acceptance_soc_pct: b.charge_acceptance.soc_pct.clone(),
-                acceptance_a_per_ah: b.charge_acceptance.a_per_ah.clone(),
+                acceptance: b.charge_acceptance.enabled.then(|| {
+                    (
+                        b.charge_acceptance.soc_pct.clone(),
+                        b.charge_acceptance.a_per_ah.clone(),
+                    )
+                }),
                 polarisation: self.polarisation(&b.polarisation, table_ah)?,
             },
         )?;
@@ -1603,15 +1697,38 @@ impl Scenario {
             (
                 "BL1",
                 "strategies.bl1.setpoint_v",
-                self.strategies.bl1.setpoint_v,
+                self.strategies
+                    .bl1
+                    .setpoint()
+                    .filter(|_| self.strategies.runs(Strategy::BL1)),
             ),
             (
                 "BL2",
                 "strategies.bl2.setpoint_v",
-                self.strategies.bl2.setpoint_v,
+                (self.strategies.bl2.rule == emsopt_core::case1::BusRule::Setpoint
+                    && self.strategies.runs(Strategy::BL2))
+                .then_some(self.strategies.bl2.setpoint_v),
             ),
         ] {
             if let Some(u) = v {
+                let alt = &powertrain.alternator;
+                if !alt.regulator_max_v.is_finite() {
+                    return Err(Error::Scenario {
+                        path: label.into(),
+                        problem: format!(
+                            "{key} = {u} V asks {name} to hold a set point on an unregulated bus (alternator.regulated = false): set alternator.regulated = true, or rule = \"loads\""
+                        ),
+                    });
+                }
+                if !(alt.regulator_min_v..=alt.regulator_max_v).contains(&u) {
+                    return Err(Error::Scenario {
+                        path: label.into(),
+                        problem: format!(
+                            "{key} = {u} V lies outside the regulator's window [{}, {}] V (alternator.regulator_min_v, regulator_max_v): choose a set point inside it",
+                            alt.regulator_min_v, alt.regulator_max_v
+                        ),
+                    });
+                }
                 provenance.push(format!(
                     "{name}: the regulator holds the battery bus at {u} V ({key}; ASSUMED set point, no public figure for this car)"
                 ));
@@ -1674,6 +1791,21 @@ impl Scenario {
         let rate_limited = self.alternator.current_rate_limit_a_per_s.is_some();
         check_sizes(label, &self.strategies, steps, rate_limited)?;
         let dp1_rate = rate_limited && self.strategies.runs(Strategy::DP1);
+        let polarised = self.battery.polarisation.enabled;
+        let branches = [
+            (
+                self.battery.polarisation.r_charge_ohm_ah,
+                self.battery.polarisation.r_discharge_ohm_ah,
+            ),
+            (
+                self.battery.polarisation.slow_r_charge_ohm_ah,
+                self.battery.polarisation.slow_r_discharge_ohm_ah,
+            ),
+        ]
+        .iter()
+        .filter(|(c, d)| *c > 0.0 || *d > 0.0)
+        .count();
+        let dp1_polarised = polarised && !rate_limited && self.strategies.runs(Strategy::DP1);
         for (section, check) in [
             ("strategies.dp", self.strategies.dp.validate()),
             ("strategies.dp2", self.strategies.dp2.validate()),
@@ -1681,6 +1813,14 @@ impl Scenario {
                 "strategies.dp_rate",
                 if dp1_rate {
                     self.strategies.dp_rate.validate_for(steps)
+                } else {
+                    Ok(())
+                },
+            ),
+            (
+                "strategies.dp_polarised",
+                if dp1_polarised {
+                    self.strategies.dp_polarised.validate_for(steps, branches)
                 } else {
                     Ok(())
                 },
@@ -1708,25 +1848,46 @@ impl Scenario {
         ] {
             check_gains(label, key, g)?;
         }
-        let r = self.strategies.rt2.reserve;
         let sc = &self.supercap;
-        if !(r.kp >= 0.0 && r.kp.is_finite()) {
-            return Err(Error::Scenario {
-                path: label.into(),
-                problem: format!(
-                    "strategies.rt2.reserve.kp = {}: must be a finite gain ≥ 0 (0 turns the reserve off)",
-                    r.kp
-                ),
-            });
-        }
-        if !(r.voltage_v > sc.hard_min_v && r.voltage_v <= sc.hard_max_v) {
-            return Err(Error::Scenario {
-                path: label.into(),
-                problem: format!(
-                    "strategies.rt2.reserve.voltage_v = {}: must lie within the supercapacitor's hard limits ({}..{} V]",
-                    r.voltage_v, sc.hard_min_v, sc.hard_max_v
-                ),
-            });
+        let rt2 = &self.strategies.rt2;
+        for (key, kp, voltage_v, default_v) in [
+            (
+                "reserve",
+                rt2.reserve.kp,
+                rt2.reserve.voltage_v,
+                emsopt_core::case2::Reserve::default().voltage_v,
+            ),
+            (
+                "ceiling",
+                rt2.ceiling.kp,
+                rt2.ceiling.voltage_v,
+                emsopt_core::case2::Ceiling::default().voltage_v,
+            ),
+        ] {
+            let problem = if !(kp >= 0.0 && kp.is_finite()) {
+                Some(format!(
+                    "strategies.rt2.{key}.kp = {}: must be a finite gain ≥ 0 (0 turns the {key} off)",
+                    Number(kp)
+                ))
+            } else if !(voltage_v > sc.hard_min_v && voltage_v <= sc.hard_max_v) {
+                Some(format!(
+                    "strategies.rt2.{key}.voltage_v = {}: must lie within the supercapacitor's hard limits ({}..{} V]",
+                    Number(voltage_v), sc.hard_min_v, sc.hard_max_v
+                ))
+            } else if kp == 0.0 && voltage_v != default_v {
+                Some(format!(
+                    "strategies.rt2.{key}.voltage_v = {} does nothing with kp = 0 (the {key} is off by default): give strategies.rt2.{key}.kp too",
+                    Number(voltage_v)
+                ))
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem,
+                });
+            }
         }
         Ok(())
     }
@@ -2039,7 +2200,8 @@ fn check_strategies(label: &str, st: &StrategiesSection) -> Result<()> {
         ("strategies.bl1.setpoint_v", st.bl1.setpoint_v),
         ("strategies.bl2.setpoint_v", st.bl2.setpoint_v),
     ] {
-        if let Some(u) = v.filter(|u| !(10.0..=16.0).contains(u)) {
+        if !(10.0..=16.0).contains(&v) {
+            let u = v;
             return err(format!(
                 "{key} = {}: must be a bus voltage within 10..=16 V (a 14 V net's regulator set point, e.g. 14.3)",
                 Number(u)
@@ -2250,6 +2412,14 @@ mod tests {
             (
                 "[alternator]\ncurrent_rate_limit_a_per_s = 10.0\n[strategies]\nrun = [\"DP1\"]\n[strategies.dp_rate]\nsoc_points = 100000\ncurrent_points = 1000\n",
                 "GiB",
+            ),
+            (
+                "[strategies]\nrun = [\"DP1\"]\n[strategies.dp_polarised]\nsoc_points = 2001\npolarisation_points = 101\n",
+                "GiB",
+            ),
+            (
+                "[strategies]\nrun = [\"DP1\"]\n[strategies.dp_polarised]\nsoc_points = 2001\ncontrol_points = 2001\n",
+                "evaluations of the plant",
             ),
         ] {
             let s = Scenario::parse("s.toml", text).unwrap();

@@ -157,6 +157,12 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
             problem: "--dp-convergence measures DP1 over SOC only; with alternator.current_rate_limit_a_per_s DP1 runs over SOC × current ([strategies.dp_rate]): leave the flag out and compare two dp_rate grids by hand (docs/model.md)".into(),
         });
     }
+    if setup.battery.polarisation.is_some() {
+        return Err(Error::Scenario {
+            path: setup.label.clone(),
+            problem: "--dp-convergence measures DP1 over SOC only; on a polarising battery DP1 runs over SOC × the polarisation ([strategies.dp_polarised]), whose grids `cargo run --release -p emsopt-io --example dp_polarisation` compares (docs/model.md); leave the flag out, or set battery.polarisation.enabled = false".into(),
+        });
+    }
     let sc = &setup.scenario;
     let st = sc.strategies.dp;
     // The largest grid of the study (four times the control grid) within DP's bounds.
@@ -337,18 +343,24 @@ impl Context<'_> {
         let two = |run| StrategyResult::new(strategy, Run::Dual(run));
         let soc0 = sc.initial.soc_case1_pct / 100.0;
         let soc2 = sc.initial.soc_case2_pct / 100.0;
-        if strategy.method == Method::DynamicProgramming && setup.battery.polarisation.is_some() {
-            return Err(Error::Scenario {
-                path: setup.label.clone(),
-                problem: format!(
-                    "{name}: DP does not model the battery's polarisation yet (its voltage would be another state of the grid); leave battery.polarisation.enabled off, or {name} out of the run"
-                ),
-            });
+        let polarised = setup.battery.polarisation.is_some();
+        if strategy.method == Method::DynamicProgramming && polarised {
+            let why = match strategy.case {
+                Case::Dual => Some("DP2 does not carry the battery's polarisation (SOC × U_c × two branches would be a 4-D grid), so it is no reference on this plant; docs/model.md measures DP over the polarisation. Leave battery.polarisation.enabled off for DP2, or DP2 out of the run"),
+                Case::Single if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => Some("DP1 carries the battery's polarisation or the alternator's rate limit as extra states, not both; leave one of them out, or DP1 out of the run"),
+                Case::Single => None,
+            };
+            if let Some(why) = why {
+                return Err(Error::Scenario {
+                    path: setup.label.clone(),
+                    problem: format!("{name}: {why}"),
+                });
+            }
         }
         let u_c0 = sc.initial.supercap_voltage_v;
         let rate_limited = setup.powertrain.alternator.rate_limit_a_per_s.is_finite();
         Ok(match (strategy.method, strategy.case) {
-            (Method::Baseline, Case::Single) => match sc.strategies.bl1.setpoint_v {
+            (Method::Baseline, Case::Single) => match sc.strategies.bl1.setpoint() {
                 None => one(simulate_single(net, &mut Bl1, soc0, history, name).map_err(failed())?),
                 Some(setpoint_v) => {
                     one(
@@ -393,6 +405,26 @@ impl Context<'_> {
                     .map_err(Error::model_in(setup.label.clone(), "strategies.dp_rate"))?;
                 let plain = Single::new(&setup.drive, &setup.battery);
                 let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress)
+                    .map_err(failed())?;
+                one(
+                    simulate_single(plain, &mut dp.policy(), soc0, history, name)
+                        .map_err(failed())?,
+                )
+            }
+            (Method::DynamicProgramming, Case::Single) if polarised => {
+                // The branches' voltages are states: DP over SOC × the polarisation.
+                let st = sc.strategies.dp_polarised;
+                let plain = Single::new(&setup.drive, &setup.battery);
+                let branches = emsopt_core::dp_polarised::active_branches(&plain)
+                    .iter()
+                    .filter(|&&b| b)
+                    .count();
+                st.validate_for(setup.drive.len(), branches)
+                    .map_err(Error::model_in(
+                        setup.label.clone(),
+                        "strategies.dp_polarised",
+                    ))?;
+                let dp = emsopt_core::dp_polarised::solve_dp_polarised(plain, soc0, &st, progress)
                     .map_err(failed())?;
                 one(
                     simulate_single(plain, &mut dp.policy(), soc0, history, name)

@@ -8,9 +8,25 @@ use emsopt_io::scenario::{Scenario, Setup};
 use std::path::Path;
 
 /// The default scenario on the first 300 s of its cycle (eSC bursts included), every
-/// strategy, DP on coarse grids (a debug build runs them in seconds).
+/// strategy it runs (DP1 over SOC × the polarisation; DP2 does not carry it), DP on a coarse
+/// grid (a debug build runs it in seconds).
 fn setup() -> Setup {
     let mut sc = Scenario::default();
+    sc.strategies.run = Strategy::ALL
+        .into_iter()
+        .filter(|&s| s != Strategy::DP2)
+        .collect();
+    sc.strategies.dp_polarised.soc_points = 11;
+    sc.strategies.dp_polarised.polarisation_points = 4;
+    sc.strategies.dp_polarised.control_points = 9;
+    short(sc)
+}
+
+/// The default scenario with the battery's polarisation off, every strategy: DP1 over SOC
+/// and DP2, whose searches have both builds, on coarse grids.
+fn unpolarised_setup() -> Setup {
+    let mut sc = Scenario::default();
+    sc.battery.polarisation.enabled = false;
     sc.strategies.run = Strategy::ALL.to_vec();
     sc.strategies.dp.soc_points = 101;
     sc.strategies.dp.control_points = 31;
@@ -21,10 +37,11 @@ fn setup() -> Setup {
     short(sc)
 }
 
-/// The default scenario with an alternator rate limit: DP1 then runs over SOC × current
-/// (`emsopt_core::dp_rate`), every strategy keeps the limit.
+/// The unpolarised scenario with an alternator rate limit: DP1 then runs over SOC ×
+/// current (`emsopt_core::dp_rate`), every strategy keeps the limit.
 fn rate_limited_setup() -> Setup {
     let mut sc = Scenario::default();
+    sc.battery.polarisation.enabled = false;
     // DP2 does not model the limit (the study refuses it).
     sc.strategies.run = Strategy::ALL
         .into_iter()
@@ -81,7 +98,7 @@ fn baseline_and_avx2_builds_give_the_same_bits() {
     if !emsopt_core::cpu::avx2() {
         println!("this processor has no AVX2: only the baseline build runs here");
     }
-    for s in [setup(), rate_limited_setup()] {
+    for s in [setup(), unpolarised_setup(), rate_limited_setup()] {
         compare(&s);
     }
 }

@@ -17,6 +17,9 @@ fn si63(strategies: &[Strategy], weights: (f64, f64, f64)) -> Scenario {
     s.engine.emission_weights.co = weights.1;
     s.engine.emission_weights.nox = weights.2;
     s.strategies.run = strategies.to_vec();
+    // The pollutants' pricing does not depend on the battery's polarisation; without it DP1
+    // runs over SOC alone, fast enough for a debug build.
+    s.battery.polarisation.enabled = false;
     s.strategies.dp.soc_points = 201;
     s.strategies.dp.control_points = 31;
     s

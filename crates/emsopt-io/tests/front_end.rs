@@ -27,6 +27,10 @@ impl Progress for StopAfter {
 fn only(strategies: &[Strategy]) -> Scenario {
     let mut s = Scenario::default();
     s.strategies.run = strategies.to_vec();
+    // DP2 does not carry the battery's polarisation (DP1 does).
+    if strategies.contains(&Strategy::DP2) {
+        s.battery.polarisation.enabled = false;
+    }
     s
 }
 

@@ -28,7 +28,7 @@ fn battery_power_beyond_its_maximum() {
         dcdc: &dc,
     };
     // A step at standstill: the alternator cannot help much; ask the DC/DC for ~40 kW.
-    let p = net.point(2, 0.9, 14.0);
+    let p = net.point(2, 0.9, 15.5);
     let e = p.evaluate([0.0, 2500.0]).unwrap_err();
     assert!(
         matches!(
@@ -48,7 +48,7 @@ fn battery_power_beyond_its_maximum() {
         supercap: &sc,
         dcdc: &dc,
     };
-    let p = net.point(2, 0.9, 14.0);
+    let p = net.point(2, 0.9, 15.5);
     match p.evaluate([0.0, 4000.0]) {
         Err(e @ Infeasible::StoragePower { p_w, max_w }) => {
             assert!(p_w > max_w && max_w.is_finite());

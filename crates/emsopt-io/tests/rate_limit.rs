@@ -11,9 +11,20 @@ use std::path::Path;
 
 const RATE_A_PER_S: f64 = 10.0;
 
-/// The default scenario (all six strategies) with the limit.
+/// The plant before the regulated net (`scenarios/assumptions/unregulated_plant.toml`),
+/// where DP1 over SOC × current is the reference under the limit: DP1 carries the rate
+/// limit's state or the polarisation's, not both.
+fn unpolarised() -> Scenario {
+    Scenario::parse(
+        "unregulated_plant.toml",
+        include_str!("../../../scenarios/assumptions/unregulated_plant.toml"),
+    )
+    .unwrap()
+}
+
+/// The unregulated plant (all six strategies) with the limit.
 fn limited() -> Scenario {
-    let mut s = Scenario::default();
+    let mut s = unpolarised();
     s.alternator.current_rate_limit_a_per_s = Some(RATE_A_PER_S);
     s
 }
@@ -46,7 +57,7 @@ fn largest_rise(i: &[f64]) -> f64 {
 
 #[test]
 fn every_strategy_respects_the_rate_limit_and_it_costs_fuel() {
-    let free = study::run(&short(Scenario::default(), "free")).unwrap();
+    let free = study::run(&short(unpolarised(), "free")).unwrap();
     let setup = short(limited(), "limited");
     assert!(setup.drive.steps.iter().any(|s| s.p_esc_w > 0.0));
     let dt = setup.drive.steps[0].dt_s;
@@ -116,7 +127,7 @@ fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
     );
     assert!(fuel(dp) < fuel(rt));
     // And above the free problem's optimum: a constraint cannot make it cheaper.
-    let mut free = Scenario::default();
+    let mut free = unpolarised();
     free.strategies.run = vec![Strategy::DP1];
     let f = study::run(&short(free, "free")).unwrap();
     assert!(
@@ -146,7 +157,7 @@ fn dp2_refuses_the_rate_limit_and_a_bad_rate_is_named() {
         e.strategy == Strategy::DP2 && e.error.contains("rate limit"),
         "{e:?}"
     );
-    let mut s = Scenario::default();
+    let mut s = unpolarised();
     s.alternator.current_rate_limit_a_per_s = Some(-5.0);
     let e = s.build("bad", Path::new(".")).unwrap_err().to_string();
     assert!(
@@ -193,7 +204,7 @@ fn brute_force(
 fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     use emsopt_core::dp_rate::{solve_dp_rate, DpRateSettings};
     use emsopt_core::single::Single;
-    let mut s = Scenario::default();
+    let mut s = unpolarised();
     // 2 A/s: the limit binds at every rise on a 30 A current grid.
     s.alternator.current_rate_limit_a_per_s = Some(2.0);
     let mut setup = short(s.clone(), "tiny");

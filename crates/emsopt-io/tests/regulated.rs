@@ -1,5 +1,6 @@
-//! The regulated 14 V net with a polarising battery (spec §2, third revision): the bus stays
-//! at or below the regulator's top at every instant of every step, the polarisation follows
+//! The regulated 14 V net with a polarising battery (spec §2, third revision), the default
+//! plant: the bus stays at or below the regulator's top at every instant of every step and at
+//! or above its bottom while the alternator delivers short of a limit, the polarisation follows
 //! its exact recursion, the energy books close with the branch's energy, BL1 at its set
 //! point holds the bus there, and a constant-voltage charge decays as the battery polarises.
 //! A branch of zero resistance is the unpolarised battery bit for bit.
@@ -10,20 +11,19 @@ use emsopt_io::scenario::Scenario;
 use emsopt_io::study::{self, Run};
 use std::path::Path;
 
-/// The regulator's top in these tests, V.
-const TOP_V: f64 = 14.5;
+/// The default regulator window, V.
+const TOP_V: f64 = 15.0;
+const BOTTOM_V: f64 = 12.8;
 
-/// The regulated net: BL1 at 14.3 V, BL2 with its rule (at a set point it drains the
-/// supercapacitor below its floor during eSC bursts), RT2 with a stronger supercapacitor
-/// reserve and no ceiling (as tuned for the unregulated plant, its ceiling at 14.95 V holds
-/// the supercapacitor below the battery's highest voltage plus the margin, which the
-/// regulated bus lifts to 14.6 V, and a burst then runs it under; its retuning comes with
-/// the default switch, docs/model.md).
+/// The default plant: the regulated net with the polarising battery, BL1 and BL2 at 14.3 V.
 fn regulated() -> Scenario {
-    let text = format!(
-        "[alternator]\nregulator_max_v = {TOP_V}\n[battery.polarisation]\nenabled = true\n[strategies.bl1]\nsetpoint_v = 14.3\n[strategies.rt2.reserve]\nvoltage_v = 15.6\nkp = 20.0\n[strategies.rt2.ceiling]\nkp = 0.0\n"
+    let sc = Scenario::default();
+    assert_eq!(
+        (sc.alternator.regulator_min_v, sc.alternator.regulator_max_v),
+        (BOTTOM_V, TOP_V)
     );
-    Scenario::parse("regulated.toml", &text).unwrap()
+    assert!(sc.battery.polarisation.enabled && sc.alternator.regulated);
+    sc
 }
 
 /// Each step's bus flows and its polarisation at the step's end (V per branch), for either
@@ -73,6 +73,7 @@ fn the_bus_stays_under_the_regulator_and_the_books_close_with_the_polarisation()
         assert_eq!(flows.len(), setup.drive.len(), "{name}: a record per step");
         let mut u_p0 = [0.0; 2];
         let mut charged = 0;
+        let mut delivering = 0;
         for (k, (f, u1)) in flows.iter().enumerate() {
             let u1 = *u1;
             let i = f.i_bat;
@@ -101,6 +102,20 @@ fn the_bus_stays_under_the_regulator_and_the_books_close_with_the_polarisation()
                 (f.u_bat - (f.u_oc - r0 * i - f.u_p)).abs() < 1e-9,
                 "{name} step {k}"
             );
+            // While the alternator delivers short of a limit (its maximum, the engine's full
+            // load), the bus is at or above the regulator's bottom.
+            let step = setup.drive.view(k).step;
+            let at_limit =
+                f.i_alt >= step.i_alt_max - 1e-9 || f.t_ice >= step.t_ice_max * (1.0 - 1e-9) - 1e-9;
+            if f.i_alt > 0.0 && !at_limit {
+                assert!(
+                    f.u_bat >= BOTTOM_V - 1e-9,
+                    "{name} step {k}: {} V below {BOTTOM_V} V at {} A",
+                    f.u_bat,
+                    f.i_alt
+                );
+                delivering += 1;
+            }
             // The highest voltage of the step is at one of its ends.
             let (start, end) = (u_p0[0] + u_p0[1], u1[0] + u1[1]);
             let top = (f.u_oc - r0 * i - start).max(f.u_oc - r0 * i - end);
@@ -117,10 +132,11 @@ fn the_bus_stays_under_the_regulator_and_the_books_close_with_the_polarisation()
             );
             u_p0 = u1;
         }
-        // BL2's rule has the alternator supply the bus load, no more: it never charges.
-        if r.strategy != Strategy::BL2 {
-            assert!(charged > 50, "{name}: only {charged} charging steps");
-        }
+        assert!(charged > 50, "{name}: only {charged} charging steps");
+        assert!(
+            delivering > 500,
+            "{name}: the window's bottom checked at {delivering} steps"
+        );
     }
 }
 
@@ -151,28 +167,31 @@ fn bl1_at_its_set_point_holds_the_bus_there_where_its_limits_allow() {
 }
 
 /// A charge held at 14.8 V from 80 % SOC after a short discharge (the shape of the EN 50342-6
-/// dynamic charge acceptance test), the static acceptance cap lifted so that only the
-/// regulator and the polarisation set the current: it starts high and keeps falling, and at
+/// dynamic charge acceptance test), on the default battery, whose static acceptance cap is
+/// off, so that only the regulator and the polarisation set the current: it starts high and keeps falling, and at
 /// 10 s it lies within the public range of about 0.1–1 A/Ah. Prints the series that docs/model.md
 /// shows (`cargo test -p emsopt-io --test regulated constant_voltage -- --nocapture`).
 #[test]
 fn a_constant_voltage_charge_decays_as_the_battery_polarises() {
-    let mut sc = regulated();
-    sc.battery.charge_acceptance.a_per_ah = vec![100.0; sc.battery.charge_acceptance.soc_pct.len()];
+    let sc = regulated();
+    assert!(
+        !sc.battery.charge_acceptance.enabled,
+        "the static cap is off by default"
+    );
     let setup = sc.build("regulated.toml", Path::new(".")).unwrap();
     let b = &setup.battery;
     let q_ah = b.capacity_ah();
     let (mut soc, mut u_p) = (0.8, [0.0; 2]);
     // 30 s of a 0.5 A/Ah discharge.
     for _ in 0..30 {
-        let at = b.at_step(soc, u_p, 1.0, f64::INFINITY);
+        let at = b.at_step(soc, u_p, 1.0, f64::NEG_INFINITY, f64::INFINITY);
         let i = 0.5 * q_ah;
         u_p = at.pol.end(i);
         soc -= i / b.capacity_as;
     }
     let mut currents = Vec::new();
     for t in 1..=60 {
-        let at = b.at_step(soc, u_p, 1.0, 14.8);
+        let at = b.at_step(soc, u_p, 1.0, f64::NEG_INFINITY, 14.8);
         let i = -at.charge_limit_a;
         let top = at.start_voltage(i).max(at.end_voltage(i));
         assert!(
@@ -202,6 +221,7 @@ fn a_constant_voltage_charge_decays_as_the_battery_polarises() {
 #[test]
 fn a_branch_of_zero_resistance_is_the_plain_battery_bit_for_bit() {
     let mut plain = Scenario::default();
+    plain.battery.polarisation.enabled = false;
     plain.strategies.run = vec![Strategy::BL1, Strategy::RT1, Strategy::BL2, Strategy::RT2];
     let mut zero = plain.clone();
     zero.battery.polarisation.enabled = true;

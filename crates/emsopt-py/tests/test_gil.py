@@ -8,6 +8,10 @@ import pytest
 
 import emsopt
 
+# DP1 and DP2 over SOC (and SOC × U_c) on the battery without polarisation: seconds each, the
+# GIL, Ctrl-C and progress paths of the DPs; DP2 does not carry the polarisation.
+UNPOLARISED = emsopt.Scenario.default().with_values({"battery.polarisation.enabled": False})
+
 
 def test_a_thread_keeps_running_during_run():
     ticks = []
@@ -21,7 +25,7 @@ def test_a_thread_keeps_running_during_run():
     t = threading.Thread(target=count)
     t.start()
     t0 = time.perf_counter()
-    emsopt.run(strategies=["DP1"])
+    emsopt.run(UNPOLARISED, strategies=["DP1"])
     t1 = time.perf_counter()
     stop.set()
     t.join()
@@ -35,7 +39,7 @@ def test_ctrl_c_stops_a_run():
     threading.Timer(0.3, _thread.interrupt_main).start()
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        emsopt.run(strategies=["DP1", "DP2"])
+        emsopt.run(UNPOLARISED, strategies=["DP1", "DP2"])
     took = time.perf_counter() - t0
     # DP1 and DP2 take seconds; the stop comes within a step of the backward pass.
     assert took < 2.0, took
@@ -48,13 +52,13 @@ def test_ctrl_c_stops_a_sweep(strategy):
     threading.Timer(0.3, _thread.interrupt_main).start()
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        emsopt.sweep(axes={"battery.capacity_ah": list(range(30, 130))}, strategies=[strategy], threads=1)
+        emsopt.sweep(UNPOLARISED, axes={"battery.capacity_ah": list(range(30, 130))}, strategies=[strategy], threads=1)
     assert time.perf_counter() - t0 < 2.0
 
 
 def test_progress_callback_and_its_errors():
     seen = []
-    emsopt.run(strategies=["OPTI1", "DP1"], progress=lambda what, done, total: seen.append((what, done, total)))
+    emsopt.run(UNPOLARISED, strategies=["OPTI1", "DP1"], progress=lambda what, done, total: seen.append((what, done, total)))
     stages = [w for w, _, _ in seen]
     assert any("DP1" in w for w in stages), stages
     dp = [(d, t) for w, d, t in seen if "DP1" in w]
@@ -64,5 +68,5 @@ def test_progress_callback_and_its_errors():
         raise RuntimeError("from the callback")
 
     with pytest.raises(RuntimeError, match="from the callback"):
-        emsopt.run(strategies=["DP1"], progress=bad)
+        emsopt.run(UNPOLARISED, strategies=["DP1"], progress=bad)
     emsopt.run(strategies=["BL1"], progress=True)

@@ -92,7 +92,9 @@ def test_a_failed_strategy_raises_with_the_others_results(tmp_path):
 
 
 def test_with_dp_note_is_a_warning():
-    sc = emsopt.Scenario.default().with_values({"alternator.current_rate_limit_a_per_s": 500.0})
+    # DP1 carries the rate limit's state where the battery does not polarise.
+    sc = emsopt.Scenario.default().with_values(
+        {"alternator.current_rate_limit_a_per_s": 500.0, "battery.polarisation.enabled": False})
     with pytest.warns(UserWarning, match="leaves DP2 out"):
         r = emsopt.run(sc, strategies=["BL1", "BL2"], with_dp=True)
     assert r.strategies == ["BL1", "BL2", "DP1"]

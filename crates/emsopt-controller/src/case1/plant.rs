@@ -9,7 +9,10 @@
 //! they all see the same plant.
 
 use crate::battery::{max_power, stored_current, BatteryAt, BatteryLimits};
-use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
+use crate::flows::{
+    at_alternator_limit, below_regulator_window, check_alternator_rise, check_battery_current,
+    check_regulator_window, BusFlows, Infeasible,
+};
 use crate::step::{
     alternator_to_engine, drivetrain_losses, fuel_rate, fuel_rates, torque_factor, torque_factors,
     LeanShaft, StepView,
@@ -321,6 +324,13 @@ impl SingleNet<'_> {
             soc_next,
             c,
         } = self.checked(i_alt)?;
+        let at_limit = at_alternator_limit(
+            i_alt,
+            s.i_alt_max.min(self.rate_ceiling()),
+            c.t_ice,
+            s.t_ice_max,
+        );
+        check_regulator_window(&self.bat, i_alt, c.u_bat, at_limit)?;
         let (p_gb_loss, p_clutch_loss) = drivetrain_losses(s, c.t_ice - self.view.rho * c.t_alt);
         let u_p = self.bat.pol.mean(i_bat);
         let (fuel_rate, cost_rate) = self.view.fuel_and_cost_rates(c.t_ice);
@@ -416,6 +426,10 @@ pub struct SingleSearchNet<C> {
     u_alt_map: f64,
     rho_over_omega: f64,
     bat: BatteryAt,
+    /// The alternator's limit this step (its maximum or the rate ceiling), A, and the
+    /// engine's full load, N·m: where the regulator saturates.
+    i_alt_sat: f64,
+    t_ice_max: f64,
     charge_efficiency: f64,
     drag_w: f64,
     drag_torque: f64,
@@ -457,6 +471,8 @@ impl<'a> SingleNet<'a> {
             u_alt_map: self.view.u_alt_map,
             rho_over_omega: self.view.rho * self.inv_omega_alt,
             bat: self.bat,
+            i_alt_sat: s.i_alt_max.min(self.rate_ceiling()),
+            t_ice_max: s.t_ice_max,
             charge_efficiency: self.limits.charge_efficiency,
             drag_w: s.p_alt_drag_w,
             drag_torque: self.view.rho * s.p_alt_drag_w * self.inv_omega_alt,
@@ -536,7 +552,16 @@ impl<C: Curve> SingleSearchNet<C> {
             self.drag_w
         };
         let t = self.engine_torque(self.rho * (p_alt_m * self.inv_omega_alt));
-        Self::unless_unsolvable(solvable, t, self.stored(i_bat))
+        let ok = solvable & self.inside_window(i_alt, u_bat, t);
+        Self::unless_unsolvable(ok, t, self.stored(i_bat))
+    }
+
+    /// Whether `i_alt` keeps the bus at `u_bat` inside the regulator's window from below,
+    /// with the engine at torque `t` ([`crate::flows::check_regulator_window`]).
+    #[inline(always)]
+    fn inside_window(&self, i_alt: f64, u_bat: f64, t: f64) -> bool {
+        let at_limit = at_alternator_limit(i_alt, self.i_alt_sat, t, self.t_ice_max);
+        !below_regulator_window(&self.bat, i_alt, u_bat, at_limit)
     }
 
     /// The torque factor at `i_alt` ([`crate::step::torque_factor`]), from the map.
@@ -554,7 +579,9 @@ impl<C: Curve> SingleSearchNet<C> {
         let t_alt = self.drag_torque
             + a * self.u_alt_map
             + self.rho_over_omega * i_alt * (u_bat - self.u_alt_map);
-        Self::unless_unsolvable(solvable, self.engine_torque(t_alt), self.stored(i_bat))
+        let t = self.engine_torque(t_alt);
+        let ok = solvable & self.inside_window(i_alt, u_bat, t);
+        Self::unless_unsolvable(ok, t, self.stored(i_bat))
     }
 
     /// `(t, i_stored)`, or `(+∞, 0)` where the battery cannot deliver the loads' power.
@@ -653,6 +680,7 @@ mod tests {
             i in 0.0f64..120.0,
             p_loads in prop_oneof![Just(0.0), 0.0f64..4000.0, 3.0e3f64..1.0e4],
             u_p0 in prop_oneof![Just(None), (-2.0f64..0.5).prop_map(Some)],
+            u_min in prop_oneof![Just(f64::NEG_INFINITY), 11.0f64..14.5],
         ) {
             let s = DriveStep { p_aux_w: p_loads, ..step(clutch, t_ps, omega, loads, fuel_cut) };
             let view = StepView {
@@ -678,6 +706,8 @@ mod tests {
             let slow = crate::battery::RcBranch { r_charge_ohm: 0.2, r_discharge_ohm: 0.01, tau_s: 60.0 };
             let pol = crate::battery::Polarisation { branches: [fast, slow] };
             let bat = u_p0.map_or(bat, |u| bat.polarised(&pol, [u, 0.4 * u], 1.0));
+            // The regulator's lower edge: a mask in the lean form, a named limit in evaluate.
+            let bat = bat.regulated(u_min, f64::INFINITY);
             let p = SingleNet::new(0, view, 0.8, bat, limits());
             let lean = p.lean();
             let got = lean.fuel_and_charge(i);
@@ -690,6 +720,10 @@ mod tests {
                 Ok(f) => prop_assert_eq!(got, Some((f.fuel_rate, f.i_stored))),
                 Err(Infeasible::EngineTorque { .. } | Infeasible::StoragePower { .. }) => {
                     prop_assert_eq!(got, None)
+                }
+                Err(Infeasible::RegulatorWindow { i_a, u_v, min_v }) => {
+                    prop_assert_eq!(got, None);
+                    prop_assert!(i_a > 0.0 && i_a < s.i_alt_max && u_v < min_v);
                 }
                 Err(e) => prop_assert!(false, "unexpected limit {e}"),
             }
@@ -726,6 +760,50 @@ mod tests {
             lhv: 42.6e6,
             rho: 2.5,
             u_alt_map: 14.3,
+        }
+    }
+
+    /// The regulator's lower edge: with the battery at 12.7 V and 50 A of loads, no current
+    /// (the regulator de-excited) and a current that holds the bus at or above 12.8 V are
+    /// admissible, a current between them is not; the alternator's maximum is, even where
+    /// the bus sags below the edge (the regulator saturates). The search never picks a
+    /// current in the gap, however cheap it is priced.
+    #[test]
+    fn regulator_window_from_below() {
+        let s = step(0, 40.0, 300.0, 50.0, false);
+        let bat = BatteryAt::unpolarised(12.7, 0.012, 0.015, 1e4).regulated(12.8, f64::INFINITY);
+        let p = SingleNet::new(0, even_view(&s), 0.8, bat, limits());
+        assert!(p.evaluate(0.0).is_ok());
+        let Err(Infeasible::RegulatorWindow { u_v, min_v, .. }) = p.evaluate(20.0) else {
+            panic!("20 A leaves the bus below 12.8 V");
+        };
+        assert!(u_v < 12.8 && min_v == 12.8);
+        // The bus at 12.8 V: the battery charges at 0.1 V / 15 mΩ.
+        let i_min = 50.0 + 0.1 / 0.015;
+        assert!(p.evaluate(i_min + 1e-6).is_ok());
+        assert!(p.evaluate(i_min - 1e-3).is_err());
+        assert_eq!(p.lean().fuel_and_charge(20.0), None);
+        // Saturated: an alternator of 30 A cannot hold the bus, and may still deliver all of it.
+        let weak = DriveStep {
+            i_alt_max: 30.0,
+            ..s
+        };
+        let q = SingleNet::new(0, even_view(&weak), 0.8, bat, limits());
+        assert!(q.evaluate(30.0).is_ok());
+        assert!(q.evaluate(29.0).is_err());
+        // Every grid pick, at any price, lies in {0} ∪ [I_min, I_hi].
+        for lambda1 in [-2e7, -1e6, 0.0, 1e6, 2e7] {
+            let b = crate::case1::minimise_single(
+                &p,
+                lambda1,
+                &crate::minimiser::SearchGrid::default(),
+            )
+            .unwrap();
+            assert!(
+                b.control == 0.0 || b.control >= i_min,
+                "λ1 = {lambda1}: {} A",
+                b.control
+            );
         }
     }
 

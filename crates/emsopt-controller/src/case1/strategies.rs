@@ -62,6 +62,19 @@ impl SingleController for Bl1 {
     }
 }
 
+/// How a baseline's alternator serves the battery bus.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum BusRule {
+    /// The regulator holds the bus at a set point ([`Bl1Voltage`]): the paper's BL1.
+    #[default]
+    Setpoint,
+    /// The alternator supplies the loads as they come, the battery idle ([`Bl1`]): the
+    /// first revisions' BL1, which never recharges.
+    Loads,
+}
+
 /// BL1 as the paper describes it ("BL1 tries to maintain a constant alternator voltage"):
 /// the regulator holds the bus at `setpoint_v` (the step's mean voltage), the alternator
 /// delivering what that takes within the admissible interval. The battery then carries

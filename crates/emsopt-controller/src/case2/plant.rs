@@ -15,7 +15,10 @@
 //! range. Controls: `[I_alt, I_DC,o]`.
 
 use crate::battery::{max_power, source_current, stored_current, BatteryAt, BatteryLimits};
-use crate::flows::{check_alternator_rise, check_battery_current, BusFlows, Infeasible};
+use crate::flows::{
+    at_alternator_limit, below_regulator_window, check_alternator_rise, check_battery_current,
+    check_regulator_window, BusFlows, Infeasible,
+};
 use crate::hamiltonian::Costates;
 use crate::minimiser::{Linspace, MAX_AXIS_POINTS};
 use crate::step::{
@@ -374,6 +377,9 @@ impl<'a> DualNet<'a> {
         }
         check_alternator_rise(s, self.i_alt_prev, i_alt)?;
         check_battery_current(b, &self.bat, self.soc, bs.i_bat)?;
+        let (_, i_sat) = self.alt_range();
+        let at_limit = at_alternator_limit(i_alt, i_sat, bs.t_ice, s.t_ice_max);
+        check_regulator_window(&self.bat, i_alt, bs.u_bat, at_limit)?;
         let i_stored = b.stored_current(bs.i_bat);
         let soc_next = self.soc - i_stored * s.dt_s / b.capacity_as;
         if soc_next < b.soc_min - tol || soc_next > b.soc_max + tol {
@@ -431,6 +437,8 @@ impl<'a> DualNet<'a> {
             shaft: LeanShaft::of(s),
             i_alt_lo: -tol,
             i_alt_hi: s.i_alt_max + tol,
+            i_alt_sat: self.alt_range().1,
+            t_ice_max: s.t_ice_max,
             prev: self.i_alt_prev.unwrap_or(f64::NEG_INFINITY),
             rise_max: if self.i_alt_prev.is_some() {
                 s.alt_step_a + 1e-9
@@ -607,6 +615,10 @@ pub struct DualSearchNet<C> {
     shaft: LeanShaft,
     i_alt_lo: f64,
     i_alt_hi: f64,
+    /// The alternator's limit this step (its maximum or the rate ceiling), A, and the
+    /// engine's full load, N·m: where the regulator saturates.
+    i_alt_sat: f64,
+    t_ice_max: f64,
     /// The previous step's current (−∞ without a rate limit) and the largest rise, A.
     prev: f64,
     rise_max: f64,
@@ -657,7 +669,13 @@ impl<C: Curve> DualSearchNet<C> {
             || i_bat < self.i_bat_lo
             || i_bat > self.i_bat_hi
             || soc_next < self.soc_lo
-            || soc_next > self.soc_hi;
+            || soc_next > self.soc_hi
+            || below_regulator_window(
+                b,
+                i_alt,
+                u_bat,
+                at_alternator_limit(i_alt, self.i_alt_sat, t_ice, self.t_ice_max),
+            );
         let t = if solvable && !broken {
             t_ice
         } else {
@@ -786,6 +804,7 @@ mod tests {
             u_c in 13.0f64..16.5,
             i_alt in -1.0f64..125.0,
             i_dc in 0.0f64..60.0,
+            u_min in prop_oneof![Just(f64::NEG_INFINITY), 11.0f64..14.5],
         ) {
             let s = DriveStep {
                 dt_s: 1.0,
@@ -828,7 +847,8 @@ mod tests {
                 rho: 2.5,
                 u_alt_map: 14.3,
             };
-            let bat = BatteryAt::unpolarised(12.7, 0.012, 0.015, charge_limit);
+            let bat = BatteryAt::unpolarised(12.7, 0.012, 0.015, charge_limit)
+                .regulated(u_min, f64::INFINITY);
             let limits = BatteryLimits {
                 capacity_as: 70.0 * 3600.0,
                 soc_min: 0.3,

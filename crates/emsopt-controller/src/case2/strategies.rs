@@ -69,20 +69,22 @@ pub struct Bl2Settings {
     pub stop_above_v: f64,
     /// DC/DC output current while charging, A.
     pub charge_current_a: f64,
-    /// The battery bus held at this voltage by the alternator, V, as BL1 at its set point
-    /// ([`crate::case1::Bl1Voltage`]); `None`: the alternator supplies the bus load as it
-    /// comes (the first revisions' BL2).
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
-    pub setpoint_v: Option<f64>,
+    /// How the alternator serves the battery bus: held at `setpoint_v`, as BL1 at its set
+    /// point ([`crate::case1::Bl1Voltage`]), or supplying the bus load as it comes
+    /// ([`crate::case1::BusRule::Loads`], the first revisions' BL2).
+    pub rule: crate::case1::BusRule,
+    /// The battery bus's set point, V (ASSUMED 14.3 V, as BL1's).
+    pub setpoint_v: f64,
 }
 
 impl Default for Bl2Settings {
     fn default() -> Self {
         Bl2Settings {
-            charge_below_v: 14.5,
-            stop_above_v: 15.8,
+            charge_below_v: 15.7,
+            stop_above_v: 15.95,
             charge_current_a: 30.0,
-            setpoint_v: None,
+            rule: crate::case1::BusRule::Setpoint,
+            setpoint_v: 14.3,
         }
     }
 }
@@ -126,13 +128,19 @@ impl DualController for Bl2 {
         // `largest_admissible_alt` below meets the limit and the step says so.
         let p_dc_in = p.sc_side(i_dc).map_or(0.0, |side| side.p_dc_in);
         let s = p.view.step;
-        let demand = match st.setpoint_v {
-            None => s.i_aux + (s.p_aux_w + p_dc_in) / p.bat.u_src,
-            Some(u) => {
+        let demand = match st.rule {
+            crate::case1::BusRule::Loads => s.i_aux + (s.p_aux_w + p_dc_in) / p.bat.u_src,
+            crate::case1::BusRule::Setpoint => {
+                let u = st.setpoint_v;
                 // The set point's battery current, no stronger a charge than the battery
-                // takes; the bus then at that current's voltage.
+                // takes or its SOC ceiling leaves room for; the bus then at that current's
+                // voltage.
+                let b = &p.limits;
+                let room =
+                    (b.soc_max - p.soc).max(0.0) * b.capacity_as / (s.dt_s * b.charge_efficiency);
                 let i_bat = crate::case1::strategies::battery_current_at(&p.bat, u)
-                    .max(p.limits.current_min_at(&p.bat));
+                    .max(b.current_min_at(&p.bat))
+                    .max(-room);
                 s.i_aux + (s.p_aux_w + p_dc_in) / p.bat.voltage(i_bat) - i_bat
             }
         };
@@ -253,8 +261,8 @@ impl Default for Ceiling {
     /// `[strategies.rt2.ceiling]` keeps its tuned value.
     fn default() -> Self {
         Ceiling {
-            voltage_v: 14.95,
-            kp: 320.0,
+            voltage_v: 15.8,
+            kp: 0.0,
         }
     }
 }
@@ -276,30 +284,31 @@ impl Default for Reserve {
     /// `[strategies.rt2.reserve]` keeps its tuned value.
     fn default() -> Self {
         Reserve {
-            voltage_v: 15.4,
-            kp: 5.0,
+            voltage_v: 15.75,
+            kp: 0.0,
         }
     }
 }
 
 impl Default for Rt2Gains {
     /// Battery loop as RT1's defaults; supercapacitor loop, reserve and ceiling tuned on
-    /// WLTC 3b, NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis Rural Road, as the
-    /// best set by corrected fuel (each store at its own price) that holds |ΔSOC_sc| ≤ 5 %
-    /// on every training cycle and survives a 250 F module
-    /// (`cargo run --release -p emsopt-io --example tune_rt2`): no PI action, s2 = 2 plus
-    /// the reserve below 15.4 V (K_r = 5) less the ceiling above 14.95 V (K_c = 320).
+    /// WLTC 3b, NEDC, UDDS, HWFET and Artemis Urban, never on the Artemis Rural Road, on the
+    /// regulated net, as the best set by corrected fuel (each store at its own price) that
+    /// holds |ΔSOC_sc| ≤ 3 % on every training cycle and rides a 10 % stronger eSC
+    /// (`cargo run --release -p emsopt-io --example tune_rt2`): a PI loop on U_c,
+    /// s2 = 0.8, K_p = 320, K_i = 0.2, with the reserve and ceiling terms off (K = 0; their
+    /// voltages are where they would act).
     fn default() -> Self {
         Rt2Gains {
             battery: PiGains {
-                s0: 3.6,
-                kp: 640.0,
-                ki: 0.01,
+                s0: 3.8,
+                kp: 320.0,
+                ki: 0.1,
             },
             supercap: PiGains {
-                s0: 2.0,
-                kp: 0.0,
-                ki: 0.0,
+                s0: 0.8,
+                kp: 320.0,
+                ki: 0.2,
             },
             reserve: Reserve::default(),
             ceiling: Ceiling::default(),
