@@ -195,8 +195,8 @@ pub struct BatteryAt {
     /// and, on a regulated bus, what keeps the bus at or below the regulator's top.
     pub charge_limit_a: f64,
     /// The regulator's lowest bus voltage, V (−∞: no lower edge): while the alternator
-    /// delivers short of its maximum, the step's mean bus voltage stays at or above it
-    /// ([`BatteryAt::regulated`]).
+    /// delivers short of a limit (its maximum, its rate ceiling, the engine's full load), the
+    /// step's mean bus voltage stays at or above it ([`BatteryAt::regulated`]).
     pub bus_min_v: f64,
     /// The polarisation branch over the step.
     pub pol: PolarisationStep,

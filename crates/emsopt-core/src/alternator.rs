@@ -49,7 +49,7 @@ pub struct Alternator {
     /// ([`Alternator::with_regulator`], [`BatteryAt::regulated`](crate::battery::BatteryAt::regulated)).
     pub regulator_max_v: f64,
     /// The regulator's lowest bus voltage, V (−∞: no lower edge, the default): while the
-    /// alternator delivers short of its maximum the bus stays at or above it, so a step's
+    /// alternator delivers short of a limit the bus stays at or above it, so a step's
     /// admissible currents are `{0} ∪ [I_min, I_hi]`
     /// ([`BatteryAt::bus_min_v`](crate::battery::BatteryAt::bus_min_v)).
     pub regulator_min_v: f64,

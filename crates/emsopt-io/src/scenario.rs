@@ -270,10 +270,11 @@ pub struct AlternatorSection {
     /// it polarises. ASSUMED 15.0 V, the top of the window LIN-controlled alternators are
     /// commanded in on a 14 V net (docs/model.md).
     pub regulator_max_v: f64,
-    /// The regulator's lowest bus voltage, V: while the alternator delivers short of its
-    /// maximum, the bus (the step's mean voltage) stays at or above it, so a step's
-    /// admissible alternator currents are `{0} ∪ [I_min, I_hi]` (the regulator either
-    /// de-excites or holds the window). ASSUMED 12.8 V, the bottom of that window.
+    /// The regulator's lowest bus voltage, V: while the alternator delivers short of a limit
+    /// (its maximum, its rate ceiling, the engine's full load), the bus (the step's mean
+    /// voltage) stays at or above it, so a step's admissible alternator currents are
+    /// `{0} ∪ [I_min, I_hi]` (the regulator either de-excites or holds the window). ASSUMED
+    /// 12.8 V, the bottom of that window.
     pub regulator_min_v: f64,
     /// The output voltage the measured map holds at, V (ISO 8854 / EU 2017/785: 14.3 V);
     /// its losses are applied at the actual bus voltage. The claw-pole model's is its
@@ -1001,7 +1002,7 @@ impl Resolver<'_> {
         }
         provenance.push(if a.regulated {
             format!(
-                "regulated bus: the regulator holds the bus inside [{}, {}] V (alternator.regulator_min_v, regulator_max_v; ASSUMED window of a LIN-controlled alternator): no charge lifts the battery's terminals above the top; while the alternator delivers short of its maximum the bus stays at or above the bottom",
+                "regulated bus: the regulator holds the bus inside [{}, {}] V (alternator.regulator_min_v, regulator_max_v; ASSUMED window of a LIN-controlled alternator): no charge lifts the battery's terminals above the top; while the alternator delivers short of a limit the bus stays at or above the bottom",
                 a.regulator_min_v, a.regulator_max_v
             )
         } else {
