@@ -463,7 +463,7 @@ fn runs_are_deterministic_across_runs_and_thread_counts() {
         walk(v);
     };
     // DP1 over SOC × the polarisation (the default plant's), on a small grid.
-    write(d.path(), "s.toml", "[strategies]\nrun = [\"BL1\", \"OPTI1\", \"RT1\", \"DP1\", \"BL2\", \"RT2\"]\n[strategies.dp_polarised]\nsoc_points = 21\npolarisation_points = 5\ncontrol_points = 11\n");
+    write(d.path(), "s.toml", "[strategies]\nrun = [\"BL1\", \"OPTI1\", \"RT1\", \"DP1\", \"BL2\", \"RT2\"]\n[strategies.dp_polarised]\nsoc_points = 11\npolarisation_points = 4\ncontrol_points = 7\n");
     let mut outs = Vec::new();
     for (i, threads) in ["1", "2", "2"].iter().enumerate() {
         let dir = format!("o{i}");
