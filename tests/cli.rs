@@ -1255,7 +1255,7 @@ fn a_shard_checks_only_its_own_values() {
 }
 
 /// A time-based VECTO driving cycle (`<t>, <v>, <grad>`, `.vdri` or `.csv`) reads as the same
-/// cycle in emsopt's columns; a distance-based one is refused by name.
+/// cycle in emsopt's columns.
 #[test]
 fn a_vecto_cycle_reads_as_the_plain_one() {
     let d = tempfile::tempdir().unwrap();
@@ -1278,9 +1278,56 @@ fn a_vecto_cycle_reads_as_the_plain_one() {
     let plain = succeeds(&["energy", "--cycle", "plain.csv", "--json"], d.path());
     let vecto = succeeds(&["energy", "--cycle", "cycle.vdri", "--json"], d.path());
     assert_eq!(j(&plain), j(&vecto));
-    write(d.path(), "dist.vdri", "<s>,<v>,<stop>\n0,0,2\n10,20,0\n");
-    let e = fails(&["energy", "--cycle", "dist.vdri"], d.path());
-    must_contain(&e, &["dist.vdri:1:", "distance-based VECTO cycle"]);
+}
+
+/// A distance-based VECTO cycle (`<s>, <v>, <stop>, <grad>`, in VECTO's published layout
+/// with a comment and an extra column) is driven into time by the documented driver: the
+/// distance is the rows', the time the analytic one at 1 m/s² both ways, and it runs a
+/// scenario; a stop without a dwell and a driver out of range are refused by name.
+#[test]
+fn a_distance_based_vecto_cycle_is_driven_into_time() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "dist.vdri",
+        "# a distance-based VECTO cycle\n<s>,<v>,<stop>,<grad>,<Padd>\n0,0,3,0,0\n1,50,0,1.0,0\n500,0,5,0,0\n501,30,0,-0.5,0\n900,0,0,0,0\n",
+    );
+    let e: serde_json::Value = serde_json::from_str(&succeeds(
+        &["energy", "--cycle", "dist.vdri", "--json"],
+        d.path(),
+    ))
+    .unwrap();
+    let km = e["distance_km"].as_f64().unwrap();
+    assert!((km - 0.9).abs() < 1e-6, "{km} km");
+    // 3 s standing; 50 km/h reached and left at 1 m/s² (2 × 13.89 s over 2 × 96.45 m) with
+    // 307.1 m between at 13.89 m/s; 5 s standing; 30 km/h likewise (2 × 8.33 s, 330.6 m):
+    // 114.2 s in all.
+    let t = e["duration_s"].as_f64().unwrap();
+    assert!((t - 114.2).abs() < 0.2, "{t} s");
+    write(
+        d.path(),
+        "s.toml",
+        "[cycle]\nsource = \"dist.vdri\"\ndriver_accel_mps2 = 1.5\n[strategies]\nrun = [\"BL1\"]\n",
+    );
+    let out = succeeds(&["run", "s.toml", "--json", "--no-report"], d.path());
+    assert!(
+        out.contains("distance-based VECTO cycle driven into time"),
+        "{out}"
+    );
+    write(
+        d.path(),
+        "bad.vdri",
+        "<s>,<v>,<stop>\n0,0,2\n10,0,0\n20,20,0\n",
+    );
+    let e = fails(&["energy", "--cycle", "bad.vdri"], d.path());
+    must_contain(&e, &["bad.vdri", "row 1", "stop time"]);
+    write(
+        d.path(),
+        "d.toml",
+        "[cycle]\nsource = \"dist.vdri\"\ndriver_decel_mps2 = 0.0\n",
+    );
+    let e = fails(&["run", "d.toml"], d.path());
+    must_contain(&e, &["cycle.driver_decel_mps2 = 0", "(0, 10]"]);
 }
 
 /// The misleading cases of the hostile-input review, each named by the user's key and value

@@ -30,6 +30,7 @@ pub mod dp_layers;
 pub mod dp_polarised;
 pub mod dp_rate;
 pub mod drive;
+pub mod driver;
 pub mod dual;
 pub mod engine;
 pub mod envelope;

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use emsopt_core::alternator::{Alternator, AlternatorSource, RPM};
 use emsopt_core::battery::Battery;
 use emsopt_core::cycle::{Cycle, MAX_GEAR};
+use emsopt_core::driver::{drive_distance_cycle, DistanceRow, DriverModel};
 use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
 use emsopt_core::loads::Drawn;
 use emsopt_core::table::{OutOfRange, Table1, Table2};
@@ -75,6 +76,7 @@ pub fn cycle_unused_columns(csv: &CsvFile) -> Vec<String> {
             || SPEED_COLUMNS.iter().any(|(n, _)| h.eq_ignore_ascii_case(n))
             || GRADE_COLUMNS.iter().any(|(n, _)| h.eq_ignore_ascii_case(n))
             || h.eq_ignore_ascii_case("gear")
+            || (is_distance_based(csv) && ["<s>", "<stop>"].contains(&h))
     };
     csv.headers().iter().filter(|h| !used(h)).cloned().collect()
 }
@@ -84,12 +86,38 @@ pub fn cycle_unused_columns(csv: &CsvFile) -> Vec<String> {
 /// `speed_mph`, VECTO's `<v>` in km/h), optional `gear` (0..5) and an optional grade
 /// (`grade_pct` or VECTO's `<grad>` in %, or FASTSim's `grade` as a fraction).
 pub fn cycle(csv: &CsvFile, name: &str) -> Result<Cycle> {
-    if csv.column(&["<s>"]).is_some() && csv.column(&["<t>"]).is_none() {
-        return Err(Error::Csv {
-            path: csv.label.clone(),
-            line: 1,
-            problem: "a distance-based VECTO cycle (<s>, <v>, <stop>): not read yet; give a time-based one (<t>, <v>, <grad>) or time_s and speed_kmh".into(),
-        });
+    cycle_with(csv, name, DriverModel::default())
+}
+
+/// Whether `csv` is a distance-based VECTO cycle (`<s>` without `<t>`).
+pub fn is_distance_based(csv: &CsvFile) -> bool {
+    csv.column(&["<s>"]).is_some() && csv.column(&["<t>"]).is_none()
+}
+
+/// [`cycle`], a distance-based VECTO cycle (`<s>` in m, `<v>` in km/h, `<stop>` in s,
+/// optional `<grad>` in %) driven into a time-based one by `driver`
+/// ([`emsopt_core::driver`]).
+pub fn cycle_with(csv: &CsvFile, name: &str, driver: DriverModel) -> Result<Cycle> {
+    if is_distance_based(csv) {
+        let s = csv.numbers(csv.require(&["<s>"])?)?;
+        let v = csv.numbers(csv.require(&["<v>"])?)?;
+        let stop = csv.numbers(csv.require(&["<stop>"])?)?;
+        let grad = match csv.column(&["<grad>"]) {
+            Some(c) => csv.numbers(c)?,
+            None => vec![0.0; s.len()],
+        };
+        let rows: Vec<DistanceRow> = (0..s.len())
+            .map(|i| DistanceRow {
+                s_m: s[i],
+                v_mps: v[i] / 3.6,
+                stop_s: stop[i],
+                grade: grad[i] / 100.0,
+            })
+            .collect();
+        return drive_distance_cycle(name, &rows, driver).map_err(Error::model(format!(
+            "{} (a distance-based VECTO cycle; its rows counted from 0 below the header)",
+            csv.label
+        )));
     }
     let tc = match one_of(csv, "time", &TIME_COLUMNS)? {
         Some(c) => c,

@@ -105,14 +105,32 @@ pub struct CycleSection {
     /// The longest step between two samples where the vehicle moves, s: a longer one is an
     /// error (a gap in a log); at standstill on both sides a gap is bridged as standstill.
     pub max_gap_s: f64,
+    /// A distance-based cycle's driver (VECTO's `<s>`, `<v>`, `<stop>`): the strongest
+    /// acceleration towards a higher target speed, m/s² (ASSUMED 1.0).
+    pub driver_accel_mps2: f64,
+    /// The strongest deceleration towards a lower target or a stop, m/s² (ASSUMED 1.0).
+    pub driver_decel_mps2: f64,
+}
+
+impl CycleSection {
+    /// The driver a distance-based cycle is driven by.
+    pub fn driver(&self) -> emsopt_core::driver::DriverModel {
+        emsopt_core::driver::DriverModel {
+            accel_mps2: self.driver_accel_mps2,
+            decel_mps2: self.driver_decel_mps2,
+        }
+    }
 }
 
 impl Default for CycleSection {
     fn default() -> Self {
+        let d = emsopt_core::driver::DriverModel::default();
         CycleSection {
             source: "artemis_rural_road".into(),
             smoothing_s: 0.0,
             max_gap_s: 5.0,
+            driver_accel_mps2: d.accel_mps2,
+            driver_decel_mps2: d.decel_mps2,
         }
     }
 }
@@ -755,7 +773,22 @@ impl Resolver<'_> {
     fn cycle(&self, section: &CycleSection, time_step_s: f64) -> Result<(Cycle, Vec<String>)> {
         let label = self.label;
         let mut provenance = Vec::new();
-        let (raw, from) = read_cycle(&section.source, self.base, "cycle.source")?;
+        for (key, a) in [
+            ("cycle.driver_accel_mps2", section.driver_accel_mps2),
+            ("cycle.driver_decel_mps2", section.driver_decel_mps2),
+        ] {
+            if !(a.is_finite() && a > 0.0 && a <= 10.0) {
+                return Err(Error::Scenario {
+                    path: label.into(),
+                    problem: format!(
+                        "{key} = {}: must lie in (0, 10] m/s² (a driver's acceleration or braking)",
+                        Number(a)
+                    ),
+                });
+            }
+        }
+        let (raw, from) =
+            read_cycle_with(&section.source, self.base, "cycle.source", section.driver())?;
         provenance.push(from);
         let gap = section.max_gap_s;
         if !(gap.is_finite() && gap > 0.0) {
@@ -1360,6 +1393,21 @@ impl<'a> DataRef<'a> {
 /// A drive cycle from `source` (a bundled name, or a CSV path relative to `base`) and its
 /// provenance line; `field` names where `source` was given, for errors.
 pub fn read_cycle(source: &str, base: &Path, field: &str) -> Result<(Cycle, String)> {
+    read_cycle_with(
+        source,
+        base,
+        field,
+        emsopt_core::driver::DriverModel::default(),
+    )
+}
+
+/// [`read_cycle`], a distance-based cycle driven by `driver`.
+pub fn read_cycle_with(
+    source: &str,
+    base: &Path,
+    field: &str,
+    driver: emsopt_core::driver::DriverModel,
+) -> Result<(Cycle, String)> {
     match DataRef::parse(source) {
         DataRef::File(f) => {
             let csv = CsvFile::read(&base.join(f))?;
@@ -1367,13 +1415,21 @@ pub fn read_cycle(source: &str, base: &Path, field: &str) -> Result<(Cycle, Stri
                 .file_stem()
                 .map_or(f.to_string(), |s| s.to_string_lossy().into_owned());
             let unused = readers::cycle_unused_columns(&csv);
+            let driven = if readers::is_distance_based(&csv) {
+                format!(
+                    "; a distance-based VECTO cycle driven into time by an ASSUMED driver accelerating at up to {} m/s² and braking at up to {} m/s² (cycle.driver_accel_mps2, driver_decel_mps2; no look-ahead coasting)",
+                    driver.accel_mps2, driver.decel_mps2
+                )
+            } else {
+                String::new()
+            };
             Ok((
-                readers::cycle(&csv, &name)?,
+                readers::cycle_with(&csv, &name, driver)?,
                 if unused.is_empty() {
-                    format!("cycle: {f} (user file{})", csv.dialect_note())
+                    format!("cycle: {f} (user file{}{driven})", csv.dialect_note())
                 } else {
                     format!(
-                        "cycle: {f} (user file{}; columns not used: {})",
+                        "cycle: {f} (user file{}{driven}; columns not used: {})",
                         csv.dialect_note(),
                         unused.join(", ")
                     )
