@@ -134,14 +134,19 @@ impl DpPolarisedSettings {
 }
 
 /// The branches a battery's polarisation really has: those with a resistance.
-pub fn active_branches(net: &Single) -> [bool; BRANCHES] {
+pub fn active_branches(battery: &crate::battery::Battery) -> [bool; BRANCHES] {
     let mut on = [false; BRANCHES];
-    if let Some(p) = &net.battery.polarisation {
+    if let Some(p) = &battery.polarisation {
         for (o, b) in on.iter_mut().zip(&p.branches) {
             *o = b.r_charge_ohm > 0.0 || b.r_discharge_ohm > 0.0;
         }
     }
     on
+}
+
+/// How many of [`active_branches`] there are: the grid's extra dimensions.
+pub fn active_branch_count(battery: &crate::battery::Battery) -> usize {
+    active_branches(battery).iter().filter(|&&b| b).count()
 }
 
 /// The cost-to-go tables of a solved DP1 over SOC × the polarisation.
@@ -163,7 +168,7 @@ pub fn polarisation_axes(
     soc: &Linspace,
     points: usize,
 ) -> [Linspace; BRANCHES] {
-    let on = active_branches(net);
+    let on = active_branches(net.battery);
     let steps = net.len();
     let eta = net.battery.charge_efficiency;
     let q = net.battery.capacity_as;
@@ -223,7 +228,7 @@ pub fn polarisation_axes(
 
 /// Segment and fraction of `x` on `g`, held to the grid, and whether `x` lies on it.
 #[inline(always)]
-fn locate(g: &Linspace, x: f64) -> (usize, f64, bool) {
+pub fn locate(g: &Linspace, x: f64) -> (usize, f64, bool) {
     let n = g.len();
     if n < 2 {
         return (0, 0.0, (x - g.lo).abs() <= 1e-9);
@@ -315,7 +320,7 @@ impl DpPolarised {
 
 /// Solves DP1 over SOC × the polarisation backwards from DP1's terminal cost around
 /// `soc0`. The settings must have passed [`DpPolarisedSettings::validate_for`] with the
-/// number of [`active_branches`].
+/// [`active_branch_count`].
 pub fn solve_dp_polarised(
     net: Single,
     soc0: f64,

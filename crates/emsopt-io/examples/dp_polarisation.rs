@@ -198,6 +198,7 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
 /// whole cycle (hours), so `emsopt run` leaves DP2 out on this plant.
 mod dp2_polarised {
     use emsopt_core::case2::{DualController, DualDecision, DualNet};
+    use emsopt_core::dp_polarised::locate;
     use emsopt_core::dual::Dual;
     use emsopt_core::flows::Infeasible;
     use emsopt_core::minimiser::Linspace;
@@ -210,15 +211,6 @@ mod dp2_polarised {
         alt: usize,
         dc: usize,
         layers: Vec<Vec<f64>>,
-    }
-
-    fn locate(g: &Linspace, x: f64) -> (usize, f64, bool) {
-        let n = g.len();
-        let f = (x - g.lo) / g.spacing();
-        let inside = f >= -1e-9 && f <= (n - 1) as f64 + 1e-9;
-        let f = f.clamp(0.0, (n - 1) as f64);
-        let i = (f as usize).min(n - 2);
-        (i, f - i as f64, inside)
     }
 
     impl Dp4 {

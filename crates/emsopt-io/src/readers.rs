@@ -71,12 +71,13 @@ fn one_of(csv: &CsvFile, what: &str, names: &[&str]) -> Result<Option<usize>> {
 /// The columns of a cycle file that [`cycle`] does not read (FASTSim's `dist_meters`,
 /// `temp_amb_air_kelvin`, …), for the provenance: read or said, never dropped silently.
 pub fn cycle_unused_columns(csv: &CsvFile) -> Vec<String> {
+    let distance_based = is_distance_based(csv);
     let used = |h: &str| {
         TIME_COLUMNS.iter().any(|n| h.eq_ignore_ascii_case(n))
             || SPEED_COLUMNS.iter().any(|(n, _)| h.eq_ignore_ascii_case(n))
             || GRADE_COLUMNS.iter().any(|(n, _)| h.eq_ignore_ascii_case(n))
             || h.eq_ignore_ascii_case("gear")
-            || (is_distance_based(csv) && ["<s>", "<stop>"].contains(&h))
+            || (distance_based && ["<s>", "<stop>"].contains(&h))
     };
     csv.headers().iter().filter(|h| !used(h)).cloned().collect()
 }

@@ -1849,19 +1849,7 @@ impl Scenario {
         check_sizes(label, &self.strategies, steps, rate_limited)?;
         let dp1_rate = rate_limited && self.strategies.runs(Strategy::DP1);
         let polarised = self.battery.polarisation.enabled;
-        let branches = [
-            (
-                self.battery.polarisation.r_charge_ohm_ah,
-                self.battery.polarisation.r_discharge_ohm_ah,
-            ),
-            (
-                self.battery.polarisation.slow_r_charge_ohm_ah,
-                self.battery.polarisation.slow_r_discharge_ohm_ah,
-            ),
-        ]
-        .iter()
-        .filter(|(c, d)| *c > 0.0 || *d > 0.0)
-        .count();
+        let branches = emsopt_core::dp_polarised::active_branch_count(battery);
         let dp1_polarised = polarised && !rate_limited && self.strategies.runs(Strategy::DP1);
         for (section, check) in [
             ("strategies.dp", self.strategies.dp.validate()),

@@ -415,10 +415,7 @@ impl Context<'_> {
                 // The branches' voltages are states: DP over SOC × the polarisation.
                 let st = sc.strategies.dp_polarised;
                 let plain = Single::new(&setup.drive, &setup.battery);
-                let branches = emsopt_core::dp_polarised::active_branches(&plain)
-                    .iter()
-                    .filter(|&&b| b)
-                    .count();
+                let branches = emsopt_core::dp_polarised::active_branch_count(&setup.battery);
                 st.validate_for(setup.drive.len(), branches)
                     .map_err(Error::model_in(
                         setup.label.clone(),
