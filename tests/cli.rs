@@ -1444,3 +1444,45 @@ fn a_sampled_design_runs_as_its_points_list_and_is_reproducible() {
         &["[design] with [axes]"],
     );
 }
+
+/// Every example of the README's "Cycle files" (a block after `<!-- cycle file: NAME -->`)
+/// reads through `emsopt energy`, which gives the duration and distance the README states
+/// after it (`` `emsopt energy --cycle NAME`: D s, X km``).
+#[test]
+fn the_readmes_cycle_files_read() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let start = readme.find("## Cycle files").expect("README has a Cycle files section");
+    let section = &readme[start..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+    let d = tempfile::tempdir().unwrap();
+    let marker = "<!-- cycle file: ";
+    let mut seen = Vec::new();
+    let mut rest = section;
+    while let Some(at) = rest.find(marker) {
+        rest = &rest[at + marker.len()..];
+        let name = &rest[..rest.find(" -->").unwrap()];
+        let open = rest.find("```csv\n").unwrap() + "```csv\n".len();
+        let body = &rest[open..open + rest[open..].find("```").unwrap()];
+        rest = &rest[open + body.len() + 3..];
+        write(d.path(), name, body);
+        let out = succeeds(&["energy", "--cycle", name, "--json"], d.path());
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let stated = format!(
+            "`emsopt energy --cycle {name}`: {:.1} s, {:.3} km",
+            j["duration_s"].as_f64().unwrap(),
+            j["distance_km"].as_f64().unwrap()
+        );
+        let next = rest.trim_start().lines().next().unwrap_or("");
+        assert!(
+            next.starts_with(&stated),
+            "README's figures for {name} differ from emsopt energy: {next:?}, want {stated:?}"
+        );
+        seen.push(name.to_string());
+    }
+    // One example per format the section describes.
+    assert_eq!(
+        seen,
+        ["my_cycle.csv", "excel.csv", "fastsim.csv", "trip.vdri", "route.vdri", "log.csv"]
+    );
+}

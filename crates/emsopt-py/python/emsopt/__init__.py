@@ -9,7 +9,8 @@ every column and field name (``speed_kmh``, ``fuel_g``, ``battery_soc`` as a fra
     >>> result.summary["strategies"][0]["fuel_corrected_g"]
     >>> soc = result.timeseries("RT1")["soc_fraction"]
 
-See ``help(emsopt.run)``, ``emsopt.Scenario``, ``emsopt.sweep`` and ``emsopt.Controller``.
+See ``help(emsopt.run)``, ``emsopt.Scenario``, ``emsopt.Cycle``, ``emsopt.sweep`` and
+``emsopt.Controller``.
 """
 
 from __future__ import annotations
@@ -36,11 +37,13 @@ from ._native import (
     ScenarioError,
     StrategyError,
 )
+from .cycle import Cycle
 
 __version__: str = _native.__version__
 
 __all__ = [
     "Controller",
+    "Cycle",
     "DataError",
     "EmsoptError",
     "FileError",
@@ -272,14 +275,25 @@ def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[
     return rows
 
 
-def energy(cycle: Union[str, os.PathLike], vehicle: Union[None, str, os.PathLike, Mapping[str, float]] = None) -> Dict[str, Any]:
+def _file_stem(name: str) -> str:
+    """A name as a file stem: letters, digits, '_', '-' and '.' kept, the rest '_'."""
+    return "".join(c if c.isalnum() or c in "_-." else "_" for c in name).strip(".") or "cycle"
+
+
+def energy(cycle: Union[str, os.PathLike, Cycle],
+           vehicle: Union[None, str, os.PathLike, Mapping[str, float]] = None) -> Dict[str, Any]:
     """``emsopt energy --json``: duration (s), distance (km) and wheel energies (kJ) of a
-    cycle (a bundled name or a ``time_s,speed_kmh`` CSV path) for a vehicle (a TOML path,
-    a dict of ``[vehicle]`` keys, or the ADVISOR small car when None)."""
+    cycle (a bundled name, a cycle file path, or an :class:`emsopt.Cycle`) for a vehicle (a
+    TOML path, a dict of ``[vehicle]`` keys, or the ADVISOR small car when None)."""
     if vehicle is not None and not isinstance(vehicle, Mapping):
         vehicle = os.fspath(vehicle)
     elif vehicle is not None:
         vehicle = dict(vehicle)
+    if isinstance(cycle, Cycle):
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="emsopt-cycle-") as d:
+            return json.loads(_native.energy(os.fspath(cycle.to_csv(os.path.join(d, f"{_file_stem(cycle.name)}.csv"))), vehicle))
     return json.loads(_native.energy(os.fspath(cycle), vehicle))
 
 
