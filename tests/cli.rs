@@ -1452,7 +1452,9 @@ fn a_sampled_design_runs_as_its_points_list_and_is_reproducible() {
 fn the_readmes_cycle_files_read() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    let start = readme.find("## Cycle files").expect("README has a Cycle files section");
+    let start = readme
+        .find("## Cycle files")
+        .expect("README has a Cycle files section");
     let section = &readme[start..];
     let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
     let d = tempfile::tempdir().unwrap();
@@ -1483,6 +1485,13 @@ fn the_readmes_cycle_files_read() {
     // One example per format the section describes.
     assert_eq!(
         seen,
-        ["my_cycle.csv", "excel.csv", "fastsim.csv", "trip.vdri", "route.vdri", "log.csv"]
+        [
+            "my_cycle.csv",
+            "excel.csv",
+            "fastsim.csv",
+            "trip.vdri",
+            "route.vdri",
+            "log.csv"
+        ]
     );
 }
