@@ -157,7 +157,15 @@ fn a_fifo_fed_forever_and_one_without_a_writer_are_refused() {
         d.path(),
         &["log.csv", "empty"],
     );
-    // A writer that never stops: valid rows until the reader goes.
+    // A writer that never stops: valid rows until the reader goes. The FIFO is held open for
+    // reading and writing here first, so that emsopt finds a writer however late the thread
+    // starts (else, on a loaded machine, it may open the FIFO before the thread does and read
+    // it as empty); the hold is dropped once emsopt has gone, which ends the writer (EPIPE).
+    let hold = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&fifo)
+        .expect("a FIFO opens for reading and writing on Linux");
     let writer = {
         let fifo = fifo.clone();
         std::thread::spawn(move || {
@@ -175,6 +183,7 @@ fn a_fifo_fed_forever_and_one_without_a_writer_are_refused() {
         d.path(),
         &["log.csv", "more than 48 MB", "not a regular file"],
     );
+    drop(hold);
     writer.join().unwrap();
 }
 
