@@ -108,6 +108,20 @@ enum Command {
     },
     /// List the bundled data.
     List,
+    /// Shell completions on standard output, e.g. `emsopt completions bash >
+    /// ~/.local/share/bash-completion/completions/emsopt` (install.sh installs them).
+    Completions {
+        /// bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
+    },
+    /// The manual page (roff) on standard output (`emsopt manpage > emsopt.1; man
+    /// ./emsopt.1`), or with --dir one page per command (emsopt.1, emsopt-run.1, …) written
+    /// there; install.sh installs them under share/man/man1/.
+    Manpage {
+        /// Write emsopt.1 and a page per subcommand into this existing folder.
+        #[arg(long)]
+        dir: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -454,7 +468,49 @@ fn real_main() -> Result<()> {
             list();
             Ok(())
         }
+        Command::Completions { shell } => {
+            let mut cmd = <Cli as clap::CommandFactory>::command();
+            clap_complete::generate(shell, &mut cmd, "emsopt", &mut std::io::stdout());
+            Ok(())
+        }
+        Command::Manpage { dir } => manpage(dir.as_deref()),
     }
+}
+
+/// `emsopt manpage`: the top page on standard output, or every command's page into `dir`
+/// (each written whole, then renamed into place).
+fn manpage(dir: Option<&Path>) -> Result<()> {
+    let mut cmd = <Cli as clap::CommandFactory>::command().disable_help_subcommand(true);
+    cmd.build();
+    let Some(dir) = dir else {
+        let mut page = Vec::new();
+        clap_mangen::Man::new(cmd).render(&mut page)?;
+        std::io::Write::write_all(&mut std::io::stdout(), &page)?;
+        return Ok(());
+    };
+    if !dir.is_dir() {
+        anyhow::bail!(
+            "--dir {}: not an existing folder; create it first (mkdir -p)",
+            dir.display()
+        );
+    }
+    fn pages(cmd: &clap::Command, out: &mut Vec<(String, Vec<u8>)>) -> std::io::Result<()> {
+        for sub in cmd.get_subcommands().filter(|s| !s.is_hide_set()) {
+            pages(sub, out)?;
+        }
+        let man = clap_mangen::Man::new(cmd.clone());
+        let mut page = Vec::new();
+        man.render(&mut page)?;
+        out.push((man.get_filename(), page));
+        Ok(())
+    }
+    let mut all = Vec::new();
+    pages(&cmd, &mut all)?;
+    for (name, page) in &all {
+        emsopt_io::output::write_atomic(&dir.join(name), page)?;
+    }
+    println!("wrote {} manual pages into {}", all.len(), dir.display());
+    Ok(())
 }
 
 /// `emsopt run`.

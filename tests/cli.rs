@@ -1495,3 +1495,51 @@ fn the_readmes_cycle_files_read() {
         ]
     );
 }
+
+/// Completions name every subcommand; `manpage --dir` writes a page per command whole and
+/// refuses a folder that is not there.
+#[test]
+fn completions_and_manual_pages_cover_every_command() {
+    let d = tempfile::tempdir().unwrap();
+    let bash = succeeds(&["completions", "bash"], d.path());
+    must_contain(&bash, &["_emsopt()", "complete -F _emsopt"]);
+    for sub in [
+        "run", "energy", "scenario", "plot", "sweep", "fmu", "list", "manpage",
+    ] {
+        assert!(
+            bash.contains(&format!("emsopt__subcmd__{sub}")),
+            "{sub} missing from bash completions"
+        );
+    }
+    for shell in ["zsh", "fish", "elvish", "powershell"] {
+        assert!(
+            !succeeds(&["completions", shell], d.path()).is_empty(),
+            "{shell}"
+        );
+    }
+    let top = succeeds(&["manpage"], d.path());
+    must_contain(
+        &top,
+        &[".TH emsopt 1", ".SH SUBCOMMANDS", "emsopt\\-run(1)"],
+    );
+    std::fs::create_dir(d.path().join("man1")).unwrap();
+    succeeds(&["manpage", "--dir", "man1"], d.path());
+    let mut pages: Vec<String> = std::fs::read_dir(d.path().join("man1"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    pages.sort();
+    assert!(pages.contains(&"emsopt-run.1".to_string()), "{pages:?}");
+    assert!(
+        pages.contains(&"emsopt-sweep-merge.1".to_string()),
+        "{pages:?}"
+    );
+    assert!(
+        pages.iter().all(|p| p.ends_with(".1")),
+        "a temporary file left: {pages:?}"
+    );
+    let run = std::fs::read_to_string(d.path().join("man1/emsopt-run.1")).unwrap();
+    must_contain(&run, &["\\-\\-with\\-dp", "\\-\\-out"]);
+    let err = fails(&["manpage", "--dir", "absent"], d.path());
+    must_contain(&err, &["absent", "not an existing folder"]);
+}

@@ -12,9 +12,10 @@ import difflib
 import os
 import pathlib
 import tempfile
-from typing import Dict, List, Optional, Sequence, Union
+from typing import Dict, List, Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._native import DataError, FileError
 
@@ -76,9 +77,9 @@ class Cycle:
     speeds ≥ 0, whole gears in 0..5) and names the array and the index.
     """
 
-    def __init__(self, time_s: Sequence[float], speed_mps: Optional[Sequence[float]] = None, *,
-                 speed_kmh: Optional[Sequence[float]] = None, gear: Optional[Sequence[float]] = None,
-                 grade_pct: Optional[Sequence[float]] = None, name: str = "cycle",
+    def __init__(self, time_s: ArrayLike, speed_mps: Optional[ArrayLike] = None, *,
+                 speed_kmh: Optional[ArrayLike] = None, gear: Optional[ArrayLike] = None,
+                 grade_pct: Optional[ArrayLike] = None, name: str = "cycle",
                  notes: Optional[List[str]] = None) -> None:
         if (speed_mps is None) == (speed_kmh is None):
             raise DataError("give the speed once: speed_mps=... or speed_kmh=...")
@@ -129,7 +130,9 @@ class Cycle:
             return NotImplemented
 
         def same(a: Optional[np.ndarray], b: Optional[np.ndarray]) -> bool:
-            return (a is None) == (b is None) and (a is None or np.array_equal(a, b))
+            if a is None or b is None:
+                return a is None and b is None
+            return bool(np.array_equal(a, b))
 
         return (self.name == other.name and same(self.time_s, other.time_s)
                 and same(self.speed_mps, other.speed_mps) and same(self.gear, other.gear)
@@ -213,8 +216,8 @@ class Cycle:
             notes.append(f"gear from channel {gear!r}, held from its last sample")
         if "grade" in others:
             tp, vp, p_unit = others["grade"]
-            unit = grade_unit if grade_unit is not None else p_unit
-            p_pct = _grade_to_pct(np.interp(t, tp, vp), unit, grade, grade_unit is not None)
+            unit: str = grade_unit if grade_unit is not None else p_unit
+            p_pct = _grade_to_pct(np.interp(t, tp, vp), unit, str(grade), grade_unit is not None)
             notes.append(f"grade from channel {grade!r} in {unit}, interpolated linearly")
         if t.size and t[0] != 0.0:
             notes.append(f"time shifted by {-t[0]:.6g} s to start at 0")
