@@ -61,6 +61,17 @@ impl LambdaControl {
     pub fn reset(&mut self) {
         self.integral = 0.0;
     }
+
+    /// `∫(x_sp − x) dt`, the loop's one piece of state (saved and restored with
+    /// [`LambdaControl::with_integral`]).
+    pub fn integral(&self) -> f64 {
+        self.integral
+    }
+
+    /// The loop with its integral set to `integral`, as [`LambdaControl::integral`] gave it.
+    pub fn with_integral(self, integral: f64) -> Self {
+        LambdaControl { integral, ..self }
+    }
 }
 
 #[cfg(test)]

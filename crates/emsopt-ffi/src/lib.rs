@@ -131,6 +131,19 @@ enum Law {
     Dual(Rt2),
 }
 
+/// The state an RT1 or RT2 controller carries between steps
+/// ([`EmsoptController::dynamic_state`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DynamicState {
+    /// The λ-control loops' integrals: the battery's SOC loop, then (RT2) the
+    /// supercapacitor's; `[s, 0]` for RT1.
+    pub integrals: [f64; 2],
+    /// The last step's alternator current, A (none before the first step).
+    pub i_alt_prev: Option<f64>,
+    /// The battery's polarisation, V per RC branch.
+    pub u_p: emsopt_core::battery::PolarisationState,
+}
+
 /// An RT1 or RT2 controller with its model (opaque to C).
 // The model (`setup`) owns the tables; each step runs on `emsopt_controller` alone: the
 // measured step and its map cuts, the plant at that step, the search and the λ-control law.
@@ -363,6 +376,56 @@ impl EmsoptController {
                 })
             }
         }
+    }
+
+    /// What the controller carries from one step to the next: its λ-control loops'
+    /// integrals, the last alternator current (the rate limit) and the polarisation it
+    /// integrates. With the scenario and case it was built from, this is all of it
+    /// ([`EmsoptController::restore`]).
+    pub fn dynamic_state(&self) -> DynamicState {
+        let integrals = match &self.law {
+            Law::Single(rt) => [rt.law.control.integral(), 0.0],
+            Law::Dual(rt) => [rt.law.battery.integral(), rt.law.supercap.integral()],
+        };
+        DynamicState {
+            integrals,
+            i_alt_prev: self.i_alt_prev,
+            u_p: self.u_p,
+        }
+    }
+
+    /// Sets the state [`EmsoptController::dynamic_state`] gave, on a controller built from
+    /// the same scenario and case: the next step is then the one the first would have made.
+    /// A state that is not finite is refused.
+    pub fn restore(&mut self, state: &DynamicState) -> Result<(), String> {
+        let finite = state
+            .integrals
+            .iter()
+            .chain(&state.u_p)
+            .all(|x| x.is_finite())
+            && state.i_alt_prev.is_none_or(f64::is_finite);
+        if !finite {
+            return Err(format!(
+                "controller state {state:?}: every value must be finite"
+            ));
+        }
+        match &mut self.law {
+            Law::Single(rt) => {
+                if state.integrals[1] != 0.0 {
+                    return Err(format!(
+                        "controller state {state:?}: an RT1 controller has one loop; the second integral must be 0"
+                    ));
+                }
+                rt.law.control = rt.law.control.with_integral(state.integrals[0]);
+            }
+            Law::Dual(rt) => {
+                rt.law.battery = rt.law.battery.with_integral(state.integrals[0]);
+                rt.law.supercap = rt.law.supercap.with_integral(state.integrals[1]);
+            }
+        }
+        self.i_alt_prev = state.i_alt_prev;
+        self.u_p = state.u_p;
+        Ok(())
     }
 
     /// Back to the state after construction.

@@ -46,6 +46,34 @@ const LOAD_PAIRS: [(&str, &str); 2] = [
 pub struct PyController {
     inner: Box<EmsoptController>,
     case: Case,
+    /// What it was built from, for pickling.
+    scenario: PyScenario,
+}
+
+/// A pickled controller's state: the integrals, the last alternator current, the
+/// polarisation (`emsopt_ffi::DynamicState` as Python values).
+type PickledState = (Vec<f64>, Option<f64>, Vec<f64>);
+
+/// The inverse of `Controller.__reduce__`: a controller built from `scenario` for `case`,
+/// then set to `state`. Not public API (pickle calls it).
+#[pyfunction]
+pub fn _restore_controller(
+    scenario: &PyScenario,
+    case: i64,
+    state: PickledState,
+) -> PyResult<PyController> {
+    let mut c = PyController::new(case, Some(scenario))?;
+    let (integrals, i_alt_prev, u_p) = state;
+    let bad = || InternalError::new_err("a pickled controller's state has the wrong shape");
+    let dynamic = emsopt_ffi::DynamicState {
+        integrals: integrals.try_into().map_err(|_| bad())?,
+        i_alt_prev,
+        u_p: u_p.try_into().map_err(|_| bad())?,
+    };
+    c.inner
+        .restore(&dynamic)
+        .map_err(MeasurementError::new_err)?;
+    Ok(c)
 }
 
 fn status_error(status: EmsoptStatus, message: String) -> PyErr {
@@ -169,9 +197,35 @@ impl PyController {
         let sc = scenario
             .cloned()
             .unwrap_or_else(PyScenario::bundled_default);
-        let inner = emsopt_ffi::build(sc.scenario, &sc.label, &sc.base, c, None)
+        let inner = emsopt_ffi::build(sc.scenario.clone(), &sc.label, &sc.base, c, None)
             .map_err(|(s, e)| status_error(s, e))?;
-        Ok(PyController { inner, case: c })
+        Ok(PyController {
+            inner,
+            case: c,
+            scenario: sc,
+        })
+    }
+
+    /// Pickles as its scenario, its case and the state it carries between steps: the
+    /// unpickled controller's next step is the one this one would make, to the bit.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let restore = py
+            .import("emsopt._native")?
+            .getattr("_restore_controller")?;
+        let st = self.inner.dynamic_state();
+        let state: PickledState = (st.integrals.to_vec(), st.i_alt_prev, st.u_p.to_vec());
+        (restore, (self.scenario.clone(), self.case.number(), state))
+            .into_pyobject(py)
+            .map(Bound::into_any)
+    }
+
+    /// Equal when built from equal scenarios for the same case and in the same state.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.extract::<PyRef<'_, PyController>>().is_ok_and(|o| {
+            self.case == o.case
+                && self.scenario == o.scenario
+                && self.inner.dynamic_state() == o.inner.dynamic_state()
+        })
     }
 
     /// The case study, 1 or 2.

@@ -41,5 +41,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(data::strategy_names, m)?)?;
     m.add_function(wrap_pyfunction!(cpu::set_cpu, m)?)?;
     m.add_function(wrap_pyfunction!(cpu::cpu, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::_restore_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::_restore_controller, m)?)?;
     errors::register(py, m)
 }

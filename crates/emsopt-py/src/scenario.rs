@@ -23,7 +23,32 @@ pub struct PyScenario {
     pub base: PathBuf,
 }
 
+/// The inverse of `Scenario.__reduce__`: the scenario of `toml`, labelled and based as it
+/// was. Its data files are read when it runs, not here (a pickle may travel to a worker
+/// before its files do). Not public API (pickle calls it).
+#[pyfunction]
+pub fn _restore_scenario(toml: &str, label: String, base: PathBuf) -> PyResult<PyScenario> {
+    Ok(PyScenario {
+        scenario: Scenario::parse(&label, toml).map_err(errors::io)?,
+        label,
+        base,
+    })
+}
+
 impl PyScenario {
+    /// A scenario from the sections of a dict or JSON object, through the TOML parser (its
+    /// checks and messages), then checked as a run would.
+    fn from_table(t: toml::Table, label: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let text = toml::to_string(&t).map_err(|e| errors::scenario(label, e))?;
+        let made = PyScenario {
+            scenario: Scenario::parse(label, &text).map_err(errors::io)?,
+            label: label.into(),
+            base: base_dir.unwrap_or_else(|| PathBuf::from(".")),
+        };
+        made.check()?;
+        Ok(made)
+    }
+
     /// The bundled default scenario, labelled as the CLI labels it.
     pub fn bundled_default() -> Self {
         PyScenario {
@@ -93,6 +118,58 @@ impl PyScenario {
     /// a scenario without a vehicle file).
     fn to_toml(&self) -> String {
         self.scenario.to_toml()
+    }
+
+    /// The scenario as a dict of its sections (every key, as `to_toml` writes them).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let t =
+            toml::Table::try_from(&self.scenario).map_err(|e| errors::scenario(&self.label, e))?;
+        values::from_toml(py, &toml::Value::Table(t))
+    }
+
+    /// A scenario from a dict of sections (as `to_dict` gives, or any part of it: keys left
+    /// out take the default scenario's values), checked as `from_toml` checks text.
+    #[staticmethod]
+    #[pyo3(signature = (sections, base_dir = None))]
+    fn from_dict(sections: &Bound<'_, PyDict>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let t = values::to_table("", sections)?;
+        Self::from_table(t, "scenario dict", base_dir)
+    }
+
+    /// The scenario as JSON (the sections of `to_dict`).
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.scenario).map_err(|e| errors::scenario(&self.label, e))
+    }
+
+    /// A scenario from JSON text of its sections, checked as `from_toml` checks text.
+    #[staticmethod]
+    #[pyo3(signature = (text, base_dir = None))]
+    fn from_json(text: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let label = "scenario JSON";
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| errors::scenario(label, e))?;
+        let t = toml::Table::try_from(v).map_err(|e| {
+            errors::scenario(
+                label,
+                format!("{e} (JSON null has no TOML value: leave the key out)"),
+            )
+        })?;
+        Self::from_table(t, label, base_dir)
+    }
+
+    /// Pickles as its TOML, label and folder: the unpickled scenario is equal to this one.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let restore = py.import("emsopt._native")?.getattr("_restore_scenario")?;
+        (
+            restore,
+            (
+                self.scenario.to_toml(),
+                self.label.clone(),
+                self.base.clone(),
+            ),
+        )
+            .into_pyobject(py)
+            .map(Bound::into_any)
     }
 
     /// A new scenario with the dotted keys set, e.g. `{"battery.capacity_ah": 90}`: the keys

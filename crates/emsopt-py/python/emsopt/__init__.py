@@ -129,12 +129,88 @@ def strategies() -> List[str]:
     return list(_native.strategy_names())
 
 
+class _Snapshot:
+    """An unpickled run: what ``Result`` reads, from the pickle's state."""
+
+    def __init__(self, state: Dict[str, Any]) -> None:
+        self._s = state
+
+    def summary_json(self) -> str:
+        return self._s["summary_json"]
+
+    def strategies(self) -> List[str]:
+        return list(self._s["strategies"])
+
+    def failures(self) -> List[tuple]:
+        return list(self._s["failures"])
+
+    def notes(self) -> List[str]:
+        return list(self._s["notes"])
+
+    def scenario_toml(self) -> str:
+        return self._s["scenario_toml"]
+
+    def _known(self, strategy: str) -> None:
+        if strategy not in self._s["columns"]:
+            raise KeyError(f"no strategy {strategy!r} in this result; it has: {', '.join(self._s['strategies'])}")
+
+    def columns(self, strategy: str) -> List[tuple]:
+        self._known(strategy)
+        return list(self._s["columns"][strategy])
+
+    def units(self, strategy: str) -> List[tuple]:
+        self._known(strategy)
+        return list(self._s["units"][strategy])
+
+    def timeseries_csv(self, strategy: str) -> str:
+        self._known(strategy)
+        return self._s["csv"][strategy]
+
+    def write(self, out_dir: str, report: bool, zoom: Any) -> List[str]:
+        raise ReportError("this Result was unpickled: it holds the numbers, not the model the "
+                          "figures and report are drawn from; write it before pickling it, or run "
+                          "its scenario again (result.scenario_toml())")
+
+
 class Result:
     """A finished run: ``summary`` (the dict ``emsopt run --json`` prints), each
     strategy's time series, and ``write`` for the files ``emsopt run --out`` writes."""
 
     def __init__(self, native: "_native.Run") -> None:
-        self._native = native
+        self._native: Any = native
+
+    def __getstate__(self) -> Dict[str, Any]:
+        """What a pickle carries: the summary, notes, failures, the scenario as run and every
+        strategy's time series with its units and CSV text (not the model: an unpickled
+        Result reads as this one does, but cannot ``write`` the figures and report)."""
+        n = self._native
+        names = list(n.strategies())
+        return {
+            "emsopt_version": __version__,
+            "summary_json": n.summary_json(),
+            "strategies": names,
+            "failures": [tuple(f) for f in n.failures()],
+            "notes": list(n.notes()),
+            "scenario_toml": n.scenario_toml(),
+            "columns": {k: [tuple(c) for c in n.columns(k)] for k in names},
+            "units": {k: [tuple(u) for u in n.units(k)] for k in names},
+            "csv": {k: n.timeseries_csv(k) for k in names},
+        }
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        if state.get("emsopt_version") != __version__:
+            raise EmsoptError(f"this Result was pickled by emsopt {state.get('emsopt_version')}, "
+                              f"this is {__version__}: unpickle it with the version that made it")
+        self._native = _Snapshot(state)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when both hold the same summary (solve times included), notes, failures,
+        scenario and time series, to the bit."""
+        if not isinstance(other, Result):
+            return NotImplemented
+        return self.__getstate__() == other.__getstate__()
+
+    __hash__ = None  # type: ignore[assignment]
 
     @property
     def summary(self) -> Dict[str, Any]:
@@ -187,6 +263,15 @@ class Result:
         except ImportError as e:
             raise ImportError("to_pandas needs pandas: python3 -m pip install pandas") from e
         return pd.DataFrame(self.timeseries(strategy))
+
+    def to_polars(self, strategy: str) -> "Any":
+        """The time series as a polars DataFrame (polars must be installed): the columns
+        and dtypes of :meth:`timeseries`."""
+        try:
+            import polars as pl
+        except ImportError as e:
+            raise ImportError("to_polars needs polars: python3 -m pip install polars") from e
+        return pl.DataFrame(self.timeseries(strategy))
 
     def write(self, out_dir: Union[str, os.PathLike], report: bool = True,
               zoom: Optional[tuple] = None) -> List[str]:
@@ -271,8 +356,30 @@ def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[
             import pandas as pd
         except ImportError as e:
             raise ImportError("as_frame=True needs pandas: python3 -m pip install pandas") from e
-        return pd.DataFrame(rows)
+        return _typed_frame(pd, rows)
     return rows
+
+
+#: The sweep rows' fields that hold text or a flag; every other summary field is a number.
+_TEXT_FIELDS = {"point", "name", "error"}
+_FLAG_FIELDS = {"converged"}
+
+
+def _typed_frame(pd: Any, rows: List[Dict[str, Any]]) -> Any:
+    """The rows as a DataFrame whose number columns are float64, NaN where a point has no
+    value (a pollutant the engine has no map for, a case-2 figure of a case-1 strategy, a
+    failed point), where pandas would make an all-empty column `object`; flags are pandas'
+    nullable ``boolean``; text, and swept keys whose values are text, stay as they are."""
+    frame = pd.DataFrame(rows)
+    for name in frame.columns:
+        values = [v for v in frame[name] if v is not None]
+        if name in _FLAG_FIELDS:
+            frame[name] = frame[name].astype("boolean")
+        elif name in _TEXT_FIELDS or any(isinstance(v, (str, bool, list, dict)) for v in values):
+            continue
+        elif frame[name].dtype == object or not values:
+            frame[name] = frame[name].map(lambda v: np.nan if v is None else v).astype(np.float64)
+    return frame
 
 
 def _file_stem(name: str) -> str:
@@ -402,6 +509,15 @@ class Controller:
     def reset(self) -> None:
         """Back to the state after construction."""
         self._native.reset()
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when built from equal scenarios for the same case and in the same state
+        (a pickled and unpickled controller is equal to the one pickled)."""
+        if not isinstance(other, Controller):
+            return NotImplemented
+        return self._native == other._native
+
+    __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
         return f"emsopt.Controller(case={self.case})"
