@@ -69,7 +69,9 @@ def write_mdf(path, t0=100.0):
     v10 = np.interp(t10, t, v)
     tg = np.arange(2.0, t[-1] + 1e-9, 1.0)
     vg = np.interp(tg, t, v)
-    gear = np.where(vg < 0.5, 0, np.minimum(5, 1 + (vg // 22))).astype(np.int8)
+    # Engaged (gear 1 at least) from the sample before the car moves: a gear is held a second.
+    moving = np.maximum(vg, np.interp(tg + 1.0, t, v)) > 0
+    gear = np.where(moving, np.minimum(5, 1 + (vg // 25)), 0).astype(np.int8)
     tp = np.arange(0.0, t[-1] + 1e-9, 0.5)
     grade_deg = 0.8 * np.sin(tp / 120.0)
     mdf = asammdf.MDF(version="4.10")
@@ -120,7 +122,8 @@ def test_mdf4_gear_and_grade_are_held_interpolated_and_trimmed(tmp_path):
     assert any(n.startswith(span) and "20 speed samples dropped" in n for n in c.notes), c.notes
     # Held, not interpolated: between two 1 Hz gear samples the earlier one holds.
     raw_t = np.arange(2.0, t[-1] + 1e-9, 1.0)
-    raw_g = np.where(np.interp(raw_t, t, v) < 0.5, 0, np.minimum(5, 1 + (np.interp(raw_t, t, v) // 22)))
+    raw_v = np.interp(raw_t, t, v)
+    raw_g = np.where(np.maximum(raw_v, np.interp(raw_t + 1.0, t, v)) > 0, np.minimum(5, 1 + (raw_v // 25)), 0)
     i = np.searchsorted(raw_t, c.time_s + 2.0 + 1e-9, side="right") - 1
     np.testing.assert_array_equal(c.gear, raw_g[i].astype(np.int64))
     # Interpolated linearly between the 2 Hz samples, degrees to percent: tan(angle) * 100.

@@ -116,3 +116,15 @@ def test_sweep_frames_are_typed_nan_not_object():
     numbers = [c for c in frame.columns if c not in ("point", "name", "error", "engine.source", "converged")]
     assert all(frame[c].dtype in (np.float64, np.int64) for c in numbers), \
         {c: str(frame[c].dtype) for c in numbers if frame[c].dtype not in (np.float64, np.int64)}
+
+
+def test_a_controller_state_that_is_not_finite_is_refused():
+    s = emsopt.Scenario.default()
+    from emsopt import _native
+
+    with pytest.raises(emsopt.MeasurementError, match="finite"):
+        _native._restore_controller(s, 1, ([float("nan"), 0.0], None, [0.0, 0.0]))
+    with pytest.raises(emsopt.MeasurementError, match="one loop"):
+        _native._restore_controller(s, 1, ([0.0, 1.0], None, [0.0, 0.0]))
+    with pytest.raises(emsopt.InternalError, match="wrong shape"):
+        _native._restore_controller(s, 2, ([0.0], None, [0.0, 0.0]))
