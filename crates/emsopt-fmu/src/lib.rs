@@ -152,8 +152,14 @@ impl Instance {
     }
 }
 
-/// `file:///a/b%20c` → `/a/b c`.
+/// `file:///a/b%20c` → `/a/b c`; on Windows `file:///C:/a` → `C:/a`.
 fn path_of_uri(uri: &str) -> PathBuf {
+    PathBuf::from(path_text_of_uri(uri, cfg!(windows)))
+}
+
+/// The path of a `file:` URI as text. On Windows (`drive_letters`) the slash before a drive
+/// letter goes (`/C:/a` is no path there; Simulink and FMPy give `file:///C:/…`).
+fn path_text_of_uri(uri: &str, drive_letters: bool) -> String {
     let rest = uri
         .strip_prefix("file://localhost")
         .or_else(|| uri.strip_prefix("file://"))
@@ -174,7 +180,12 @@ fn path_of_uri(uri: &str) -> PathBuf {
         out.push(bytes[i]);
         i += 1;
     }
-    PathBuf::from(String::from_utf8_lossy(&out).into_owned())
+    let path = String::from_utf8_lossy(&out).into_owned();
+    let b = path.as_bytes();
+    if drive_letters && b.len() >= 3 && b[0] == b'/' && b[1].is_ascii_alphabetic() && b[2] == b':' {
+        return path[1..].to_string();
+    }
+    path
 }
 
 /// # Safety
@@ -577,5 +588,15 @@ mod tests {
             super::path_of_uri("file:/tmp/x"),
             std::path::PathBuf::from("/tmp/x")
         );
+        // What a Windows importer (and Wine's Z: drive) gives.
+        let win = |u| super::path_text_of_uri(u, true);
+        assert_eq!(
+            win("file:///C:/Temp/fmu%20x/resources"),
+            "C:/Temp/fmu x/resources"
+        );
+        assert_eq!(win("file:///Z:/tmp/r"), "Z:/tmp/r");
+        assert_eq!(win("file://localhost/D:/r"), "D:/r");
+        assert_eq!(win("file:///tmp/r"), "/tmp/r");
+        assert_eq!(super::path_text_of_uri("file:///C:/r", false), "/C:/r");
     }
 }

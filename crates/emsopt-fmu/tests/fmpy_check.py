@@ -7,12 +7,13 @@ input given it runs from its declared start values.
 Co-simulation records the outputs after each doStep(t, h): the value at t + h is the control
 the FMU chose for the step starting at t, so row k of the run is compared with sample k + 1.
 """
-import csv
 import sys
 
 import numpy as np
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
+
+import fmu_signals
 
 fmu, series, case = sys.argv[1], sys.argv[2], int(sys.argv[3])
 problems = validate_fmu(fmu)
@@ -20,39 +21,8 @@ if problems:
     sys.exit(f"{fmu}: FMPy validation found problems: {problems}")
 print(f"{fmu}: FMPy validation: no problem")
 
-with open(series, newline="") as f:
-    rows = list(csv.DictReader(f))
-clutch = {"closed": 0, "slipping": 1, "open": 2}
-real = {
-    "vehicle_speed": lambda r: float(r["speed_kmh"]) / 3.6,
-    "engine_speed": lambda r: float(r["engine_speed_radps"]),
-    "primary_shaft_torque": lambda r: float(r["primary_shaft_torque_nm"]),
-    # The default scenario's loads are powers drawn at the bus voltage, written exactly as
-    # given: power parts from the file, no current part.
-    "aux_current": lambda r: 0.0,
-    "esc_current": lambda r: 0.0,
-    "aux_power": lambda r: float(r["aux_power_w"]),
-    "esc_power": lambda r: float(r["esc_power_w"]),
-    "battery_soc": lambda r: float(r["soc_fraction"]),
-}
-if case == 2:
-    real["supercap_voltage"] = lambda r: float(r["supercap_voltage_v"])
-dtype = (
-    [("time", np.float64)]
-    + [(n, np.float64) for n in real]
-    + [("gear", np.int32), ("clutch", np.int32)]
-)
-signals = np.array(
-    [
-        tuple(
-            [float(r["time_s"])]
-            + [g(r) for g in real.values()]
-            + [int(r["gear"]), clutch[r["clutch"]]]
-        )
-        for r in rows
-    ],
-    dtype=dtype,
-)
+rows = fmu_signals.read_rows(series)
+signals = fmu_signals.signals(rows, case)
 t = signals["time"]
 step = float(t[1] - t[0])
 outputs = ["alternator_current"] + (["dcdc_current"] if case == 2 else [])
