@@ -216,9 +216,10 @@ struct SweepArgs {
     /// count); `auto/N`: also of a Kubernetes Indexed Job (K = JOB_COMPLETION_INDEX + 1).
     #[arg(long, value_parser = emsopt_io::sweep::parse_shard)]
     shard: Option<(usize, usize)>,
-    /// Discard the results already in the output folder when they came from another sweep
-    /// (another base scenario, strategies, points, data files or emsopt version) and start
-    /// afresh; without it such a folder is refused.
+    /// Discard the results already in the output folder when they came from a sweep over
+    /// another base (another base scenario, strategies, base data file or emsopt version)
+    /// and start afresh; without it such a folder is refused. A folder of the same base
+    /// needs no flag: its finished points are kept and only the new points run.
     #[arg(long)]
     fresh: bool,
 }
@@ -271,6 +272,25 @@ fn finish_sweep(
     Ok(())
 }
 
+/// Says what binding a folder of an earlier sweep over the same base kept and moved.
+fn say_grown(bound: &emsopt_io::sweep::BoundDir) {
+    if let Some(g) = bound.grown() {
+        println!(
+            "the sweep changed over the same base: kept {} finished points{}",
+            g.kept,
+            if g.dropped > 0 {
+                format!(
+                    ", moved {} that are not among this run's points to {} (a value removed, a data file a point names changed, or a point now in another shard)",
+                    g.dropped,
+                    emsopt_io::sweep::DROPPED_JSONL
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
+}
+
 fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     use emsopt_io::sweep::{self, Sweep};
     if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
@@ -298,7 +318,9 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
             }
         }
         create_dir(&out)?;
-        let bound = sweep::BoundDir::open(&sw, &out, args.fresh)?;
+        let all: Vec<&sweep::Point> = sw.points.iter().collect();
+        let bound = sweep::BoundDir::open(&sw, &all, &out, args.fresh)?;
+        say_grown(&bound);
         finish_sweep(bound.path(), &sw, &m.records)?;
         if !m.is_complete() {
             anyhow::bail!(
@@ -330,7 +352,8 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
         file.with_file_name(format!("{stem}_sweep{suffix}"))
     });
     create_dir(&out)?;
-    let bound = sweep::BoundDir::open(&sw, &out, args.fresh)?;
+    let bound = sweep::BoundDir::open(&sw, &points, &out, args.fresh)?;
+    say_grown(&bound);
     if !bound.locked() {
         eprintln!(
             "note: {} is on a file system without file locks: run one sweep into it at a time",

@@ -861,6 +861,141 @@ fn a_sweep_folder_is_bound_to_what_produced_it() {
 }
 
 #[test]
+fn a_grown_sweep_runs_only_its_new_points_and_equals_a_fresh_run() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "base.toml", "[loads.aux]\npower_w = 750.0\n");
+    let head = "base = \"base.toml\"\nstrategies = [\"BL1\", \"RT1\"]\n[axes]\n";
+    write(
+        d.path(),
+        "s.toml",
+        &format!("{head}\"battery.capacity_ah\" = [50, 70]\n"),
+    );
+    must_contain(&succeeds(&["sweep", "s.toml"], d.path()), &["ran 2"]);
+    let dir = d.path().join("s_sweep");
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap();
+    // Grown: a value between the two and a new axis, at the base's own value and another.
+    // The two finished points are the scenarios of (50, 750 W) and (70, 750 W): kept and
+    // renumbered, not rerun.
+    let grown = format!(
+        "{head}\"battery.capacity_ah\" = [50, 60, 70]\n\"loads.aux.power_w\" = [750.0, 900.0]\n"
+    );
+    write(d.path(), "s.toml", &grown);
+    let out = succeeds(&["sweep", "s.toml"], d.path());
+    must_contain(
+        &out,
+        &["kept 2 finished points", "ran 4 (0 failed), skipped 2"],
+    );
+    assert!(!dir.join("results_dropped.jsonl").exists());
+    // The same sweep fresh in another folder: the same records and table, byte for byte.
+    must_contain(
+        &succeeds(&["sweep", "s.toml", "--out", "fresh"], d.path()),
+        &["ran 6"],
+    );
+    // The same sweep fresh in another folder: the same records and table, but for the
+    // solve times (wall clock).
+    let fresh = d.path().join("fresh");
+    let untimed_jsonl = |p: &Path| -> Vec<serde_json::Value> {
+        read(p)
+            .lines()
+            .map(|l| {
+                let mut r: serde_json::Value = serde_json::from_str(l).unwrap();
+                for s in r["strategies"].as_array_mut().unwrap() {
+                    s.as_object_mut().unwrap().remove("solve_time_ms").unwrap();
+                }
+                r
+            })
+            .collect()
+    };
+    let untimed_csv = |p: &Path| -> Vec<Vec<String>> {
+        let text = read(p);
+        let at = text
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|h| h == "solve_time_ms")
+            .unwrap();
+        text.lines()
+            .map(|l| {
+                let mut cells: Vec<String> = l.split(',').map(str::to_string).collect();
+                cells.remove(at);
+                cells
+            })
+            .collect()
+    };
+    let records = untimed_jsonl(&dir.join("results.jsonl"));
+    assert_eq!(records.len(), 6);
+    assert_eq!(records, untimed_jsonl(&fresh.join("results.jsonl")));
+    assert_eq!(
+        untimed_csv(&dir.join("results.csv")),
+        untimed_csv(&fresh.join("results.csv"))
+    );
+    // The grown folder merges as any sweep's shard.
+    succeeds(
+        &["sweep", "merge", "s.toml", "s_sweep", "--out", "m"],
+        d.path(),
+    );
+    assert_eq!(
+        untimed_csv(&d.path().join("m/results.csv")),
+        untimed_csv(&dir.join("results.csv"))
+    );
+    // Shrunk: the 70 Ah points are no longer asked for; their records are moved aside, not
+    // lost, and nothing runs.
+    write(
+        d.path(),
+        "s.toml",
+        &grown.replace("[50, 60, 70]", "[50, 60]"),
+    );
+    let out = succeeds(&["sweep", "s.toml"], d.path());
+    must_contain(
+        &out,
+        &["kept 4", "moved 2", "results_dropped.jsonl", "ran 0"],
+    );
+    let dropped = read(&dir.join("results_dropped.jsonl"));
+    assert_eq!(dropped.lines().count(), 2);
+    assert!(
+        dropped
+            .lines()
+            .all(|l| l.contains("battery.capacity_ah=70")),
+        "{dropped}"
+    );
+    // A data file that only a point names: the points on it run again when it changes, the
+    // others are kept.
+    let urban = read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/cycles/artemis_urban.csv"));
+    let cut = |n: usize| urban.lines().take(n).collect::<Vec<_>>().join("\n") + "\n";
+    write(d.path(), "c.csv", &cut(200));
+    let on_file = format!(
+        "{head}\"battery.capacity_ah\" = [50]\n\"cycle.source\" = [\"artemis_rural_road\", \"c.csv\"]\n"
+    );
+    write(d.path(), "s.toml", &on_file);
+    must_contain(
+        &succeeds(&["sweep", "s.toml"], d.path()),
+        &["kept 1", "moved 3", "ran 1 (0 failed), skipped 1"],
+    );
+    write(d.path(), "c.csv", &cut(150));
+    must_contain(
+        &succeeds(&["sweep", "s.toml"], d.path()),
+        &["kept 1", "moved 1", "ran 1 (0 failed), skipped 1"],
+    );
+    assert_eq!(read(&dir.join("results_dropped.jsonl")).lines().count(), 6);
+    // Another base is still another sweep: refused.
+    write(d.path(), "base.toml", "[loads.aux]\npower_w = 800.0\n");
+    must_contain(
+        &fails(&["sweep", "s.toml"], d.path()),
+        &["another sweep", "--fresh"],
+    );
+    // A Sobol design grows by its count: its first points stay, so they are kept.
+    let sobol = "strategies = [\"BL1\"]\n[design]\nsampler = \"sobol\"\ncount = 4\nseed = 7\n[design.ranges]\n\"battery.capacity_ah\" = [40.0, 100.0]\n";
+    write(d.path(), "d.toml", sobol);
+    must_contain(&succeeds(&["sweep", "d.toml"], d.path()), &["ran 4"]);
+    write(d.path(), "d.toml", &sobol.replace("count = 4", "count = 8"));
+    must_contain(
+        &succeeds(&["sweep", "d.toml"], d.path()),
+        &["kept 4 finished points", "ran 4 (0 failed), skipped 4"],
+    );
+}
+
+#[test]
 fn a_second_sweep_into_a_running_ones_folder_is_refused() {
     let d = tempfile::tempdir().unwrap();
     write(

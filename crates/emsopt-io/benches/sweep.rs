@@ -1,7 +1,8 @@
 //! One sweep point of {BL1, OPTI1, RT1} on the Artemis Rural Road: scenario, build, three
 //! strategies, summary. Points per minute on one core = 60 s / this time. And the planning
 //! of a shard of a 100 000-point explicit design over two continuous keys: parsing, the
-//! duplicate check, the key check, and the value checks of the shard's own 100 points.
+//! duplicate check, the key check, and the value checks of the shard's own 100 points; and
+//! the point fingerprints a grown sweep matches its records by.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_io::sweep::Sweep;
@@ -72,6 +73,22 @@ fn planning(c: &mut Criterion) {
             },
         );
     }
+    // A grown sweep binds each point of the run to its record by the point's fingerprint
+    // (its resolved scenario hashed): the cost per point of growing a folder.
+    let sw = Sweep::parse(
+        "grow",
+        &format!("strategies = [\"BL1\"]\n[design]\nsampler = \"sobol\"\ncount = 1000\nseed = 1\n[design.ranges]\n\"battery.capacity_ah\" = [40.0, 100.0]\n\"loads.aux.power_w\" = [500.0, 1000.0]\n"),
+        Path::new("."),
+    )
+    .expect("the design parses");
+    g.bench_function("point fingerprints of 1000 points", |b| {
+        b.iter(|| {
+            sw.points
+                .iter()
+                .map(|p| sw.point_fingerprint(p).expect("fingerprint").len())
+                .sum::<usize>()
+        })
+    });
     g.finish();
 }
 

@@ -18,10 +18,16 @@
 //!
 //! A results folder is bound to what produced it: `sweep.json` records a fingerprint
 //! (SHA-256) of the emsopt version, the resolved base scenario (its strategies included),
-//! every point and the contents of every data file they name. A rerun whose fingerprint
-//! differs is refused (or, with `fresh`, starts afresh); a second sweep running into the
-//! same folder is refused by an OS file lock on `.sweep.lock`, which the OS releases when
-//! the process ends, however it ends.
+//! every point and the contents of every data file they name, and the base's own
+//! fingerprint (the version, the base, its data files). Every record carries its point's
+//! fingerprint: the base's, the point's resolved scenario and the data files its values
+//! name. A rerun of a sweep that grew (values, axes or design points added, some removed)
+//! over the same base keeps each record whose point fingerprint is a point of the run's,
+//! renumbered to that point, moves the others to `results_dropped.jsonl`, and runs only the
+//! points left; a rerun over another base (or version, or base data file) is refused (or,
+//! with `fresh`, starts afresh). A second sweep running into the same folder is refused by
+//! an OS file lock on `.sweep.lock`, which the OS releases when the process ends, however it
+//! ends.
 
 use crate::error::{Error, Result};
 use crate::output::Summary;
@@ -44,15 +50,26 @@ pub const RESULTS_CSV: &str = "results.csv";
 pub const MANIFEST_JSON: &str = "sweep.json";
 /// The lock a running sweep holds on its folder.
 pub const LOCK_FILE: &str = ".sweep.lock";
+/// Records a grown sweep no longer has (appended to, never read back as results).
+pub const DROPPED_JSONL: &str = "results_dropped.jsonl";
 /// The files a sweep writes into its folder besides the manifest (removed by a fresh start).
-pub const OUTPUTS: &[&str] = &[RESULTS_JSONL, RESULTS_CSV, "sweep_summary.json"];
+pub const OUTPUTS: &[&str] = &[
+    RESULTS_JSONL,
+    RESULTS_CSV,
+    "sweep_summary.json",
+    DROPPED_JSONL,
+];
 
 /// `sweep.json`: what the records in a folder came from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
-    /// SHA-256 (hex) of the version, the resolved base scenario, the points and the data
-    /// files they name.
+    /// SHA-256 (hex) of the base fingerprint, the points and the data files they name.
     pub fingerprint: String,
+    /// SHA-256 (hex) of the version, the resolved base scenario (strategies included) and
+    /// the data files it names: a folder whose base fingerprint is this sweep's may grow
+    /// into it. Empty in a manifest written before it existed (such a folder cannot grow).
+    #[serde(default)]
+    pub base_fingerprint: String,
     /// The emsopt version that ran it.
     pub emsopt_version: String,
     /// The sweep file.
@@ -101,6 +118,8 @@ pub struct Sweep {
     pub points: Vec<Point>,
     /// What a results folder of this sweep records.
     pub manifest: Manifest,
+    /// SHA-256 of each data file the base or a point names, by the name given.
+    file_digests: std::collections::HashMap<String, [u8; 32]>,
 }
 
 /// One point's outcome, one line of `results.jsonl`.
@@ -117,6 +136,10 @@ pub struct PointRecord {
     pub strategies: Vec<serde_json::Value>,
     /// Why the point could not be run (then `strategies` is empty).
     pub error: Option<String>,
+    /// [`Sweep::point_fingerprint`] of the point that produced it: what lets a grown sweep
+    /// keep it. Absent in records written before it existed (those are run again).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fingerprint: Option<String>,
 }
 
 fn bad(label: &str, problem: String) -> Error {
@@ -241,7 +264,8 @@ impl Sweep {
         axes: Vec<String>,
         points: Vec<Point>,
     ) -> Result<Sweep> {
-        let manifest = manifest(label, &base, &base_dir, &points, &scenario.strategies.run)?;
+        let (manifest, file_digests) =
+            manifest(label, &base, &base_dir, &points, &scenario.strategies.run)?;
         let sweep = Sweep {
             label: label.to_string(),
             base,
@@ -249,6 +273,7 @@ impl Sweep {
             axes,
             points,
             manifest,
+            file_digests,
         };
         // Every key must name a scenario key: checked now, on each distinct key with its
         // first value (no model is built). The values are checked by `check_values`, on the
@@ -317,6 +342,45 @@ impl Sweep {
         Ok(s)
     }
 
+    /// What produced a point's record, as SHA-256 (hex): the base fingerprint, the point's
+    /// resolved scenario (the base table with its values set, as TOML) and the bytes of
+    /// every data file its values name. Two points with one fingerprint are one scenario, so
+    /// a record made for one stands for the other (a grown sweep keeps it); the point's key
+    /// and index are not in it, so renumbering does not change it.
+    pub fn point_fingerprint(&self, p: &Point) -> Result<String> {
+        use sha2::{Digest, Sha256};
+        let mut t = self.base.clone();
+        for (key, v) in &p.params {
+            crate::scenario::set_key(&mut t, key, v.clone())
+                .map_err(|m| bad(&self.label, format!("axis {m}")))?;
+        }
+        let text = toml::to_string(&t).map_err(|e| {
+            bad(
+                &self.label,
+                format!("cannot represent point {}: {e}", p.key),
+            )
+        })?;
+        let mut h = Sha256::new();
+        h.update(format!(
+            "emsopt point\n{}\n",
+            self.manifest.base_fingerprint
+        ));
+        h.update(&text);
+        let mut names = Vec::new();
+        for (_, v) in &p.params {
+            for_each_string(&mut v.clone(), &mut |s| names.push(s.clone()));
+        }
+        names.sort_unstable();
+        names.dedup();
+        for n in names {
+            if let Some(d) = self.file_digests.get(&n) {
+                h.update(format!("\nfile {n} "));
+                h.update(d);
+            }
+        }
+        Ok(hex(&h.finalize()))
+    }
+
     /// The points of shard `k` of `n` (1-based): every point whose index is `k − 1` mod `n`.
     pub fn shard(&self, k: usize, n: usize) -> Vec<&Point> {
         self.points
@@ -339,6 +403,7 @@ impl Sweep {
             .iter()
             .map(|(k, v)| (k.clone(), to_json(v)))
             .collect();
+        let fingerprint = self.point_fingerprint(p).ok();
         let outcome = self.scenario(p).and_then(|s| {
             let setup = s.build(&format!("{} point {}", self.label, p.index), &self.base_dir)?;
             let study = crate::study::run_keeping(&setup, false, &StopOnly(stop))?;
@@ -350,6 +415,7 @@ impl Sweep {
                 point: p.key.clone(),
                 params,
                 strategies: rows(&summary),
+                fingerprint,
                 // A strategy that failed fails the point; the others' rows are kept.
                 error: (!summary.failed.is_empty()).then(|| {
                     summary
@@ -366,9 +432,14 @@ impl Sweep {
                 params,
                 strategies: Vec::new(),
                 error: Some(e.to_string()),
+                fingerprint,
             },
         }
     }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Strategy rows of a summary, with RT's gap to its case's OPTI (corrected fuel, %).
@@ -543,60 +614,80 @@ fn point(index: usize, params: Vec<(String, toml::Value)>) -> Point {
     Point { index, key, params }
 }
 
-/// The manifest of a sweep: the fingerprint hashes the version, the resolved base, every
-/// point's key, and the bytes of every file that a string of the base or of a point names.
+/// The manifest of a sweep, and the digest of every data file named. The base fingerprint
+/// hashes the version, the resolved base and the bytes of every file a string of the base
+/// names; the fingerprint hashes the base fingerprint, every point's key and the bytes of
+/// every other file a string of a point names.
 fn manifest(
     label: &str,
     base: &toml::Table,
     base_dir: &Path,
     points: &[Point],
     strategies: &[Strategy],
-) -> Result<Manifest> {
+) -> Result<(Manifest, std::collections::HashMap<String, [u8; 32]>)> {
     use sha2::{Digest, Sha256};
-    let mut h = Sha256::new();
     let version = env!("CARGO_PKG_VERSION");
-    h.update(format!("emsopt {version}\n"));
     let text = toml::to_string(base)
         .map_err(|e| bad(label, format!("cannot represent the base scenario: {e}")))?;
-    h.update(&text);
-    let mut names: Vec<String> = Vec::new();
-    let mut collect = |v: &mut toml::Value| for_each_string(v, &mut |s| names.push(s.clone()));
-    collect(&mut toml::Value::Table(base.clone()));
+    let strings = |v: &mut toml::Value| {
+        let mut names = Vec::new();
+        for_each_string(v, &mut |s| names.push(s.clone()));
+        names
+    };
+    let mut base_names = strings(&mut toml::Value::Table(base.clone()));
+    base_names.sort_unstable();
+    base_names.dedup();
+    let mut point_names = Vec::new();
+    for p in points {
+        for (_, v) in &p.params {
+            point_names.extend(strings(&mut v.clone()));
+        }
+    }
+    point_names.sort_unstable();
+    point_names.dedup();
+    point_names.retain(|n| base_names.binary_search(n).is_err());
+    let mut digests = std::collections::HashMap::new();
+    let mut data_files = Vec::new();
+    let mut digest_files = |names: &[String], h: &mut Sha256| -> Result<()> {
+        for n in names {
+            let path = base_dir.join(n);
+            if path.is_file() {
+                let (bytes, _) = crate::bounded::read_bytes(
+                    &path,
+                    &crate::bounded::HASHED,
+                    "cannot read a data file of the sweep",
+                )?;
+                let d: [u8; 32] = Sha256::digest(&bytes).into();
+                h.update(format!("\nfile {n} "));
+                h.update(d);
+                digests.insert(n.clone(), d);
+                data_files.push(n.clone());
+            }
+        }
+        Ok(())
+    };
+    let mut hb = Sha256::new();
+    hb.update(format!("emsopt {version}\n"));
+    hb.update(&text);
+    digest_files(&base_names, &mut hb)?;
+    let base_fingerprint = hex(&hb.finalize());
+    let mut h = Sha256::new();
+    h.update(format!("emsopt sweep\n{base_fingerprint}"));
     for p in points {
         h.update(format!("\npoint {}", p.key));
-        for (_, v) in &p.params {
-            collect(&mut v.clone());
-        }
     }
-    names.sort_unstable();
-    names.dedup();
-    let mut data_files = Vec::new();
-    for n in names {
-        let path = base_dir.join(&n);
-        if path.is_file() {
-            let (bytes, _) = crate::bounded::read_bytes(
-                &path,
-                &crate::bounded::HASHED,
-                "cannot read a data file of the sweep",
-            )?;
-            h.update(format!("\nfile {n} "));
-            h.update(Sha256::digest(&bytes));
-            data_files.push(n.to_string());
-        }
-    }
-    let fingerprint = h
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect::<String>();
-    Ok(Manifest {
-        fingerprint,
+    digest_files(&point_names, &mut h)?;
+    data_files.sort_unstable();
+    let manifest = Manifest {
+        fingerprint: hex(&h.finalize()),
+        base_fingerprint,
         emsopt_version: version.into(),
         sweep: label.into(),
         strategies: strategies.to_vec(),
         points: points.len(),
         data_files,
-    })
+    };
+    Ok((manifest, digests))
 }
 
 /// Reads a folder's `sweep.json`, `None` when there is none.
@@ -682,16 +773,28 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock> {
 pub struct BoundDir {
     dir: PathBuf,
     lock: DirLock,
+    grown: Option<Grown>,
+}
+
+/// What binding a folder of an earlier sweep over the same base did with its records.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Grown {
+    /// Records kept: their point fingerprint is a point of this run's.
+    pub kept: usize,
+    /// Records moved to [`DROPPED_JSONL`]: no point of this run's has their fingerprint (a
+    /// value removed, a data file a point names changed, a point now in another shard).
+    pub dropped: usize,
 }
 
 impl BoundDir {
-    /// Locks `dir` (`lock_dir`) and binds it to `sweep` (`bind_dir`).
-    pub fn open(sweep: &Sweep, dir: &Path, fresh: bool) -> Result<BoundDir> {
+    /// Locks `dir` (`lock_dir`) and binds it to `sweep`, to run `points` (`bind_dir`).
+    pub fn open(sweep: &Sweep, points: &[&Point], dir: &Path, fresh: bool) -> Result<BoundDir> {
         let lock = lock_dir(dir)?;
-        bind_dir(sweep, dir, fresh)?;
+        let grown = bind_dir(sweep, points, dir, fresh)?;
         Ok(BoundDir {
             dir: dir.to_path_buf(),
             lock,
+            grown,
         })
     }
 
@@ -704,22 +807,36 @@ impl BoundDir {
     pub fn locked(&self) -> bool {
         self.lock.held
     }
+
+    /// Set when the folder held an earlier sweep over the same base, which this one grew
+    /// from.
+    pub fn grown(&self) -> Option<Grown> {
+        self.grown
+    }
 }
 
-/// Binds `dir` to `sweep`: a folder with another sweep's results is refused unless `fresh`,
-/// which removes them; the manifest is written when absent. Call with the lock held.
-fn bind_dir(sweep: &Sweep, dir: &Path, fresh: bool) -> Result<()> {
+/// Binds `dir` to `sweep`, to run `points`. A folder of the same sweep is taken as it is.
+/// A folder of an earlier sweep over the same base (same version, base scenario,
+/// strategies and base data files) grows: its records whose point fingerprint is one of
+/// `points`' are renumbered to that point and kept, the others appended to
+/// [`DROPPED_JSONL`], and the folder is rebound. A folder of another base is refused unless
+/// `fresh`, which removes its results. The manifest is written last (a crash in between
+/// leaves a folder that grows again, to the same records). Call with the lock held.
+fn bind_dir(sweep: &Sweep, points: &[&Point], dir: &Path, fresh: bool) -> Result<Option<Grown>> {
     let mine = &sweep.manifest;
     let found = read_manifest(dir)?;
     let has_results = OUTPUTS.iter().any(|f| dir.join(f).exists());
+    let grows = matches!(&found, Some(m) if m.fingerprint != mine.fingerprint
+        && !m.base_fingerprint.is_empty()
+        && m.base_fingerprint == mine.base_fingerprint);
     let conflict = match &found {
-        Some(m) if m.fingerprint == mine.fingerprint => None,
+        Some(m) if m.fingerprint == mine.fingerprint || grows => None,
         Some(m) => Some(format!(
-            "it holds the results of another sweep ({} by emsopt {}, fingerprint {}…; this one is {}…): the base scenario, the strategies, the points, a data file or the emsopt version differ",
+            "it holds the results of another sweep ({} by emsopt {}, base fingerprint {}…; this one's is {}…): the base scenario, the strategies, a data file the base names or the emsopt version differ",
             m.sweep,
             m.emsopt_version,
-            m.fingerprint.chars().take(12).collect::<String>(),
-            &mine.fingerprint[..12]
+            m.base_fingerprint.chars().take(12).collect::<String>(),
+            &mine.base_fingerprint[..12]
         )),
         None if has_results => Some(format!(
             "it holds sweep results without a {MANIFEST_JSON}, so what produced them is unknown"
@@ -748,11 +865,82 @@ fn bind_dir(sweep: &Sweep, dir: &Path, fresh: bool) -> Result<()> {
             }
         }
     }
+    let grown = if grows && !fresh {
+        Some(grow(sweep, points, dir)?)
+    } else {
+        None
+    };
     if found.as_ref().map(|m| &m.fingerprint) != Some(&mine.fingerprint) {
         let text = serde_json::to_string_pretty(mine).unwrap_or_default() + "\n";
         crate::output::write_atomic(&dir.join(MANIFEST_JSON), text.as_bytes())?;
     }
-    Ok(())
+    Ok(grown)
+}
+
+/// The records of `dir` renumbered to `points` by their point fingerprints: the kept ones
+/// rewrite `results.jsonl` (atomically, in point order), the rest are appended to
+/// [`DROPPED_JSONL`] first, so no record is lost however the process ends.
+fn grow(sweep: &Sweep, points: &[&Point], dir: &Path) -> Result<Grown> {
+    let path = dir.join(RESULTS_JSONL);
+    let records = load_records(&path, true)?;
+    let mut by_fingerprint = std::collections::HashMap::with_capacity(points.len());
+    for p in points {
+        by_fingerprint
+            .entry(sweep.point_fingerprint(p)?)
+            .or_insert(*p);
+    }
+    let mut kept: Vec<PointRecord> = Vec::new();
+    let mut taken = std::collections::HashSet::new();
+    let mut dropped = String::new();
+    let mut n_dropped = 0;
+    for mut r in records {
+        let point = r
+            .fingerprint
+            .as_deref()
+            .and_then(|f| by_fingerprint.get(f))
+            .filter(|p| taken.insert(p.index));
+        match point {
+            Some(p) => {
+                r.point_index = p.index;
+                r.point.clone_from(&p.key);
+                r.params = p
+                    .params
+                    .iter()
+                    .map(|(k, v)| (k.clone(), to_json(v)))
+                    .collect();
+                kept.push(r);
+            }
+            None => {
+                dropped.push_str(&serde_json::to_string(&r).unwrap_or_default());
+                dropped.push('\n');
+                n_dropped += 1;
+            }
+        }
+    }
+    if n_dropped > 0 {
+        let to = dir.join(DROPPED_JSONL);
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&to)
+            .and_then(|mut f| f.write_all(dropped.as_bytes()).and_then(|_| f.sync_data()))
+            .map_err(|cause| Error::Io {
+                path: to.display().to_string(),
+                action: "cannot keep the records the grown sweep no longer has",
+                cause,
+            })?;
+    }
+    kept.sort_by_key(|r| r.point_index);
+    let mut text = String::new();
+    for r in &kept {
+        text.push_str(&serde_json::to_string(r).unwrap_or_default());
+        text.push('\n');
+    }
+    crate::output::write_atomic(&path, text.as_bytes())?;
+    Ok(Grown {
+        kept: kept.len(),
+        dropped: n_dropped,
+    })
 }
 
 /// Reads `results.jsonl`; a last line cut short by an interruption is dropped and, with
@@ -1399,6 +1587,48 @@ mod tests {
     }
 
     #[test]
+    fn a_point_fingerprint_is_its_resolved_scenario() {
+        let two = sweep("[axes]\n\"battery.capacity_ah\" = [40, 70]\n").unwrap();
+        let grown = sweep(
+            "[axes]\n\"battery.capacity_ah\" = [40, 55, 70]\n\"loads.aux.power_w\" = [750.0, 900.0]\n",
+        )
+        .unwrap();
+        let fp = |s: &Sweep| -> Vec<String> {
+            s.points
+                .iter()
+                .map(|p| s.point_fingerprint(p).unwrap())
+                .collect()
+        };
+        let (a, b) = (fp(&two), fp(&grown));
+        // Adding an axis at the base's own value (750 W) leaves those points' scenarios, so
+        // their fingerprints, as they were; the renumbering does not enter.
+        assert_eq!(
+            grown.points[0].key,
+            "battery.capacity_ah=40;loads.aux.power_w=750.0"
+        );
+        assert_eq!(b[0], a[0]);
+        assert_eq!(b[4], a[1]);
+        assert_eq!(
+            two.manifest.base_fingerprint,
+            grown.manifest.base_fingerprint
+        );
+        assert_ne!(two.manifest.fingerprint, grown.manifest.fingerprint);
+        // Every other point is another scenario; 40 and 40.0 are other values too.
+        let distinct: std::collections::HashSet<&String> = b.iter().collect();
+        assert_eq!(distinct.len(), 6);
+        let float = sweep("[axes]\n\"battery.capacity_ah\" = [40.0]\n").unwrap();
+        assert_ne!(fp(&float)[0], a[0]);
+        // Another base changes every fingerprint.
+        let other =
+            sweep("strategies = [\"BL1\"]\n[axes]\n\"battery.capacity_ah\" = [40, 70]\n").unwrap();
+        assert_ne!(
+            other.manifest.base_fingerprint,
+            two.manifest.base_fingerprint
+        );
+        assert_ne!(fp(&other)[0], a[0]);
+    }
+
+    #[test]
     fn a_torn_last_line_is_dropped_and_cut() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join(RESULTS_JSONL);
@@ -1408,6 +1638,7 @@ mod tests {
             params: Default::default(),
             strategies: vec![],
             error: None,
+            fingerprint: Some("ab".into()),
         };
         let line = serde_json::to_string(&rec).unwrap();
         std::fs::write(&p, format!("{line}\n{}", &line[..10])).unwrap();
@@ -1436,6 +1667,7 @@ mod tests {
             params: Default::default(),
             strategies: vec![serde_json::Value::Array(values.clone())],
             error: None,
+            fingerprint: None,
         };
         let text = serde_json::to_string(&rec).unwrap();
         let back: PointRecord = serde_json::from_str(&text).unwrap();
