@@ -262,12 +262,9 @@ fn finish_sweep(
     sweep: &emsopt_io::sweep::Sweep,
     records: &[emsopt_io::sweep::PointRecord],
 ) -> Result<()> {
-    use emsopt_io::sweep;
-    sweep::write_collated(dir, &sweep.axes, records)?;
+    let summary = emsopt_io::sweep::write_outputs(dir, sweep, records)?;
     emsopt_report::write_sweep_figures(dir, &sweep.axes, records)?;
-    let summary = sweep::SweepSummary::new(sweep, records);
     print!("{}", summary.to_text());
-    summary.write(dir)?;
     println!("Results in {}", dir.display());
     Ok(())
 }
@@ -376,15 +373,7 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
             String::new()
         }
     );
-    let records = sweep::load_records(&out.join(sweep::RESULTS_JSONL), true)?;
-    let (records, missing, _, _) = sweep::collate(&points, records);
-    if !missing.is_empty() {
-        anyhow::bail!(
-            "{} points are still missing from {}",
-            missing.len(),
-            out.display()
-        );
-    }
+    let records = sweep::finished_records(&points, &bound)?;
     finish_sweep(bound.path(), &sw, &records)
 }
 

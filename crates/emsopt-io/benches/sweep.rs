@@ -77,7 +77,7 @@ fn planning(c: &mut Criterion) {
     // (its resolved scenario hashed): the cost per point of growing a folder.
     let sw = Sweep::parse(
         "grow",
-        &format!("strategies = [\"BL1\"]\n[design]\nsampler = \"sobol\"\ncount = 1000\nseed = 1\n[design.ranges]\n\"battery.capacity_ah\" = [40.0, 100.0]\n\"loads.aux.power_w\" = [500.0, 1000.0]\n"),
+        "strategies = [\"BL1\"]\n[design]\nsampler = \"sobol\"\ncount = 1000\nseed = 1\n[design.ranges]\n\"battery.capacity_ah\" = [40.0, 100.0]\n\"loads.aux.power_w\" = [500.0, 1000.0]\n",
         Path::new("."),
     )
     .expect("the design parses");

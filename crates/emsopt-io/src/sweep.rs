@@ -1069,6 +1069,10 @@ pub fn run(
     let failed = std::sync::atomic::AtomicUsize::new(0);
     progress.start("sweep points", todo.len() as u64);
     let result = todo.par_iter().try_for_each(|p| -> Result<()> {
+        // A stop starts no further point; the finished ones are in the file.
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
         let rec = sweep.run_point(p);
         if rec.error.is_some() {
             failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -1137,15 +1141,25 @@ pub fn run_in_memory(
         }
         Ok(records.into_iter().flatten().collect())
     };
+    on_threads(&sweep.label, threads, work)
+}
+
+/// `work` on a pool of `threads` threads (`None`: the global pool, one per core); the
+/// sweep's numbers do not depend on the count.
+pub fn on_threads<T: Send>(
+    label: &str,
+    threads: Option<usize>,
+    work: impl FnOnce() -> Result<T> + Send,
+) -> Result<T> {
     match threads {
         None => work(),
         Some(n) if (1..=MAX_THREADS).contains(&n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
-            .map_err(|e| bad(&sweep.label, format!("cannot start {n} threads: {e}")))?
+            .map_err(|e| bad(label, format!("cannot start {n} threads: {e}")))?
             .install(work),
         Some(n) => Err(bad(
-            &sweep.label,
+            label,
             format!("threads = {n}: give 1 to {MAX_THREADS}, or none for one per core"),
         )),
     }
@@ -1247,6 +1261,33 @@ pub fn results_csv(axes: &[String], records: &[PointRecord]) -> Result<String> {
         problem: e.to_string(),
     })?;
     Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// The records of `points` in the bound folder, one per point in point order, after a
+/// [`run`]; an error names how many points are still missing (a run that stopped early).
+pub fn finished_records(points: &[&Point], dir: &BoundDir) -> Result<Vec<PointRecord>> {
+    let records = load_records(&dir.path().join(RESULTS_JSONL), true)?;
+    let (records, missing, _, _) = collate(points, records);
+    if !missing.is_empty() {
+        return Err(Error::Scenario {
+            path: dir.path().display().to_string(),
+            problem: format!(
+                "{} of {} points are still missing (the run stopped early); rerun to finish them",
+                missing.len(),
+                points.len()
+            ),
+        });
+    }
+    Ok(records)
+}
+
+/// Writes a sweep's outputs into `dir`: `results.jsonl` and `results.csv`
+/// ([`write_collated`]) and `sweep_summary.json`; the figures are the report crate's.
+pub fn write_outputs(dir: &Path, sweep: &Sweep, records: &[PointRecord]) -> Result<SweepSummary> {
+    write_collated(dir, &sweep.axes, records)?;
+    let summary = SweepSummary::new(sweep, records);
+    summary.write(dir)?;
+    Ok(summary)
 }
 
 /// Writes `records` (sorted by point) as `results.jsonl` and `results.csv` into `dir`,

@@ -16,8 +16,15 @@ use pyo3::types::{PyDict, PyList};
 /// sampler, count, seed, ranges), on `threads` threads (default: one per core). Returns
 /// the joined table as JSON text: a list of rows, one per point and strategy, as
 /// `results.csv`. Every (key, value) is checked before any point runs.
+///
+/// With `out`, the sweep runs into that folder as `emsopt sweep --out` does: each point's
+/// record appended as it finishes, the finished points of an earlier run of the same sweep
+/// skipped (a sweep grown over the same base keeps its finished points), a folder of
+/// another base refused unless `fresh`; `shard` ("K/N", "auto", "auto/N") runs one shard.
+/// The folder then holds `results.jsonl`, `results.csv`, `sweep_summary.json` and the
+/// figures, and the rows returned are its `results.csv`'s.
 #[pyfunction]
-#[pyo3(signature = (base = None, axes = None, points = None, strategies = None, threads = None, progress = None, design = None))]
+#[pyo3(signature = (base = None, axes = None, points = None, strategies = None, threads = None, progress = None, design = None, out = None, shard = None, fresh = false))]
 // The arguments are Python's keyword arguments, each optional.
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
@@ -29,7 +36,18 @@ pub fn sweep(
     threads: Option<usize>,
     progress: Option<&Bound<'_, PyAny>>,
     design: Option<&Bound<'_, PyDict>>,
+    out: Option<std::path::PathBuf>,
+    shard: Option<String>,
+    fresh: bool,
 ) -> PyResult<String> {
+    if out.is_none() && (shard.is_some() || fresh) {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "shard and fresh apply to a sweep into a folder: give out=DIR",
+        ));
+    }
+    let shard = shard
+        .map(|s| sweeps::parse_shard(&s).map_err(pyo3::exceptions::PyValueError::new_err))
+        .transpose()?;
     let base = base.cloned().unwrap_or_else(PyScenario::bundled_default);
     let strategies = strategies.map(|n| strategies_of(&n)).transpose()?;
     let axes = axes.map(|a| values::to_table("axes", a)).transpose()?;
@@ -83,12 +101,80 @@ pub fn sweep(
         ),
     }
     .map_err(errors::io)?;
-    let records =
-        detached(py, progress, |w| sweeps::run_in_memory(&sw, threads, w))?.map_err(errors::io)?;
-    let (head, rows) = sweeps::result_table(&sw.axes, &records);
+    let records = match out {
+        None => detached(py, progress, |w| sweeps::run_in_memory(&sw, threads, w))?
+            .map_err(errors::io)?,
+        Some(dir) => detached(py, progress, |w| {
+            into_folder(&sw, &dir, shard, fresh, threads, w)
+        })??,
+    };
+    Ok(rows_json(&sw.axes, &records))
+}
+
+/// The rows of [`sweeps::result_table`] as a JSON list of objects.
+fn rows_json(axes: &[String], records: &[sweeps::PointRecord]) -> String {
+    let (head, rows) = sweeps::result_table(axes, records);
     let rows: Vec<serde_json::Value> = rows
         .into_iter()
         .map(|r| serde_json::Value::Object(head.iter().cloned().zip(r).collect()))
         .collect();
-    Ok(serde_json::Value::Array(rows).to_string())
+    serde_json::Value::Array(rows).to_string()
+}
+
+/// The rows of a sweep folder's records (`results.jsonl`, exact), as `sweep` returns them:
+/// a folder `emsopt sweep --out`, `emsopt sweep merge --out` or `sweep(out=...)` wrote, or
+/// one still running (the points finished so far). The swept keys are the records' keys in
+/// the order first met.
+#[pyfunction]
+pub fn read_sweep(dir: std::path::PathBuf) -> PyResult<String> {
+    let path = dir.join(sweeps::RESULTS_JSONL);
+    if !path.is_file() {
+        return Err(errors::io(emsopt_io::Error::Io {
+            path: path.display().to_string(),
+            action: "no sweep results here: give the folder `emsopt sweep --out DIR` or `emsopt.sweep(out=DIR)` wrote",
+            cause: std::io::ErrorKind::NotFound.into(),
+        }));
+    }
+    let records = sweeps::load_records(&path, false).map_err(errors::io)?;
+    let mut axes: Vec<String> = Vec::new();
+    for r in &records {
+        for k in r.params.keys() {
+            if !axes.contains(k) {
+                axes.push(k.clone());
+            }
+        }
+    }
+    Ok(rows_json(&axes, &records))
+}
+
+/// The sweep run into `dir` (created if missing), as `emsopt sweep --out DIR` runs it; the
+/// folder's records of the points run.
+fn into_folder(
+    sw: &Sweep,
+    dir: &std::path::Path,
+    shard: Option<(usize, usize)>,
+    fresh: bool,
+    threads: Option<usize>,
+    watch: &dyn emsopt_core::progress::Progress,
+) -> PyResult<Vec<sweeps::PointRecord>> {
+    let points: Vec<&sweeps::Point> = match shard {
+        Some((k, n)) => sw.shard(k, n),
+        None => sw.points.iter().collect(),
+    };
+    std::fs::create_dir_all(dir).map_err(|cause| {
+        errors::io(emsopt_io::Error::Io {
+            path: dir.display().to_string(),
+            action: "cannot create the sweep folder",
+            cause,
+        })
+    })?;
+    let bound = sweeps::BoundDir::open(sw, &points, dir, fresh).map_err(errors::io)?;
+    sweeps::on_threads(&sw.label, threads, || {
+        sweeps::run(sw, &points, &bound, watch)
+    })
+    .map_err(errors::io)?;
+    let records = sweeps::finished_records(&points, &bound).map_err(errors::io)?;
+    sweeps::write_outputs(dir, sw, &records).map_err(errors::io)?;
+    emsopt_report::write_sweep_figures(dir, &sw.axes, &records).map_err(errors::report)?;
+    Ok(records)
 }

@@ -60,6 +60,7 @@ __all__ = [
     "cpu",
     "energy",
     "measurements",
+    "read_sweep",
     "run",
     "set_cpu",
     "strategies",
@@ -330,8 +331,10 @@ def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[
           points: Optional[Sequence[Mapping[str, Any]]] = None,
           strategies: Optional[Sequence[str]] = None, threads: Optional[int] = None,
           progress: Progress = None, as_frame: bool = False,
-          design: Optional[Mapping[str, Any]] = None) -> Any:
-    """Runs a design sweep as ``emsopt sweep`` does, in memory.
+          design: Optional[Mapping[str, Any]] = None,
+          out: Union[None, str, os.PathLike] = None, shard: Optional[str] = None,
+          fresh: bool = False) -> Any:
+    """Runs a design sweep as ``emsopt sweep`` does: in memory, or into a folder.
 
     base: the scenario swept (the bundled default when None).
     axes: ``{dotted key: [values]}``, the full factorial (the last key fastest), or
@@ -340,6 +343,14 @@ def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[
     "count": n, "seed": s, "ranges": {dotted key: [low, high]}}`` (give one of the three).
     strategies: names in place of the base's ``strategies.run``.
     threads: worker threads (default: one per core); the numbers do not depend on it.
+    out: a folder to run into, as ``emsopt sweep --out``: each point's record is appended
+    as it finishes, so an interrupted sweep (Ctrl-C included) resumes where it stopped when
+    called again; the finished points of an earlier run over the same base are kept (a
+    sweep grows: add values, axes or design points and only the new points run); a folder
+    of another base is refused unless ``fresh``. It then holds ``results.jsonl``,
+    ``results.csv``, ``sweep_summary.json`` and the figures (:func:`read_sweep` reads it).
+    shard: with ``out``, run only shard ``"K/N"`` (``"auto"``: of a Slurm array task,
+    ``"auto/N"``: of a Kubernetes Indexed Job); ``emsopt sweep merge`` joins the shards.
 
     Returns the rows of ``results.csv`` (one per point and strategy: ``point_index``,
     ``point``, the swept keys, every summary figure, ``error``) as a list of dicts, or a
@@ -349,7 +360,8 @@ def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[
     text = _native.sweep(base, None if axes is None else dict(axes),
                          None if points is None else [dict(p) for p in points],
                          _names("strategies", strategies), threads,
-                         _progress(progress), None if design is None else dict(design))
+                         _progress(progress), None if design is None else dict(design),
+                         None if out is None else os.fspath(out), shard, fresh)
     rows = json.loads(text)
     if as_frame:
         try:
@@ -358,6 +370,57 @@ def sweep(base: Optional[Scenario] = None, axes: Optional[Mapping[str, Sequence[
             raise ImportError("as_frame=True needs pandas: python3 -m pip install pandas") from e
         return _typed_frame(pd, rows)
     return rows
+
+
+def read_sweep(out: Union[str, os.PathLike], frame: Optional[str] = "pandas") -> Any:
+    """The results of a sweep folder (``emsopt sweep --out DIR``, ``emsopt sweep merge
+    --out DIR`` or ``sweep(out=DIR)``; one still running gives the points finished so far),
+    from its ``results.jsonl``, exact to the bit: the rows ``sweep`` returns, one per point
+    and strategy.
+
+    frame: ``"pandas"`` (the default; the columns typed as ``sweep(as_frame=True)`` types
+    them), ``"polars"`` (numbers Float64, flags Boolean, text Utf8, ``point_index``
+    Int64), or None for the list of dicts.
+    """
+    rows = json.loads(_native.read_sweep(os.fspath(out)))
+    if frame is None:
+        return rows
+    if frame == "pandas":
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError('read_sweep(frame="pandas") needs pandas: python3 -m pip install pandas') from e
+        return _typed_frame(pd, rows)
+    if frame == "polars":
+        try:
+            import polars as pl
+        except ImportError as e:
+            raise ImportError('read_sweep(frame="polars") needs polars: python3 -m pip install polars') from e
+        return _polars_frame(pl, rows)
+    raise ValueError(f'frame={frame!r}: give "pandas", "polars" or None')
+
+
+def _polars_frame(pl: Any, rows: List[Dict[str, Any]]) -> Any:
+    """The rows as a polars DataFrame, typed as :func:`_typed_frame` types pandas'."""
+    names: List[str] = []
+    for r in rows:
+        names.extend(k for k in r if k not in names)
+    columns = []
+    for name in names:
+        values = [r.get(name) for r in rows]
+        present = [v for v in values if v is not None]
+        if name == "point_index":
+            columns.append(pl.Series(name, values, dtype=pl.Int64))
+        elif name in _FLAG_FIELDS:
+            columns.append(pl.Series(name, values, dtype=pl.Boolean))
+        elif name in _TEXT_FIELDS or any(isinstance(v, str) for v in present):
+            columns.append(pl.Series(name, values, dtype=pl.Utf8))
+        elif any(isinstance(v, (bool, list, dict)) for v in present):
+            columns.append(pl.Series(name, values))
+        else:
+            columns.append(pl.Series(name, [None if v is None else float(v) for v in values],
+                                     dtype=pl.Float64))
+    return pl.DataFrame(columns)
 
 
 #: The sweep rows' fields that hold text or a flag; every other summary field is a number.

@@ -4,7 +4,7 @@ from os import PathLike
 from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union, final
 
 __all__ = [
-    "__version__", "Scenario", "Run", "Controller", "run", "sweep", "energy", "bundled",
+    "__version__", "Scenario", "Run", "Controller", "run", "sweep", "read_sweep", "energy", "bundled",
     "strategy_names", "set_cpu", "cpu", "EmsoptError", "ScenarioError", "ModelError",
     "DataError", "FileError", "ReportError", "StrategyError", "MeasurementError",
     "InfeasibleError", "InternalError", "_restore_scenario", "_restore_controller",
@@ -81,7 +81,9 @@ def run(scenario: Optional[Scenario] = None, strategies: Optional[Sequence[str]]
 def sweep(base: Optional[Scenario] = None, axes: Optional[Dict[str, List[Any]]] = None,
           points: Optional[List[Dict[str, Any]]] = None, strategies: Optional[Sequence[str]] = None,
           threads: Optional[int] = None, progress: Optional[_ProgressCallback] = None,
-          design: Optional[Dict[str, Any]] = None) -> str: ...
+          design: Optional[Dict[str, Any]] = None, out: Union[None, str, PathLike[str]] = None,
+          shard: Optional[str] = None, fresh: bool = False) -> str: ...
+def read_sweep(dir: Union[str, PathLike[str]]) -> str: ...
 def energy(cycle: str, vehicle: Union[None, str, Dict[str, float]] = None) -> str: ...
 def bundled() -> Dict[str, List[Dict[str, str]]]: ...
 def strategy_names() -> List[str]: ...
