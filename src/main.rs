@@ -222,6 +222,11 @@ struct SweepArgs {
     /// needs no flag: its finished points are kept and only the new points run.
     #[arg(long)]
     fresh: bool,
+    /// Print what the sweep's scheduler jobs need, as JSON (points, strategies, the longest
+    /// cycle, the memory per task from the measured peaks of its strategies), and run
+    /// nothing. deploy/slurm/submit.sh sizes the job array with it.
+    #[arg(long, conflicts_with_all = ["out", "shard", "fresh"])]
+    plan: bool,
 }
 
 #[derive(Subcommand)]
@@ -335,6 +340,10 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
         anyhow::anyhow!("emsopt sweep: give a sweep file (emsopt sweep SWEEP.toml) or `merge`")
     })?;
     let sw = Sweep::read(&file)?;
+    if args.plan {
+        println!("{}", serde_json::to_string_pretty(&sw.plan()?)?);
+        return Ok(());
+    }
     let (points, suffix) = match args.shard {
         Some((k, n)) => {
             println!("shard {k} of {n}");

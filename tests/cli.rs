@@ -1164,6 +1164,36 @@ fn the_readme_slurm_job_is_the_job_file() {
 }
 
 #[test]
+fn a_sweep_plan_sizes_the_tasks_from_the_measured_peaks() {
+    let d = tempfile::tempdir().unwrap();
+    write(
+        d.path(),
+        "s.toml",
+        "strategies = [\"BL1\", \"RT1\"]\n[axes]\n\"battery.capacity_ah\" = [40, 70, 100]\n",
+    );
+    let plan: serde_json::Value =
+        serde_json::from_str(&succeeds(&["sweep", "s.toml", "--plan"], d.path())).unwrap();
+    assert_eq!(plan["points"], 3);
+    assert_eq!(plan["strategies"], serde_json::json!(["BL1", "RT1"]));
+    assert_eq!(plan["longest_cycle_s"], 1081.0);
+    assert_eq!(plan["task_memory_mb"], 64);
+    assert!(!d.path().join("s_sweep").exists(), "--plan runs nothing");
+    write(
+        d.path(),
+        "s.toml",
+        "strategies = [\"BL1\", \"DP1\"]\n[axes]\n\"battery.capacity_ah\" = [40, 70, 100]\n",
+    );
+    let plan: serde_json::Value =
+        serde_json::from_str(&succeeds(&["sweep", "s.toml", "--plan"], d.path())).unwrap();
+    assert_eq!(plan["task_memory_mb"], 160);
+    fails(&["sweep", "s.toml", "--plan", "--out", "x"], d.path());
+    // The job files use it: the array's memory from --plan, the merge after the array.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let submit = std::fs::read_to_string(root.join("deploy/slurm/submit.sh")).unwrap();
+    must_contain(&submit, &["--plan", "--mem=", "--dependency=\"afterok:"]);
+}
+
+#[test]
 fn shard_auto_takes_the_shard_from_the_scheduler_and_refuses_without_one() {
     let d = tempfile::tempdir().unwrap();
     write(

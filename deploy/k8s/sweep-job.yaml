@@ -10,8 +10,11 @@
 #   kubectl apply -f deploy/k8s/merge-job.yaml
 #
 # N (completions, parallelism and the /16 of --shard) is set in one place each below: keep
-# the three equal. Per pod: one core and memory for one point at a time (40 MB peak RSS
-# measured for BL1 + OPTI1 + RT1 + DP1 on the Artemis Rural Road; see deploy/slurm/sweep.sbatch).
+# the three equal. Per pod: one core and memory for one point at a time: the request is what
+# `emsopt sweep sweep.toml --plan` gives as task_memory_mb (the measured peak of the sweep's
+# largest strategy on its longest cycle, half again for headroom: 160 MB for BL1 + OPTI1 +
+# RT1 + DP1 on the Artemis Rural Road, DP1 over the polarisation peaking at 91 MB; the README,
+# Sweeps, has every strategy's figure), the limit twice that; set both from --plan.
 apiVersion: v1
 kind: PersistentVolumeClaim
 metadata:
@@ -60,9 +63,9 @@ spec:
           resources:
             requests:
               cpu: "1"
-              memory: 256Mi
+              memory: 160Mi
             limits:
-              memory: 512Mi
+              memory: 320Mi
           volumeMounts:
             - name: config
               mountPath: /config

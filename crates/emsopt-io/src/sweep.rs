@@ -1263,6 +1263,105 @@ pub fn results_csv(axes: &[String], records: &[PointRecord]) -> Result<String> {
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
+/// Peak resident memory of one sweep task (one process, one thread) running points of one
+/// strategy, MB: measured on the bundled default scenario (the Artemis Rural Road, 1081 s,
+/// the default grids and plant), release build, `RAYON_NUM_THREADS=1 /usr/bin/time -v emsopt
+/// sweep` on one point per strategy, 2026-12-22. DP1 is over SOC and the polarisation (the
+/// default plant; 17 MB without the polarisation); DP2 on a battery without it, the only
+/// one it runs on. A task runs its points one after the other and a point its strategies
+/// one after the other, so a task's peak is the largest of its strategies'.
+pub const MEASURED_PEAK_MB: [(Strategy, f64); 8] = [
+    (Strategy::BL1, 8.4),
+    (Strategy::OPTI1, 9.5),
+    (Strategy::RT1, 8.8),
+    (Strategy::DP1, 91.2),
+    (Strategy::BL2, 8.6),
+    (Strategy::OPTI2, 10.2),
+    (Strategy::RT2, 8.6),
+    (Strategy::DP2, 22.9),
+];
+
+/// The cycle [`MEASURED_PEAK_MB`] was measured on, s.
+pub const MEASURED_CYCLE_S: f64 = 1081.0;
+
+/// The memory to ask a scheduler for, per sweep task, MB: the largest measured peak of
+/// `strategies` ([`MEASURED_PEAK_MB`]), DP's scaled up by `cycle_s` over the measured cycle
+/// (its tables grow with the steps), times 1.5 for headroom, rounded up to 32 MB, at least
+/// 64 MB.
+pub fn task_memory_mb(strategies: &[Strategy], cycle_s: f64) -> u64 {
+    let peak = strategies
+        .iter()
+        .filter_map(|s| MEASURED_PEAK_MB.iter().find(|(m, _)| m == s))
+        .map(|&(s, mb)| {
+            if s.method == emsopt_core::strategy::Method::DynamicProgramming {
+                mb * (cycle_s / MEASURED_CYCLE_S).max(1.0)
+            } else {
+                mb
+            }
+        })
+        .fold(0.0, f64::max);
+    let mb = (peak * 1.5 / 32.0).ceil() as u64 * 32;
+    mb.max(64)
+}
+
+/// What `emsopt sweep SWEEP --plan` prints: the sizes a scheduler's jobs need.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Plan {
+    /// Points of the whole sweep.
+    pub points: usize,
+    /// The strategies run at every point.
+    pub strategies: Vec<Strategy>,
+    /// The longest cycle among the base's and every cycle a point names, s.
+    pub longest_cycle_s: f64,
+    /// [`task_memory_mb`] of the strategies on the longest cycle.
+    pub task_memory_mb: u64,
+}
+
+impl Sweep {
+    /// The sizes of this sweep's jobs: the points, the strategies and the memory a task asks
+    /// for. Builds the base's cycle and every distinct cycle the points name.
+    pub fn plan(&self) -> Result<Plan> {
+        let mut cycles: Vec<&Point> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        for p in &self.points {
+            let named = p
+                .params
+                .iter()
+                .filter(|(k, _)| k.starts_with("cycle."))
+                .map(|(k, v)| format!("{k}={}", value_text(v)))
+                .collect::<Vec<_>>()
+                .join(";");
+            if seen.insert(named) {
+                cycles.push(p);
+            }
+        }
+        let mut longest_cycle_s: f64 = 0.0;
+        for p in cycles {
+            let only_cycle = Point {
+                index: p.index,
+                key: p.key.clone(),
+                params: p
+                    .params
+                    .iter()
+                    .filter(|(k, _)| k.starts_with("cycle."))
+                    .cloned()
+                    .collect(),
+            };
+            let setup = self
+                .scenario(&only_cycle)?
+                .build(&format!("{} point {}", self.label, p.index), &self.base_dir)?;
+            longest_cycle_s = longest_cycle_s.max(setup.cycle.duration_s());
+        }
+        let strategies = self.manifest.strategies.clone();
+        Ok(Plan {
+            points: self.points.len(),
+            task_memory_mb: task_memory_mb(&strategies, longest_cycle_s),
+            strategies,
+            longest_cycle_s,
+        })
+    }
+}
+
 /// The records of `points` in the bound folder, one per point in point order, after a
 /// [`run`]; an error names how many points are still missing (a run that stopped early).
 pub fn finished_records(points: &[&Point], dir: &BoundDir) -> Result<Vec<PointRecord>> {
@@ -1667,6 +1766,24 @@ mod tests {
             two.manifest.base_fingerprint
         );
         assert_ne!(fp(&other)[0], a[0]);
+    }
+
+    #[test]
+    fn a_task_asks_for_its_largest_strategys_measured_peak() {
+        let (bl, dp) = (Strategy::BL1, Strategy::DP1);
+        assert_eq!(task_memory_mb(&[bl], 1081.0), 64);
+        // 91.2 MB × 1.5 = 136.8 → 160 MB; a cycle twice as long doubles DP's.
+        assert_eq!(task_memory_mb(&[bl, dp], 1081.0), 160);
+        assert_eq!(task_memory_mb(&[bl, dp], 2162.0), 288);
+        assert_eq!(task_memory_mb(&[dp], 100.0), 160);
+        let sw = sweep("strategies = [\"BL1\", \"DP1\"]\n[axes]\n\"cycle.source\" = [\"artemis_urban\", \"artemis_rural_road\"]\n").unwrap();
+        let plan = sw.plan().unwrap();
+        assert_eq!(plan.points, 2);
+        assert!(plan.longest_cycle_s > 1000.0, "{plan:?}");
+        assert_eq!(
+            plan.task_memory_mb,
+            task_memory_mb(&[bl, dp], plan.longest_cycle_s)
+        );
     }
 
     #[test]
