@@ -1164,6 +1164,74 @@ fn the_readme_slurm_job_is_the_job_file() {
 }
 
 #[test]
+fn a_points_csv_is_the_explicit_list_it_writes() {
+    let d = tempfile::tempdir().unwrap();
+    // The same three points as a TOML list and as a CSV (an empty cell: the base's value).
+    write(
+        d.path(),
+        "list.toml",
+        "strategies = [\"BL1\"]\npoints = [{ \"battery.capacity_ah\" = 40, \"loads.aux.power_w\" = 600.5 }, { \"battery.capacity_ah\" = 70 }, { \"battery.capacity_ah\" = 100, \"loads.aux.power_w\" = 900.0 }]\n",
+    );
+    write(
+        d.path(),
+        "design.csv",
+        "battery.capacity_ah,loads.aux.power_w\n40,600.5\n70,\n100,900.0\n",
+    );
+    write(
+        d.path(),
+        "csv.toml",
+        "strategies = [\"BL1\"]\npoints_csv = \"design.csv\"\n",
+    );
+    succeeds(&["sweep", "list.toml"], d.path());
+    must_contain(&succeeds(&["sweep", "csv.toml"], d.path()), &["ran 3"]);
+    let read = |f: &str| std::fs::read_to_string(d.path().join(f)).unwrap();
+    let keys = |f: &str| -> Vec<String> {
+        read(f)
+            .lines()
+            .map(|l| {
+                serde_json::from_str::<serde_json::Value>(l).unwrap()["point"]
+                    .as_str()
+                    .unwrap()
+                    .to_string()
+            })
+            .collect()
+    };
+    assert_eq!(
+        keys("list_sweep/results.jsonl"),
+        keys("csv_sweep/results.jsonl")
+    );
+    assert_eq!(keys("csv_sweep/results.jsonl")[1], "battery.capacity_ah=70");
+    // Bad files are named with the line and the fix.
+    for (text, words) in [
+        (
+            "battery.capacity_ah,battery.capacity_ah\n40,50\n",
+            &["design.csv:1", "twice"][..],
+        ),
+        ("battery.capacity_ah\n40\n40\n", &["the same", "once"][..]),
+        (
+            "battery.capacity_ah,loads.aux.power_w\n40,600\n50\n",
+            &["design.csv:3", "one cell per key"][..],
+        ),
+        ("battery.capacity_ah\n", &["no points"][..]),
+        (
+            "battery.capacity_ah,loads.aux.power_w\n40,600\n,\n",
+            &["design.csv:3", "every cell is empty"][..],
+        ),
+        ("battery.no_such_key\n40\n", &["no_such_key"][..]),
+        ("battery.capacity_ah\nlots\n", &["lots"][..]),
+    ] {
+        write(d.path(), "design.csv", text);
+        must_contain(&fails(&["sweep", "csv.toml", "--plan"], d.path()), words);
+    }
+    write(
+        d.path(),
+        "both.toml",
+        "points_csv = \"design.csv\"\n[axes]\n\"battery.capacity_ah\" = [40]\n",
+    );
+    must_contain(&fails(&["sweep", "both.toml"], d.path()), &["give one"]);
+}
+
+#[test]
 fn a_sweep_plan_sizes_the_tasks_from_the_measured_peaks() {
     let d = tempfile::tempdir().unwrap();
     write(

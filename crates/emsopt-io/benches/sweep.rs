@@ -73,6 +73,34 @@ fn planning(c: &mut Criterion) {
             },
         );
     }
+    // The same explicit design as a points CSV: streamed into the points.
+    let dir = std::env::temp_dir().join(format!("emsopt-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let mut csv = String::from("battery.capacity_ah,loads.aux.power_w\n");
+    for i in 0..100_000 {
+        let a = (i as f64 * 0.618_033_988_749_895).fract();
+        let b = (i as f64 * 0.754_877_666_246_693).fract();
+        csv.push_str(&format!(
+            "{:.9},{:.9}\n",
+            40.0 + 60.0 * a,
+            500.0 + 500.0 * b
+        ));
+    }
+    std::fs::write(dir.join("design.csv"), csv).expect("the design is written");
+    g.bench_function("100 000 points from a CSV, shard 1 of 1000", |b| {
+        b.iter(|| {
+            let sw = Sweep::parse(
+                "design",
+                "strategies = [\"BL1\"]\npoints_csv = \"design.csv\"\n",
+                &dir,
+            )
+            .expect("the design parses");
+            let shard = sw.shard(1, 1000);
+            sw.check_values(shard.iter().copied())
+                .expect("its values build");
+            shard.len()
+        })
+    });
     // A grown sweep binds each point of the run to its record by the point's fingerprint
     // (its resolved scenario hashed): the cost per point of growing a folder.
     let sw = Sweep::parse(
@@ -90,6 +118,7 @@ fn planning(c: &mut Criterion) {
         })
     });
     g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 criterion_group!(group, benches, planning);

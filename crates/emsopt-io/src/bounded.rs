@@ -42,6 +42,14 @@ pub const SWEEP: Limit = Limit {
     max_line_bytes: None,
 };
 
+/// A sweep's points CSV (`points_csv`): 128 MB, a million points of a few keys; a line at
+/// most 1 MB.
+pub const POINTS: Limit = Limit {
+    what: "a points file",
+    max_bytes: 128_000_000,
+    max_line_bytes: Some(1_000_000),
+};
+
 /// A data CSV (cycle, map, table, load series): 48 MB, about 1.7 times a million-row cycle
 /// with time, speed, gear and grade; a line at most 1 MB (a map's row is a few kB).
 pub const DATA: Limit = Limit {

@@ -12,7 +12,8 @@
 //! "cycle.source" = ["artemis_rural_road", "wltc_class3b"]
 //! ```
 //!
-//! or, instead of `[axes]`, an explicit list: `points = [{ "battery.capacity_ah" = 40 }, …]`,
+//! or, instead of `[axes]`, an explicit list: `points = [{ "battery.capacity_ah" = 40 }, …]`
+//! or `points_csv = "design.csv"` (the list as a CSV file, a column per key),
 //! or a sampled design, `[design]` (Latin hypercube or Sobol over `[low, high]` ranges,
 //! reproducible from its seed: [`crate::design`]), which becomes such a list.
 //!
@@ -89,6 +90,7 @@ struct SweepFile {
     strategies: Option<Vec<Strategy>>,
     axes: Option<toml::Table>,
     points: Option<Vec<toml::Table>>,
+    points_csv: Option<String>,
     design: Option<crate::design::Design>,
 }
 
@@ -182,6 +184,15 @@ impl Sweep {
             }
             None => (Scenario::default(), dir.to_path_buf()),
         };
+        if let Some(csv) = &f.points_csv {
+            if f.axes.is_some() || f.points.is_some() || f.design.is_some() {
+                return Err(bad(label, "points_csv with [axes], points or [design]: give one (points_csv: an explicit list as a CSV file)".into()));
+            }
+            let mut scenario = scenario;
+            let base = prepare(label, &mut scenario, &base_dir, f.strategies.as_deref())?;
+            let (axes, points) = points_from_csv(&dir.join(csv))?;
+            return Sweep::of_points(label, scenario, base_dir, base, axes, points);
+        }
         match (&f.design, &f.points, &f.axes) {
             (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
                 Err(bad(label, "[design] with [axes] or points: give one (axes: full factorial; points: an explicit list; design: sampled points)".into()))
@@ -561,6 +572,98 @@ fn listed(label: &str, list: &[toml::Table]) -> Result<(Vec<String>, Vec<Point>)
         .collect();
     unique(label, &points)?;
     Ok((names, points))
+}
+
+/// An explicit list of points from a CSV file (`points_csv`): the header names the keys
+/// (dotted scenario keys, each once), each row is a point; a cell is an integer, a float or
+/// `true`/`false` when it reads as one (`40` an integer, `40.0` a float, as TOML writes
+/// them), else text; an empty cell leaves that key at the base's value for the point. The
+/// file is read as text and streamed row by row into the points, so a design of 100 000
+/// points is held once, as points (a TOML `points` list of that size is held three times
+/// over by the TOML parser first).
+fn points_from_csv(path: &Path) -> Result<(Vec<String>, Vec<Point>)> {
+    let shown = path.display().to_string();
+    let text =
+        crate::bounded::read_text(path, &crate::bounded::POINTS, "cannot read the points file")?;
+    let at = |line: u64, problem: String| Error::Csv {
+        path: shown.clone(),
+        line,
+        problem,
+    };
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let names: Vec<String> = r
+        .headers()
+        .map_err(|e| at(1, format!("cannot read the header: {e}")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    if names.is_empty() || names.iter().any(String::is_empty) {
+        return Err(at(1, format!("the header {names:?} names an empty key: give one dotted scenario key per column, e.g. battery.capacity_ah,loads.aux.power_w")));
+    }
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(at(1, format!("the header names {n} twice: each key once")));
+        }
+    }
+    let mut points = Vec::new();
+    let mut record = csv::StringRecord::new();
+    loop {
+        let line = r.position().line();
+        match r.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(at(line, format!("{e}: one cell per key of the header"))),
+        }
+        if points.len() == MAX_POINTS {
+            return Err(at(
+                line,
+                format!("more than {MAX_POINTS} points: split the sweep"),
+            ));
+        }
+        let params: Vec<(String, toml::Value)> = names
+            .iter()
+            .zip(record.iter())
+            .filter(|(_, cell)| !cell.is_empty())
+            .map(|(k, cell)| (k.clone(), cell_value(cell)))
+            .collect();
+        if params.is_empty() {
+            return Err(at(
+                line,
+                "every cell is empty: a point sets at least one key (or delete the line)".into(),
+            ));
+        }
+        points.push(point(points.len(), params));
+    }
+    if points.is_empty() {
+        return Err(at(
+            1,
+            "no points: one row per point below the header".into(),
+        ));
+    }
+    unique(&shown, &points)?;
+    Ok((names, points))
+}
+
+/// A CSV cell as the TOML value it reads as: integer, float, boolean, else text.
+fn cell_value(cell: &str) -> toml::Value {
+    if let Ok(i) = cell.parse::<i64>() {
+        return toml::Value::Integer(i);
+    }
+    match cell {
+        "true" => return toml::Value::Boolean(true),
+        "false" => return toml::Value::Boolean(false),
+        _ => {}
+    }
+    let numeric = cell
+        .bytes()
+        .all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'e' | b'E' | b'+' | b'-'));
+    match cell.parse::<f64>() {
+        Ok(x) if numeric && x.is_finite() => toml::Value::Float(x),
+        _ => toml::Value::String(cell.to_string()),
+    }
 }
 
 /// The base scenario of a sweep as a table: `strategies` in place of its own, its vehicle
@@ -1766,6 +1869,24 @@ mod tests {
             two.manifest.base_fingerprint
         );
         assert_ne!(fp(&other)[0], a[0]);
+    }
+
+    #[test]
+    fn a_csv_cell_reads_as_toml_writes_it() {
+        use toml::Value as V;
+        assert_eq!(cell_value("40"), V::Integer(40));
+        assert_eq!(cell_value("-3"), V::Integer(-3));
+        assert_eq!(cell_value("40.0"), V::Float(40.0));
+        assert_eq!(cell_value("1e3"), V::Float(1000.0));
+        assert_eq!(cell_value("true"), V::Boolean(true));
+        assert_eq!(
+            cell_value("artemis_urban"),
+            V::String("artemis_urban".into())
+        );
+        // Words Rust's float parser would take stay text: a cycle named inf is a name.
+        assert_eq!(cell_value("inf"), V::String("inf".into()));
+        assert_eq!(cell_value("NaN"), V::String("NaN".into()));
+        assert_eq!(cell_value("my.csv"), V::String("my.csv".into()));
     }
 
     #[test]
