@@ -223,8 +223,8 @@ struct SweepArgs {
     #[arg(long)]
     fresh: bool,
     /// Print what the sweep's scheduler jobs need, as JSON (points, strategies, the longest
-    /// cycle, the memory per task from the measured peaks of its strategies), and run
-    /// nothing. deploy/slurm/submit.sh sizes the job array with it.
+    /// cycle, the memory per task from the measured peaks of its strategies, the memory of
+    /// the merge), and run nothing. deploy/slurm/submit.sh sizes its jobs with it.
     #[arg(long, conflicts_with_all = ["out", "shard", "fresh"])]
     plan: bool,
 }

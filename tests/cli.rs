@@ -1245,6 +1245,7 @@ fn a_sweep_plan_sizes_the_tasks_from_the_measured_peaks() {
     assert_eq!(plan["strategies"], serde_json::json!(["BL1", "RT1"]));
     assert_eq!(plan["longest_cycle_s"], 1081.0);
     assert_eq!(plan["task_memory_mb"], 64);
+    assert_eq!(plan["merge_memory_mb"], 128);
     assert!(!d.path().join("s_sweep").exists(), "--plan runs nothing");
     write(
         d.path(),

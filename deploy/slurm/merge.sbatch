@@ -10,7 +10,9 @@
 #
 # `emsopt sweep merge` exits non-zero when points are missing or duplicated, so the job fails
 # (after listing them) rather than publish a partial sweep as whole. Memory: the merge holds
-# every record, about 1 kB per point and strategy (100 000 points of 4 strategies: 400 MB).
+# every record, about 16 kB per point and strategy (100 000 points of BL1 peaked at 1.6 GB):
+# submit.sh passes --mem from `emsopt sweep SWEEP --plan` (merge_memory_mb); the 1 GB
+# below is enough for some 50 000 points of one strategy.
 #SBATCH --job-name=emsopt-merge
 #SBATCH --cpus-per-task=1
 #SBATCH --mem=1G

@@ -1418,6 +1418,21 @@ pub struct Plan {
     pub longest_cycle_s: f64,
     /// [`task_memory_mb`] of the strategies on the longest cycle.
     pub task_memory_mb: u64,
+    /// [`merge_memory_mb`] of the points and strategies.
+    pub merge_memory_mb: u64,
+}
+
+/// Memory a merge (or a single-folder sweep's collation) holds per point and strategy, MB:
+/// 100 000 points of BL1 merged peaked at 1.6 GB (`/usr/bin/time -v emsopt sweep merge`,
+/// release build, 2026-12-22): every record is held as JSON values.
+pub const MEASURED_MERGE_MB_PER_RECORD: f64 = 0.0162;
+
+/// The memory to ask for a merge of `points` points of `strategies` strategies, MB: the
+/// measured figure per point and strategy ([`MEASURED_MERGE_MB_PER_RECORD`]) times 1.25,
+/// plus 64 MB, rounded up to 64 MB.
+pub fn merge_memory_mb(points: usize, strategies: usize) -> u64 {
+    let mb = 64.0 + points as f64 * strategies.max(1) as f64 * MEASURED_MERGE_MB_PER_RECORD * 1.25;
+    (mb / 64.0).ceil() as u64 * 64
 }
 
 impl Sweep {
@@ -1459,6 +1474,7 @@ impl Sweep {
         Ok(Plan {
             points: self.points.len(),
             task_memory_mb: task_memory_mb(&strategies, longest_cycle_s),
+            merge_memory_mb: merge_memory_mb(self.points.len(), strategies.len()),
             strategies,
             longest_cycle_s,
         })
@@ -1905,6 +1921,10 @@ mod tests {
             plan.task_memory_mb,
             task_memory_mb(&[bl, dp], plan.longest_cycle_s)
         );
+        // 100 000 points of one strategy peaked at 1.6 GB merged: asked 2.1 GB.
+        assert_eq!(merge_memory_mb(100_000, 1), 2112);
+        assert_eq!(merge_memory_mb(2, 2), 128);
+        assert_eq!(plan.merge_memory_mb, 128);
     }
 
     #[test]
