@@ -25,17 +25,21 @@ fn benches(c: &mut Criterion) {
     });
 }
 
+/// Point `i` of a low-discrepancy lattice over 40-100 Ah and 500-1000 W.
+fn lattice(i: usize) -> (f64, f64) {
+    let a = (i as f64 * 0.618_033_988_749_895).fract();
+    let b = (i as f64 * 0.754_877_666_246_693).fract();
+    (40.0 + 60.0 * a, 500.0 + 500.0 * b)
+}
+
 /// A 100 000-point explicit design over two continuous keys (a low-discrepancy lattice, so
 /// that no two points share a value), as a sweep file's text.
 fn design(n: usize) -> String {
     let mut t = String::from("strategies = [\"BL1\"]\npoints = [\n");
     for i in 0..n {
-        let a = (i as f64 * 0.618_033_988_749_895).fract();
-        let b = (i as f64 * 0.754_877_666_246_693).fract();
+        let (a, b) = lattice(i);
         t.push_str(&format!(
-            "  {{ \"battery.capacity_ah\" = {:.9}, \"loads.aux.power_w\" = {:.9} }},\n",
-            40.0 + 60.0 * a,
-            500.0 + 500.0 * b
+            "  {{ \"battery.capacity_ah\" = {a:.9}, \"loads.aux.power_w\" = {b:.9} }},\n"
         ));
     }
     t.push_str("]\n");
@@ -78,13 +82,8 @@ fn planning(c: &mut Criterion) {
     std::fs::create_dir_all(&dir).expect("a temporary folder");
     let mut csv = String::from("battery.capacity_ah,loads.aux.power_w\n");
     for i in 0..100_000 {
-        let a = (i as f64 * 0.618_033_988_749_895).fract();
-        let b = (i as f64 * 0.754_877_666_246_693).fract();
-        csv.push_str(&format!(
-            "{:.9},{:.9}\n",
-            40.0 + 60.0 * a,
-            500.0 + 500.0 * b
-        ));
+        let (a, b) = lattice(i);
+        csv.push_str(&format!("{a:.9},{b:.9}\n"));
     }
     std::fs::write(dir.join("design.csv"), csv).expect("the design is written");
     g.bench_function("100 000 points from a CSV, shard 1 of 1000", |b| {
