@@ -1683,6 +1683,63 @@ fn a_sampled_design_runs_as_its_points_list_and_is_reproducible() {
 /// reads through `emsopt energy`, which gives the duration and distance the README states
 /// after it (`` `emsopt energy --cycle NAME`: D s, X km``).
 #[test]
+fn the_readmes_data_files_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let start = readme
+        .find("## Data files")
+        .expect("README has a Data files section");
+    let section = &readme[start..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+    let d = tempfile::tempdir().unwrap();
+    let marker = "<!-- data file: ";
+    let mut seen = Vec::new();
+    let mut rest = section;
+    while let Some(at) = rest.find(marker) {
+        rest = &rest[at + marker.len()..];
+        let name = &rest[..rest.find(" -->").unwrap()];
+        let open = rest.find("```").unwrap();
+        let open = open + rest[open..].find('\n').unwrap() + 1;
+        let body = &rest[open..open + rest[open..].find("```").unwrap()];
+        rest = &rest[open + body.len() + 3..];
+        write(d.path(), name, body);
+        seen.push(name.to_string());
+    }
+    assert_eq!(seen.len(), 8, "{seen:?}");
+    succeeds(
+        &["run", "my_data.toml", "--out", "o", "--no-report"],
+        d.path(),
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.path().join("o/summary.json")).unwrap())
+            .unwrap();
+    let provenance = summary["provenance"].to_string();
+    // Every file is the model's, not the bundled data's.
+    for f in [
+        "short.csv (user file)",
+        "engine_map.csv with engine_limits.csv (user files)",
+        "alt_eta.csv and alt_imax.csv (user files)",
+        "battery.csv (user file)",
+        "aux.csv (user file",
+    ] {
+        assert!(provenance.contains(f), "{f} missing from {provenance}");
+    }
+    assert_eq!(summary["strategies"].as_array().unwrap().len(), 2);
+    // A file broken as the section warns is refused with its name.
+    write(
+        d.path(),
+        "alt_eta.csv",
+        &std::fs::read_to_string(d.path().join("alt_eta.csv"))
+            .unwrap()
+            .replace(",10,0.", ",0,0."),
+    );
+    must_contain(
+        &fails(&["run", "my_data.toml", "--out", "o2"], d.path()),
+        &["alt_eta.csv", "above 0 A"],
+    );
+}
+
+#[test]
 fn the_readmes_cycle_files_read() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();

@@ -24,6 +24,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PAGES = {
     "Commands": ("commands.md", "Commands"),
     "Cycle files": ("cycles.md", "Cycle files"),
+    "Data files": ("data-files.md", "Data files"),
     "The scenario file": ("scenario.md", "The scenario file"),
     "Outputs": ("outputs.md", "Outputs"),
     "Figures and the report": ("figures.md", "Figures and the report"),
