@@ -978,6 +978,14 @@ fn a_grown_sweep_runs_only_its_new_points_and_equals_a_fresh_run() {
         &["kept 1", "moved 1", "ran 1 (0 failed), skipped 1"],
     );
     assert_eq!(read(&dir.join("results_dropped.jsonl")).lines().count(), 6);
+    // --fresh on a folder that would grow starts it over: every point runs, nothing is kept
+    // (the same sweep again is no other sweep: --fresh then runs nothing).
+    write(d.path(), "s.toml", &on_file.replace("[50]", "[50, 60]"));
+    must_contain(
+        &succeeds(&["sweep", "s.toml", "--fresh"], d.path()),
+        &["ran 4 (0 failed), skipped 0"],
+    );
+    assert!(!dir.join("results_dropped.jsonl").exists());
     // Another base is still another sweep: refused.
     write(d.path(), "base.toml", "[loads.aux]\npower_w = 800.0\n");
     must_contain(

@@ -946,7 +946,7 @@ fn bind_dir(sweep: &Sweep, points: &[&Point], dir: &Path, fresh: bool) -> Result
         )),
         None => None,
     };
-    if let Some(why) = conflict {
+    if let Some(why) = &conflict {
         if !fresh {
             return Err(Error::Scenario {
                 path: dir.display().to_string(),
@@ -955,6 +955,10 @@ fn bind_dir(sweep: &Sweep, points: &[&Point], dir: &Path, fresh: bool) -> Result
                 ),
             });
         }
+    }
+    // `fresh` on a folder of another base, or of an earlier sweep over this base (which would
+    // otherwise grow): its results go, and every point runs.
+    if fresh && (conflict.is_some() || grows) {
         for f in OUTPUTS.iter().chain([&MANIFEST_JSON]) {
             match std::fs::remove_file(dir.join(f)) {
                 Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
