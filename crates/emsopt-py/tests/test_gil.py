@@ -1,12 +1,23 @@
 """Long work releases the GIL, honours Ctrl-C and reports progress."""
 
 import _thread
+import signal
 import threading
 import time
 
 import pytest
 
 import emsopt
+
+
+@pytest.fixture(autouse=True)
+def python_handles_ctrl_c():
+    """Python's own SIGINT handler for these tests: a process started in the background by a
+    shell without job control inherits SIGINT ignored, and then `_thread.interrupt_main`
+    does nothing (seen when CI was started with `(cmd &)`), which is no fault of emsopt's."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
 
 # DP1 and DP2 over SOC (and SOC × U_c) on the battery without polarisation: seconds each, the
 # GIL, Ctrl-C and progress paths of the DPs; DP2 does not carry the polarisation.
