@@ -260,16 +260,10 @@ fn create_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Writes results.jsonl (sorted), results.csv, sweep_summary.json and the figures of
-/// `records` into `dir`, and prints the summary.
-fn finish_sweep(
-    dir: &Path,
-    sweep: &emsopt_io::sweep::Sweep,
-    records: &[emsopt_io::sweep::PointRecord],
-) -> Result<()> {
-    let summary = emsopt_io::sweep::write_outputs(dir, sweep, records)?;
-    emsopt_report::write_sweep_figures(dir, &sweep.axes, records)?;
-    print!("{}", summary.to_text());
+/// Writes the figures of a collation into `dir` and prints its summary.
+fn finish_sweep(dir: &Path, collated: &emsopt_io::sweep::Collated) -> Result<()> {
+    emsopt_report::write_sweep_figures(dir, &collated.digest)?;
+    print!("{}", collated.summary.to_text());
     println!("Results in {}", dir.display());
     Ok(())
 }
@@ -297,10 +291,15 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     use emsopt_io::sweep::{self, Sweep};
     if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
         let sw = Sweep::read(&file)?;
-        let m = sweep::merge(&sw, &dirs)?;
+        let sources = sweep::merge_sources(&sw, &dirs)?;
+        create_dir(&out)?;
+        let all: Vec<&sweep::Point> = sw.points.iter().collect();
+        let bound = sweep::BoundDir::open(&sw, &all, &out, args.fresh)?;
+        say_grown(&bound);
+        let m = sweep::collate_into(bound.path(), &sw, &all, &sources, sweep::Mode::Merge)?;
         println!(
             "merged {} of {} points from {} folders; {} missing, {} duplicate, {} not of this sweep",
-            m.records.len(),
+            m.found,
             sw.points.len(),
             dirs.len(),
             m.missing.len(),
@@ -319,11 +318,7 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
                 println!("  … and {} more {what}", list.len() - 20);
             }
         }
-        create_dir(&out)?;
-        let all: Vec<&sweep::Point> = sw.points.iter().collect();
-        let bound = sweep::BoundDir::open(&sw, &all, &out, args.fresh)?;
-        say_grown(&bound);
-        finish_sweep(bound.path(), &sw, &m.records)?;
+        finish_sweep(bound.path(), &m)?;
         if !m.is_complete() {
             anyhow::bail!(
                 "the merge is incomplete ({} missing, {} duplicate, {} not of this sweep, listed above); {} holds the {} points found",
@@ -331,7 +326,7 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
                 m.duplicate.len(),
                 m.foreign.len(),
                 out.display(),
-                m.records.len()
+                m.found
             );
         }
         return Ok(());
@@ -382,8 +377,8 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
             String::new()
         }
     );
-    let records = sweep::finished_records(&points, &bound)?;
-    finish_sweep(bound.path(), &sw, &records)
+    let collated = sweep::write_outputs(&bound, &sw, &points)?;
+    finish_sweep(bound.path(), &collated)
 }
 
 /// A case study by its number, 1 or 2.

@@ -643,6 +643,63 @@ fn jsonl_keys(path: &Path) -> Vec<String> {
         .collect()
 }
 
+/// Holds that `dir/results.parquet` is `dir/results.csv` value for value: the same columns,
+/// the same rows, each cell the CSV's number (to the bit), text or emptiness, with the
+/// numbers in numeric columns. Returns the number of rows.
+fn parquet_equals_csv(dir: &Path) -> usize {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let mut csv = csv::Reader::from_path(dir.join("results.csv")).unwrap();
+    let head: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
+    let file = std::fs::File::open(dir.join("results.parquet")).unwrap();
+    let reader = SerializedFileReader::new(file).unwrap();
+    let names: Vec<String> = reader
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    assert_eq!(names, head);
+    let mut rows = 0;
+    let mut parquet_rows = reader.get_row_iter(None).unwrap();
+    for (i, rec) in csv.records().enumerate() {
+        let rec = rec.unwrap();
+        let row = parquet_rows
+            .next()
+            .unwrap_or_else(|| panic!("the Parquet file ends before CSV row {i}"))
+            .unwrap();
+        for ((name, field), cell) in row.get_column_iter().zip(rec.iter()) {
+            let same = match field {
+                Field::Null => cell.is_empty(),
+                Field::Str(s) => s == cell,
+                Field::Long(v) => cell.parse::<i64>() == Ok(*v),
+                Field::Double(v) => cell.parse::<f64>().map(f64::to_bits) == Ok(v.to_bits()),
+                Field::Bool(b) => cell == b.to_string(),
+                other => panic!("column {name}: an unexpected Parquet type {other:?}"),
+            };
+            assert!(
+                same,
+                "row {i}, column {name}: CSV '{cell}', Parquet {field:?}"
+            );
+            // A number is stored as one.
+            if !cell.is_empty() && cell.parse::<f64>().is_ok() && name != "point" {
+                assert!(
+                    matches!(field, Field::Long(_) | Field::Double(_)),
+                    "row {i}, column {name}: the number {cell} is stored as {field:?}"
+                );
+            }
+        }
+        rows += 1;
+    }
+    assert!(
+        parquet_rows.next().is_none(),
+        "the Parquet file has more rows"
+    );
+    rows
+}
+
 #[test]
 fn a_killed_sweep_resumes_and_loses_only_points_in_flight() {
     let d = tempfile::tempdir().unwrap();
@@ -757,6 +814,10 @@ fn shards_merge_into_the_whole_sweep_and_gaps_are_reported() {
         idx,
         ["0", "0", "1", "1", "2", "2", "3", "3", "4", "4", "5", "5"]
     );
+    assert_eq!(parquet_equals_csv(&d.path().join("all")), 12);
+    for dir in dirs {
+        assert_eq!(parquet_equals_csv(&d.path().join(dir)), 4);
+    }
     // The non-numeric axis gets a bar chart, the numeric one a line plot.
     assert!(d.path().join("all/saving_vs_cycle_source.svg").exists());
     assert!(d
@@ -774,8 +835,10 @@ fn shards_merge_into_the_whole_sweep_and_gaps_are_reported() {
         text.contains("merged 2 of 6 points from 2 folders; 4 missing, 2 duplicate"),
         "{text}"
     );
-    // An incomplete merge is a failure a batch pipeline can see.
+    // An incomplete merge is a failure a batch pipeline can see, and its tables hold the
+    // points found.
     assert!(!out.status.success());
+    assert_eq!(parquet_equals_csv(&d.path().join("part")), 4);
     must_contain(
         &String::from_utf8_lossy(&out.stderr),
         &["incomplete", "4 missing", "2 duplicate"],

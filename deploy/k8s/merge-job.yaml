@@ -1,5 +1,5 @@
 # The follow-up of sweep-job.yaml: joins the shards in /results/shards into /results/merged
-# (results.csv, results.jsonl, sweep_summary.json, figures). `emsopt sweep merge` exits
+# (results.csv, results.parquet, results.jsonl, sweep_summary.json, figures). `emsopt sweep merge` exits
 # non-zero when points are missing or duplicated, so the Job fails (after listing them)
 # rather than publish a partial sweep as whole. Apply it once the sweep Job is complete:
 #   kubectl wait --for=condition=complete job/emsopt-sweep --timeout=24h

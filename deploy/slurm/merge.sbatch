@@ -9,10 +9,10 @@
 #   sbatch --dependency=afterok:$array --export=ALL,SWEEP=big.toml deploy/slurm/merge.sbatch
 #
 # `emsopt sweep merge` exits non-zero when points are missing or duplicated, so the job fails
-# (after listing them) rather than publish a partial sweep as whole. Memory: the merge holds
-# every record, about 16 kB per point and strategy (100 000 points of BL1 peaked at 1.6 GB):
-# submit.sh passes --mem from `emsopt sweep SWEEP --plan` (merge_memory_mb); the 1 GB
-# below is enough for some 50 000 points of one strategy.
+# (after listing them) rather than publish a partial sweep as whole. Memory: the merge
+# streams the records and holds about 0.9 kB per point (100 000 points of two strategies
+# peaked at 147 MB): submit.sh passes --mem from `emsopt sweep SWEEP --plan`
+# (merge_memory_mb); the 1 GB below is enough for some 700 000 points.
 #SBATCH --job-name=emsopt-merge
 #SBATCH --cpus-per-task=1
 #SBATCH --mem=1G

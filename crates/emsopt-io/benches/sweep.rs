@@ -1,8 +1,9 @@
 //! One sweep point of {BL1, OPTI1, RT1} on the Artemis Rural Road: scenario, build, three
 //! strategies, summary. Points per minute on one core = 60 s / this time. And the planning
 //! of a shard of a 100 000-point explicit design over two continuous keys: parsing, the
-//! duplicate check, the key check, and the value checks of the shard's own 100 points; and
-//! the point fingerprints a grown sweep matches its records by.
+//! duplicate check, the key check, and the value checks of the shard's own 100 points; the
+//! point fingerprints a grown sweep matches its records by; and the streaming collation of
+//! that design's 100 000 records (a merge).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_io::sweep::Sweep;
@@ -120,5 +121,61 @@ fn planning(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-criterion_group!(group, benches, planning);
+/// A merge of a 100 000-point design of {BL1, RT1}: the records are one real point's
+/// summaries under every point's key and values (the collation reads, indexes and writes
+/// them; their numbers do not change its cost), in one shard folder's `results.jsonl`.
+fn merging(c: &mut Criterion) {
+    use emsopt_io::sweep::{collate_into, Mode, Point};
+    let dir = std::env::temp_dir().join(format!("emsopt-bench-merge-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("out")).expect("a temporary folder");
+    let mut csv = String::from("battery.capacity_ah,loads.aux.power_w\n");
+    for i in 0..100_000 {
+        let (a, b) = lattice(i);
+        csv.push_str(&format!("{a:.9},{b:.9}\n"));
+    }
+    std::fs::write(dir.join("design.csv"), csv).expect("the design is written");
+    let sw = Sweep::parse(
+        "merge",
+        "strategies = [\"BL1\", \"RT1\"]\npoints_csv = \"design.csv\"\n",
+        &dir,
+    )
+    .expect("the design parses");
+    let one = sw.run_point(&sw.points[0]);
+    let mut jsonl = String::new();
+    for p in &sw.points {
+        let mut r = one.clone();
+        r.point_index = p.index;
+        r.point = p.key.clone();
+        r.params = p
+            .params
+            .iter()
+            .map(|(k, v)| (k.clone(), serde_json::to_value(v).expect("a value")))
+            .collect();
+        jsonl.push_str(&serde_json::to_string(&r).expect("a record"));
+        jsonl.push('\n');
+    }
+    let source = dir.join("results.jsonl");
+    std::fs::write(&source, jsonl).expect("the records are written");
+    let points: Vec<&Point> = sw.points.iter().collect();
+    let mut g = c.benchmark_group("merge");
+    g.sample_size(10);
+    g.bench_function("100 000 points of {BL1, RT1}, streaming", |b| {
+        b.iter(|| {
+            let m = collate_into(
+                &dir.join("out"),
+                &sw,
+                &points,
+                std::slice::from_ref(&source),
+                Mode::Merge,
+            )
+            .expect("the merge");
+            assert!(m.is_complete());
+            m.found
+        })
+    });
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(group, benches, planning, merging);
 criterion_main!(group);

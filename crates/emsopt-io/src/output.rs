@@ -37,6 +37,72 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// A file written through a temporary file beside it (buffered), renamed into place by
+/// [`AtomicFile::commit`]; dropped uncommitted (an error on the way), the temporary file is
+/// removed and the earlier file, if any, stays as it was.
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl AtomicFile {
+    /// Starts writing `path`.
+    pub fn create(path: &Path) -> Result<Self> {
+        let name = path
+            .file_name()
+            .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+        let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        let file = std::fs::File::create(&tmp).map_err(io("cannot write", path))?;
+        Ok(AtomicFile {
+            path: path.to_path_buf(),
+            tmp,
+            file: Some(std::io::BufWriter::new(file)),
+        })
+    }
+
+    /// The file's name, for messages.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Flushes the file and renames it into place.
+    pub fn commit(mut self) -> Result<()> {
+        use std::io::Write as _;
+        let file = self.file.take();
+        let done = file
+            .map_or(Ok(()), |mut f| f.flush())
+            .map_err(io("cannot write", &self.path));
+        done.and_then(|()| {
+            std::fs::rename(&self.tmp, &self.path).map_err(io(
+                "cannot rename the temporary file into place",
+                &self.path,
+            ))
+        })
+    }
+}
+
+impl std::io::Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match &mut self.file {
+            Some(f) => f.write(buf),
+            None => Err(std::io::Error::other("the file is closed")),
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.as_mut().map_or(Ok(()), |f| f.flush())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        // Committed: renamed, so this finds nothing; otherwise the half-written file goes.
+        self.file = None;
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
 /// Checks that `dir` exists, is a folder and is writable, before any work starts.
 pub fn prepare_dir(dir: &Path) -> Result<()> {
     let label = dir.display().to_string();

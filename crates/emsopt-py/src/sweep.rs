@@ -173,8 +173,7 @@ fn into_folder(
         sweeps::run(sw, &points, &bound, watch)
     })
     .map_err(errors::io)?;
-    let records = sweeps::finished_records(&points, &bound).map_err(errors::io)?;
-    sweeps::write_outputs(dir, sw, &records).map_err(errors::io)?;
-    emsopt_report::write_sweep_figures(dir, &sw.axes, &records).map_err(errors::report)?;
-    Ok(records)
+    let collated = sweeps::write_outputs(&bound, sw, &points).map_err(errors::io)?;
+    emsopt_report::write_sweep_figures(dir, &collated.digest).map_err(errors::report)?;
+    sweeps::finished_records(&points, &bound).map_err(errors::io)
 }

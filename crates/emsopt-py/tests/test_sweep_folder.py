@@ -89,6 +89,14 @@ def test_read_sweep_frames(tmp_path):
     assert lazy["fuel_g"].dtype == pl.Float64 and lazy["point_index"].dtype == pl.Int64
     assert lazy["converged"].dtype == pl.Boolean and lazy["name"].dtype == pl.Utf8
     assert lazy["fuel_g"].to_list() == frame["fuel_g"].tolist()
+    # results.parquet, the CLI's columnar table, holds the same values, typed.
+    table = pl.read_parquet(out / "results.parquet")
+    assert table.height == lazy.height
+    assert table["fuel_g"].dtype == pl.Float64 and table["point_index"].dtype == pl.Int64
+    assert table["converged"].dtype == pl.Boolean and table["name"].dtype == pl.Utf8
+    for name in table.columns:
+        if name not in ("error",):
+            assert table[name].to_list() == lazy[name].to_list(), name
     with pytest.raises(ValueError, match="frame="):
         emsopt.read_sweep(out, frame="excel")
     with pytest.raises(emsopt.FileError, match="results.jsonl"):

@@ -100,14 +100,11 @@ pub fn write_report(
     Ok(written)
 }
 
-/// Writes the figures of a sweep (SVG and PNG) into `dir`; returns the files written.
-pub fn write_sweep_figures(
-    dir: &Path,
-    axes: &[String],
-    records: &[emsopt_io::sweep::PointRecord],
-) -> Result<Vec<PathBuf>> {
+/// Writes the figures of a sweep (SVG and PNG) of its digest into `dir`; returns the files
+/// written.
+pub fn write_sweep_figures(dir: &Path, digest: &emsopt_io::sweep::Digest) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
-    for f in sweep_figures::sweep_figures(axes, records) {
+    for f in sweep_figures::sweep_figures(digest) {
         write_figure(dir, &f, &mut written)?;
     }
     Ok(written)

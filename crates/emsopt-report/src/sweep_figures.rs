@@ -6,43 +6,24 @@
 use crate::figure::{strategy_color, Body, Figure, Line, Panel};
 use crate::figures::{axis_label, PANEL_PX, WIDTH_PX};
 use emsopt_core::strategy::{Method, Strategy};
-use emsopt_io::sweep::PointRecord;
+use emsopt_io::sweep::{Digest, Field};
 
-/// `(value text, numeric value)` of an axis in a record.
-fn axis_value(r: &PointRecord, axis: &str) -> Option<(String, Option<f64>)> {
-    let v = r.params.get(axis)?;
-    Some(match v {
-        serde_json::Value::String(s) => (s.clone(), None),
-        other => (other.to_string(), other.as_f64()),
-    })
-}
-
-/// Strategies with a saving (every non-baseline), in first-seen order.
-fn strategies(records: &[PointRecord], field: &str) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for r in records {
+/// Strategies with a value of `field` that are not baselines, by index, in first-seen order.
+fn strategies(d: &Digest, field: Field) -> Vec<u32> {
+    let mut out: Vec<u32> = Vec::new();
+    for r in &d.rows {
         for s in &r.strategies {
-            let (Some(n), true) = (
-                s.get("name").and_then(|v| v.as_str()),
-                s.get(field).and_then(|v| v.as_f64()).is_some(),
-            ) else {
+            if s.get(field).is_none() || out.contains(&s.name) {
                 continue;
-            };
-            let baseline = Strategy::from_name(n).is_some_and(|s| s.method == Method::Baseline);
-            if !baseline && !out.iter().any(|o| o == n) {
-                out.push(n.to_string());
+            }
+            let baseline =
+                Strategy::from_name(d.name(s.name)).is_some_and(|s| s.method == Method::Baseline);
+            if !baseline {
+                out.push(s.name);
             }
         }
     }
     out
-}
-
-fn field_of(r: &PointRecord, strategy: &str, field: &str) -> Option<f64> {
-    r.strategies
-        .iter()
-        .find(|s| s.get("name").and_then(|v| v.as_str()) == Some(strategy))
-        .and_then(|s| s.get(field))
-        .and_then(|v| v.as_f64())
 }
 
 /// An axis with more distinct numeric values than this (a sampled or random design, where
@@ -61,16 +42,16 @@ struct Levels {
     binned: bool,
 }
 
-fn levels(records: &[PointRecord], axis: &str) -> Levels {
+fn levels(d: &Digest, axis: usize) -> Levels {
     let mut names: Vec<String> = Vec::new();
     let mut nums: Vec<Option<f64>> = Vec::new();
-    let mut index: std::collections::HashMap<String, usize> = Default::default();
-    let mut of_record = Vec::with_capacity(records.len());
-    for r in records {
-        of_record.push(axis_value(r, axis).map(|(t, x)| {
-            *index.entry(t).or_insert_with_key(|t| {
-                names.push(t.clone());
-                nums.push(x);
+    let mut index: std::collections::HashMap<&str, usize> = Default::default();
+    let mut of_record = Vec::with_capacity(d.rows.len());
+    for r in &d.rows {
+        of_record.push(r.values[axis].as_ref().map(|v| {
+            *index.entry(v.text.as_str()).or_insert_with(|| {
+                names.push(v.text.clone());
+                nums.push(v.number);
                 names.len() - 1
             })
         }));
@@ -101,11 +82,11 @@ fn levels(records: &[PointRecord], axis: &str) -> Levels {
 
 /// Mean of `field` of `strategy` at each level (NaN where a level has none), in one pass,
 /// the values summed in record order.
-fn means(records: &[PointRecord], levels: &Levels, strategy: &str, field: &str) -> Vec<f64> {
+fn means(d: &Digest, levels: &Levels, strategy: u32, field: Field) -> Vec<f64> {
     let mut sum = vec![0.0; levels.names.len()];
     let mut count = vec![0usize; levels.names.len()];
-    for (r, l) in records.iter().zip(&levels.of_record) {
-        if let (Some(l), Some(v)) = (l, field_of(r, strategy, field)) {
+    for (r, l) in d.rows.iter().zip(&levels.of_record) {
+        if let (Some(l), Some(v)) = (l, r.get(strategy, field)) {
             sum[*l] += v;
             count[*l] += 1;
         }
@@ -116,29 +97,23 @@ fn means(records: &[PointRecord], levels: &Levels, strategy: &str, field: &str) 
         .collect()
 }
 
-fn versus(
-    records: &[PointRecord],
-    axes: &[String],
-    axis: &str,
-    field: &str,
-    what: &str,
-    stem: &str,
-) -> Option<Figure> {
-    let names = strategies(records, field);
+fn versus(d: &Digest, axis_index: usize, field: Field, what: &str, stem: &str) -> Option<Figure> {
+    let names = strategies(d, field);
     if names.is_empty() {
         return None;
     }
-    let levels = levels(records, axis);
+    let axis = d.axes[axis_index].as_str();
+    let levels = levels(d, axis_index);
     if levels.names.len() < 2 {
         return None;
     }
-    let over = match (levels.binned, axes.len() > 1) {
+    let over = match (levels.binned, d.axes.len() > 1) {
         (true, _) => format!(" (mean in {BINS} bins of equal width)"),
         (false, true) => " (mean over the other swept keys)".into(),
         (false, false) => String::new(),
     };
     let title = format!("{what} against {axis}{over}");
-    let unit = if field == "gap_to_opti_pct" {
+    let unit = if field == Field::Gap {
         "gap to OPTI [%]"
     } else {
         "corrected saving [%]"
@@ -154,13 +129,13 @@ fn versus(
                     y_label: unit.into(),
                     lines: names
                         .iter()
-                        .map(|n| Line {
-                            label: n.clone(),
+                        .map(|&n| Line {
+                            label: d.name(n).to_string(),
                             points: {
-                                let m = means(records, &levels, n, field);
+                                let m = means(d, &levels, n, field);
                                 order.iter().map(|&i| (xs[i], m[i])).collect()
                             },
-                            color: strategy_color(n),
+                            color: strategy_color(d.name(n)),
                             dashed: false,
                             markers: true,
                         })
@@ -173,13 +148,10 @@ fn versus(
             y_label: unit.into(),
             series: names
                 .iter()
-                .map(|n| (n.clone(), strategy_color(n)))
+                .map(|&n| (d.name(n).to_string(), strategy_color(d.name(n))))
                 .collect(),
             groups: {
-                let m: Vec<Vec<f64>> = names
-                    .iter()
-                    .map(|n| means(records, &levels, n, field))
-                    .collect();
+                let m: Vec<Vec<f64>> = names.iter().map(|&n| means(d, &levels, n, field)).collect();
                 levels
                     .names
                     .iter()
@@ -197,42 +169,28 @@ fn versus(
     })
 }
 
-/// Every figure of a sweep.
-pub fn sweep_figures(axes: &[String], records: &[PointRecord]) -> Vec<Figure> {
+/// Every figure of a sweep, from its [`Digest`].
+pub fn sweep_figures(d: &Digest) -> Vec<Figure> {
     let mut out = Vec::new();
-    for a in axes {
-        out.extend(versus(
-            records,
-            axes,
-            a,
-            "corrected_saving_pct",
-            "Fuel saving",
-            "saving",
-        ));
-        out.extend(versus(
-            records,
-            axes,
-            a,
-            "gap_to_opti_pct",
-            "RT's gap to OPTI",
-            "rt_gap",
-        ));
+    for a in 0..d.axes.len() {
+        out.extend(versus(d, a, Field::Saving, "Fuel saving", "saving"));
+        out.extend(versus(d, a, Field::Gap, "RT's gap to OPTI", "rt_gap"));
     }
-    let savers = strategies(records, "corrected_saving_pct");
-    if axes.len() == 2 && !savers.is_empty() {
-        let (lx, ly) = (levels(records, &axes[0]), levels(records, &axes[1]));
-        let (ax, ay) = (&axes[0], &axes[1]);
+    let savers = strategies(d, Field::Saving);
+    if d.axes.len() == 2 && !savers.is_empty() {
+        let (lx, ly) = (levels(d, 0), levels(d, 1));
+        let (ax, ay) = (&d.axes[0], &d.axes[1]);
         if lx.nums.is_none() || ly.nums.is_none() {
             return out;
         }
         let (xs, ys) = (lx.names.clone(), ly.names.clone());
         for n in savers {
+            let name = d.name(n);
             // The mean in each cell (a factorial's one point; a bin's points).
             let mut sum = vec![vec![0.0; xs.len()]; ys.len()];
             let mut count = vec![vec![0usize; xs.len()]; ys.len()];
-            for (r, (x, y)) in records.iter().zip(lx.of_record.iter().zip(&ly.of_record)) {
-                if let (Some(x), Some(y), Some(v)) = (x, y, field_of(r, &n, "corrected_saving_pct"))
-                {
+            for (r, (x, y)) in d.rows.iter().zip(lx.of_record.iter().zip(&ly.of_record)) {
+                if let (Some(x), Some(y), Some(v)) = (x, y, r.get(n, Field::Saving)) {
                     sum[*y][*x] += v;
                     count[*y][*x] += 1;
                 }
@@ -248,9 +206,9 @@ pub fn sweep_figures(axes: &[String], records: &[PointRecord]) -> Vec<Figure> {
                 })
                 .collect();
             out.push(Figure {
-                name: format!("heatmap_{n}"),
+                name: format!("heatmap_{name}"),
                 title: format!(
-                    "{n}: corrected fuel saving [%] against its baseline{}",
+                    "{name}: corrected fuel saving [%] against its baseline{}",
                     if lx.binned || ly.binned {
                         " (mean in bins of equal width)"
                     } else {
@@ -274,6 +232,15 @@ pub fn sweep_figures(axes: &[String], records: &[PointRecord]) -> Vec<Figure> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use emsopt_io::sweep::PointRecord;
+
+    fn field_of(r: &PointRecord, strategy: &str, field: &str) -> Option<f64> {
+        r.strategies
+            .iter()
+            .find(|s| s.get("name").and_then(|v| v.as_str()) == Some(strategy))
+            .and_then(|s| s.get(field))
+            .and_then(|v| v.as_f64())
+    }
 
     fn record(i: usize, params: &[(&str, f64)], saving: f64) -> PointRecord {
         PointRecord {
@@ -311,7 +278,7 @@ mod tests {
             rs.push(record(i, &[(a, x), (b, y)], x / 10.0 + y / 1000.0));
         }
         let axes = [a.to_string(), b.to_string()];
-        let figs = sweep_figures(&axes, &rs);
+        let figs = sweep_figures(&Digest::of(&axes, &rs));
         let vs_a = figs
             .iter()
             .find(|f| f.name == "saving_vs_battery_capacity_ah")
@@ -347,7 +314,7 @@ mod tests {
                 record(i, &[(a, x)], x * x / 1000.0)
             })
             .collect();
-        let figs = sweep_figures(&[a.to_string()], &rs);
+        let figs = sweep_figures(&Digest::of(&[a.to_string()], &rs));
         let f = figs
             .iter()
             .find(|f| f.name == "saving_vs_battery_capacity_ah")

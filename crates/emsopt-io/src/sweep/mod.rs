@@ -30,6 +30,16 @@
 //! an OS file lock on `.sweep.lock`, which the OS releases when the process ends, however it
 //! ends.
 
+pub mod analysis;
+pub mod collate;
+pub mod parquet;
+
+pub use analysis::{
+    robustness, savings, AxisValue, Digest, DigestRow, Field, Figures, Robustness, Saving,
+    SweepSummary,
+};
+pub use collate::{collate_into, table_head, table_rows, Collated, Mode};
+
 use crate::error::{Error, Result};
 use crate::output::Summary;
 use crate::scenario::{for_each_string, Scenario};
@@ -47,6 +57,8 @@ pub const MAX_POINTS: usize = 1_000_000;
 pub const RESULTS_JSONL: &str = "results.jsonl";
 /// The joined table.
 pub const RESULTS_CSV: &str = "results.csv";
+/// The joined table with typed columns ([`parquet`]).
+pub const RESULTS_PARQUET: &str = "results.parquet";
 /// What a results folder was produced by.
 pub const MANIFEST_JSON: &str = "sweep.json";
 /// The lock a running sweep holds on its folder.
@@ -57,6 +69,7 @@ pub const DROPPED_JSONL: &str = "results_dropped.jsonl";
 pub const OUTPUTS: &[&str] = &[
     RESULTS_JSONL,
     RESULTS_CSV,
+    RESULTS_PARQUET,
     "sweep_summary.json",
     DROPPED_JSONL,
 ];
@@ -1053,12 +1066,27 @@ fn grow(sweep: &Sweep, points: &[&Point], dir: &Path) -> Result<Grown> {
 /// Reads `results.jsonl`; a last line cut short by an interruption is dropped and, with
 /// `repair`, cut off the file so that appending continues on a clean line.
 pub fn load_records(path: &Path, repair: bool) -> Result<Vec<PointRecord>> {
+    let mut out = Vec::new();
+    visit_records(path, repair, |_, _, r| {
+        out.push(r);
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// [`load_records`] one record at a time: `visit(offset, length, record)` with the byte
+/// range of the record's line (its line end excluded) in the file. A missing file has none.
+pub fn visit_records(
+    path: &Path,
+    repair: bool,
+    mut visit: impl FnMut(u64, usize, PointRecord) -> Result<()>,
+) -> Result<()> {
     use std::io::{BufRead, Read};
     let action = "cannot read the sweep results";
     let opened = match crate::bounded::open(path, action) {
         Ok(o) => o,
         Err(Error::Io { cause, .. }) if cause.kind() == std::io::ErrorKind::NotFound => {
-            return Ok(Vec::new())
+            return Ok(())
         }
         Err(e) => return Err(e),
     };
@@ -1066,7 +1094,7 @@ pub fn load_records(path: &Path, repair: bool) -> Result<Vec<PointRecord>> {
     let refuse = |problem: String| crate::bounded::refuse(path, stream, problem);
     let mut reader = std::io::BufReader::new(opened.reader);
     let max_line = crate::bounded::RECORD_LINE_BYTES;
-    let mut out = Vec::new();
+    let mut count = 0usize;
     let (mut good_len, mut total) = (0usize, 0usize);
     let mut line = Vec::new();
     let mut torn: Option<(u64, String)> = None;
@@ -1099,17 +1127,20 @@ pub fn load_records(path: &Path, repair: bool) -> Result<Vec<PointRecord>> {
                 max_line / 1_000_000
             )));
         }
-        if out.len() == MAX_POINTS {
+        if count == MAX_POINTS {
             return Err(refuse(format!(
                 "more than {MAX_POINTS} records: a sweep has at most {MAX_POINTS} points"
             )));
         }
+        let offset = total as u64;
         total += n;
         let complete = line.ends_with(b"\n");
-        match serde_json::from_slice::<PointRecord>(line.trim_ascii_end()) {
+        let text = line.trim_ascii_end();
+        match serde_json::from_slice::<PointRecord>(text) {
             Ok(r) if complete => {
-                out.push(r);
+                count += 1;
                 good_len = total;
+                visit(offset, text.len(), r)?;
             }
             // Perhaps the torn last line of an interrupted append: an error if a line follows.
             Ok(_) => torn = Some((i, "no line end".into())),
@@ -1128,7 +1159,7 @@ pub fn load_records(path: &Path, repair: bool) -> Result<Vec<PointRecord>> {
             cause,
         })?;
     }
-    Ok(out)
+    Ok(())
 }
 
 /// What a run of a sweep did.
@@ -1304,46 +1335,20 @@ pub fn collate(
 
 /// The joined table: one row per (point, strategy), every parameter and every summary
 /// figure; a failed point is one row with its error. `(column names, rows)`; absent cells
-/// are `null`.
+/// are `null`. In memory: [`collate_into`] writes the same table streaming.
 pub fn result_table(
     axes: &[String],
     records: &[PointRecord],
 ) -> (Vec<String>, Vec<Vec<serde_json::Value>>) {
-    use serde_json::Value;
-    let fields: Vec<String> = records
+    let fields = records
         .iter()
-        .flat_map(|r| r.strategies.first())
-        .find_map(|s| s.as_object().map(|m| m.keys().cloned().collect()))
+        .find_map(collate::fields_of)
         .unwrap_or_default();
-    let mut head: Vec<String> = vec!["point_index".into(), "point".into()];
-    head.extend(axes.iter().cloned());
-    head.extend(fields.iter().cloned());
-    head.push("error".into());
-    let mut rows = Vec::with_capacity(records.len());
-    for r in records {
-        let mut base = vec![Value::from(r.point_index), Value::from(r.point.clone())];
-        base.extend(
-            axes.iter()
-                .map(|a| r.params.get(a).cloned().unwrap_or(Value::Null)),
-        );
-        if r.strategies.is_empty() {
-            let mut row = base.clone();
-            row.extend(fields.iter().map(|_| Value::Null));
-            row.push(r.error.clone().map_or(Value::Null, Value::String));
-            rows.push(row);
-        }
-        for s in &r.strategies {
-            let mut row = base.clone();
-            row.extend(
-                fields
-                    .iter()
-                    .map(|f| s.get(f).cloned().unwrap_or(Value::Null)),
-            );
-            row.push(Value::Null);
-            rows.push(row);
-        }
-    }
-    (head, rows)
+    let rows = records
+        .iter()
+        .flat_map(|r| table_rows(axes, &fields, r))
+        .collect();
+    (table_head(axes, &fields), rows)
 }
 
 /// [`result_table`] as CSV: numbers in full, absent cells empty.
@@ -1355,13 +1360,9 @@ pub fn results_csv(axes: &[String], records: &[PointRecord]) -> Result<String> {
         problem: e.to_string(),
     };
     w.write_record(&head).map_err(err)?;
-    let cell = |v: &serde_json::Value| match v {
-        serde_json::Value::Null => String::new(),
-        serde_json::Value::String(s) => s.clone(),
-        v => v.to_string(),
-    };
     for row in &rows {
-        w.write_record(row.iter().map(cell)).map_err(err)?;
+        w.write_record(row.iter().map(parquet::cell_text))
+            .map_err(err)?;
     }
     let bytes = w.into_inner().map_err(|e| Error::Scenario {
         path: RESULTS_CSV.into(),
@@ -1426,16 +1427,20 @@ pub struct Plan {
     pub merge_memory_mb: u64,
 }
 
-/// Memory a merge (or a single-folder sweep's collation) holds per point and strategy, MB:
-/// 100 000 points of BL1 merged peaked at 1.6 GB (`/usr/bin/time -v emsopt sweep merge`,
-/// release build, 2026-12-22): every record is held as JSON values.
-pub const MEASURED_MERGE_MB_PER_RECORD: f64 = 0.0162;
+/// Memory a merge (or a single-folder sweep's collation, [`collate_into`]) holds besides a
+/// fixed 32 MB, per point (the sweep's points, the index of the records) and per point and
+/// strategy (the digest), MB: 100 000 points of a two-key design merged peaked at 119 MB with
+/// one strategy and 147 MB with two, 10 000 points of two at 44 MB (`/usr/bin/time -v emsopt
+/// sweep merge`, release build, 2026-12-22). It took 16 kB per point and strategy (1.6 GB
+/// for 100 000 points of BL1) while the records were held as JSON values.
+pub const MEASURED_MERGE_MB: (f64, f64) = (0.000_59, 0.000_28);
 
 /// The memory to ask for a merge of `points` points of `strategies` strategies, MB: the
-/// measured figure per point and strategy ([`MEASURED_MERGE_MB_PER_RECORD`]) times 1.25,
-/// plus 64 MB, rounded up to 64 MB.
+/// measured figures ([`MEASURED_MERGE_MB`]) times 1.25, plus 64 MB, rounded up to 64 MB.
 pub fn merge_memory_mb(points: usize, strategies: usize) -> u64 {
-    let mb = 64.0 + points as f64 * strategies.max(1) as f64 * MEASURED_MERGE_MB_PER_RECORD * 1.25;
+    let (per_point, per_record) = MEASURED_MERGE_MB;
+    let held = points as f64 * (per_point + strategies.max(1) as f64 * per_record);
+    let mb = 64.0 + held * 1.25;
     (mb / 64.0).ceil() as u64 * 64
 }
 
@@ -1503,141 +1508,13 @@ pub fn finished_records(points: &[&Point], dir: &BoundDir) -> Result<Vec<PointRe
     Ok(records)
 }
 
-/// Writes a sweep's outputs into `dir`: `results.jsonl` and `results.csv`
-/// ([`write_collated`]) and `sweep_summary.json`; the figures are the report crate's.
-pub fn write_outputs(dir: &Path, sweep: &Sweep, records: &[PointRecord]) -> Result<SweepSummary> {
-    write_collated(dir, &sweep.axes, records)?;
-    let summary = SweepSummary::new(sweep, records);
-    summary.write(dir)?;
-    Ok(summary)
-}
-
-/// Writes `records` (sorted by point) as `results.jsonl` and `results.csv` into `dir`,
-/// atomically.
-pub fn write_collated(dir: &Path, axes: &[String], records: &[PointRecord]) -> Result<()> {
-    let mut jsonl = String::new();
-    for r in records {
-        jsonl.push_str(&serde_json::to_string(r).unwrap_or_default());
-        jsonl.push('\n');
-    }
-    crate::output::write_atomic(&dir.join(RESULTS_JSONL), jsonl.as_bytes())?;
-    crate::output::write_atomic(
-        &dir.join(RESULTS_CSV),
-        results_csv(axes, records)?.as_bytes(),
-    )
-}
-
-/// A strategy's corrected saving against its baseline over a sweep.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Saving {
-    /// Strategy.
-    pub strategy: String,
-    /// Points where it ran.
-    pub points: usize,
-    /// Mean, min and max corrected saving, %.
-    pub mean_pct: f64,
-    /// Smallest.
-    pub min_pct: f64,
-    /// Largest.
-    pub max_pct: f64,
-}
-
-/// [`Saving`] of every strategy in `records`, in first-seen order.
-pub fn savings(records: &[PointRecord]) -> Vec<Saving> {
-    let mut per: Vec<(String, Vec<f64>)> = Vec::new();
-    for s in records.iter().flat_map(|r| &r.strategies) {
-        let (Some(n), Some(v)) = (
-            s.get("name").and_then(|v| v.as_str()),
-            s.get("corrected_saving_pct").and_then(|v| v.as_f64()),
-        ) else {
-            continue;
-        };
-        match per.iter_mut().find(|p| p.0 == n) {
-            Some(p) => p.1.push(v),
-            None => per.push((n.to_string(), vec![v])),
-        }
-    }
-    per.into_iter()
-        .map(|(strategy, v)| {
-            let (lo, hi) = v
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            // + 0.0 turns a −0 of the baselines into 0.
-            Saving {
-                strategy,
-                points: v.len(),
-                mean_pct: v.iter().sum::<f64>() / v.len() as f64 + 0.0,
-                min_pct: lo + 0.0,
-                max_pct: hi + 0.0,
-            }
-        })
-        .collect()
-}
-
-/// RT's gap to OPTI over a sweep, per RT strategy.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Robustness {
-    /// RT1 or RT2.
-    pub strategy: String,
-    /// Points with both RT and a converged OPTI.
-    pub points: usize,
-    /// Mean gap of the corrected fuel to OPTI's, %.
-    pub mean_gap_pct: f64,
-    /// Largest gap, %.
-    pub max_gap_pct: f64,
-    /// Where the largest gap is.
-    pub max_gap_point: String,
-    /// Points where RT is not charge sustaining (|ΔSOC| > 1 %).
-    pub not_sustaining: usize,
-}
-
-/// [`Robustness`] of every RT strategy in `records`.
-pub fn robustness(records: &[PointRecord]) -> Vec<Robustness> {
-    let mut out: Vec<Robustness> = Vec::new();
-    for r in records {
-        for s in &r.strategies {
-            let (Some(name), Some(gap)) = (
-                s.get("name").and_then(|v| v.as_str()),
-                s.get("gap_to_opti_pct").and_then(|v| v.as_f64()),
-            ) else {
-                continue;
-            };
-            let i = match out.iter().position(|o| o.strategy == name) {
-                Some(i) => i,
-                None => {
-                    out.push(Robustness {
-                        strategy: name.to_string(),
-                        points: 0,
-                        mean_gap_pct: 0.0,
-                        max_gap_pct: f64::NEG_INFINITY,
-                        max_gap_point: String::new(),
-                        not_sustaining: 0,
-                    });
-                    out.len() - 1
-                }
-            };
-            let o = &mut out[i];
-            o.points += 1;
-            o.mean_gap_pct += gap;
-            if gap > o.max_gap_pct {
-                o.max_gap_pct = gap;
-                o.max_gap_point = r.point.clone();
-            }
-            if s.get("delta_soc_pct")
-                .and_then(|v| v.as_f64())
-                .is_some_and(|d| d.abs() > 1.0)
-            {
-                o.not_sustaining += 1;
-            }
-        }
-    }
-    for o in &mut out {
-        o.mean_gap_pct /= o.points.max(1) as f64;
-    }
-    out.sort_by(|a, b| a.strategy.cmp(&b.strategy));
-    out
+/// Writes a run's outputs into its bound folder: `results.jsonl` (sorted), `results.csv`,
+/// `results.parquet` and `sweep_summary.json` of `points` ([`collate_into`], streaming);
+/// an error names how many points are still missing (a run that stopped early). The
+/// figures are the report crate's, from [`Collated::digest`].
+pub fn write_outputs(dir: &BoundDir, sweep: &Sweep, points: &[&Point]) -> Result<Collated> {
+    let own = dir.path().join(RESULTS_JSONL);
+    collate_into(dir.path(), sweep, points, &[own], Mode::Run)
 }
 
 /// `K/N` with 1 ≤ K ≤ N.
@@ -1724,6 +1601,41 @@ fn shard_of_scheduler(
         return Ok((index + 1, n));
     }
     Err(format!("--shard {s}: no scheduler's array index in the environment (SLURM_ARRAY_TASK_ID of a Slurm job array, JOB_COMPLETION_INDEX of a Kubernetes Indexed Job); outside a scheduler give --shard K/N"))
+}
+
+/// The `results.jsonl` files of the shards' output folders `dirs` of `sweep`, for
+/// [`collate_into`] with [`Mode::Merge`]. Refuses a folder with no `results.jsonl`, or whose
+/// `sweep.json` is missing or belongs to another sweep.
+pub fn merge_sources(sweep: &Sweep, dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut all = Vec::new();
+    for d in dirs {
+        let shown = d.display().to_string();
+        let p = d.join(RESULTS_JSONL);
+        if !p.exists() {
+            return Err(Error::Scenario {
+                path: shown,
+                problem: format!("no {RESULTS_JSONL} here: is it a shard's output folder?"),
+            });
+        }
+        match read_manifest(d)? {
+            Some(m) if m.fingerprint == sweep.manifest.fingerprint => {}
+            Some(m) => return Err(Error::Scenario {
+                path: shown,
+                problem: format!(
+                    "these results come from another sweep ({} by emsopt {}): the base scenario, strategies, points, a data file or the version differ from {}; merge only the shards of one sweep",
+                    m.sweep, m.emsopt_version, sweep.label
+                ),
+            }),
+            None => return Err(Error::Scenario {
+                path: shown,
+                problem: format!(
+                    "no {MANIFEST_JSON} here, so what produced these results is unknown; rerun that shard"
+                ),
+            }),
+        }
+        all.push(p);
+    }
+    Ok(all)
 }
 
 #[cfg(test)]
@@ -1925,8 +1837,9 @@ mod tests {
             plan.task_memory_mb,
             task_memory_mb(&[bl, dp], plan.longest_cycle_s)
         );
-        // 100 000 points of one strategy peaked at 1.6 GB merged: asked 2.1 GB.
-        assert_eq!(merge_memory_mb(100_000, 1), 2112);
+        // 100 000 points of one strategy peaked at 119 MB merged, of two at 147 MB.
+        assert_eq!(merge_memory_mb(100_000, 1), 192);
+        assert_eq!(merge_memory_mb(100_000, 2), 256);
         assert_eq!(merge_memory_mb(2, 2), 128);
         assert_eq!(plan.merge_memory_mb, 128);
     }
@@ -1977,147 +1890,4 @@ mod tests {
         assert_eq!(back, rec);
         assert_eq!(serde_json::to_string(&back).unwrap(), text);
     }
-}
-
-/// What a finished sweep (or merge) reports: `sweep_summary.json` and the printed table.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SweepSummary {
-    /// The sweep file.
-    pub sweep: String,
-    /// The swept keys.
-    pub axes: Vec<String>,
-    /// Points collated.
-    pub points: usize,
-    /// The points that failed.
-    pub failed: Vec<String>,
-    /// Corrected saving per strategy (printed, not in the JSON file).
-    #[serde(skip)]
-    pub savings: Vec<Saving>,
-    /// RT's gap to OPTI per RT strategy.
-    pub rt_robustness: Vec<Robustness>,
-}
-
-impl SweepSummary {
-    /// The summary of `records`, the collated points of `sweep`.
-    pub fn new(sweep: &Sweep, records: &[PointRecord]) -> Self {
-        SweepSummary {
-            sweep: sweep.label.clone(),
-            axes: sweep.axes.clone(),
-            points: records.len(),
-            failed: records
-                .iter()
-                .filter(|r| r.error.is_some())
-                .map(|r| r.point.clone())
-                .collect(),
-            savings: savings(records),
-            rt_robustness: robustness(records),
-        }
-    }
-
-    /// The text `emsopt sweep` prints (the first ten failures named).
-    pub fn to_text(&self) -> String {
-        use std::fmt::Write as _;
-        let mut o = String::new();
-        let _ = writeln!(o, "{} points, {} failed", self.points, self.failed.len());
-        let _ = writeln!(o, "corrected saving against the baseline [%]:");
-        let _ = writeln!(
-            o,
-            "  {:<8} {:>6} {:>9} {:>9} {:>9}",
-            "strategy", "points", "mean", "min", "max"
-        );
-        for s in &self.savings {
-            let _ = writeln!(
-                o,
-                "  {:<8} {:>6} {:>9.3} {:>9.3} {:>9.3}",
-                s.strategy, s.points, s.mean_pct, s.min_pct, s.max_pct
-            );
-        }
-        if !self.rt_robustness.is_empty() {
-            let _ = writeln!(
-                o,
-                "RT's gap to OPTI (corrected fuel), same default gains at every point:"
-            );
-            for r in &self.rt_robustness {
-                let _ = writeln!(
-                    o,
-                    "  {:<5} mean {:+.3} %, max {:+.3} % at {}; not charge sustaining (|ΔSOC| > 1 %) at {} of {} points",
-                    r.strategy, r.mean_gap_pct, r.max_gap_pct, r.max_gap_point, r.not_sustaining, r.points
-                );
-            }
-        }
-        for f in self.failed.iter().take(10) {
-            let _ = writeln!(o, "failed: {f}");
-        }
-        o
-    }
-
-    /// Writes `sweep_summary.json` into `dir`, atomically.
-    pub fn write(&self, dir: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Scenario {
-            path: dir.join("sweep_summary.json").display().to_string(),
-            problem: format!("cannot represent the summary: {e}"),
-        })?;
-        crate::output::write_atomic(&dir.join("sweep_summary.json"), text.as_bytes())
-    }
-}
-
-/// The shards' records of a sweep joined: what was found, and what is wrong.
-#[derive(Clone, Debug)]
-pub struct Merged {
-    /// One record per point found, sorted by point.
-    pub records: Vec<PointRecord>,
-    /// Keys of the points no folder holds.
-    pub missing: Vec<String>,
-    /// Keys of the points held more than once.
-    pub duplicate: Vec<String>,
-    /// Keys of the records that are not points of the sweep.
-    pub foreign: Vec<String>,
-}
-
-impl Merged {
-    /// Whether every point is there once and nothing else is.
-    pub fn is_complete(&self) -> bool {
-        self.missing.is_empty() && self.duplicate.is_empty() && self.foreign.is_empty()
-    }
-}
-
-/// Joins the records in the shards' output folders `dirs` of `sweep`. Refuses a folder with
-/// no `results.jsonl`, or whose `sweep.json` is missing or belongs to another sweep.
-pub fn merge(sweep: &Sweep, dirs: &[PathBuf]) -> Result<Merged> {
-    let mut all = Vec::new();
-    for d in dirs {
-        let shown = d.display().to_string();
-        let p = d.join(RESULTS_JSONL);
-        if !p.exists() {
-            return Err(Error::Scenario {
-                path: shown,
-                problem: format!("no {RESULTS_JSONL} here: is it a shard's output folder?"),
-            });
-        }
-        match read_manifest(d)? {
-            Some(m) if m.fingerprint == sweep.manifest.fingerprint => {}
-            Some(m) => return Err(Error::Scenario {
-                path: shown,
-                problem: format!(
-                    "these results come from another sweep ({} by emsopt {}): the base scenario, strategies, points, a data file or the version differ from {}; merge only the shards of one sweep",
-                    m.sweep, m.emsopt_version, sweep.label
-                ),
-            }),
-            None => return Err(Error::Scenario {
-                path: shown,
-                problem: format!(
-                    "no {MANIFEST_JSON} here, so what produced these results is unknown; rerun that shard"
-                ),
-            }),
-        }
-        all.extend(load_records(&p, false)?);
-    }
-    let points: Vec<&Point> = sweep.points.iter().collect();
-    let (records, missing, duplicate, foreign) = collate(&points, all);
-    Ok(Merged {
-        records,
-        missing,
-        duplicate,
-        foreign,
-    })
 }
