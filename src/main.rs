@@ -426,6 +426,10 @@ fn main() -> ExitCode {
     // Output piped into `head` and closed: end quietly, as Unix tools do, instead of
     // panicking in println! on the broken pipe.
     #[cfg(unix)]
+    #[allow(
+        unsafe_code,
+        reason = "libc::signal, the one call of the binary into C"
+    )]
     // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);

@@ -13,7 +13,7 @@ pub fn sqrt(x: f64) -> f64 {
         use core::arch::x86_64::{_mm_cvtsd_f64, _mm_set_sd, _mm_sqrt_pd};
         // SAFETY: the three intrinsics need SSE2, which the `cfg` above proves the whole
         // build has; they touch no memory.
-        #[allow(unsafe_code)]
+        #[allow(unsafe_code, reason = "SSE2 intrinsics are unsafe functions")]
         unsafe {
             _mm_cvtsd_f64(_mm_sqrt_pd(_mm_set_sd(x)))
         }

@@ -25,7 +25,7 @@
 //! - [`case2`]: battery and supercapacitor (BL2, PMP2, RT2).
 //!
 //! `emsopt-core` runs every strategy through these modules, and the C ABI and the FMU
-//! step them: there is one implementation. Five `unsafe` blocks: [`table`]'s even-axis
+//! step them: there is one implementation. Four `unsafe` blocks: [`table`]'s even-axis
 //! segment index turns a float already clamped into range into an index, its even-axis
 //! look-up reads the two values of that segment unchecked, its look-up of a chunk of points
 //! does both, and [`float::sqrt`] calls SSE2's square root on x86-64.

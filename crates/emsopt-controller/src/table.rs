@@ -87,7 +87,10 @@ impl LastSegment {
     /// vector lanes: the operand is held to `[0, last]` first, so the conversion needs no
     /// saturation, where the saturating cast's NaN test keeps a loop in scalar code.
     #[inline(always)]
-    #[allow(unsafe_code)]
+    #[allow(
+        unsafe_code,
+        reason = "a conversion without saturation, so that the loop vectorises"
+    )]
     pub fn floor(self, f: f64) -> i32 {
         let g = held_index(f, self.0);
         // SAFETY: `held_index` returns 0 for a NaN `f` and `self.0` is not NaN, so `g` is
@@ -340,7 +343,10 @@ impl EvenCut<'_> {
     /// Value at `x`, clamped to the axis: [`Cut::at`]'s bits, without a bounds check (so
     /// that a loop over candidates has no exit and may run in vector lanes).
     #[inline(always)]
-    #[allow(unsafe_code)]
+    #[allow(
+        unsafe_code,
+        reason = "unchecked reads of a segment its constructor proved in range"
+    )]
     pub fn at(&self, x: f64) -> f64 {
         let (i, t) = self.u.locate(hold(x, self.lo, self.hi));
         // SAFETY: `locate` gives `i ≤ last` ([`segment_index`] holds it there), and
@@ -361,7 +367,10 @@ impl EvenCut<'_> {
     /// One look-up after another, the loads wait for the location and the arithmetic for the
     /// loads; this way each pass runs at the processor's throughput.
     #[inline(always)]
-    #[allow(unsafe_code)]
+    #[allow(
+        unsafe_code,
+        reason = "unchecked reads of a segment its constructor proved in range"
+    )]
     pub fn at_each(&self, x: &[f64], out: &mut [f64]) {
         let (mut seg, mut t) = ([0i32; BLOCK], [0.0; BLOCK]);
         let (mut a, mut b) = ([0.0; BLOCK], [0.0; BLOCK]);

@@ -48,13 +48,13 @@ macro_rules! multiversion {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
-                #[allow(unsafe_code)]
+                #[allow(unsafe_code, reason = "a #[target_feature] function is unsafe to call")]
                 unsafe fn avx2<$($gen)*>($($arg: $ty),*) -> $ret {
                     $body($($arg),*)
                 }
                 if $crate::cpu::avx2() {
                     // SAFETY: `avx2()` has just checked that this processor runs AVX2.
-                    #[allow(unsafe_code)]
+                    #[allow(unsafe_code, reason = "the AVX2 build's entry, after the check")]
                     return unsafe { avx2($($arg),*) };
                 }
             }

@@ -543,10 +543,10 @@ impl AlongY {
             for q in 0..m {
                 let i = (seg[q] as usize).min(nx - 2);
                 let (r0, r1) = (i * ny + k, (i + 1) * ny + k);
+                #[allow(unsafe_code, reason = "unchecked reads of the four corners")]
                 // SAFETY: `i ≤ nx − 2` and `k ≤ ny − 2` (`AlongY::at`), so the highest index,
                 // `r1 + 1 = (i + 1)·ny + k + 1`, is at most `nx·ny − 1`, inside `j` (checked
                 // above).
-                #[allow(unsafe_code)]
                 unsafe {
                     (c[0][q], c[1][q], c[2][q], c[3][q]) = (
                         *j.get_unchecked(r0),

@@ -3,6 +3,11 @@
 //! load drawn at the bus voltage; each in the build of the hot loops the processor runs best
 //! (AVX2 where it has it) and in the baseline (SSE2) build (`emsopt_core::cpu`).
 
+#![allow(
+    unsafe_code,
+    reason = "a bench of the C ABI calls its unsafe functions"
+)]
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_ffi::*;
 use std::hint::black_box;
@@ -26,12 +31,16 @@ fn benches(c: &mut Criterion) {
         emsopt_core::cpu::set_baseline_only(baseline);
         let build = if baseline { ", baseline build" } else { "" };
         let mut ctl = std::ptr::null_mut();
+        // SAFETY: a NULL path asks for the bundled model; `ctl` is a valid place for the
+        // handle.
         let st = unsafe { emsopt_controller_from_scenario(std::ptr::null(), case, &mut ctl) };
         assert_eq!(st, EmsoptStatus::Ok);
         let mut u = EmsoptControls::default();
         c.bench_function(&format!("RT{case} controller step (C ABI){build}"), |b| {
+            // SAFETY: `ctl` is the live handle made above; `m` and `u` are valid references.
             b.iter(|| unsafe { emsopt_controller_step(ctl, black_box(&m), &mut u) })
         });
+        // SAFETY: `ctl` was made above and is not used again.
         unsafe { emsopt_controller_free(ctl) };
     }
     emsopt_core::cpu::set_baseline_only(false);

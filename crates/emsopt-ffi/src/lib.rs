@@ -11,7 +11,12 @@
 //! message. Nothing panics across the boundary: a panic is caught and reported as
 //! `EMSOPT_STATUS_INTERNAL`. Units are SI.
 
-#![deny(unsafe_op_in_unsafe_fn)]
+// The C ABI is unsafe by nature: its functions take raw pointers from C callers. Each
+// states its contract under `# Safety` and each block why it holds.
+#![allow(
+    unsafe_code,
+    reason = "the C ABI: every exported function takes raw pointers from its C caller"
+)]
 
 use emsopt_controller::case::Case;
 use emsopt_controller::case1::{Rt1, SingleNet, TorqueFactors};

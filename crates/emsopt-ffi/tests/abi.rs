@@ -2,6 +2,8 @@
 //! run's measurements; bad input comes back as a status with a message; the header is
 //! what cbindgen makes of the source.
 
+#![allow(unsafe_code, reason = "a test of the C ABI calls its unsafe functions")]
+
 use emsopt_core::strategy::Strategy;
 use emsopt_ffi::*;
 use emsopt_io::output::timeseries_csv;
@@ -10,6 +12,7 @@ use std::path::Path;
 
 fn message() -> String {
     let mut buf = vec![0 as std::ffi::c_char; 512];
+    // SAFETY: `buf` is writable for `buf.len()` bytes.
     let n = unsafe { emsopt_last_error(buf.as_mut_ptr(), buf.len()) };
     let bytes: Vec<u8> = buf.iter().take(n.min(511)).map(|&c| c as u8).collect();
     String::from_utf8_lossy(&bytes).into_owned()
@@ -81,6 +84,7 @@ fn replay(case: i32, scenario: &str) {
     };
     let mut ctl = std::ptr::null_mut();
     assert_eq!(
+        // SAFETY: the path is NULL (the bundled model) or a NUL-terminated string; the handle's place is a reference.
         unsafe {
             emsopt_controller_from_scenario(
                 if scenario.is_empty() {
@@ -122,6 +126,7 @@ fn replay(case: i32, scenario: &str) {
                 supercap_voltage_v: u_c[k],
             };
             let mut u = EmsoptControls::default();
+            // SAFETY: the handle is live (made above); the measurements and controls are references.
             let st = unsafe { emsopt_controller_step(ctl, &m, &mut u) };
             assert_eq!(st, EmsoptStatus::Ok, "step {k}: {}", message());
             assert_eq!(
@@ -142,8 +147,10 @@ fn replay(case: i32, scenario: &str) {
             );
         }
         // After a reset the controller starts afresh: the second pass gives the same.
+        // SAFETY: the handle was made above and is not used again.
         assert_eq!(unsafe { emsopt_controller_reset(ctl) }, EmsoptStatus::Ok);
     }
+    // SAFETY: the handle was made above and is not used again.
     unsafe { emsopt_controller_free(ctl) };
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -171,6 +178,7 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
     let mut ctl = std::ptr::null_mut();
     let path = std::ffi::CString::new("/no/such/scenario.toml").unwrap();
     assert_eq!(
+        // SAFETY: the path is NULL (the bundled model) or a NUL-terminated string; the handle's place is a reference.
         unsafe { emsopt_controller_from_scenario(path.as_ptr(), 1, &mut ctl) },
         EmsoptStatus::Scenario
     );
@@ -180,11 +188,13 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         message()
     );
     assert_eq!(
+        // SAFETY: the path is NULL (the bundled model) or a NUL-terminated string; the handle's place is a reference.
         unsafe { emsopt_controller_from_scenario(std::ptr::null(), 3, &mut ctl) },
         EmsoptStatus::InvalidArgument
     );
     assert!(message().contains("case_study = 3"));
     assert_eq!(
+        // SAFETY: a NULL out-pointer is refused (what this tests).
         unsafe { emsopt_controller_from_scenario(std::ptr::null(), 1, std::ptr::null_mut()) },
         EmsoptStatus::NullPointer
     );
@@ -212,6 +222,7 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         ),
     ] {
         assert_eq!(
+            // SAFETY: the parameter block and the handle's place are references.
             unsafe { emsopt_controller_from_params(&bad, &mut ctl) },
             EmsoptStatus::InvalidArgument
         );
@@ -226,6 +237,7 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         ..Default::default()
     };
     assert_eq!(
+        // SAFETY: the parameter block and the handle's place are references.
         unsafe { emsopt_controller_from_params(&p, &mut ctl) },
         EmsoptStatus::Ok,
         "{}",
@@ -247,6 +259,7 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
     };
     let mut u = EmsoptControls::default();
     assert_eq!(
+        // SAFETY: the handle is live (made above); the measurements and controls are references.
         unsafe { emsopt_controller_step(ctl, &good, &mut u) },
         EmsoptStatus::Ok,
         "{}",
@@ -299,6 +312,7 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         ),
     ] {
         assert_eq!(
+            // SAFETY: the handle is live (made above); the measurements and controls are references.
             unsafe { emsopt_controller_step(ctl, &bad, &mut u) },
             EmsoptStatus::InvalidArgument
         );
@@ -306,13 +320,16 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
     }
     assert!(message().contains("(limit "), "{}", message());
     assert_eq!(
+        // SAFETY: the handle is live; a NULL measurement is refused (what this tests).
         unsafe { emsopt_controller_step(ctl, std::ptr::null(), &mut u) },
         EmsoptStatus::NullPointer
     );
+    // SAFETY: the handle was made above and is not used again.
     unsafe { emsopt_controller_free(ctl) };
     // RT2 given a supercapacitor above its hard limit says so, not a DC/DC current.
     let mut ctl2 = std::ptr::null_mut();
     assert_eq!(
+        // SAFETY: the path is NULL (the bundled model) or a NUL-terminated string; the handle's place is a reference.
         unsafe { emsopt_controller_from_scenario(std::ptr::null(), 2, &mut ctl2) },
         EmsoptStatus::Ok
     );
@@ -321,6 +338,7 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         ..good
     };
     assert_eq!(
+        // SAFETY: the handle is live (made above); the measurements and controls are references.
         unsafe { emsopt_controller_step(ctl2, &over, &mut u) },
         EmsoptStatus::InvalidArgument
     );
@@ -329,7 +347,9 @@ fn bad_input_is_a_status_with_a_message_never_a_crash() {
         "{}",
         message()
     );
+    // SAFETY: freeing NULL is allowed and does nothing.
     unsafe { emsopt_controller_free(ctl2) };
+    // SAFETY: freeing NULL is allowed and does nothing.
     unsafe { emsopt_controller_free(std::ptr::null_mut()) };
     assert!(emsopt_controller_state_size(1) > 0);
 }

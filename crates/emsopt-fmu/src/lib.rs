@@ -7,7 +7,10 @@
 //!   importer's logger.
 
 #![allow(non_snake_case)]
-#![deny(unsafe_op_in_unsafe_fn)]
+#![allow(
+    unsafe_code,
+    reason = "the FMI 2.0 C ABI: every fmi2* function takes raw pointers from the importer"
+)]
 
 pub use emsopt_fmu_model::{package, variables};
 
@@ -194,7 +197,9 @@ unsafe fn with(c: *mut c_void, f: impl FnOnce(&mut Instance) -> Status) -> Statu
     if c.is_null() {
         return ERROR;
     }
-    // SAFETY: made by fmi2Instantiate, not freed (the importer's promise).
+    // SAFETY: `c` is not NULL; by the contract above it is the `Box` fmi2Instantiate leaked
+    // and fmi2FreeInstance has not freed, and FMI 2.0 calls an instance from one thread at a
+    // time, so this is the only reference to it while `f` runs.
     let inst = unsafe { &mut *c.cast::<Instance>() };
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(s) => s,
@@ -229,14 +234,16 @@ pub unsafe extern "C" fn fmi2Instantiate(
             if p.is_null() {
                 String::new()
             } else {
-                // SAFETY: NUL-terminated per FMI.
+                // SAFETY: `p` is not NULL and, by this function's contract (FMI 2.0), a
+                // NUL-terminated string that lives through the call.
                 unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
             }
         };
         let (logger, env) = if functions.is_null() {
             (None, std::ptr::null_mut())
         } else {
-            // SAFETY: valid per FMI.
+            // SAFETY: `functions` is not NULL and, by this function's contract (FMI 2.0),
+            // points to the importer's fmi2CallbackFunctions, alive as long as the instance.
             let f = unsafe { &*functions };
             (f.logger, f.component_environment)
         };
@@ -284,8 +291,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
     if !c.is_null() {
-        // SAFETY: made by Box::into_raw in fmi2Instantiate.
         let _ = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: `c` is not NULL and, by this function's contract (FMI 2.0: an importer
+            // frees each instance once and uses it no more), it is the pointer fmi2Instantiate
+            // made with `Box::into_raw`, which nothing else owns.
             drop(unsafe { Box::from_raw(c.cast::<Instance>()) })
         }));
     }
@@ -300,7 +309,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     _n: usize,
     _cats: *const *const c_char,
 ) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| OK) }
 }
 
@@ -315,7 +325,8 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stop_defined: i32,
     _stop: f64,
 ) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| OK) }
 }
 
@@ -323,7 +334,8 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 /// FMI 2.0.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| OK) }
 }
 
@@ -331,7 +343,8 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
 /// FMI 2.0.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe {
         with(c, |i| match i.start() {
             Ok(()) => OK,
@@ -347,7 +360,8 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
 /// FMI 2.0.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| OK) }
 }
 
@@ -355,7 +369,8 @@ pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> Status {
 /// FMI 2.0.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe {
         with(c, |i| {
             i.reals = [0.0; 64];
@@ -386,7 +401,8 @@ macro_rules! access {
             n: usize,
             value: *mut $t,
         ) -> Status {
-            // SAFETY: FMI.
+            // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+            // contract (FMI 2.0), which is `with`'s.
             unsafe {
                 with(c, |i| {
                     if n == 0 {
@@ -395,7 +411,8 @@ macro_rules! access {
                     if vr.is_null() || value.is_null() {
                         return ERROR;
                     }
-                    // SAFETY: n elements each (FMI).
+                    // SAFETY: `vr` and `value` are not NULL (checked above) and hold `n`
+                    // elements each, by this function's contract (FMI 2.0).
                     let (vrs, out) = (
                         std::slice::from_raw_parts(vr, n),
                         std::slice::from_raw_parts_mut(value, n),
@@ -421,7 +438,8 @@ macro_rules! access {
             n: usize,
             value: *const $t,
         ) -> Status {
-            // SAFETY: FMI.
+            // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+            // contract (FMI 2.0), which is `with`'s.
             unsafe {
                 with(c, |i| {
                     if n == 0 {
@@ -430,7 +448,8 @@ macro_rules! access {
                     if vr.is_null() || value.is_null() {
                         return ERROR;
                     }
-                    // SAFETY: n elements each (FMI).
+                    // SAFETY: `vr` and `value` are not NULL (checked above) and hold `n`
+                    // elements each, by this function's contract (FMI 2.0).
                     let (vrs, vals) = (
                         std::slice::from_raw_parts(vr, n),
                         std::slice::from_raw_parts(value, n),
@@ -479,7 +498,8 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     n: usize,
     _v: *mut i32,
 ) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| if n == 0 { OK } else { ERROR }) }
 }
 
@@ -492,7 +512,8 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     n: usize,
     _v: *const i32,
 ) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| if n == 0 { OK } else { ERROR }) }
 }
 
@@ -505,7 +526,8 @@ pub unsafe extern "C" fn fmi2GetString(
     n: usize,
     _v: *mut *const c_char,
 ) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| if n == 0 { OK } else { ERROR }) }
 }
 
@@ -518,7 +540,8 @@ pub unsafe extern "C" fn fmi2SetString(
     n: usize,
     _v: *const *const c_char,
 ) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe { with(c, |_| if n == 0 { OK } else { ERROR }) }
 }
 
@@ -526,7 +549,8 @@ pub unsafe extern "C" fn fmi2SetString(
 /// FMI 2.0.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, _no_set_prior: i32) -> Status {
-    // SAFETY: FMI.
+    // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+    // contract (FMI 2.0), which is `with`'s.
     unsafe {
         with(c, |i| match i.step(h) {
             Ok(()) => OK,
@@ -547,7 +571,8 @@ macro_rules! unsupported {
         #[no_mangle]
         pub unsafe extern "C" fn $name(c: *mut c_void, $($arg: $t),*) -> Status {
             $(let _ = $arg;)*
-            // SAFETY: FMI.
+            // SAFETY: `c` is NULL or a live instance of fmi2Instantiate's, by this function's
+            // contract (FMI 2.0), which is `with`'s.
             unsafe {
                 with(c, |i| {
                     i.log(WARNING, concat!(stringify!($name), " is not supported"));
