@@ -5,6 +5,12 @@
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
 
+/// The lane width of every chunked kernel: the points a pass handles at once, whose
+/// scratch lives on the stack ([`first_min_of`], the searches' `scan`, the tables'
+/// `EvenCut::at_each`, the steps' chunked evaluation, DP's cost-to-go look-ups). One
+/// width, so that the kernels' blocks line up.
+pub const CHUNK: usize = 32;
+
 /// `n ≥ 2` evenly spaced points from `lo` to `hi`, both included (one point if equal).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Linspace {
@@ -127,12 +133,12 @@ pub fn first_min(v: &[f64]) -> (usize, f64) {
 }
 
 /// [`first_min`] over `n` values that `fill(start, out)` writes, `out[k]` being value
-/// `start + k`, a block of at most 32 at a time into a buffer on the stack (so that a long
+/// `start + k`, a block of at most [`CHUNK`] at a time into a buffer on the stack (so that a long
 /// axis costs no large scratch to clear): the same index and value as [`first_min`] over
 /// all `n` at once.
 #[inline(always)]
 pub fn first_min_of(n: usize, mut fill: impl FnMut(usize, &mut [f64])) -> (usize, f64) {
-    const BLOCK: usize = 32;
+    const BLOCK: usize = CHUNK;
     let mut buf = [0.0; BLOCK];
     let (mut best_j, mut best_v) = (usize::MAX, f64::INFINITY);
     let mut start = 0;

@@ -290,7 +290,7 @@ pub fn fuel_rates(
     t: &[f64],
     out: &mut [f64],
 ) {
-    const BLOCK: usize = 32;
+    const BLOCK: usize = crate::minimiser::CHUNK;
     let mut x = [0.0; BLOCK];
     let at_zero = if cut_off { fuel.at(0.0) } else { 0.0 };
     for (t, out) in t.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {

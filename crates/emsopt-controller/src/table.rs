@@ -242,7 +242,7 @@ pub trait Curve {
 }
 
 /// Look-ups [`EvenCut::at_each`] does per pass (its scratch lives on the stack).
-const BLOCK: usize = 32;
+const BLOCK: usize = crate::minimiser::CHUNK;
 
 impl Curve for Cut<'_> {
     #[inline(always)]

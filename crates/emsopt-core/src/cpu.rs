@@ -34,6 +34,34 @@ pub fn set_baseline_only(baseline: bool) {
     BASELINE_ONLY.store(baseline, Ordering::Relaxed);
 }
 
+/// Which build a user asks for (`EMSOPT_CPU` on the command line, `emsopt.set_cpu` in
+/// Python): one parser and one message for both.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Choice {
+    /// `"auto"`: the best this processor runs (the default).
+    Auto,
+    /// `"baseline"`: the SSE2 build of the hot loops only.
+    Baseline,
+}
+
+impl Choice {
+    /// Reads `"auto"` or `"baseline"`; anything else is an error that says what to give.
+    pub fn parse(s: &str) -> Result<Choice, String> {
+        match s {
+            "auto" => Ok(Choice::Auto),
+            "baseline" => Ok(Choice::Baseline),
+            other => Err(format!(
+                "{other:?}: use \"baseline\" (the SSE2 build of the hot loops only) or \"auto\" (the best this processor runs, the default)"
+            )),
+        }
+    }
+
+    /// Makes this the build that runs from now on, in every thread.
+    pub fn apply(self) {
+        set_baseline_only(self == Choice::Baseline);
+    }
+}
+
 /// Defines `fn $name<generics>(args) -> R` calling `$body(args)` (an `#[inline(always)]`
 /// function, so that all it inlines is built into each copy): the AVX2 copy where [`avx2`]
 /// says so, else the baseline one. The generics go in brackets, `fn f['a, C: Trait](…)`.

@@ -5,6 +5,9 @@
 //! inputs, so it gives the same bits; memory grows with `√N` instead of `N`, for the time of
 //! one more backward pass.
 
+use emsopt_controller::minimiser::Linspace;
+use emsopt_controller::minimiser::CHUNK;
+use emsopt_controller::table::LastSegment;
 use rayon::prelude::*;
 
 /// Cost-to-go bytes kept whole by default; a longer trip (or a finer grid) is checkpointed.
@@ -162,5 +165,120 @@ impl Segment {
         }
         let i = m - base - 1;
         &self.buf[i * per..(i + 1) * per]
+    }
+}
+
+/// Cost of an infeasible control or state, kg: far above any cycle's fuel, finite.
+pub const INFEASIBLE_KG: f64 = 1.0e3;
+
+/// `v` a finite number above 0, or the parameter error naming `name`.
+pub(crate) fn positive(name: &str, v: f64) -> crate::Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::Parameter {
+            name: name.into(),
+            value: v,
+            problem: "must be a positive number".into(),
+        })
+    }
+}
+
+/// `J(x)` interpolated on the grid (`j` holds one value per node); outside it, the edge
+/// value plus the infeasible cost. The indices are held to `j`'s length, so the optimiser
+/// drops the bounds checks (and the loops over candidates have no exit).
+#[inline(always)]
+pub(crate) fn interp(grid: &Linspace, j: &[f64], x: f64) -> f64 {
+    let n = j.len();
+    debug_assert_eq!(n, grid.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let f = (x - grid.lo) / grid.spacing();
+    let edge = if f < 0.0 { j[0] } else { j[n - 1] };
+    let i = ((f as i64).max(0) as usize).min(n - 2);
+    let t = f - i as f64;
+    let v = j[i] + t * (j[i + 1] - j[i]);
+    if f >= -1e-9 && f <= (n - 1) as f64 + 1e-9 {
+        v
+    } else {
+        INFEASIBLE_KG + edge
+    }
+}
+
+/// [`interp`] in place: each `xs[k]` replaced by `J(xs[k])`, the same bits, in passes a
+/// block of [`CHUNK`] at a time: locate every point (vector lanes, the division included),
+/// read the two values of each (the one scalar pass), interpolate and apply the edge rule
+/// (vector lanes). The index is held to the grid's last segment before the conversion, as
+/// [`interp`]'s saturating cast and clamp give.
+#[inline(always)]
+pub(crate) fn interp_each(grid: &Linspace, j: &[f64], xs: &mut [f64]) {
+    let n = j.len();
+    debug_assert_eq!(n, grid.len());
+    if n < 2 {
+        xs.fill(f64::NAN);
+        return;
+    }
+    let (lo, h, last, top) = (grid.lo, grid.spacing(), LastSegment::of(n), (n - 1) as f64);
+    let (first_j, last_j) = (j[0], j[n - 1]);
+    let (mut seg, mut t, mut f) = ([0i32; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+    let (mut a, mut b) = ([0.0; CHUNK], [0.0; CHUNK]);
+    for xs in xs.chunks_mut(CHUNK) {
+        let m = xs.len();
+        for k in 0..m {
+            let fk = (xs[k] - lo) / h;
+            let i = last.floor(fk);
+            (seg[k], t[k], f[k]) = (i, fk - f64::from(i), fk);
+        }
+        for k in 0..m {
+            let i = seg[k] as usize;
+            (a[k], b[k]) = (j[i.min(n - 2)], j[i.min(n - 2) + 1]);
+        }
+        for k in 0..m {
+            let v = a[k] + t[k] * (b[k] - a[k]);
+            let edge = if f[k] < 0.0 { first_j } else { last_j };
+            xs[k] = if f[k] >= -1e-9 && f[k] <= top + 1e-9 {
+                v
+            } else {
+                INFEASIBLE_KG + edge
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use emsopt_controller::minimiser::Linspace;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(1000))]
+        /// A chunk of cost-to-go look-ups at once gives each look-up's bits: inside the
+        /// grid, at its nodes and ends, within the 1e-9 tolerance outside them, beyond them
+        /// (the edge value plus the infeasible cost), NaN, over lengths that cross a chunk.
+        #[test]
+        fn interp_each_is_interp_for_each_point(
+            xs in proptest::collection::vec(
+                proptest::prop_oneof![
+                    0.55f64..0.85,
+                    proptest::strategy::Just(0.6),
+                    proptest::strategy::Just(0.8),
+                    proptest::strategy::Just(0.6 - 1e-12),
+                    proptest::strategy::Just(0.8 + 1e-12),
+                    proptest::strategy::Just(f64::NAN),
+                    proptest::strategy::Just(f64::NEG_INFINITY),
+                ],
+                0..80,
+            ),
+            points in 2usize..9,
+        ) {
+            let grid = Linspace::new(0.6, 0.8, points);
+            let j: Vec<f64> = (0..grid.len()).map(|i| 0.3 + (i as f64 * 0.7).sin()).collect();
+            let mut each = xs.clone();
+            interp_each(&grid, &j, &mut each);
+            for (&x, &v) in xs.iter().zip(&each) {
+                proptest::prop_assert_eq!(v.to_bits(), interp(&grid, &j, x).to_bits(), "x = {}", x);
+            }
+        }
     }
 }

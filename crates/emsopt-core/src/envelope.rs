@@ -10,7 +10,7 @@
 //! per edge: sorted once, its root is read off without another pass. The candidates' points
 //! depend on the SOC and on the previous current only through `U_oc`, `R`, the charge
 //! acceptance and the rate limit, so the root at one pass's trajectory is close to the
-//! true one; [`crate::opti`] checks it with exact passes.
+//! true one; [`crate::case1::opti`] checks it with exact passes.
 
 /// The jumps of `ΔSOC(c)` over one pass, within a window of `c`.
 #[derive(Clone, Debug)]

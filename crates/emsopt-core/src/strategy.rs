@@ -1,7 +1,7 @@
 //! The strategies emsopt runs, as a type: a method ([`Method`]) applied to a case study
 //! ([`Case`]). Their step-wise deciders are [`crate::case1`]'s and [`crate::case2`]'s
-//! (the controller crate's, re-exported); OPTI and DP are in [`crate::opti`] and
-//! [`crate::dp`].
+//! (the controller crate's, re-exported); OPTI and DP are in each case's folder
+//! ([`crate::case1::opti`], [`crate::case1::dp`], [`crate::case2::opti`], [`crate::case2::dp`]).
 
 pub use emsopt_controller::case::Case;
 

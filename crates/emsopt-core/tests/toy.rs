@@ -3,6 +3,9 @@
 
 use emsopt_core::alternator::ClawPoleModel;
 use emsopt_core::battery::Battery;
+use emsopt_core::case1::opti::{single_pmp_for, solve_opti1, Opti1Settings};
+use emsopt_core::case1::simulate::simulate_single;
+use emsopt_core::case1::single::Single;
 use emsopt_core::case1::{Bl1, SingleController, SingleDecision};
 use emsopt_core::cycle::{Cycle, MAX_GEAR};
 use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
@@ -10,10 +13,7 @@ use emsopt_core::engine::{Engine, EngineMap, EngineSpec};
 use emsopt_core::gearbox::{Gearbox, ShiftRule};
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::minimiser::{Linspace, SearchGrid};
-use emsopt_core::opti::{single_pmp_for, solve_opti1, Opti1Settings};
 use emsopt_core::shooting::ShootingSettings;
-use emsopt_core::simulate::simulate_single;
-use emsopt_core::single::Single;
 use emsopt_core::table::{OutOfRange, Table1};
 use emsopt_core::vehicle::Vehicle;
 
@@ -371,7 +371,7 @@ fn hamiltonian_minimum_is_below_every_candidate() {
 
 #[test]
 fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
-    use emsopt_core::dp::{solve_dp1, DpSettings};
+    use emsopt_core::case1::dp::{solve_dp1, DpSettings};
     let d = drive(&[30.0, 40.0, 48.0, 50.0, 44.0, 32.0, 20.0, 12.0]);
     let b = battery(0.5);
     let net = Single::new(&d, &b);
@@ -474,8 +474,8 @@ fn tiny_dual_drive() -> Drive {
 
 #[test]
 fn dual_minimum_is_the_first_lowest_candidate_in_alternator_outermost_order() {
+    use emsopt_core::case2::dual::Dual;
     use emsopt_core::case2::minimise_dual;
-    use emsopt_core::dual::Dual;
     use emsopt_core::hamiltonian::{hamiltonian_dual, Costates};
     use emsopt_core::minimiser::DualSearchGrid;
     use emsopt_core::supercap::{Dcdc, Supercap};
@@ -557,9 +557,9 @@ fn dual_minimum_is_the_first_lowest_candidate_in_alternator_outermost_order() {
 
 #[test]
 fn dp2_equals_brute_force_on_a_tiny_problem() {
-    use emsopt_core::dp::{solve_dp2, Dp2Settings};
-    use emsopt_core::dual::Dual;
-    use emsopt_core::simulate::simulate_dual;
+    use emsopt_core::case2::dp::{solve_dp2, Dp2Settings};
+    use emsopt_core::case2::dual::Dual;
+    use emsopt_core::case2::simulate::simulate_dual;
     use emsopt_core::supercap::{Dcdc, Supercap};
     let d = tiny_dual_drive();
     let b = roomy_battery(0.5);
@@ -622,7 +622,7 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
 
 mod dp_property {
     use super::*;
-    use emsopt_core::dp::{solve_dp1, DpSettings};
+    use emsopt_core::case1::dp::{solve_dp1, DpSettings};
     use proptest::prelude::*;
 
     proptest! {
@@ -678,8 +678,8 @@ mod monotone_property {
 }
 
 /// Every 3 × 3-control sequence of the tiny dual-storage problem: `(fuel kg, ΔSOC, ΔU_c V)`.
-fn dual_outcomes(net: emsopt_core::dual::Dual, soc0: f64, u0: f64) -> Vec<(f64, f64, f64)> {
-    use emsopt_core::simulate::simulate_dual;
+fn dual_outcomes(net: emsopt_core::case2::dual::Dual, soc0: f64, u0: f64) -> Vec<(f64, f64, f64)> {
+    use emsopt_core::case2::simulate::simulate_dual;
     let n = net.len();
     let mut out = Vec::new();
     let mut idx = vec![(0usize, 0usize); n];
@@ -720,10 +720,10 @@ fn cheapest_dominating(all: &[(f64, f64, f64)], ds: f64, du: f64) -> f64 {
 
 #[test]
 fn opti2_is_pareto_optimal_on_a_tiny_problem() {
-    use emsopt_core::dual::Dual;
+    use emsopt_core::case2::dual::Dual;
+    use emsopt_core::case2::opti::{dual_pmp_for, solve_opti2, Opti2Settings};
+    use emsopt_core::case2::simulate::simulate_dual;
     use emsopt_core::minimiser::DualSearchGrid;
-    use emsopt_core::opti::{dual_pmp_for, solve_opti2, Opti2Settings};
-    use emsopt_core::simulate::simulate_dual;
     use emsopt_core::supercap::{Dcdc, Supercap};
     let d = tiny_dual_drive();
     let b = roomy_battery(0.5);
@@ -807,7 +807,7 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
 #[test]
 fn dp_over_the_polarisation_equals_brute_force_on_a_tiny_problem() {
     use emsopt_core::battery::{Polarisation, RcBranch};
-    use emsopt_core::dp_polarised::{solve_dp_polarised, DpPolarisedSettings};
+    use emsopt_core::case1::dp_polarised::{solve_dp_polarised, DpPolarisedSettings};
     let pt = Powertrain {
         alternator: ClawPoleModel::default()
             .build(2.5)

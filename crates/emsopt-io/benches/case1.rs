@@ -3,12 +3,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use emsopt_core::case1::minimise_single;
+use emsopt_core::case1::opti::{single_pmp_for, solve_opti1};
+use emsopt_core::case1::simulate::simulate_single;
+use emsopt_core::case1::single::{Single, TorqueFactorCache};
 use emsopt_core::case1::{Bl1, Rt1};
 use emsopt_core::hamiltonian::lambda_from_s;
 use emsopt_core::minimiser::SearchGrid;
-use emsopt_core::opti::{single_pmp_for, solve_opti1};
-use emsopt_core::simulate::simulate_single;
-use emsopt_core::single::{Single, TorqueFactorCache};
 use emsopt_io::scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -75,8 +75,14 @@ fn benches(c: &mut Criterion) {
         |b| {
             b.iter(|| {
                 envelope.start([f64::NEG_INFINITY, f64::INFINITY]);
-                emsopt_core::opti::envelope_pass(net, soc0, 3.34, sc.strategies.grid, &mut envelope)
-                    .map(|r| r.soc_end)
+                emsopt_core::case1::opti::envelope_pass(
+                    net,
+                    soc0,
+                    3.34,
+                    sc.strategies.grid,
+                    &mut envelope,
+                )
+                .map(|r| r.soc_end)
             })
         },
     );
@@ -130,7 +136,7 @@ fn benches(c: &mut Criterion) {
             "solve, {} SOC x {} controls x 1081 steps",
             dp.soc_points, dp.control_points
         ),
-        |b| b.iter(|| emsopt_core::dp::solve_dp1(net, soc0, &dp).unwrap()),
+        |b| b.iter(|| emsopt_core::case1::dp::solve_dp1(net, soc0, &dp).unwrap()),
     );
     group.finish();
     let settings = sc.opti1_settings();
@@ -140,7 +146,7 @@ fn benches(c: &mut Criterion) {
     c.bench_function("OPTI1 solve, cold: search cache built in", |b| {
         b.iter(|| solve_opti1(plain, soc0, &settings))
     });
-    let by_envelope = emsopt_core::opti::Opti1Settings {
+    let by_envelope = emsopt_core::case1::opti::Opti1Settings {
         envelope_passes: 8,
         ..settings
     };

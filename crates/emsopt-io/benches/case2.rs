@@ -1,11 +1,11 @@
 //! Case study 2 on the bundled default scenario: one 2-D minimisation, BL2, DP2, OPTI2, RT2.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use emsopt_core::case2::dual::Dual;
 use emsopt_core::case2::minimise_dual;
+use emsopt_core::case2::simulate::simulate_dual;
 use emsopt_core::case2::{Bl2, Rt2};
-use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::Costates;
-use emsopt_core::simulate::simulate_dual;
 use emsopt_io::scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -69,14 +69,14 @@ fn benches(c: &mut Criterion) {
             "solve, {} x {} states, {} x {} controls, 1081 steps",
             dp.soc_points, dp.u_c_points, dp.alt_points, dp.dc_points
         ),
-        |b| b.iter(|| emsopt_core::dp::solve_dp2(net, soc0, u0, &dp).unwrap()),
+        |b| b.iter(|| emsopt_core::case2::dp::solve_dp2(net, soc0, u0, &dp).unwrap()),
     );
     group.finish();
     let st = sc.opti2_settings();
     let mut group = c.benchmark_group("OPTI2");
     group.sample_size(10);
     group.bench_function("solve (1081 steps, both end states converged)", |b| {
-        b.iter(|| emsopt_core::opti::solve_opti2(net, soc0, u0, &st))
+        b.iter(|| emsopt_core::case2::opti::solve_opti2(net, soc0, u0, &st))
     });
     group.finish();
     c.bench_function("RT2 run (1081 steps)", |b| {

@@ -12,10 +12,10 @@
 //! Run: `cargo run --release -p emsopt-io --example dp_polarisation` (`-- case2` for the
 //! second part alone)
 
-use emsopt_core::dp_polarised::{solve_dp_polarised, DpPolarisedSettings};
+use emsopt_core::case1::dp_polarised::{solve_dp_polarised, DpPolarisedSettings};
+use emsopt_core::case1::simulate::simulate_single;
+use emsopt_core::case1::single::Single;
 use emsopt_core::progress::Silent;
-use emsopt_core::simulate::simulate_single;
-use emsopt_core::single::Single;
 use emsopt_io::scenario::Scenario;
 use std::path::Path;
 
@@ -29,17 +29,18 @@ fn main() {
         case2(&sc, &s);
         return;
     }
-    let opti = emsopt_core::opti::solve_opti1(net, soc0, &sc.opti1_settings()).expect("OPTI1");
+    let opti =
+        emsopt_core::case1::opti::solve_opti1(net, soc0, &sc.opti1_settings()).expect("OPTI1");
     let price = opti.s1;
     let corrected =
-        |r: &emsopt_core::simulate::SingleRun| r.totals.corrected_fuel_kg(price, lhv) * 1e3;
+        |r: &emsopt_core::case1::simulate::SingleRun| r.totals.corrected_fuel_kg(price, lhv) * 1e3;
     println!(
         "| OPTI1 (U_p's co-state neglected), s1 = {price:.4} | {:.3} | {:+.3} | |",
         corrected(&opti.run),
         opti.run.delta_soc() * 100.0
     );
     let t = std::time::Instant::now();
-    let dp1 = emsopt_core::dp::solve_dp1(net, soc0, &sc.strategies.dp).expect("DP1");
+    let dp1 = emsopt_core::case1::dp::solve_dp1(net, soc0, &sc.strategies.dp).expect("DP1");
     let run = simulate_single(net, &mut dp1.policy(), soc0, false, "DP1").expect("DP1 runs");
     println!(
         "| DP1 over SOC alone, {} × {} (U_p relaxed in its backward pass) | {:.3} | {:+.3} | {:.1} s |",
@@ -88,7 +89,7 @@ fn main() {
 const STEPS2: usize = 240;
 
 fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
-    use emsopt_core::dual::Dual;
+    use emsopt_core::case2::dual::Dual;
     use emsopt_core::minimiser::Linspace;
     let mut s = full.clone();
     s.cycle.time_s.truncate(STEPS2 + 1);
@@ -109,7 +110,8 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
         sc.initial.supercap_voltage_v,
     );
     let lhv = s.drive.lhv_j_per_kg;
-    let o = emsopt_core::opti::solve_opti2(net, soc0, u0, &sc.opti2_settings()).expect("OPTI2");
+    let o =
+        emsopt_core::case2::opti::solve_opti2(net, soc0, u0, &sc.opti2_settings()).expect("OPTI2");
     let (s1, s2) = (
         o.s.0,
         if o.s2_end.is_finite() {
@@ -118,8 +120,9 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
             o.s.0
         },
     );
-    let corrected =
-        |r: &emsopt_core::simulate::DualRun| r.totals.corrected_fuel_each_kg(s1, s2, lhv) * 1e3;
+    let corrected = |r: &emsopt_core::case2::simulate::DualRun| {
+        r.totals.corrected_fuel_each_kg(s1, s2, lhv) * 1e3
+    };
     println!();
     println!("Case study 2 on the first {STEPS2} s ({bursts} s of eSC bursts), corrected at OPTI2's s1 = {s1:.4}, s_sc = {s2:.4}:");
     println!(
@@ -128,16 +131,17 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
         o.run.delta_soc() * 100.0,
         o.run.delta_u_c()
     );
-    let st2 = emsopt_core::dp::Dp2Settings {
+    let st2 = emsopt_core::case2::dp::Dp2Settings {
         soc_points: 41,
         band_pct: 1.0,
         u_c_points: 41,
         ..sc.strategies.dp2
     };
     let t = std::time::Instant::now();
-    let dp2 = emsopt_core::dp::solve_dp2(net, soc0, u0, &st2).expect("DP2");
-    let run = emsopt_core::simulate::simulate_dual(net, &mut dp2.policy(), soc0, u0, false, "DP2")
-        .expect("DP2 runs");
+    let dp2 = emsopt_core::case2::dp::solve_dp2(net, soc0, u0, &st2).expect("DP2");
+    let run =
+        emsopt_core::case2::simulate::simulate_dual(net, &mut dp2.policy(), soc0, u0, false, "DP2")
+            .expect("DP2 runs");
     println!(
         "| DP2 over SOC × U_c alone, 41 × 41, {} × {} currents (U_p relaxed in its backward pass) | {:.3} | {:+.3} | {:+.3} | {:.1} s |",
         st2.alt_points,
@@ -151,7 +155,7 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
     // battery's discharge), widened by half at the discharge end.
     let single = Single::new(&s.drive, &s.battery);
     let soc_axis = Linspace::new(soc0 - 0.01, soc0 + 0.01, 3);
-    let [fa, fb] = emsopt_core::dp_polarised::polarisation_axes(&single, soc0, &soc_axis, 3);
+    let [fa, fb] = emsopt_core::case1::dp_polarised::polarisation_axes(&single, soc0, &soc_axis, 3);
     let widen = |g: Linspace| (g.lo, g.hi + 0.5 * (g.hi - g.lo).max(0.2));
     let ((a_lo, a_hi), (b_lo, b_hi)) = (widen(fa), widen(fb));
     let cap = s.battery.capacity_as;
@@ -173,7 +177,7 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
         ];
         let t = std::time::Instant::now();
         let dp = dp2_polarised::Dp4::solve(net, axes, (alt, dc), terminal);
-        let run = emsopt_core::simulate::simulate_dual(
+        let run = emsopt_core::case2::simulate::simulate_dual(
             net,
             &mut dp2_polarised::Policy(&dp),
             soc0,
@@ -197,14 +201,14 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
 /// what DP2 over SOC × U_c alone and OPTI2 miss on a polarising battery. Too slow for the
 /// whole cycle (hours), so `emsopt run` leaves DP2 out on this plant.
 mod dp2_polarised {
+    use emsopt_core::case1::dp_polarised::locate;
+    use emsopt_core::case2::dual::Dual;
     use emsopt_core::case2::{DualController, DualDecision, DualNet};
-    use emsopt_core::dp_polarised::locate;
-    use emsopt_core::dual::Dual;
     use emsopt_core::flows::Infeasible;
     use emsopt_core::minimiser::Linspace;
     use rayon::prelude::*;
 
-    const INFEASIBLE_KG: f64 = emsopt_core::dp::INFEASIBLE_KG;
+    const INFEASIBLE_KG: f64 = emsopt_core::dp_layers::INFEASIBLE_KG;
 
     pub struct Dp4 {
         pub axes: [Linspace; 4],

@@ -7,11 +7,11 @@
 //!
 //! Run: `cargo run --release -p emsopt-io --example tune_rt1`
 
+use emsopt_core::case1::opti::solve_opti1;
+use emsopt_core::case1::simulate::simulate_single;
+use emsopt_core::case1::single::Single;
 use emsopt_core::case1::Rt1;
 use emsopt_core::lambda_control::PiGains;
-use emsopt_core::opti::solve_opti1;
-use emsopt_core::simulate::simulate_single;
-use emsopt_core::single::Single;
 use emsopt_io::scenario::{CycleSection, Scenario};
 use std::path::Path;
 

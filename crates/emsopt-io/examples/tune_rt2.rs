@@ -16,12 +16,12 @@
 //!
 //! Run: `cargo run --release -p emsopt-io --example tune_rt2`
 
+use emsopt_core::case1::single::Single;
+use emsopt_core::case2::dual::Dual;
+use emsopt_core::case2::simulate::simulate_dual;
 use emsopt_core::case2::{Ceiling, Reserve, Rt2, Rt2Gains};
-use emsopt_core::dual::Dual;
 use emsopt_core::lambda_control::PiGains;
-use emsopt_core::opti::{solve_opti1, solve_opti2};
-use emsopt_core::simulate::simulate_dual;
-use emsopt_core::single::Single;
+use emsopt_core::{case1::opti::solve_opti1, case2::opti::solve_opti2};
 use emsopt_io::scenario::{CycleSection, Scenario};
 use std::path::Path;
 

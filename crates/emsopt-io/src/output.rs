@@ -835,9 +835,9 @@ mod tests {
     use super::*;
     use crate::scenario::Scenario;
     use crate::study::{Run, StrategyResult};
+    use emsopt_core::case1::simulate::simulate_single;
+    use emsopt_core::case1::single::Single;
     use emsopt_core::case1::Bl1Voltage;
-    use emsopt_core::simulate::simulate_single;
-    use emsopt_core::single::Single;
 
     #[test]
     fn only_a_converged_optimum_prices_stored_energy() {

@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::readers::{self, BatteryEdge, EngineSpecEdge};
 use emsopt_core::alternator::{Alternator, ClawPoleModel};
 use emsopt_core::battery::Battery;
+use emsopt_core::case1::opti::Opti1Settings;
 use emsopt_core::case2::{Bl2Settings, Rt2Gains};
 use emsopt_core::cycle::Cycle;
 use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
@@ -19,7 +20,6 @@ use emsopt_core::lambda_control::PiGains;
 use emsopt_core::loads::{Drawn, EscGenerator};
 use emsopt_core::minimiser::DualSearchGrid;
 use emsopt_core::minimiser::SearchGrid;
-use emsopt_core::opti::Opti1Settings;
 use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::strategy::{Case, Method, Strategy};
 use emsopt_core::supercap::{Dcdc, Supercap, Validate};
@@ -571,13 +571,13 @@ pub struct StrategiesSection {
     /// OPTI2 shooting (about 2.6 s on the default scenario).
     pub opti2: Opti2Section,
     /// DP1 grids (`DP1` in `run`, or `emsopt run --with-dp`).
-    pub dp: emsopt_core::dp::DpSettings,
+    pub dp: emsopt_core::case1::dp::DpSettings,
     /// DP2 grids (`DP2` in `run`, or `--with-dp` when a case-2 strategy runs).
-    pub dp2: emsopt_core::dp::Dp2Settings,
+    pub dp2: emsopt_core::case2::dp::Dp2Settings,
     /// DP1's grids when the alternator has a rate limit (SOC × previous current).
-    pub dp_rate: emsopt_core::dp_rate::DpRateSettings,
+    pub dp_rate: emsopt_core::case1::dp_rate::DpRateSettings,
     /// DP1's grids on a polarising battery (SOC × each branch's voltage).
-    pub dp_polarised: emsopt_core::dp_polarised::DpPolarisedSettings,
+    pub dp_polarised: emsopt_core::case1::dp_polarised::DpPolarisedSettings,
 }
 
 /// `[strategies.bl1]`.
@@ -712,10 +712,10 @@ impl Default for StrategiesSection {
             grid2: DualSearchGrid::default(),
             rt2: Rt2Gains::default(),
             opti2: Opti2Section::default(),
-            dp: emsopt_core::dp::DpSettings::default(),
-            dp2: emsopt_core::dp::Dp2Settings::default(),
-            dp_rate: emsopt_core::dp_rate::DpRateSettings::default(),
-            dp_polarised: emsopt_core::dp_polarised::DpPolarisedSettings::default(),
+            dp: emsopt_core::case1::dp::DpSettings::default(),
+            dp2: emsopt_core::case2::dp::Dp2Settings::default(),
+            dp_rate: emsopt_core::case1::dp_rate::DpRateSettings::default(),
+            dp_polarised: emsopt_core::case1::dp_polarised::DpPolarisedSettings::default(),
         }
     }
 }
@@ -1849,7 +1849,7 @@ impl Scenario {
         check_sizes(label, &self.strategies, steps, rate_limited)?;
         let dp1_rate = rate_limited && self.strategies.runs(Strategy::DP1);
         let polarised = self.battery.polarisation.enabled;
-        let branches = emsopt_core::dp_polarised::active_branch_count(battery);
+        let branches = emsopt_core::case1::dp_polarised::active_branch_count(battery);
         let dp1_polarised = polarised && !rate_limited && self.strategies.runs(Strategy::DP1);
         for (section, check) in [
             ("strategies.dp", self.strategies.dp.validate()),
@@ -1938,9 +1938,9 @@ impl Scenario {
     }
 
     /// OPTI2 settings from the scenario.
-    pub fn opti2_settings(&self) -> emsopt_core::opti::Opti2Settings {
+    pub fn opti2_settings(&self) -> emsopt_core::case2::opti::Opti2Settings {
         let o = &self.strategies.opti2;
-        emsopt_core::opti::Opti2Settings {
+        emsopt_core::case2::opti::Opti2Settings {
             grid: self.strategies.grid2,
             lambda_d: o.lambda_d,
             battery: ShootingSettings {

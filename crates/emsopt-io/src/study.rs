@@ -2,15 +2,19 @@
 
 use crate::error::{Error, Result};
 use crate::scenario::Setup;
+use emsopt_core::case1::dp::{solve_dp1, DpSettings};
+use emsopt_core::case1::opti::solve_opti1_with;
+use emsopt_core::case1::single::{Single, TorqueFactorCache};
 use emsopt_core::case1::{Bl1, Bl1Voltage, Rt1};
+use emsopt_core::case2::dual::Dual;
 use emsopt_core::case2::{Bl2, Rt2};
-use emsopt_core::dp::{solve_dp1, DpSettings};
-use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::lambda_from_s;
-use emsopt_core::opti::solve_opti1_with;
-use emsopt_core::simulate::{simulate_dual, simulate_single, DualRun, SingleRun, Totals};
-use emsopt_core::single::{Single, TorqueFactorCache};
 use emsopt_core::strategy::{Case, Method, Strategy};
+use emsopt_core::{
+    case1::simulate::{simulate_single, SingleRun},
+    case2::simulate::{simulate_dual, DualRun},
+    simulate::Totals,
+};
 
 /// A run of either case study.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,7 +64,7 @@ pub struct StrategyResult {
     /// For OPTI2: whether both tolerances were met.
     pub converged: Option<bool>,
     /// For OPTI2: the supercapacitor's equivalence factor at the cycle's end, the price a
-    /// net change of its energy is corrected at ([`emsopt_core::opti::Opti2::s2_end`]).
+    /// net change of its energy is corrected at ([`emsopt_core::case2::opti::Opti2::s2_end`]).
     pub s_supercap: Option<f64>,
 }
 
@@ -404,7 +408,7 @@ impl Context<'_> {
                 st.validate_for(setup.drive.len())
                     .map_err(Error::model_in(setup.label.clone(), "strategies.dp_rate"))?;
                 let plain = Single::new(&setup.drive, &setup.battery);
-                let dp = emsopt_core::dp_rate::solve_dp_rate(plain, soc0, &st, progress)
+                let dp = emsopt_core::case1::dp_rate::solve_dp_rate(plain, soc0, &st, progress)
                     .map_err(failed())?;
                 one(
                     simulate_single(plain, &mut dp.policy(), soc0, history, name)
@@ -415,14 +419,17 @@ impl Context<'_> {
                 // The branches' voltages are states: DP over SOC × the polarisation.
                 let st = sc.strategies.dp_polarised;
                 let plain = Single::new(&setup.drive, &setup.battery);
-                let branches = emsopt_core::dp_polarised::active_branch_count(&setup.battery);
+                let branches =
+                    emsopt_core::case1::dp_polarised::active_branch_count(&setup.battery);
                 st.validate_for(setup.drive.len(), branches)
                     .map_err(Error::model_in(
                         setup.label.clone(),
                         "strategies.dp_polarised",
                     ))?;
-                let dp = emsopt_core::dp_polarised::solve_dp_polarised(plain, soc0, &st, progress)
-                    .map_err(failed())?;
+                let dp = emsopt_core::case1::dp_polarised::solve_dp_polarised(
+                    plain, soc0, &st, progress,
+                )
+                .map_err(failed())?;
                 one(
                     simulate_single(plain, &mut dp.policy(), soc0, history, name)
                         .map_err(failed())?,
@@ -438,8 +445,8 @@ impl Context<'_> {
                     own = cache_fits(setup, n).then(|| TorqueFactorCache::new(&setup.drive, n));
                     searched(setup, own.as_ref(), n)
                 };
-                let dp =
-                    emsopt_core::dp::solve_dp1_with(dnet, soc0, &st, progress).map_err(failed())?;
+                let dp = emsopt_core::case1::dp::solve_dp1_with(dnet, soc0, &st, progress)
+                    .map_err(failed())?;
                 one(simulate_single(dnet, &mut dp.policy(), soc0, history, name)
                     .map_err(failed())?)
             }
@@ -450,9 +457,14 @@ impl Context<'_> {
                 });
             }
             (Method::DynamicProgramming, Case::Dual) => {
-                let dp =
-                    emsopt_core::dp::solve_dp2_with(dual, soc2, u_c0, &sc.strategies.dp2, progress)
-                        .map_err(failed())?;
+                let dp = emsopt_core::case2::dp::solve_dp2_with(
+                    dual,
+                    soc2,
+                    u_c0,
+                    &sc.strategies.dp2,
+                    progress,
+                )
+                .map_err(failed())?;
                 two(
                     simulate_dual(dual, &mut dp.policy(), soc2, u_c0, history, name)
                         .map_err(failed())?,
@@ -463,7 +475,7 @@ impl Context<'_> {
                 two(simulate_dual(dual, &mut c, soc2, u_c0, history, name).map_err(failed())?)
             }
             (Method::Optimal, Case::Dual) => {
-                let o = emsopt_core::opti::solve_opti2_with(
+                let o = emsopt_core::case2::opti::solve_opti2_with(
                     dual,
                     soc2,
                     u_c0,

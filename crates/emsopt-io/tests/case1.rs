@@ -3,11 +3,11 @@
 //! sustaining and below BL1; DP1 over SOC alone as OPTI1's lower bound where it is the
 //! reference, on the battery without polarisation.
 
+use emsopt_core::case1::opti::{single_pmp_for, solve_opti1};
+use emsopt_core::case1::simulate::{simulate_single, SingleRun};
+use emsopt_core::case1::single::Single;
 use emsopt_core::case1::{Bl1, Bl1Voltage, Rt1};
 use emsopt_core::drive::Drive;
-use emsopt_core::opti::{single_pmp_for, solve_opti1};
-use emsopt_core::simulate::{simulate_single, SingleRun};
-use emsopt_core::single::Single;
 use emsopt_core::vehicle::wheel_energy;
 use emsopt_io::scenario::{Scenario, Setup};
 use std::path::Path;
@@ -280,7 +280,7 @@ fn runs_are_deterministic() {
 fn the_search_cache_changes_nothing() {
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::single::TorqueFactorCache::new(&s.drive, grid.points);
+    let cache = emsopt_core::case1::single::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let cached = plain.with_cache(&cache);
     assert!(cached.has_cache(grid.points) && !plain.has_cache(grid.points));
@@ -313,7 +313,7 @@ fn the_search_cache_changes_nothing() {
 
 #[test]
 fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
-    use emsopt_core::dp::{solve_dp1, DpSettings};
+    use emsopt_core::case1::dp::{solve_dp1, DpSettings};
     let s = unpolarised();
     let net = Single::new(&s.drive, &s.battery);
     let soc0 = 0.8;
@@ -344,7 +344,7 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
 fn computed_torque_factors_are_the_cached_ones_bit_for_bit() {
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::single::TorqueFactorCache::new(&s.drive, grid.points);
+    let cache = emsopt_core::case1::single::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let run = |net: Single| {
         let mut c = single_pmp_for(&net, 0.8, 3.34, grid);
@@ -408,10 +408,10 @@ fn a_measured_step_is_derived_as_a_step_of_the_cycle() {
 /// RT1 and DP1 give the same bits either way (what the C ABI's replay also relies on).
 #[test]
 fn past_the_cache_budget_opti1_rt1_and_dp1_give_the_cached_bits() {
-    use emsopt_core::dp::{solve_dp1, DpSettings};
+    use emsopt_core::case1::dp::{solve_dp1, DpSettings};
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::single::TorqueFactorCache::new(&s.drive, grid.points);
+    let cache = emsopt_core::case1::single::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let cached = plain.with_cache(&cache);
     let computed = plain.with_computed_factors(grid.points);

@@ -1,10 +1,10 @@
 //! Case study 2 on the bundled default scenario: the dual-storage books close, limits hold,
 //! the co-state dynamics match a finite difference, RT2 is causal.
 
+use emsopt_core::case2::dual::Dual;
+use emsopt_core::case2::simulate::{simulate_dual, DualRun};
 use emsopt_core::case2::{Bl2, Rt2};
-use emsopt_core::dual::Dual;
 use emsopt_core::hamiltonian::{hamiltonian_dual, Costates};
-use emsopt_core::simulate::{simulate_dual, DualRun};
 use emsopt_io::scenario::{Scenario, Setup};
 use std::path::Path;
 
@@ -294,7 +294,7 @@ fn rt2_is_causal() {
 
 #[test]
 fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
-    use emsopt_core::dp::{solve_dp2, Dp2Settings};
+    use emsopt_core::case2::dp::{solve_dp2, Dp2Settings};
     let s = setup();
     let n = net(&s);
     let sc = &s.scenario;
@@ -331,7 +331,7 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
 
 #[test]
 fn opti2_converges_on_a_short_cycle_and_beats_the_baseline() {
-    use emsopt_core::opti::solve_opti2;
+    use emsopt_core::case2::opti::solve_opti2;
     let s = setup();
     let sc = &s.scenario;
     // The first 240 s of the Artemis Rural Road, with its first eSC bursts.
@@ -373,7 +373,7 @@ fn opti2_converges_on_a_short_cycle_and_beats_the_baseline() {
 
 #[test]
 fn opti2_aimed_and_bracketed_reach_the_same_optimum() {
-    use emsopt_core::opti::solve_opti2;
+    use emsopt_core::case2::opti::solve_opti2;
     let s = setup();
     let sc = &s.scenario;
     // The first 480 s of the Artemis Rural Road: bursts enough for the plan to split.
@@ -395,7 +395,7 @@ fn opti2_aimed_and_bracketed_reach_the_same_optimum() {
     );
     let bracketed = sc.opti2_settings();
     assert!(!bracketed.aim, "bracketed is the default");
-    let aimed = emsopt_core::opti::Opti2Settings {
+    let aimed = emsopt_core::case2::opti::Opti2Settings {
         aim: true,
         ..bracketed
     };

@@ -1,9 +1,9 @@
 //! Infeasible operating points are explicit outcomes that name the quantity and the values,
 //! never a NaN or a silent clamp.
 
-use emsopt_core::dual::Dual;
+use emsopt_core::case1::single::Single;
+use emsopt_core::case2::dual::Dual;
 use emsopt_core::flows::Infeasible;
-use emsopt_core::single::Single;
 use emsopt_core::supercap::Dcdc;
 use emsopt_io::scenario::Scenario;
 use std::path::Path;

@@ -54,11 +54,14 @@ fn a_three_hour_trip_runs_every_case1_strategy() {
 /// policy as with the whole table, bit for bit, in a fraction of the memory.
 #[test]
 fn checkpointed_dp_is_the_whole_table_dp_bit_for_bit() {
-    use emsopt_core::dp::{solve_dp1_within, solve_dp2_within, Dp2Settings, DpSettings};
-    use emsopt_core::dual::Dual;
+    use emsopt_core::case1::single::Single;
+    use emsopt_core::case2::dual::Dual;
     use emsopt_core::progress::Silent;
-    use emsopt_core::simulate::{simulate_dual, simulate_single};
-    use emsopt_core::single::Single;
+    use emsopt_core::{
+        case1::dp::{solve_dp1_within, DpSettings},
+        case2::dp::{solve_dp2_within, Dp2Settings},
+    };
+    use emsopt_core::{case1::simulate::simulate_single, case2::simulate::simulate_dual};
     let s = emsopt_io::scenario::Scenario::default()
         .build("t", std::path::Path::new("."))
         .unwrap();

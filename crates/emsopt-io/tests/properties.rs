@@ -1,13 +1,13 @@
 //! Properties over random feasible scenarios: the books close and the limits hold for every
 //! strategy, whatever the vehicle, battery, loads and cycle.
 
+use emsopt_core::case1::single::Single;
 use emsopt_core::case1::{Bl1Voltage, Rt1};
+use emsopt_core::case2::dual::Dual;
 use emsopt_core::case2::{Bl2, Rt2};
 use emsopt_core::cycle::{Cycle, MAX_GEAR};
 use emsopt_core::drive::{Drive, LoadProfile};
-use emsopt_core::dual::Dual;
-use emsopt_core::simulate::{simulate_dual, simulate_single};
-use emsopt_core::single::Single;
+use emsopt_core::{case1::simulate::simulate_single, case2::simulate::simulate_dual};
 use emsopt_io::scenario::Scenario;
 use proptest::prelude::*;
 use std::path::Path;

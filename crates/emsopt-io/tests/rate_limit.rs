@@ -170,7 +170,7 @@ fn dp2_refuses_the_rate_limit_and_a_bad_rate_is_named() {
 /// grid's points inside each step's admissible interval, plus its floor and the rate
 /// ceiling), with exact SOC: the minimum of fuel plus DP's terminal cost.
 fn brute_force(
-    net: emsopt_core::single::Single,
+    net: emsopt_core::case1::single::Single,
     k: usize,
     soc: f64,
     prev: Option<f64>,
@@ -202,8 +202,8 @@ fn brute_force(
 
 #[test]
 fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
-    use emsopt_core::dp_rate::{solve_dp_rate, DpRateSettings};
-    use emsopt_core::single::Single;
+    use emsopt_core::case1::dp_rate::{solve_dp_rate, DpRateSettings};
+    use emsopt_core::case1::single::Single;
     let mut s = unpolarised();
     // 2 A/s: the limit binds at every rise on a 30 A current grid.
     s.alternator.current_rate_limit_a_per_s = Some(2.0);
@@ -240,7 +240,8 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     // The forward pass picks one of the brute force's sequences: never below it, and equal
     // to it up to the cost-to-go's interpolation.
     let run =
-        emsopt_core::simulate::simulate_single(net, &mut dp.policy(), soc0, true, "DP1").unwrap();
+        emsopt_core::case1::simulate::simulate_single(net, &mut dp.policy(), soc0, true, "DP1")
+            .unwrap();
     let followed = run.totals.fuel_kg + terminal(run.soc_end);
     assert!(
         followed >= exact - 1e-12,
@@ -256,6 +257,6 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     assert!((rise - 2.0).abs() < 1e-9, "rose {rise} A");
 }
 
-fn currents_of(r: &emsopt_core::simulate::SingleRun) -> Vec<f64> {
+fn currents_of(r: &emsopt_core::case1::simulate::SingleRun) -> Vec<f64> {
     r.history.iter().flatten().map(|h| h.flows.i_alt).collect()
 }

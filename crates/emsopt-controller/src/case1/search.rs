@@ -8,8 +8,8 @@ use crate::minimiser::{first_min, refine_1d, Best, Linspace, SearchGrid};
 use crate::table::Curve;
 
 /// Candidates evaluated per pass of [`scan`] (its scratch lives on the stack): at most
-/// this many reach each call of its `visit`.
-pub const CHUNK: usize = 32;
+/// this many reach each call of its `visit`: the one lane width.
+pub use crate::minimiser::CHUNK;
 
 /// Every candidate of `set` through the step, in index order and in chunks:
 /// `visit(start, t_ice, i_bat)` with the engine torques (N·m, for

@@ -17,15 +17,15 @@
 //! running minimum over them in increasing current, plus one evaluation of the ceiling per
 //! column. A step costs about twice DP1's at the same grid sizes. The first step is free
 //! (no previous current), as in every forward simulation. Terminal cost, infeasible cost and
-//! forward pass are DP1's ([`crate::dp`]); the table is `(N+1)·n_soc·n_i` values, bounded by
+//! forward pass are DP1's ([`crate::case1::dp`]); the table is `(N+1)·n_soc·n_i` values, bounded by
 //! [`DpRateSettings::validate_for`] before anything is allocated.
 
+use crate::case1::single::Single;
 use crate::case1::SingleNet;
 use crate::case1::{SingleController, SingleDecision};
-use crate::dp::INFEASIBLE_KG;
+use crate::dp_layers::INFEASIBLE_KG;
 use crate::flows::Infeasible;
 use crate::minimiser::Linspace;
-use crate::single::Single;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -68,7 +68,7 @@ impl DpRateSettings {
             ("s_max", self.s_max),
             ("end_tolerance_pct", self.end_tolerance_pct),
         ] {
-            crate::dp::positive(name, v)?;
+            crate::dp_layers::positive(name, v)?;
         }
         for (name, v) in [
             ("soc_points", self.soc_points),
@@ -119,7 +119,7 @@ pub fn solve_dp_rate(
     st: &DpRateSettings,
     progress: &dyn crate::progress::Progress,
 ) -> crate::Result<DpRate> {
-    let soc = crate::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
+    let soc = crate::case1::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
     let steps = net.len();
     let i_top = (0..steps)
         .map(|k| net.point(k, soc0).view.step.i_alt_max)
@@ -127,7 +127,7 @@ pub fn solve_dp_rate(
         .max(1e-6);
     let current = Linspace::new(0.0, i_top, st.current_points);
     let (n, m) = (soc.len(), current.len());
-    let kappa = crate::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
+    let kappa = crate::case1::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
     let layer = n * m;
     let mut cost = vec![0.0; (steps + 1) * layer];
     for (i, row) in cost[steps * layer..].chunks_mut(m).enumerate() {

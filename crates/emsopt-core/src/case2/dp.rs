@@ -1,368 +1,17 @@
-//! DP1: backward dynamic programming for case study 1, the global optimum on the same
-//! model as every other strategy, to measure how far PMP and RT are from it.
-//!
-//! State: SOC on an even grid over a band around SOC(0). At each step and grid state the
-//! cost-to-go is `J_k(x) = min_u [ ṁ_fuel(u)·Δt + J_{k+1}(x − I_bat(u)·Δt/Q) ]` over the same
-//! candidate currents as the PMP search, with `J_{k+1}` interpolated linearly. Infeasible
-//! controls and states cost a large finite [`INFEASIBLE_KG`] (no ∞ or NaN arithmetic).
-//!
-//! **Final state.** A stiff quadratic terminal cost `J_N(x) = κ·(x − x0)²` with
-//! `κ = s_max·U_oc·Q / (Q_lhv·2·δ)`: smooth, so interpolating it creates no grid artefact,
-//! and stiff enough that the marginal fuel value of stored charge (equivalence factor up to
-//! `s_max`) moves the end point by at most `δ` (default 0.005 % SOC). The result is also
-//! reported corrected for its small ΔSOC, like every strategy.
-//!
-//! **Forward pass.** [`DpPolicy`] is a [`SingleController`]: at the actual SOC it minimises the
-//! same stage cost plus interpolated cost-to-go, so the trajectory is simulated by the same
-//! forward simulation as every other strategy. The state grid is swept in parallel
-//! (rayon); each state is computed independently, so the result does not depend on the
-//! number of threads.
+//! DP2: backward dynamic programming for case study 2 over SOC × U_c, with the
+//! alternator and DC/DC currents as controls; the cost-to-go is read bilinearly. The
+//! terminal cost, the infeasible cost and the forward pass are DP1's ([`crate::case1::dp`]).
 
-use crate::case1::{scan_first_min, SingleNet, CHUNK};
-use crate::case1::{SingleController, SingleDecision};
+use crate::case1::CHUNK;
 use crate::case2::{AltAxis, AltScan};
-use crate::dp_layers::{sweep, sweep_with, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
+use crate::dp_layers::{sweep_with, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
 use crate::minimiser::{first_min_of, Linspace, MAX_AXIS_POINTS};
-use crate::single::Single;
 use emsopt_controller::table::LastSegment;
 use serde::{Deserialize, Serialize};
 
-/// Cost of an infeasible control or state, kg: far above any cycle's fuel, finite.
-pub const INFEASIBLE_KG: f64 = 1.0e3;
-
-/// Settings of DP1.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DpSettings {
-    /// SOC grid points (≥ 3).
-    pub soc_points: usize,
-    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
-    pub band_pct: f64,
-    /// Candidate alternator currents per step, both bounds included.
-    pub control_points: usize,
-    /// Largest equivalence factor the terminal cost is stiff against.
-    pub s_max: f64,
-    /// Largest end-point shift that factor may cause, % SOC.
-    pub end_tolerance_pct: f64,
-}
-
-impl Default for DpSettings {
-    fn default() -> Self {
-        DpSettings {
-            soc_points: 1001,
-            band_pct: 4.0,
-            control_points: 101,
-            s_max: 5.0,
-            end_tolerance_pct: 0.005,
-        }
-    }
-}
-
-/// `v` a finite number above 0, or the parameter error naming `name`.
-pub(crate) fn positive(name: &str, v: f64) -> crate::Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(crate::Error::Parameter {
-            name: name.into(),
-            value: v,
-            problem: "must be a positive number".into(),
-        })
-    }
-}
-
-impl DpSettings {
-    /// Checks the settings.
-    pub fn validate(&self) -> crate::Result<()> {
-        positive("band_pct", self.band_pct)?;
-        positive("s_max", self.s_max)?;
-        positive("end_tolerance_pct", self.end_tolerance_pct)
-    }
-}
-
-/// DP1's backward recursion on its grid.
-#[derive(Clone, Copy, Debug)]
-struct Back1<'a> {
-    net: Single<'a>,
-    grid: Linspace,
-    controls: usize,
-    kappa: f64,
-    soc0: f64,
-}
-
-impl Backward for Back1<'_> {
-    fn per(&self) -> usize {
-        self.grid.len()
-    }
-
-    fn steps(&self) -> usize {
-        self.net.len()
-    }
-
-    fn terminal(&self, out: &mut [f64]) {
-        for (i, c) in out.iter_mut().enumerate() {
-            let d = self.grid.get(i) - self.soc0;
-            *c = self.kappa * d * d;
-        }
-    }
-
-    fn step(&self, k: usize, next: &[f64], out: &mut [f64]) {
-        sweep(out, |i| {
-            let p = self.net.point(k, self.grid.get(i));
-            best_control_fast(&p, &self.grid, next, self.controls).map_or(INFEASIBLE_KG, |(_, v)| v)
-        });
-    }
-}
-
-/// The cost-to-go of a solved DP1 (kept whole or checkpointed: [`Layers`]).
-#[derive(Clone, Debug)]
-pub struct Dp1<'a> {
-    back: Back1<'a>,
-    layers: Layers,
-}
-
-impl PartialEq for Dp1<'_> {
-    fn eq(&self, other: &Self) -> bool {
-        self.layers == other.layers
-            && self.back.grid == other.back.grid
-            && self.back.controls == other.back.controls
-    }
-}
-
-/// Solves DP1 backwards from the terminal cost around `soc0`.
-pub fn solve_dp1<'a>(net: Single<'a>, soc0: f64, st: &DpSettings) -> crate::Result<Dp1<'a>> {
-    solve_dp1_with(net, soc0, st, &crate::progress::Silent)
-}
-
-/// [`solve_dp1`], telling `progress` of every step of the backward pass.
-pub fn solve_dp1_with<'a>(
-    net: Single<'a>,
-    soc0: f64,
-    st: &DpSettings,
-    progress: &dyn crate::progress::Progress,
-) -> crate::Result<Dp1<'a>> {
-    solve_dp1_within(net, soc0, st, progress, WHOLE_TABLE_BYTES)
-}
-
-/// [`solve_dp1_with`], keeping the cost-to-go whole only within `budget_bytes` (else
-/// checkpoints, [`Layers`]): the same policy, bit for bit, either way.
-pub fn solve_dp1_within<'a>(
-    net: Single<'a>,
-    soc0: f64,
-    st: &DpSettings,
-    progress: &dyn crate::progress::Progress,
-    budget_bytes: usize,
-) -> crate::Result<Dp1<'a>> {
-    let back = Back1 {
-        net,
-        grid: soc_grid(&net, soc0, st.band_pct, st.soc_points),
-        controls: st.control_points,
-        kappa: terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct),
-        soc0,
-    };
-    let layers = Layers::solve(&back, budget_bytes, "DP1 backward pass (steps)", progress)?;
-    Ok(Dp1 { back, layers })
-}
-
-/// A DP's SOC grid: `points` even nodes over SOC(0) ± `band_pct` %, clipped to the
-/// battery's limits. Settings are validated at the edge; the floors only keep a bad value
-/// from dividing by 0.
-pub(crate) fn soc_grid(net: &Single, soc0: f64, band_pct: f64, points: usize) -> Linspace {
-    let b = net.battery;
-    let band = (band_pct / 100.0).max(1e-6);
-    Linspace::new(
-        (soc0 - band).max(b.soc_min),
-        (soc0 + band).min(b.soc_max),
-        points.max(3),
-    )
-}
-
-/// κ of the terminal cost `κ·(x − x0)²`, kg per unit SOC squared: stiff enough that stored
-/// charge priced at the equivalence factor `s_max` moves the end point by at most
-/// `end_tolerance_pct` % SOC.
-pub(crate) fn terminal_kappa(net: &Single, soc0: f64, s_max: f64, end_tolerance_pct: f64) -> f64 {
-    let b = net.battery;
-    let u_oc = b.at(soc0).u_oc;
-    let price = -lambda_from_s(s_max, u_oc, b.capacity_as) / net.drive.lhv_j_per_kg; // kg per unit SOC
-    price / (2.0 * (end_tolerance_pct / 100.0).max(1e-12))
-}
-
-/// `J(x)` interpolated on the grid (`j` holds one value per node); outside it, the edge
-/// value plus the infeasible cost. The indices are held to `j`'s length, so the optimiser
-/// drops the bounds checks (and the loops over candidates have no exit).
-#[inline(always)]
-fn interp(grid: &Linspace, j: &[f64], x: f64) -> f64 {
-    let n = j.len();
-    debug_assert_eq!(n, grid.len());
-    if n < 2 {
-        return f64::NAN;
-    }
-    let f = (x - grid.lo) / grid.spacing();
-    let edge = if f < 0.0 { j[0] } else { j[n - 1] };
-    let i = ((f as i64).max(0) as usize).min(n - 2);
-    let t = f - i as f64;
-    let v = j[i] + t * (j[i + 1] - j[i]);
-    if f >= -1e-9 && f <= (n - 1) as f64 + 1e-9 {
-        v
-    } else {
-        INFEASIBLE_KG + edge
-    }
-}
-
-/// [`interp`] in place: each `xs[k]` replaced by `J(xs[k])`, the same bits, in passes a
-/// block of [`CHUNK`] at a time: locate every point (vector lanes, the division included),
-/// read the two values of each (the one scalar pass), interpolate and apply the edge rule
-/// (vector lanes). The index is held to the grid's last segment before the conversion, as
-/// [`interp`]'s saturating cast and clamp give.
-#[inline(always)]
-fn interp_each(grid: &Linspace, j: &[f64], xs: &mut [f64]) {
-    let n = j.len();
-    debug_assert_eq!(n, grid.len());
-    if n < 2 {
-        xs.fill(f64::NAN);
-        return;
-    }
-    let (lo, h, last, top) = (grid.lo, grid.spacing(), LastSegment::of(n), (n - 1) as f64);
-    let (first_j, last_j) = (j[0], j[n - 1]);
-    let (mut seg, mut t, mut f) = ([0i32; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
-    let (mut a, mut b) = ([0.0; CHUNK], [0.0; CHUNK]);
-    for xs in xs.chunks_mut(CHUNK) {
-        let m = xs.len();
-        for k in 0..m {
-            let fk = (xs[k] - lo) / h;
-            let i = last.floor(fk);
-            (seg[k], t[k], f[k]) = (i, fk - f64::from(i), fk);
-        }
-        for k in 0..m {
-            let i = seg[k] as usize;
-            (a[k], b[k]) = (j[i.min(n - 2)], j[i.min(n - 2) + 1]);
-        }
-        for k in 0..m {
-            let v = a[k] + t[k] * (b[k] - a[k]);
-            let edge = if f[k] < 0.0 { first_j } else { last_j };
-            xs[k] = if f[k] >= -1e-9 && f[k] <= top + 1e-9 {
-                v
-            } else {
-                INFEASIBLE_KG + edge
-            };
-        }
-    }
-}
-
-crate::cpu::multiversion! {
-    /// [`best_control`] in the build the processor runs best ([`crate::cpu`]).
-    fn best_control_fast['a](
-        p: &SingleNet<'a>,
-        grid: &Linspace,
-        next: &[f64],
-        controls: usize,
-    ) -> Option<(f64, f64)> = best_control;
-}
-
-/// The control minimising stage fuel plus cost-to-go at one step, with its value.
-#[inline(always)]
-fn best_control(
-    p: &SingleNet,
-    grid: &Linspace,
-    next: &[f64],
-    controls: usize,
-) -> Option<(f64, f64)> {
-    let (lo, hi) = p.admissible().ok()?;
-    let set = Linspace::new(lo, hi, controls);
-    let factors = p.factors_for(set.n, lo, hi);
-    let (j, v) = match p.lean_even() {
-        Some(even) => argmin1(&even, p, &set, factors, grid, next),
-        None => argmin1(&p.lean(), p, &set, factors, grid, next),
-    };
-    (j != usize::MAX).then(|| (set.get(j), v))
-}
-
-/// [`best_control`]'s search: the index of the lowest stage fuel plus cost-to-go and its
-/// value, ties keeping the first; `usize::MAX` when no candidate is admissible.
-#[inline(always)]
-fn argmin1<C: emsopt_controller::table::Curve>(
-    lean: &emsopt_controller::case1::SingleSearchNet<C>,
-    p: &SingleNet,
-    set: &Linspace,
-    factors: emsopt_controller::case1::TorqueFactors,
-    grid: &Linspace,
-    next: &[f64],
-) -> (usize, f64) {
-    let dt = p.view.step.dt_s;
-    let q = p.capacity_as();
-    scan_first_min(
-        lean,
-        set,
-        factors,
-        #[inline(always)]
-        |_, cost, i_bat, v| {
-            for (x, &ib) in v.iter_mut().zip(i_bat) {
-                *x = p.soc - ib * dt / q;
-            }
-            interp_each(grid, next, v);
-            for (v, &c) in v.iter_mut().zip(cost) {
-                *v = if c < f64::INFINITY {
-                    c * dt + *v
-                } else {
-                    f64::INFINITY
-                };
-            }
-        },
-    )
-}
-
-impl<'a> Dp1<'a> {
-    /// Optimal cost-to-go from `soc` at step 0, kg (terminal cost included).
-    pub fn cost_at_start(&self, soc: f64) -> f64 {
-        interp(&self.back.grid, self.layers.kept(0).unwrap_or(&[]), soc)
-    }
-
-    /// How the cost-to-go is kept.
-    pub fn layers(&self) -> &Layers {
-        &self.layers
-    }
-
-    /// The policy that follows the tables.
-    pub fn policy(&self) -> DpPolicy<'_, 'a> {
-        DpPolicy {
-            dp: self,
-            segment: Segment::default(),
-        }
-    }
-}
-
-/// The forward pass of DP1 as a controller.
-#[derive(Clone, Debug)]
-pub struct DpPolicy<'d, 'a> {
-    dp: &'d Dp1<'a>,
-    segment: Segment,
-}
-
-impl SingleController for DpPolicy<'_, '_> {
-    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
-        let (back, grid) = (&self.dp.back, &self.dp.back.grid);
-        let next = self.segment.layer(&self.dp.layers, back, p.k + 1);
-        match best_control_fast(p, grid, next, back.controls) {
-            // Every control leaves the state grid or breaks a limit: say so, never follow it.
-            Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
-                soc: p.soc,
-                min: grid.lo,
-                max: grid.hi,
-            }),
-            Some((i, _)) => Ok(SingleDecision {
-                i_alt: i,
-                ..Default::default()
-            }),
-            None => Err(p.admissible().err().unwrap_or(Infeasible::Soc {
-                soc: p.soc,
-                min: grid.lo,
-                max: grid.hi,
-            })),
-        }
-    }
-}
+use crate::dp_layers::{positive, INFEASIBLE_KG};
 
 /// Settings of DP2 (case study 2: states SOC × U_c, controls I_alt × I_DC,o).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -414,7 +63,7 @@ impl Dp2Settings {
 /// DP2's backward recursion on its grid (states `n_soc × n_uc`, SOC index slowest).
 #[derive(Clone, Copy, Debug)]
 struct Back2<'a> {
-    net: crate::dual::Dual<'a>,
+    net: crate::case2::dual::Dual<'a>,
     soc: Linspace,
     u_c: Linspace,
     settings: Dp2Settings,
@@ -659,7 +308,7 @@ fn argmin2<C: emsopt_controller::table::Curve>(
 
 /// Solves DP2 backwards from the terminal cost around `(soc0, u_c0)`.
 pub fn solve_dp2<'a>(
-    net: crate::dual::Dual<'a>,
+    net: crate::case2::dual::Dual<'a>,
     soc0: f64,
     u_c0: f64,
     st: &Dp2Settings,
@@ -669,7 +318,7 @@ pub fn solve_dp2<'a>(
 
 /// [`solve_dp2`], telling `progress` of every step of the backward pass.
 pub fn solve_dp2_with<'a>(
-    net: crate::dual::Dual<'a>,
+    net: crate::case2::dual::Dual<'a>,
     soc0: f64,
     u_c0: f64,
     st: &Dp2Settings,
@@ -681,7 +330,7 @@ pub fn solve_dp2_with<'a>(
 /// [`solve_dp2_with`], keeping the cost-to-go whole only within `budget_bytes` (else
 /// checkpoints, [`Layers`]): the same policy, bit for bit, either way.
 pub fn solve_dp2_within<'a>(
-    net: crate::dual::Dual<'a>,
+    net: crate::case2::dual::Dual<'a>,
     soc0: f64,
     u_c0: f64,
     st: &Dp2Settings,
@@ -774,37 +423,10 @@ impl crate::case2::DualController for Dp2Policy<'_, '_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use emsopt_controller::minimiser::Linspace;
 
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(1000))]
-        /// A chunk of cost-to-go look-ups at once gives each look-up's bits: inside the
-        /// grid, at its nodes and ends, within the 1e-9 tolerance outside them, beyond them
-        /// (the edge value plus the infeasible cost), NaN, over lengths that cross a chunk.
-        #[test]
-        fn interp_each_is_interp_for_each_point(
-            xs in proptest::collection::vec(
-                proptest::prop_oneof![
-                    0.55f64..0.85,
-                    proptest::strategy::Just(0.6),
-                    proptest::strategy::Just(0.8),
-                    proptest::strategy::Just(0.6 - 1e-12),
-                    proptest::strategy::Just(0.8 + 1e-12),
-                    proptest::strategy::Just(f64::NAN),
-                    proptest::strategy::Just(f64::NEG_INFINITY),
-                ],
-                0..80,
-            ),
-            points in 2usize..9,
-        ) {
-            let grid = Linspace::new(0.6, 0.8, points);
-            let j: Vec<f64> = (0..grid.len()).map(|i| 0.3 + (i as f64 * 0.7).sin()).collect();
-            let mut each = xs.clone();
-            interp_each(&grid, &j, &mut each);
-            for (&x, &v) in xs.iter().zip(&each) {
-                proptest::prop_assert_eq!(v.to_bits(), interp(&grid, &j, x).to_bits(), "x = {}", x);
-            }
-        }
-
         /// DP2's bilinear look-up a chunk at a time gives each look-up's bits, at U_c inside,
         /// at and beyond the U_c grid too.
         #[test]

@@ -27,13 +27,13 @@
 //! before anything is allocated.
 
 use crate::battery::BRANCHES;
+use crate::case1::dp_rate::MAX_TABLE_BYTES;
+use crate::case1::single::Single;
 use crate::case1::SingleNet;
 use crate::case1::{SingleController, SingleDecision};
-use crate::dp::INFEASIBLE_KG;
-use crate::dp_rate::MAX_TABLE_BYTES;
+use crate::dp_layers::INFEASIBLE_KG;
 use crate::flows::Infeasible;
 use crate::minimiser::Linspace;
-use crate::single::Single;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -81,7 +81,7 @@ impl DpPolarisedSettings {
             ("s_max", self.s_max),
             ("end_tolerance_pct", self.end_tolerance_pct),
         ] {
-            crate::dp::positive(name, v)?;
+            crate::dp_layers::positive(name, v)?;
         }
         for (name, v, min) in [
             ("soc_points", self.soc_points, 3),
@@ -327,10 +327,10 @@ pub fn solve_dp_polarised(
     st: &DpPolarisedSettings,
     progress: &dyn crate::progress::Progress,
 ) -> crate::Result<DpPolarised> {
-    let soc = crate::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
+    let soc = crate::case1::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
     let pol = polarisation_axes(&net, soc0, &soc, st.polarisation_points);
     let steps = net.len();
-    let kappa = crate::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
+    let kappa = crate::case1::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
     let mut dp = DpPolarised {
         soc,
         pol,

@@ -1,0 +1,287 @@
+//! DP1: backward dynamic programming for case study 1, the global optimum on the same
+//! model as every other strategy, to measure how far PMP and RT are from it.
+//!
+//! State: SOC on an even grid over a band around SOC(0). At each step and grid state the
+//! cost-to-go is `J_k(x) = min_u [ ṁ_fuel(u)·Δt + J_{k+1}(x − I_bat(u)·Δt/Q) ]` over the same
+//! candidate currents as the PMP search, with `J_{k+1}` interpolated linearly. Infeasible
+//! controls and states cost a large finite [`INFEASIBLE_KG`] (no ∞ or NaN arithmetic).
+//!
+//! **Final state.** A stiff quadratic terminal cost `J_N(x) = κ·(x − x0)²` with
+//! `κ = s_max·U_oc·Q / (Q_lhv·2·δ)`: smooth, so interpolating it creates no grid artefact,
+//! and stiff enough that the marginal fuel value of stored charge (equivalence factor up to
+//! `s_max`) moves the end point by at most `δ` (default 0.005 % SOC). The result is also
+//! reported corrected for its small ΔSOC, like every strategy.
+//!
+//! **Forward pass.** [`DpPolicy`] is a [`SingleController`]: at the actual SOC it minimises the
+//! same stage cost plus interpolated cost-to-go, so the trajectory is simulated by the same
+//! forward simulation as every other strategy. The state grid is swept in parallel
+//! (rayon); each state is computed independently, so the result does not depend on the
+//! number of threads.
+
+use crate::case1::single::Single;
+use crate::case1::{scan_first_min, SingleNet};
+use crate::case1::{SingleController, SingleDecision};
+use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
+use crate::flows::Infeasible;
+use crate::hamiltonian::lambda_from_s;
+use crate::minimiser::Linspace;
+use serde::{Deserialize, Serialize};
+
+use crate::dp_layers::{interp, interp_each, positive, INFEASIBLE_KG};
+
+/// Settings of DP1.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DpSettings {
+    /// SOC grid points (≥ 3).
+    pub soc_points: usize,
+    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
+    pub band_pct: f64,
+    /// Candidate alternator currents per step, both bounds included.
+    pub control_points: usize,
+    /// Largest equivalence factor the terminal cost is stiff against.
+    pub s_max: f64,
+    /// Largest end-point shift that factor may cause, % SOC.
+    pub end_tolerance_pct: f64,
+}
+
+impl Default for DpSettings {
+    fn default() -> Self {
+        DpSettings {
+            soc_points: 1001,
+            band_pct: 4.0,
+            control_points: 101,
+            s_max: 5.0,
+            end_tolerance_pct: 0.005,
+        }
+    }
+}
+
+impl DpSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> crate::Result<()> {
+        positive("band_pct", self.band_pct)?;
+        positive("s_max", self.s_max)?;
+        positive("end_tolerance_pct", self.end_tolerance_pct)
+    }
+}
+
+/// DP1's backward recursion on its grid.
+#[derive(Clone, Copy, Debug)]
+struct Back1<'a> {
+    net: Single<'a>,
+    grid: Linspace,
+    controls: usize,
+    kappa: f64,
+    soc0: f64,
+}
+
+impl Backward for Back1<'_> {
+    fn per(&self) -> usize {
+        self.grid.len()
+    }
+
+    fn steps(&self) -> usize {
+        self.net.len()
+    }
+
+    fn terminal(&self, out: &mut [f64]) {
+        for (i, c) in out.iter_mut().enumerate() {
+            let d = self.grid.get(i) - self.soc0;
+            *c = self.kappa * d * d;
+        }
+    }
+
+    fn step(&self, k: usize, next: &[f64], out: &mut [f64]) {
+        sweep(out, |i| {
+            let p = self.net.point(k, self.grid.get(i));
+            best_control_fast(&p, &self.grid, next, self.controls).map_or(INFEASIBLE_KG, |(_, v)| v)
+        });
+    }
+}
+
+/// The cost-to-go of a solved DP1 (kept whole or checkpointed: [`Layers`]).
+#[derive(Clone, Debug)]
+pub struct Dp1<'a> {
+    back: Back1<'a>,
+    layers: Layers,
+}
+
+impl PartialEq for Dp1<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.layers == other.layers
+            && self.back.grid == other.back.grid
+            && self.back.controls == other.back.controls
+    }
+}
+
+/// Solves DP1 backwards from the terminal cost around `soc0`.
+pub fn solve_dp1<'a>(net: Single<'a>, soc0: f64, st: &DpSettings) -> crate::Result<Dp1<'a>> {
+    solve_dp1_with(net, soc0, st, &crate::progress::Silent)
+}
+
+/// [`solve_dp1`], telling `progress` of every step of the backward pass.
+pub fn solve_dp1_with<'a>(
+    net: Single<'a>,
+    soc0: f64,
+    st: &DpSettings,
+    progress: &dyn crate::progress::Progress,
+) -> crate::Result<Dp1<'a>> {
+    solve_dp1_within(net, soc0, st, progress, WHOLE_TABLE_BYTES)
+}
+
+/// [`solve_dp1_with`], keeping the cost-to-go whole only within `budget_bytes` (else
+/// checkpoints, [`Layers`]): the same policy, bit for bit, either way.
+pub fn solve_dp1_within<'a>(
+    net: Single<'a>,
+    soc0: f64,
+    st: &DpSettings,
+    progress: &dyn crate::progress::Progress,
+    budget_bytes: usize,
+) -> crate::Result<Dp1<'a>> {
+    let back = Back1 {
+        net,
+        grid: soc_grid(&net, soc0, st.band_pct, st.soc_points),
+        controls: st.control_points,
+        kappa: terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct),
+        soc0,
+    };
+    let layers = Layers::solve(&back, budget_bytes, "DP1 backward pass (steps)", progress)?;
+    Ok(Dp1 { back, layers })
+}
+
+/// A DP's SOC grid: `points` even nodes over SOC(0) ± `band_pct` %, clipped to the
+/// battery's limits. Settings are validated at the edge; the floors only keep a bad value
+/// from dividing by 0.
+pub(crate) fn soc_grid(net: &Single, soc0: f64, band_pct: f64, points: usize) -> Linspace {
+    let b = net.battery;
+    let band = (band_pct / 100.0).max(1e-6);
+    Linspace::new(
+        (soc0 - band).max(b.soc_min),
+        (soc0 + band).min(b.soc_max),
+        points.max(3),
+    )
+}
+
+/// κ of the terminal cost `κ·(x − x0)²`, kg per unit SOC squared: stiff enough that stored
+/// charge priced at the equivalence factor `s_max` moves the end point by at most
+/// `end_tolerance_pct` % SOC.
+pub(crate) fn terminal_kappa(net: &Single, soc0: f64, s_max: f64, end_tolerance_pct: f64) -> f64 {
+    let b = net.battery;
+    let u_oc = b.at(soc0).u_oc;
+    let price = -lambda_from_s(s_max, u_oc, b.capacity_as) / net.drive.lhv_j_per_kg; // kg per unit SOC
+    price / (2.0 * (end_tolerance_pct / 100.0).max(1e-12))
+}
+
+crate::cpu::multiversion! {
+    /// [`best_control`] in the build the processor runs best ([`crate::cpu`]).
+    fn best_control_fast['a](
+        p: &SingleNet<'a>,
+        grid: &Linspace,
+        next: &[f64],
+        controls: usize,
+    ) -> Option<(f64, f64)> = best_control;
+}
+
+/// The control minimising stage fuel plus cost-to-go at one step, with its value.
+#[inline(always)]
+fn best_control(
+    p: &SingleNet,
+    grid: &Linspace,
+    next: &[f64],
+    controls: usize,
+) -> Option<(f64, f64)> {
+    let (lo, hi) = p.admissible().ok()?;
+    let set = Linspace::new(lo, hi, controls);
+    let factors = p.factors_for(set.n, lo, hi);
+    let (j, v) = match p.lean_even() {
+        Some(even) => argmin1(&even, p, &set, factors, grid, next),
+        None => argmin1(&p.lean(), p, &set, factors, grid, next),
+    };
+    (j != usize::MAX).then(|| (set.get(j), v))
+}
+
+/// [`best_control`]'s search: the index of the lowest stage fuel plus cost-to-go and its
+/// value, ties keeping the first; `usize::MAX` when no candidate is admissible.
+#[inline(always)]
+fn argmin1<C: emsopt_controller::table::Curve>(
+    lean: &emsopt_controller::case1::SingleSearchNet<C>,
+    p: &SingleNet,
+    set: &Linspace,
+    factors: emsopt_controller::case1::TorqueFactors,
+    grid: &Linspace,
+    next: &[f64],
+) -> (usize, f64) {
+    let dt = p.view.step.dt_s;
+    let q = p.capacity_as();
+    scan_first_min(
+        lean,
+        set,
+        factors,
+        #[inline(always)]
+        |_, cost, i_bat, v| {
+            for (x, &ib) in v.iter_mut().zip(i_bat) {
+                *x = p.soc - ib * dt / q;
+            }
+            interp_each(grid, next, v);
+            for (v, &c) in v.iter_mut().zip(cost) {
+                *v = if c < f64::INFINITY {
+                    c * dt + *v
+                } else {
+                    f64::INFINITY
+                };
+            }
+        },
+    )
+}
+
+impl<'a> Dp1<'a> {
+    /// Optimal cost-to-go from `soc` at step 0, kg (terminal cost included).
+    pub fn cost_at_start(&self, soc: f64) -> f64 {
+        interp(&self.back.grid, self.layers.kept(0).unwrap_or(&[]), soc)
+    }
+
+    /// How the cost-to-go is kept.
+    pub fn layers(&self) -> &Layers {
+        &self.layers
+    }
+
+    /// The policy that follows the tables.
+    pub fn policy(&self) -> DpPolicy<'_, 'a> {
+        DpPolicy {
+            dp: self,
+            segment: Segment::default(),
+        }
+    }
+}
+
+/// The forward pass of DP1 as a controller.
+#[derive(Clone, Debug)]
+pub struct DpPolicy<'d, 'a> {
+    dp: &'d Dp1<'a>,
+    segment: Segment,
+}
+
+impl SingleController for DpPolicy<'_, '_> {
+    fn decide(&mut self, p: &SingleNet) -> Result<SingleDecision, Infeasible> {
+        let (back, grid) = (&self.dp.back, &self.dp.back.grid);
+        let next = self.segment.layer(&self.dp.layers, back, p.k + 1);
+        match best_control_fast(p, grid, next, back.controls) {
+            // Every control leaves the state grid or breaks a limit: say so, never follow it.
+            Some((_, v)) if v >= INFEASIBLE_KG => Err(Infeasible::Soc {
+                soc: p.soc,
+                min: grid.lo,
+                max: grid.hi,
+            }),
+            Some((i, _)) => Ok(SingleDecision {
+                i_alt: i,
+                ..Default::default()
+            }),
+            None => Err(p.admissible().err().unwrap_or(Infeasible::Soc {
+                soc: p.soc,
+                min: grid.lo,
+                max: grid.hi,
+            })),
+        }
+    }
+}
