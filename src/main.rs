@@ -1,11 +1,10 @@
 //! `emsopt`: the command-line program. Thin over `emsopt-io` and `emsopt-core`.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use emsopt_core::strategy::Case;
 use emsopt_core::vehicle::{wheel_energy, Vehicle};
 use emsopt_io::bundled;
-use emsopt_io::output::prepare_dir;
 use emsopt_io::runner::RunOptions;
 use emsopt_io::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -253,13 +252,6 @@ enum ScenarioCommand {
     },
 }
 
-fn create_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
-    prepare_dir(dir)?;
-    Ok(())
-}
-
 /// Writes the figures of a collation into `dir` and prints its summary.
 fn finish_sweep(dir: &Path, collated: &emsopt_io::sweep::Collated) -> Result<()> {
     emsopt_report::write_sweep_figures(dir, &collated.digest)?;
@@ -268,57 +260,14 @@ fn finish_sweep(dir: &Path, collated: &emsopt_io::sweep::Collated) -> Result<()>
     Ok(())
 }
 
-/// Says what binding a folder of an earlier sweep over the same base kept and moved.
-fn say_grown(bound: &emsopt_io::sweep::BoundDir) {
-    if let Some(g) = bound.grown() {
-        println!(
-            "the sweep changed over the same base: kept {} finished points{}",
-            g.kept,
-            if g.dropped > 0 {
-                format!(
-                    ", moved {} that are not among this run's points to {} (a value removed, a data file a point names changed, or a point now in another shard)",
-                    g.dropped,
-                    emsopt_io::sweep::DROPPED_JSONL
-                )
-            } else {
-                String::new()
-            }
-        );
-    }
-}
-
 fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     use emsopt_io::sweep::{self, Sweep};
+    let mut say = |note: &str| println!("{note}");
     if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
         let sw = Sweep::read(&file)?;
-        let sources = sweep::merge_sources(&sw, &dirs)?;
-        create_dir(&out)?;
-        let all: Vec<&sweep::Point> = sw.points.iter().collect();
-        let bound = sweep::BoundDir::open(&sw, &all, &out, args.fresh)?;
-        say_grown(&bound);
-        let m = sweep::collate_into(bound.path(), &sw, &all, &sources, sweep::Mode::Merge)?;
-        println!(
-            "merged {} of {} points from {} folders; {} missing, {} duplicate, {} not of this sweep",
-            m.found,
-            sw.points.len(),
-            dirs.len(),
-            m.missing.len(),
-            m.duplicate.len(),
-            m.foreign.len()
-        );
-        for (what, list) in [
-            ("missing", &m.missing),
-            ("duplicate", &m.duplicate),
-            ("not of this sweep", &m.foreign),
-        ] {
-            for k in list.iter().take(20) {
-                println!("  {what}: {k}");
-            }
-            if list.len() > 20 {
-                println!("  … and {} more {what}", list.len() - 20);
-            }
-        }
-        finish_sweep(bound.path(), &m)?;
+        let m = sweep::merge_into(&sw, &dirs, &out, args.fresh, &mut say)?;
+        print!("{}", m.merge_text(sw.points.len(), dirs.len()));
+        finish_sweep(&out, &m)?;
         if !m.is_complete() {
             anyhow::bail!(
                 "the merge is incomplete ({} missing, {} duplicate, {} not of this sweep, listed above); {} holds the {} points found",
@@ -339,46 +288,16 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&sw.plan()?)?);
         return Ok(());
     }
-    let (points, suffix) = match args.shard {
-        Some((k, n)) => {
-            println!("shard {k} of {n}");
-            (sw.shard(k, n), format!("_shard{k}-of-{n}"))
-        }
-        None => (sw.points.iter().collect(), String::new()),
-    };
-    let out = args.out.unwrap_or_else(|| {
-        let stem = file
-            .file_stem()
-            .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
-        file.with_file_name(format!("{stem}_sweep{suffix}"))
-    });
-    create_dir(&out)?;
-    let bound = sweep::BoundDir::open(&sw, &points, &out, args.fresh)?;
-    say_grown(&bound);
-    if !bound.locked() {
-        eprintln!(
-            "note: {} is on a file system without file locks: run one sweep into it at a time",
-            out.display()
-        );
+    if let Some((k, n)) = args.shard {
+        println!("shard {k} of {n}");
     }
-    let t0 = std::time::Instant::now();
-    let report = sweep::run(&sw, &points, &bound, bars)?;
-    let secs = t0.elapsed().as_secs_f64();
-    println!(
-        "{} points: ran {} ({} failed), skipped {} already done; {:.1} s{}",
-        points.len(),
-        report.ran,
-        report.failed,
-        report.skipped,
-        secs,
-        if report.ran > 0 {
-            format!(", {:.0} points/min", report.ran as f64 / secs * 60.0)
-        } else {
-            String::new()
-        }
-    );
-    let collated = sweep::write_outputs(&bound, &sw, &points)?;
-    finish_sweep(bound.path(), &collated)
+    let points = sweep::points_of(&sw, args.shard);
+    let out = args
+        .out
+        .unwrap_or_else(|| sweep::default_out(&file, args.shard));
+    let done = sweep::run_into(&sw, &points, &out, args.fresh, bars, &mut say)?;
+    println!("{}", done.to_text(points.len()));
+    finish_sweep(&out, &done.collated)
 }
 
 /// A case study by its number, 1 or 2.
@@ -448,14 +367,9 @@ fn main() -> ExitCode {
 fn cpu_from_env() -> Result<()> {
     match std::env::var("EMSOPT_CPU") {
         Err(std::env::VarError::NotPresent) => Ok(()),
-        Ok(v) if v == "auto" => Ok(()),
-        Ok(v) if v == "baseline" => {
-            emsopt_core::cpu::set_baseline_only(true);
-            Ok(())
-        }
-        Ok(v) => anyhow::bail!(
-            "EMSOPT_CPU = {v:?}: use \"baseline\" (the SSE2 build of the hot loops only) or \"auto\" (the best this processor runs; the same as leaving it unset)"
-        ),
+        Ok(v) => emsopt_core::cpu::Choice::parse(&v)
+            .map(emsopt_core::cpu::Choice::apply)
+            .map_err(|e| anyhow::anyhow!("EMSOPT_CPU = {e}; unset is auto")),
         Err(e) => anyhow::bail!("EMSOPT_CPU: {e}: use \"baseline\" or \"auto\""),
     }
 }

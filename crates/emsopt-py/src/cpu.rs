@@ -8,16 +8,9 @@ use pyo3::prelude::*;
 /// only) or `"auto"` (the best this processor runs, the default).
 #[pyfunction]
 pub fn set_cpu(build: &str) -> PyResult<()> {
-    match build {
-        "auto" => emsopt_core::cpu::set_baseline_only(false),
-        "baseline" => emsopt_core::cpu::set_baseline_only(true),
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "cpu build {other:?}: use \"baseline\" (the SSE2 build of the hot loops only) or \"auto\" (the best this processor runs)"
-            )))
-        }
-    }
-    Ok(())
+    emsopt_core::cpu::Choice::parse(build)
+        .map(emsopt_core::cpu::Choice::apply)
+        .map_err(|e| PyValueError::new_err(format!("cpu build {e}")))
 }
 
 /// The build of the hot loops that runs now: `"avx2"` or `"baseline"`.

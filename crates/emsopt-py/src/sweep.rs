@@ -157,23 +157,11 @@ fn into_folder(
     threads: Option<usize>,
     watch: &dyn emsopt_core::progress::Progress,
 ) -> PyResult<Vec<sweeps::PointRecord>> {
-    let points: Vec<&sweeps::Point> = match shard {
-        Some((k, n)) => sw.shard(k, n),
-        None => sw.points.iter().collect(),
-    };
-    std::fs::create_dir_all(dir).map_err(|cause| {
-        errors::io(emsopt_io::Error::Io {
-            path: dir.display().to_string(),
-            action: "cannot create the sweep folder",
-            cause,
-        })
-    })?;
-    let bound = sweeps::BoundDir::open(sw, &points, dir, fresh).map_err(errors::io)?;
-    sweeps::on_threads(&sw.label, threads, || {
-        sweeps::run(sw, &points, &bound, watch)
+    let points = sweeps::points_of(sw, shard);
+    let done = sweeps::on_threads(&sw.label, threads, || {
+        sweeps::run_into(sw, &points, dir, fresh, watch, &mut |_| {})
     })
     .map_err(errors::io)?;
-    let collated = sweeps::write_outputs(&bound, sw, &points).map_err(errors::io)?;
-    emsopt_report::write_sweep_figures(dir, &collated.digest).map_err(errors::report)?;
-    sweeps::finished_records(&points, &bound).map_err(errors::io)
+    emsopt_report::write_sweep_figures(dir, &done.collated.digest).map_err(errors::report)?;
+    sweeps::finished_records(&points, dir).map_err(errors::io)
 }

@@ -32,6 +32,7 @@
 
 pub mod analysis;
 pub mod collate;
+pub mod folder;
 pub mod parquet;
 
 pub use analysis::{
@@ -39,6 +40,7 @@ pub use analysis::{
     SweepSummary,
 };
 pub use collate::{collate_into, table_head, table_rows, Collated, Mode};
+pub use folder::{binding_notes, default_out, merge_into, points_of, run_into, FolderRun};
 
 use crate::error::{Error, Result};
 use crate::output::Summary;
@@ -1490,14 +1492,14 @@ impl Sweep {
     }
 }
 
-/// The records of `points` in the bound folder, one per point in point order, after a
-/// [`run`]; an error names how many points are still missing (a run that stopped early).
-pub fn finished_records(points: &[&Point], dir: &BoundDir) -> Result<Vec<PointRecord>> {
-    let records = load_records(&dir.path().join(RESULTS_JSONL), true)?;
+/// The records of `points` in the folder `dir`, one per point in point order, after a
+/// [`run_into`]; an error names how many points are still missing (a run that stopped early).
+pub fn finished_records(points: &[&Point], dir: &Path) -> Result<Vec<PointRecord>> {
+    let records = load_records(&dir.join(RESULTS_JSONL), false)?;
     let (records, missing, _, _) = collate(points, records);
     if !missing.is_empty() {
         return Err(Error::Scenario {
-            path: dir.path().display().to_string(),
+            path: dir.display().to_string(),
             problem: format!(
                 "{} of {} points are still missing (the run stopped early); rerun to finish them",
                 missing.len(),
@@ -1506,15 +1508,6 @@ pub fn finished_records(points: &[&Point], dir: &BoundDir) -> Result<Vec<PointRe
         });
     }
     Ok(records)
-}
-
-/// Writes a run's outputs into its bound folder: `results.jsonl` (sorted), `results.csv`,
-/// `results.parquet` and `sweep_summary.json` of `points` ([`collate_into`], streaming);
-/// an error names how many points are still missing (a run that stopped early). The
-/// figures are the report crate's, from [`Collated::digest`].
-pub fn write_outputs(dir: &BoundDir, sweep: &Sweep, points: &[&Point]) -> Result<Collated> {
-    let own = dir.path().join(RESULTS_JSONL);
-    collate_into(dir.path(), sweep, points, &[own], Mode::Run)
 }
 
 /// `K/N` with 1 ≤ K ≤ N.
