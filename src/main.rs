@@ -262,7 +262,14 @@ fn finish_sweep(dir: &Path, collated: &emsopt_io::sweep::Collated) -> Result<()>
 
 fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     use emsopt_io::sweep::{self, Sweep};
-    let mut say = |note: &str| println!("{note}");
+    // What binding kept goes with the run's report; a warning to stderr.
+    let mut say = |note: &str| {
+        if note.starts_with("note:") {
+            eprintln!("{note}")
+        } else {
+            println!("{note}")
+        }
+    };
     if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
         let sw = Sweep::read(&file)?;
         let m = sweep::merge_into(&sw, &dirs, &out, args.fresh, &mut say)?;

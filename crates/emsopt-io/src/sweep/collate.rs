@@ -453,6 +453,28 @@ mod tests {
     }
 
     #[test]
+    fn a_merge_that_finds_nothing_writes_empty_tables() {
+        let d = tempfile::tempdir().unwrap();
+        let sw = Sweep::parse(
+            "s.toml",
+            "strategies = [\"BL1\"]\n[axes]\n\"battery.capacity_ah\" = [40, 60]\n",
+            d.path(),
+        )
+        .unwrap();
+        let points: Vec<&Point> = sw.points.iter().collect();
+        let none = d.path().join("none.jsonl");
+        let m = collate_into(d.path(), &sw, &points, &[none], Mode::Merge).unwrap();
+        assert_eq!((m.found, m.missing.len()), (0, 2));
+        let csv = std::fs::read_to_string(d.path().join(RESULTS_CSV)).unwrap();
+        assert_eq!(csv, "point_index,point,battery.capacity_ah,error\n");
+        let reader =
+            SerializedFileReader::new(std::fs::File::open(d.path().join(RESULTS_PARQUET)).unwrap())
+                .unwrap();
+        assert_eq!(reader.metadata().file_metadata().num_rows(), 0);
+        assert_eq!(reader.get_row_iter(None).unwrap().count(), 0);
+    }
+
+    #[test]
     fn a_run_with_points_missing_writes_nothing() {
         let d = tempfile::tempdir().unwrap();
         let sw = Sweep::parse(

@@ -218,7 +218,8 @@ impl<W: std::io::Write + Send> ParquetTable<W> {
 
     /// Writes the last row group and the footer, and gives the writer back.
     pub fn finish(mut self) -> Result<W> {
-        if !self.rows.is_multiple_of(ROW_GROUP_ROWS) || self.rows == 0 {
+        // A table of no rows is a file of no row groups.
+        if !self.rows.is_multiple_of(ROW_GROUP_ROWS) {
             self.flush()?;
         }
         let err = fail(&self.label);
