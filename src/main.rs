@@ -272,9 +272,10 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     };
     if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
         let sw = Sweep::read(&file)?;
-        let m = sweep::merge_into(&sw, &dirs, &out, args.fresh, &mut say)?;
+        let merged = sweep::merge_into(&sw, &dirs, &out, args.fresh, &mut say)?;
+        let m = &merged.collated;
         print!("{}", m.merge_text(sw.points.len(), dirs.len()));
-        finish_sweep(&out, &m)?;
+        finish_sweep(merged.folder.path(), m)?;
         if !m.is_complete() {
             anyhow::bail!(
                 "the merge is incomplete ({} missing, {} duplicate, {} not of this sweep, listed above); {} holds the {} points found",
@@ -304,7 +305,7 @@ fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
         .unwrap_or_else(|| sweep::default_out(&file, args.shard));
     let done = sweep::run_into(&sw, &points, &out, args.fresh, bars, &mut say)?;
     println!("{}", done.to_text(points.len()));
-    finish_sweep(&out, &done.collated)
+    finish_sweep(done.folder.path(), &done.collated)
 }
 
 /// A case study by its number, 1 or 2.

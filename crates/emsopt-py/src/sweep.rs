@@ -163,5 +163,7 @@ fn into_folder(
     })
     .map_err(errors::io)?;
     emsopt_report::write_sweep_figures(dir, &done.collated.digest).map_err(errors::report)?;
-    sweeps::finished_records(&points, dir).map_err(errors::io)
+    let records = sweeps::finished_records(&points, dir).map_err(errors::io);
+    drop(done);
+    records
 }

@@ -65,9 +65,11 @@ fn create(dir: &Path) -> Result<()> {
     crate::output::prepare_dir(dir)
 }
 
-/// What [`run_into`] did.
-#[derive(Clone, Debug)]
+/// What [`run_into`] did, and the folder, still locked.
+#[derive(Debug)]
 pub struct FolderRun {
+    /// The folder, locked and bound until this is dropped: write the figures first.
+    pub folder: BoundDir,
     /// The points run now, skipped and failed.
     pub report: RunReport,
     /// Wall-clock time of the points' run, s.
@@ -118,22 +120,32 @@ pub fn run_into(
     let own = bound.path().join(super::RESULTS_JSONL);
     let collated = collate_into(bound.path(), sweep, points, &[own], Mode::Run)?;
     Ok(FolderRun {
+        folder: bound,
         report,
         seconds,
         collated,
     })
 }
 
+/// What [`merge_into`] wrote, and the folder, still locked.
+#[derive(Debug)]
+pub struct FolderMerge {
+    /// The folder, locked and bound until this is dropped: write the figures first.
+    pub folder: BoundDir,
+    /// What was found and written; what is missing, duplicated or foreign
+    /// ([`Collated::is_complete`]).
+    pub collated: Collated,
+}
+
 /// Merges the shards' folders `dirs` of `sweep` into `out` (created if missing, bound as a
-/// run's folder is): refuses a folder of another sweep ([`merge_sources`]); what is missing,
-/// duplicated or foreign is in the result ([`Collated::is_complete`]).
+/// run's folder is): refuses a folder of another sweep ([`merge_sources`]).
 pub fn merge_into(
     sweep: &Sweep,
     dirs: &[PathBuf],
     out: &Path,
     fresh: bool,
     say: &mut dyn FnMut(&str),
-) -> Result<Collated> {
+) -> Result<FolderMerge> {
     let sources = merge_sources(sweep, dirs)?;
     create(out)?;
     let all: Vec<&Point> = sweep.points.iter().collect();
@@ -141,7 +153,11 @@ pub fn merge_into(
     for n in binding_notes(&bound) {
         say(&n);
     }
-    collate_into(bound.path(), sweep, &all, &sources, Mode::Merge)
+    let collated = collate_into(bound.path(), sweep, &all, &sources, Mode::Merge)?;
+    Ok(FolderMerge {
+        folder: bound,
+        collated,
+    })
 }
 
 impl Collated {

@@ -40,7 +40,9 @@ pub use analysis::{
     SweepSummary,
 };
 pub use collate::{collate_into, table_head, table_rows, Collated, Mode};
-pub use folder::{binding_notes, default_out, merge_into, points_of, run_into, FolderRun};
+pub use folder::{
+    binding_notes, default_out, merge_into, points_of, run_into, FolderMerge, FolderRun,
+};
 
 use crate::error::{Error, Result};
 use crate::output::Summary;
