@@ -131,9 +131,8 @@ impl Figure {
     /// [`PNG_SCALE`] times its size, so the PNG shows exactly what the SVG does.
     pub fn to_png(&self) -> Result<Vec<u8>> {
         let svg = self.to_svg()?;
-        let resolvers = font::usvg_resolvers();
-        let tree = resvg::usvg::Tree::from_str(&svg, font::usvg_options(), &resolvers)
-            .map_err(|e| self.err(e))?;
+        let tree =
+            resvg::usvg::Tree::from_str(&svg, font::usvg_options()).map_err(|e| self.err(e))?;
         let (w, h) = (self.size.0 * PNG_SCALE, self.size.1 * PNG_SCALE);
         let mut pixmap = resvg::tiny_skia::Pixmap::new(w, h)
             .ok_or_else(|| self.err(format!("cannot make a {w} × {h} px image")))?;
@@ -156,8 +155,8 @@ impl Figure {
         let mut enc = png::Encoder::new(&mut out, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Balanced);
-        enc.set_filter(png::Filter::Paeth);
+        enc.set_compression(png::Compression::Default);
+        enc.set_filter(png::FilterType::Paeth);
         let mut writer = enc.write_header().map_err(|e| self.err(e))?;
         writer.write_image_data(&rgb).map_err(|e| self.err(e))?;
         writer.finish().map_err(|e| self.err(e))?;

@@ -23,31 +23,17 @@ pub fn register() {
     });
 }
 
-/// Options for rasterising SVG with resvg: the bundled font's family by default.
-pub fn usvg_options() -> &'static resvg::usvg::Options {
-    static OPTIONS: OnceLock<resvg::usvg::Options> = OnceLock::new();
-    OPTIONS.get_or_init(|| resvg::usvg::Options {
-        font_family: "DejaVu Sans".into(),
-        ..Default::default()
+/// Options for rasterising SVG with resvg: the bundled font, standing for `sans-serif`.
+pub fn usvg_options() -> &'static resvg::usvg::Options<'static> {
+    static OPTIONS: OnceLock<resvg::usvg::Options<'static>> = OnceLock::new();
+    OPTIONS.get_or_init(|| {
+        let mut o = resvg::usvg::Options::default();
+        let db = o.fontdb_mut();
+        db.load_font_data(DEJAVU_SANS.to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        o.font_family = "DejaVu Sans".into();
+        o
     })
-}
-
-/// The fonts resvg draws text with: the bundled font alone, standing for `sans-serif` (no
-/// system font is ever read, so a figure is the same on every machine).
-pub fn usvg_resolvers() -> resvg::usvg::Resolvers<'static> {
-    static FONTS: OnceLock<resvg::usvg::FontdbResolver> = OnceLock::new();
-    let fonts = FONTS.get_or_init(|| {
-        resvg::usvg::FontdbResolver::new(|| {
-            let mut db = resvg::usvg::fontdb::Database::new();
-            db.load_font_data(DEJAVU_SANS.to_vec());
-            db.set_sans_serif_family("DejaVu Sans");
-            db
-        })
-    });
-    resvg::usvg::Resolvers {
-        font: fonts,
-        ..Default::default()
-    }
 }
 
 #[cfg(test)]

@@ -73,8 +73,7 @@ fn the_default_report_renders_into_valid_files() {
     ] {
         let svg = std::fs::read_to_string(d.path().join(format!("{stem}.svg"))).unwrap();
         // Valid SVG: a full SVG parser reads it.
-        let resolvers = resvg::usvg::Resolvers::default();
-        let tree = resvg::usvg::Tree::from_str(&svg, &resvg::usvg::Options::default(), &resolvers)
+        let tree = resvg::usvg::Tree::from_str(&svg, &resvg::usvg::Options::default())
             .unwrap_or_else(|e| panic!("{stem}.svg: {e}"));
         assert!(tree.size().width() >= 1000.0, "{stem}.svg too small");
         // Valid PNG of twice the SVG's size.
@@ -82,7 +81,7 @@ fn the_default_report_renders_into_valid_files() {
         let mut reader = png::Decoder::new(std::io::BufReader::new(png))
             .read_info()
             .unwrap_or_else(|e| panic!("{stem}.png: {e}"));
-        let mut buf = vec![0; reader.output_buffer_size().expect("a PNG of a sane size")];
+        let mut buf = vec![0; reader.output_buffer_size()];
         let info = reader.next_frame(&mut buf).unwrap();
         assert_eq!(info.width as f32, tree.size().width() * PNG_SCALE as f32);
         // Not blank: some pixels are dark (text, axes).
