@@ -263,12 +263,9 @@ fn finish_sweep(dir: &Path, collated: &emsopt_io::sweep::Collated) -> Result<()>
 fn sweep(args: SweepArgs, bars: &Bars) -> Result<()> {
     use emsopt_io::sweep::{self, Sweep};
     // What binding kept goes with the run's report; a warning to stderr.
-    let mut say = |note: &str| {
-        if note.starts_with("note:") {
-            eprintln!("{note}")
-        } else {
-            println!("{note}")
-        }
+    let mut say = |note: &sweep::Note| match note {
+        sweep::Note::Grown(t) => println!("{t}"),
+        sweep::Note::Unlocked(t) => eprintln!("{t}"),
     };
     if let Some(SweepCommand::Merge { file, dirs, out }) = args.command {
         let sw = Sweep::read(&file)?;

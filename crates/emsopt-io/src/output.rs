@@ -20,21 +20,13 @@ fn io(action: &'static str, p: &Path) -> impl FnOnce(std::io::Error) -> Error {
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename.
+/// Writes `bytes` to `path` through a temporary file and a rename ([`AtomicFile`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .map_or("out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    use std::io::Write as _;
+    let mut f = AtomicFile::create(path)?;
     // A failed write (a full disk) leaves no temporary file, and the error names the output.
-    std::fs::write(&tmp, bytes).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io("cannot write", path)(e)
-    })?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io("cannot rename the temporary file into place", path)(e)
-    })
+    f.write_all(bytes).map_err(io("cannot write", path))?;
+    f.commit()
 }
 
 /// A file written through a temporary file beside it (buffered), renamed into place by

@@ -248,23 +248,27 @@ pub fn collate_into(
     let mut jsonl = AtomicFile::create(&dir.join(RESULTS_JSONL))?;
     let mut csv_file = AtomicFile::create(&dir.join(RESULTS_CSV))?;
     let mut parquet_file = AtomicFile::create(&dir.join(RESULTS_PARQUET))?;
+    let [jsonl_name, csv_name, parquet_name] =
+        [&jsonl, &csv_file, &parquet_file].map(|f| f.path().display().to_string());
+    let write_err = |path: &str| {
+        let path = path.to_string();
+        move |cause| Error::Io {
+            path,
+            action: "cannot write",
+            cause,
+        }
+    };
     let csv_err = |e: csv::Error| Error::Scenario {
-        path: dir.join(RESULTS_CSV).display().to_string(),
+        path: csv_name.clone(),
         problem: e.to_string(),
     };
-    let parquet_label = dir.join(RESULTS_PARQUET).display().to_string();
     let mut digest = Digest::new(&sweep.axes);
     let mut missing = Vec::new();
     {
         let mut csv = csv::Writer::from_writer(&mut csv_file);
         csv.write_record(&head).map_err(csv_err)?;
         let mut table =
-            ParquetTable::new(&mut parquet_file, &head, &column_kinds, 2, &parquet_label)?;
-        let jsonl_err = |cause| Error::Io {
-            path: dir.join(RESULTS_JSONL).display().to_string(),
-            action: "cannot write",
-            cause,
-        };
+            ParquetTable::new(&mut parquet_file, &head, &column_kinds, 2, &parquet_name)?;
         for (p, slot) in points.iter().zip(&slots) {
             let Some(slot) = *slot else {
                 missing.push(p.key.clone());
@@ -272,11 +276,13 @@ pub fn collate_into(
             };
             let r = sources.read(slot)?;
             let line = serde_json::to_string(&r).map_err(|e| Error::Scenario {
-                path: dir.join(RESULTS_JSONL).display().to_string(),
+                path: jsonl_name.clone(),
                 problem: format!("cannot represent the record of {}: {e}", r.point),
             })?;
-            jsonl.write_all(line.as_bytes()).map_err(jsonl_err)?;
-            jsonl.write_all(b"\n").map_err(jsonl_err)?;
+            jsonl
+                .write_all(line.as_bytes())
+                .and_then(|()| jsonl.write_all(b"\n"))
+                .map_err(write_err(&jsonl_name))?;
             for row in table_rows(&sweep.axes, &fields, &r) {
                 csv.write_record(row.iter().map(cell_text))
                     .map_err(csv_err)?;
@@ -284,11 +290,7 @@ pub fn collate_into(
             }
             digest.push(&r);
         }
-        csv.flush().map_err(|cause| Error::Io {
-            path: dir.join(RESULTS_CSV).display().to_string(),
-            action: "cannot write",
-            cause,
-        })?;
+        csv.flush().map_err(write_err(&csv_name))?;
         table.finish()?;
     }
     drop(sources);

@@ -28,12 +28,21 @@ pub fn default_out(file: &Path, shard: Option<(usize, usize)>) -> PathBuf {
     file.with_file_name(format!("{stem}_sweep{suffix}"))
 }
 
+/// Something a user should hear before a sweep runs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Note {
+    /// What binding did: the records growing kept and moved (with the run's report).
+    Grown(String),
+    /// A warning: the folder has no file locks.
+    Unlocked(String),
+}
+
 /// What a user should hear about binding `bound`, before anything runs: what growing kept
 /// and moved, and a folder without file locks.
-pub fn binding_notes(bound: &BoundDir) -> Vec<String> {
+pub fn binding_notes(bound: &BoundDir) -> Vec<Note> {
     let mut notes = Vec::new();
     if let Some(g) = bound.grown() {
-        notes.push(format!(
+        notes.push(Note::Grown(format!(
             "the sweep changed over the same base: kept {} finished points{}",
             g.kept,
             if g.dropped > 0 {
@@ -44,13 +53,13 @@ pub fn binding_notes(bound: &BoundDir) -> Vec<String> {
             } else {
                 String::new()
             }
-        ));
+        )));
     }
     if !bound.locked() {
-        notes.push(format!(
+        notes.push(Note::Unlocked(format!(
             "note: {} is on a file system without file locks: run one sweep into it at a time",
             bound.path().display()
-        ));
+        )));
     }
     notes
 }
@@ -107,12 +116,12 @@ pub fn run_into(
     dir: &Path,
     fresh: bool,
     progress: &dyn Progress,
-    say: &mut dyn FnMut(&str),
+    say: &mut dyn FnMut(&Note),
 ) -> Result<FolderRun> {
     create(dir)?;
     let bound = BoundDir::open(sweep, points, dir, fresh)?;
-    for n in binding_notes(&bound) {
-        say(&n);
+    for n in &binding_notes(&bound) {
+        say(n);
     }
     let t0 = std::time::Instant::now();
     let report = run(sweep, points, &bound, progress)?;
@@ -144,14 +153,14 @@ pub fn merge_into(
     dirs: &[PathBuf],
     out: &Path,
     fresh: bool,
-    say: &mut dyn FnMut(&str),
+    say: &mut dyn FnMut(&Note),
 ) -> Result<FolderMerge> {
     let sources = merge_sources(sweep, dirs)?;
     create(out)?;
     let all: Vec<&Point> = sweep.points.iter().collect();
     let bound = BoundDir::open(sweep, &all, out, fresh)?;
-    for n in binding_notes(&bound) {
-        say(&n);
+    for n in &binding_notes(&bound) {
+        say(n);
     }
     let collated = collate_into(bound.path(), sweep, &all, &sources, Mode::Merge)?;
     Ok(FolderMerge {

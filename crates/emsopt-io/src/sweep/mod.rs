@@ -41,7 +41,7 @@ pub use analysis::{
 };
 pub use collate::{collate_into, table_head, table_rows, Collated, Mode};
 pub use folder::{
-    binding_notes, default_out, merge_into, points_of, run_into, FolderMerge, FolderRun,
+    binding_notes, default_out, merge_into, points_of, run_into, FolderMerge, FolderRun, Note,
 };
 
 use crate::error::{Error, Result};
