@@ -55,6 +55,14 @@ pub enum Error {
     #[error("shooting: {0}")]
     Shooting(String),
 
+    /// A strategy cannot run on this model: a DP whose grid would need a state it does not
+    /// carry. The study keeps the other strategies' results.
+    #[error("{strategy}: {why}")]
+    Refused {
+        strategy: crate::strategy::Strategy,
+        why: String,
+    },
+
     /// The caller stopped the work ([`crate::progress::Progress::cancelled`]).
     #[error("cancelled by the caller")]
     Cancelled,

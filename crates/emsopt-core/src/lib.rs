@@ -19,7 +19,10 @@
 //!   and supercapacitor: the dual net, its simulation, OPTI2, DP2). Each starts with the
 //!   controller crate's module of the same name, re-exported, so that `case1::Rt1` and
 //!   `case1::opti::solve_opti1` sit side by side. No shared module imports a case's folder
-//!   but for the step types the controller crate defines.
+//!   but for the step types the controller crate defines;
+//! - the strategies of a study: [`study`] (the [`study::Solve`] trait each case's strategy
+//!   types implement, the [`study::Context`] they run on, a run of either case), the one
+//!   module besides [`cpu`] that names both cases.
 //!
 //! What a controller in the car runs lives in the no_std `emsopt-controller` crate and is
 //! re-exported here as it is: [`case`], [`case1`] and [`case2`] (each case's net at one step,
@@ -43,6 +46,7 @@ pub mod progress;
 pub mod shooting;
 pub mod simulate;
 pub mod strategy;
+pub mod study;
 pub mod supercap;
 pub mod table;
 pub mod vehicle;

@@ -255,7 +255,7 @@ impl EmsoptController {
 
     /// The law of `case` from the `initial` state.
     fn law(setup: &Setup, view: StepView, case: Case, (soc0, u_c0): (f64, f64)) -> Law {
-        let sc = &setup.scenario;
+        let sc = setup;
         match case {
             Case::Single => Law::Single(setup.rt1(soc0)),
             Case::Dual => {
@@ -368,7 +368,7 @@ impl EmsoptController {
                 format!("no admissible control: {e}"),
             )
         };
-        let sc = &self.setup.scenario;
+        let sc = &self.setup;
         let soc = m.battery_soc;
         // The polarisation is the controller's own estimate, integrated from the currents
         // it decided (an open-loop observer: in a replay, the very values of the run).
@@ -395,7 +395,8 @@ impl EmsoptController {
             Law::Single(rt) => {
                 // `emsopt run` searches with cached torque factors; here each step is
                 // searched once, so they are computed as the search goes: the same bits.
-                let factors = TorqueFactors::computed(sc.strategies.grid.points.max(2));
+                let factors =
+                    TorqueFactors::computed(self.setup.scenario.strategies.grid.points.max(2));
                 let p = SingleNet::new(0, view, soc, bat, limits).with_factors(factors);
                 let p = self.i_alt_prev.map_or(p, |i| p.after(i));
                 if standstill.is_none() {

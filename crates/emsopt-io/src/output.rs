@@ -402,7 +402,7 @@ battery's s.";
 pub fn correction_price(study: &Study, case: Case) -> (f64, &'static str) {
     // Only a converged optimum's equivalence factor is a price.
     let usable =
-        |r: &&StrategyResult| r.strategy.method != Method::Optimal || r.converged != Some(false);
+        |r: &&StrategyResult| r.strategy.method != Method::Optimal || r.converged() != Some(false);
     let of = |method: Method| {
         study
             .results
@@ -415,8 +415,8 @@ pub fn correction_price(study: &Study, case: Case) -> (f64, &'static str) {
         .iter()
         .filter(usable)
         .find(|r| r.strategy.method == Method::Optimal)
-        .and_then(|r| r.s);
-    if let Some(s) = of(Method::Optimal).and_then(|r| r.s) {
+        .and_then(|r| r.s());
+    if let Some(s) = of(Method::Optimal).and_then(|r| r.s()) {
         (s, "OPTI's equivalence factor")
     } else if let Some(s) = any_opti {
         (
@@ -444,7 +444,7 @@ pub fn supercap_price(study: &Study) -> (f64, &'static str) {
         .results
         .iter()
         .find(|r| r.strategy == Strategy::OPTI2)
-        .and_then(|r| r.s_supercap)
+        .and_then(|r| r.s_supercap())
         .map_or_else(
             || {
                 (
@@ -468,7 +468,7 @@ impl Summary {
         let density = setup.powertrain.engine.fuel_density_kg_m3;
         let dist_km = setup.drive.distance_m() / 1000.0;
         let price = |case: Case| correction_price(study, case);
-        let sc = &setup.scenario.supercap;
+        let sc = &setup.supercap;
         let emissions = setup.drive.has_emissions();
         let priced = setup.powertrain.engine.emission_weights.any();
         let of = |method: Method, case: Case| {
@@ -537,10 +537,10 @@ impl Summary {
                     correction_factor: s_corr,
                     correction_factor_supercap: (r.case() == Case::Dual).then_some(s_sc),
                     corrected_saving_pct: base.map(|(_, b)| (1.0 - corr_g / 1e3 / b) * 100.0),
-                    lambda_j: r.lambda,
-                    s: r.s,
-                    iterations: r.iterations,
-                    converged: r.converged,
+                    lambda_j: r.lambda(),
+                    s: r.s(),
+                    iterations: r.iterations(),
+                    converged: r.converged(),
                     gap_to_dp_pct: dp(r.case()).map(|d| (corr_g / d - 1.0) * 100.0),
                     alternator_kj: t.alternator_e_j / 1e3,
                     alternator_braking_share_pct: if t.alternator_e_j > 0.0 {
@@ -778,7 +778,7 @@ pub fn for_each_row(setup: &Setup, r: &StrategyResult, mut f: impl FnMut(&crate:
             }
         }
         Run::Dual(run) => {
-            let sc = &setup.scenario.supercap;
+            let sc = &setup.supercap;
             for (s, rec) in steps.zip(run.history.iter().flatten()) {
                 let (fl, d) = (&rec.flows, &rec.decision);
                 let ran = emsopt_core::simulate::as_run(s, rec.engine);
@@ -865,10 +865,12 @@ pub fn write_all(
 mod tests {
     use super::*;
     use crate::scenario::Scenario;
-    use crate::study::{Run, StrategyResult};
+    use crate::study::{Detail, Run, StrategyResult};
+    use emsopt_core::case1::opti::Opti1Detail;
     use emsopt_core::case1::simulate::simulate_single;
     use emsopt_core::case1::single::Single;
     use emsopt_core::case1::Bl1Voltage;
+    use emsopt_core::case2::opti::Opti2Detail;
 
     #[test]
     fn only_a_converged_optimum_prices_stored_energy() {
@@ -882,12 +884,24 @@ mod tests {
             strategy,
             run: Run::Single(run.clone()),
             solve_time_ms: 0.0,
-            lambda: None,
-            s,
-            iterations: None,
-            other_side: None,
-            converged,
-            s_supercap: None,
+            detail: match (s, converged) {
+                (Some(s1), Some(converged)) if strategy == Strategy::OPTI1 => {
+                    Detail::Opti1(Opti1Detail {
+                        lambda1_j: 0.0,
+                        s1,
+                        iterations: 1,
+                        other_side: (!converged).then_some((s1, 0.0, 0.0)),
+                    })
+                }
+                (Some(s1), Some(converged)) => Detail::Opti2(Opti2Detail {
+                    lambda1_j: 0.0,
+                    s1,
+                    iterations: 1,
+                    converged,
+                    s2_end: f64::NAN,
+                }),
+                _ => Detail::None,
+            },
         };
         let study = Study {
             results: vec![

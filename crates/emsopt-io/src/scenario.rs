@@ -9,7 +9,14 @@ use crate::error::{Error, Result};
 use crate::readers::{self, BatteryEdge, EngineSpecEdge};
 use emsopt_core::alternator::{Alternator, ClawPoleModel};
 use emsopt_core::battery::Battery;
-use emsopt_core::case1::opti::Opti1Settings;
+use emsopt_core::case1::bl1::Bl1Strategy;
+use emsopt_core::case1::dp::Dp1Strategy;
+use emsopt_core::case1::opti::{Opti1Settings, Opti1Strategy};
+use emsopt_core::case1::rt1::Rt1Strategy;
+use emsopt_core::case2::bl2::Bl2Strategy;
+use emsopt_core::case2::dp::Dp2Strategy;
+use emsopt_core::case2::opti::Opti2Strategy;
+use emsopt_core::case2::rt2::Rt2Strategy;
 use emsopt_core::case2::{Bl2Settings, Rt2Gains};
 use emsopt_core::cycle::Cycle;
 use emsopt_core::drive::{Drive, LoadProfile, Powertrain};
@@ -22,10 +29,12 @@ use emsopt_core::minimiser::DualSearchGrid;
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::strategy::{Case, Method, Strategy};
+use emsopt_core::study::{Model, Solve, Start};
 use emsopt_core::supercap::{Dcdc, Supercap, Validate};
 use emsopt_core::vehicle::{Vehicle, ROAD_LOAD_FAMILIES};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A whole study.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -1721,30 +1730,63 @@ pub struct Setup {
     pub battery: Battery,
     /// The drive (cycle through powertrain, with loads).
     pub drive: Drive,
+    /// The supercapacitor (case 2).
+    pub supercap: Supercap,
+    /// The DC/DC converter (case 2).
+    pub dcdc: Dcdc,
+    /// The initial states, SI.
+    pub start: Start,
+    /// The strategies `strategies.run` names, in its order, each with its settings.
+    pub strategies: Vec<Arc<dyn Solve>>,
     /// Provenance lines for outputs.
     pub provenance: Vec<String>,
 }
 
 impl Setup {
-    /// RT1 with the scenario's gains and grid and the set point `soc0` (fraction): the one
-    /// constructor of the law that the study, the C ABI, the FMU and Python call.
+    /// The resolved model, borrowed: what a study's strategies run on.
+    pub fn model(&self) -> Model<'_> {
+        Model {
+            powertrain: &self.powertrain,
+            drive: &self.drive,
+            battery: &self.battery,
+            supercap: &self.supercap,
+            dcdc: &self.dcdc,
+            start: self.start,
+        }
+    }
+
+    /// RT1 with the scenario's gains and grid and the set point `soc0` (fraction), by
+    /// [`Rt1Strategy::controller`], the one constructor of the law that the study, the C ABI,
+    /// the FMU and Python call.
     pub fn rt1(&self, soc0: f64) -> emsopt_core::case1::Rt1 {
-        let st = &self.scenario.strategies;
-        emsopt_core::case1::Rt1::new(
-            st.rt1,
-            soc0,
-            self.battery.at(soc0).u_oc,
-            self.battery.capacity_as,
-            st.grid,
-        )
+        self.scenario
+            .strategies
+            .rt1_strategy()
+            .controller(&self.battery, soc0)
     }
 
     /// RT2 with the scenario's gains and grid, its set points the state of `start` (the
-    /// net at the first step): the one constructor the study, the C ABI, the FMU and Python
-    /// call.
+    /// net at the first step), by [`Rt2Strategy::controller`].
     pub fn rt2(&self, start: &emsopt_core::case2::DualNet) -> emsopt_core::case2::Rt2 {
-        let st = &self.scenario.strategies;
-        emsopt_core::case2::Rt2::new(st.rt2, start, 0.0, st.grid2)
+        self.scenario.strategies.rt2_strategy().controller(start)
+    }
+}
+
+impl StrategiesSection {
+    /// RT1 with this section's gains and grid.
+    pub fn rt1_strategy(&self) -> Rt1Strategy {
+        Rt1Strategy {
+            gains: self.rt1,
+            grid: self.grid,
+        }
+    }
+
+    /// RT2 with this section's gains and grid.
+    pub fn rt2_strategy(&self) -> Rt2Strategy {
+        Rt2Strategy {
+            gains: self.rt2,
+            grid: self.grid2,
+        }
     }
 }
 
@@ -1978,15 +2020,68 @@ impl Scenario {
                 self.dcdc.current_max_a
             ));
         }
+        let start = Start {
+            soc_case1: self.initial.soc_case1_pct / 100.0,
+            soc_case2: self.initial.soc_case2_pct / 100.0,
+            u_c_v: self.initial.supercap_voltage_v,
+        };
+        let model = Model {
+            powertrain: &powertrain,
+            drive: &drive,
+            battery: &battery,
+            supercap: &self.supercap,
+            dcdc: &self.dcdc,
+            start,
+        };
+        let strategies = self.resolve_strategies(label, &model)?;
         Ok(Setup {
-            scenario: this,
             label: label.to_string(),
             cycle,
+            supercap: this.supercap.clone(),
+            dcdc: this.dcdc.clone(),
+            scenario: this,
             powertrain,
             battery,
             drive,
+            start,
+            strategies,
             provenance,
         })
+    }
+
+    /// The strategies `strategies.run` names, each the type that runs it with its settings
+    /// from this scenario: the one place a strategy's name becomes its type. DP1's grids are
+    /// checked against `model` here, before any strategy runs.
+    fn resolve_strategies(&self, label: &str, model: &Model<'_>) -> Result<Vec<Arc<dyn Solve>>> {
+        let st = &self.strategies;
+        st.run
+            .iter()
+            .map(|s| -> Result<Arc<dyn Solve>> {
+                Ok(match (s.method, s.case) {
+                    (Method::Baseline, Case::Single) => Arc::new(Bl1Strategy {
+                        setpoint_v: st.bl1.setpoint(),
+                    }),
+                    (Method::Optimal, Case::Single) => {
+                        Arc::new(Opti1Strategy(self.opti1_settings()))
+                    }
+                    (Method::LambdaControl, Case::Single) => Arc::new(st.rt1_strategy()),
+                    (Method::DynamicProgramming, Case::Single) => {
+                        let dp1 = Dp1Strategy {
+                            dp: st.dp,
+                            dp_rate: st.dp_rate,
+                            dp_polarised: st.dp_polarised,
+                        };
+                        dp1.validate_for(model)
+                            .map_err(Error::model_in(label, "strategies"))?;
+                        Arc::new(dp1)
+                    }
+                    (Method::Baseline, Case::Dual) => Arc::new(Bl2Strategy(st.bl2)),
+                    (Method::Optimal, Case::Dual) => Arc::new(Opti2Strategy(self.opti2_settings())),
+                    (Method::LambdaControl, Case::Dual) => Arc::new(st.rt2_strategy()),
+                    (Method::DynamicProgramming, Case::Dual) => Arc::new(Dp2Strategy(st.dp2)),
+                })
+            })
+            .collect()
     }
 
     /// The checks that need the model: the initial states within the battery's and the

@@ -3,45 +3,11 @@
 use crate::error::{Error, Result};
 use crate::scenario::Setup;
 use emsopt_core::case1::dp::{solve_dp1, DpSettings};
-use emsopt_core::case1::opti::solve_opti1_with;
+use emsopt_core::case1::simulate::simulate_single;
 use emsopt_core::case1::single::{Single, TorqueFactorCache};
-use emsopt_core::case1::{Bl1, Bl1Voltage};
-use emsopt_core::case2::dual::Dual;
-use emsopt_core::case2::Bl2;
-use emsopt_core::hamiltonian::lambda_from_s;
-use emsopt_core::strategy::{Case, Method, Strategy};
-use emsopt_core::{
-    case1::simulate::{simulate_single, SingleRun},
-    case2::simulate::{simulate_dual, DualRun},
-    simulate::Totals,
-};
-
-/// A run of either case study.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Run {
-    /// Case study 1.
-    Single(SingleRun),
-    /// Case study 2.
-    Dual(DualRun),
-}
-
-impl Run {
-    /// Totals.
-    pub fn totals(&self) -> &Totals {
-        match self {
-            Run::Single(r) => &r.totals,
-            Run::Dual(r) => &r.totals,
-        }
-    }
-
-    /// `SOC(T) − SOC(0)`, fraction.
-    pub fn delta_soc(&self) -> f64 {
-        match self {
-            Run::Single(r) => r.delta_soc(),
-            Run::Dual(r) => r.delta_soc(),
-        }
-    }
-}
+use emsopt_core::simulate::Totals;
+use emsopt_core::strategy::{Case, Strategy};
+pub use emsopt_core::study::{Detail, Run};
 use std::time::Instant;
 
 /// One strategy's result.
@@ -53,34 +19,19 @@ pub struct StrategyResult {
     pub run: Run,
     /// Wall time of the solve, ms (the only figure that varies between runs).
     pub solve_time_ms: f64,
-    /// Constant co-state (OPTI1) or final estimate (RT1), J.
-    pub lambda: Option<f64>,
-    /// The matching equivalence factor.
-    pub s: Option<f64>,
-    /// Shooting evaluations (OPTI1).
-    pub iterations: Option<usize>,
-    /// For OPTI1 when ΔSOC(s1) jumps over zero: the other side (s1, ΔSOC, corrected fuel kg).
-    pub other_side: Option<(f64, f64, f64)>,
-    /// For OPTI2: whether both tolerances were met.
-    pub converged: Option<bool>,
-    /// For OPTI2: the supercapacitor's equivalence factor at the cycle's end, the price a
-    /// net change of its energy is corrected at ([`emsopt_core::case2::opti::Opti2::s2_end`]).
-    pub s_supercap: Option<f64>,
+    /// What the strategy reports beyond the run (OPTI's co-states and passes, RT's final
+    /// estimate), in its own type.
+    pub detail: Detail,
 }
 
 impl StrategyResult {
-    /// A result with no co-state, iterations or convergence flag.
+    /// A result with nothing beyond its run.
     pub fn new(strategy: Strategy, run: Run) -> Self {
         StrategyResult {
             strategy,
             run,
             solve_time_ms: 0.0,
-            lambda: None,
-            s: None,
-            iterations: None,
-            other_side: None,
-            converged: None,
-            s_supercap: None,
+            detail: Detail::None,
         }
     }
 
@@ -97,6 +48,37 @@ impl StrategyResult {
     /// The strategy's case study.
     pub fn case(&self) -> Case {
         self.strategy.case
+    }
+
+    /// Constant co-state (OPTI) or final estimate (RT) of the battery, J.
+    pub fn lambda(&self) -> Option<f64> {
+        self.detail.lambda1_j()
+    }
+
+    /// The matching equivalence factor s1.
+    pub fn s(&self) -> Option<f64> {
+        self.detail.s1()
+    }
+
+    /// Full passes of the cycle an OPTI used.
+    pub fn iterations(&self) -> Option<usize> {
+        self.detail.iterations()
+    }
+
+    /// For OPTI1 when ΔSOC(s1) jumps over zero: the other side (s1, ΔSOC, corrected fuel kg).
+    pub fn other_side(&self) -> Option<(f64, f64, f64)> {
+        self.detail.other_side()
+    }
+
+    /// For an OPTI: whether its tolerances were met.
+    pub fn converged(&self) -> Option<bool> {
+        self.detail.converged()
+    }
+
+    /// For OPTI2: the supercapacitor's equivalence factor at the cycle's end, the price a
+    /// net change of its energy is corrected at ([`emsopt_core::case2::opti::Opti2::s2_end`]).
+    pub fn s_supercap(&self) -> Option<f64> {
+        self.detail.s_supercap()
     }
 }
 
@@ -250,263 +232,45 @@ pub fn run_keeping(
     history: bool,
     progress: &dyn emsopt_core::progress::Progress,
 ) -> Result<Study> {
-    let sc = &setup.scenario;
-    let points = sc.strategies.grid.points;
-    let cache = cache_fits(setup, points).then(|| TorqueFactorCache::new(&setup.drive, points));
-    let net = searched(setup, cache.as_ref(), points);
-    let dual = Dual {
-        drive: &setup.drive,
-        battery: &setup.battery,
-        supercap: &sc.supercap,
-        dcdc: &sc.dcdc,
-    };
-    let mut results = Vec::new();
-    let mut failures = Vec::new();
-    let ctx = Context {
-        setup,
-        net,
-        dual,
-        progress,
-        history,
-    };
-    for &strategy in &sc.strategies.run {
-        let t0 = Instant::now();
-        if progress.cancelled() {
-            return Err(Error::Cancelled);
-        }
-        // One strategy's failure (a shooting that finds no admissible trial, DP refusing a
-        // rate limit) ends that strategy only; a stop asked for ends the study.
-        match ctx.run(strategy) {
-            Ok(r) => results.push(StrategyResult {
-                solve_time_ms: t0.elapsed().as_secs_f64() * 1e3,
-                ..r
-            }),
-            Err(_) if progress.cancelled() => return Err(Error::Cancelled),
-            Err(e) => failures.push(Failure {
-                strategy,
-                error: e.to_string(),
-            }),
-        }
-    }
-    Ok(Study { results, failures })
-}
-
-/// Largest search cache a study builds, bytes: beyond (a trip of more than about 83 000
-/// steps at 101 candidates, 23 h at 1 s), the torque factors are computed as each search
-/// goes: the same bits, for more time per search.
-pub const SEARCH_CACHE_BUDGET_BYTES: usize = 64 << 20;
-
-/// Whether the search cache of `points` candidates fits [`SEARCH_CACHE_BUDGET_BYTES`].
-fn cache_fits(setup: &Setup, points: usize) -> bool {
-    setup
-        .drive
-        .len()
-        .checked_mul(points.max(2) * std::mem::size_of::<f64>())
-        .is_some_and(|b| b <= SEARCH_CACHE_BUDGET_BYTES)
-}
-
-/// The case-1 plant with the torque factors of a `points` search: from `cache`, else computed.
-fn searched<'a>(
-    setup: &'a Setup,
-    cache: Option<&'a TorqueFactorCache>,
-    points: usize,
-) -> Single<'a> {
-    let plain = Single::new(&setup.drive, &setup.battery);
-    match cache {
-        Some(c) => plain.with_cache(c),
-        None => plain.with_computed_factors(points),
-    }
-}
-
-/// What every strategy of a study runs on.
-struct Context<'a> {
-    setup: &'a Setup,
-    /// Case 1's net, with the search cache of `strategies.grid`.
-    net: Single<'a>,
-    /// Case 2's net.
-    dual: Dual<'a>,
-    progress: &'a dyn emsopt_core::progress::Progress,
-    /// Keep the per-step histories.
-    history: bool,
-}
-
-impl Context<'_> {
-    /// Runs `strategy` with the scenario's settings; the result's time is not yet set.
-    fn run(&self, strategy: Strategy) -> Result<StrategyResult> {
-        let Context {
-            setup,
-            net,
-            dual,
-            progress,
-            history,
-        } = *self;
-        let sc = &setup.scenario;
-        let name = strategy.name();
-        let failed = || Error::model(format!("{}: strategy {name}", setup.label));
-        let one = |run| StrategyResult::new(strategy, Run::Single(run));
-        let two = |run| StrategyResult::new(strategy, Run::Dual(run));
-        let soc0 = sc.initial.soc_case1_pct / 100.0;
-        let soc2 = sc.initial.soc_case2_pct / 100.0;
-        let polarised = setup.battery.polarisation.is_some();
-        if setup.drive.start_stop.is_some()
-            && strategy == Strategy::DP1
-            && setup.powertrain.alternator.rate_limit_a_per_s.is_finite()
-        {
-            return Err(Error::Scenario {
-                path: setup.label.clone(),
-                problem: "DP1: start-stop's engine state and the alternator's rate limit would both be states of DP1's grid; DP1 carries one of them, not both: leave alternator.rate_limit_a_per_s out, start_stop.enabled = false, or DP1 out of the run".into(),
-            });
-        }
-        if strategy.method == Method::DynamicProgramming && polarised {
-            let why = match strategy.case {
-                Case::Dual => Some("DP2 does not carry the battery's polarisation (SOC × U_c × two branches would be a 4-D grid), so it is no reference on this plant; docs/model.md measures DP over the polarisation. Leave battery.polarisation.enabled off for DP2, or DP2 out of the run"),
-                Case::Single if setup.powertrain.alternator.rate_limit_a_per_s.is_finite() => Some("DP1 carries the battery's polarisation or the alternator's rate limit as extra states, not both; leave one of them out, or DP1 out of the run"),
-                Case::Single => None,
-            };
-            if let Some(why) = why {
-                return Err(Error::Scenario {
-                    path: setup.label.clone(),
-                    problem: format!("{name}: {why}"),
-                });
+    let points = setup.scenario.strategies.grid.points;
+    let model = setup.model();
+    emsopt_core::study::with_context(model, points, history, progress, |ctx| {
+        let mut results = Vec::new();
+        let mut failures = Vec::new();
+        for solver in &setup.strategies {
+            let strategy = solver.strategy();
+            let t0 = Instant::now();
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            // One strategy's failure (a shooting that finds no admissible trial, DP refusing
+            // a rate limit) ends that strategy only; a stop asked for ends the study.
+            match solver.run(ctx) {
+                Ok(o) => results.push(StrategyResult {
+                    strategy,
+                    run: o.run,
+                    solve_time_ms: t0.elapsed().as_secs_f64() * 1e3,
+                    detail: o.detail,
+                }),
+                Err(_) if progress.cancelled() => return Err(Error::Cancelled),
+                Err(e) => failures.push(Failure {
+                    strategy,
+                    error: failed(setup, strategy, e).to_string(),
+                }),
             }
         }
-        let u_c0 = sc.initial.supercap_voltage_v;
-        let rate_limited = setup.powertrain.alternator.rate_limit_a_per_s.is_finite();
-        Ok(match (strategy.method, strategy.case) {
-            (Method::Baseline, Case::Single) => match sc.strategies.bl1.setpoint() {
-                None => one(simulate_single(net, &mut Bl1, soc0, history, name).map_err(failed())?),
-                Some(setpoint_v) => {
-                    one(
-                        simulate_single(net, &mut Bl1Voltage { setpoint_v }, soc0, history, name)
-                            .map_err(failed())?,
-                    )
-                }
-            },
-            (Method::Optimal, Case::Single) => {
-                let o =
-                    solve_opti1_with(net, soc0, &sc.opti1_settings(), progress).map_err(failed())?;
-                StrategyResult {
-                    lambda: Some(o.lambda1),
-                    s: Some(o.s1),
-                    iterations: Some(o.iterations),
-                    other_side: o.other_side,
-                    converged: Some(o.other_side.is_none()),
-                    ..one(o.run)
-                }
-            }
-            (Method::LambdaControl, Case::Single) => {
-                let u_oc = setup.battery.at(soc0).u_oc;
-                let mut c = setup.rt1(soc0);
-                let run = simulate_single(net, &mut c, soc0, history, name).map_err(failed())?;
-                let s_end = c.law.control.estimate(run.soc_end);
-                StrategyResult {
-                    lambda: Some(lambda_from_s(s_end, u_oc, setup.battery.capacity_as)),
-                    s: Some(s_end),
-                    ..one(run)
-                }
-            }
-            (Method::DynamicProgramming, Case::Single) if rate_limited => {
-                // The previous current is a state: DP over SOC × current.
-                let st = sc.strategies.dp_rate;
-                st.validate_for(setup.drive.len())
-                    .map_err(Error::model_in(setup.label.clone(), "strategies.dp_rate"))?;
-                let plain = Single::new(&setup.drive, &setup.battery);
-                let dp = emsopt_core::case1::dp_rate::solve_dp_rate(plain, soc0, &st, progress)
-                    .map_err(failed())?;
-                one(
-                    simulate_single(plain, &mut dp.policy(), soc0, history, name)
-                        .map_err(failed())?,
-                )
-            }
-            (Method::DynamicProgramming, Case::Single) if polarised => {
-                // The branches' voltages are states: DP over SOC × the polarisation.
-                let st = sc.strategies.dp_polarised;
-                let plain = Single::new(&setup.drive, &setup.battery);
-                let branches =
-                    emsopt_core::case1::dp_polarised::active_branch_count(&setup.battery);
-                let engines = emsopt_core::dp_stop::engine_states(setup.drive.start_stop.is_some());
-                st.validate_for_engines(setup.drive.len(), branches, engines)
-                    .map_err(Error::model_in(
-                        setup.label.clone(),
-                        "strategies.dp_polarised",
-                    ))?;
-                let dp = emsopt_core::case1::dp_polarised::solve_dp_polarised(
-                    plain, soc0, &st, progress,
-                )
-                .map_err(failed())?;
-                one(
-                    simulate_single(plain, &mut dp.policy(), soc0, history, name)
-                        .map_err(failed())?,
-                )
-            }
-            (Method::DynamicProgramming, Case::Single) => {
-                let st = sc.strategies.dp;
-                let own;
-                let dnet = if st.control_points == sc.strategies.grid.points {
-                    net
-                } else {
-                    let n = st.control_points;
-                    own = cache_fits(setup, n).then(|| TorqueFactorCache::new(&setup.drive, n));
-                    searched(setup, own.as_ref(), n)
-                };
-                let dp = emsopt_core::case1::dp::solve_dp1_with(dnet, soc0, &st, progress)
-                    .map_err(failed())?;
-                one(simulate_single(dnet, &mut dp.policy(), soc0, history, name)
-                    .map_err(failed())?)
-            }
-            (Method::DynamicProgramming, Case::Dual) if rate_limited => {
-                return Err(Error::Scenario {
-                    path: setup.label.clone(),
-                    problem: "DP2: DP2 does not model the alternator's rate limit (its current would be a third state; DP1 does, over SOC × current); leave alternator.current_rate_limit_a_per_s out, or DP2 out of the run".into(),
-                });
-            }
-            (Method::DynamicProgramming, Case::Dual) => {
-                let dp = emsopt_core::case2::dp::solve_dp2_with(
-                    dual,
-                    soc2,
-                    u_c0,
-                    &sc.strategies.dp2,
-                    progress,
-                )
-                .map_err(failed())?;
-                two(
-                    simulate_dual(dual, &mut dp.policy(), soc2, u_c0, history, name)
-                        .map_err(failed())?,
-                )
-            }
-            (Method::Baseline, Case::Dual) => {
-                let mut c = Bl2::new(sc.strategies.bl2);
-                two(simulate_dual(dual, &mut c, soc2, u_c0, history, name).map_err(failed())?)
-            }
-            (Method::Optimal, Case::Dual) => {
-                let o = emsopt_core::case2::opti::solve_opti2_with(
-                    dual,
-                    soc2,
-                    u_c0,
-                    &sc.opti2_settings(),
-                    progress,
-                )
-                .map_err(failed())?;
-                StrategyResult {
-                    lambda: Some(o.lambda1),
-                    s: Some(o.s.0),
-                    iterations: Some(o.iterations),
-                    converged: Some(o.converged),
-                    s_supercap: o.s2_end.is_finite().then_some(o.s2_end),
-                    ..two(o.run)
-                }
-            }
-            (Method::LambdaControl, Case::Dual) => {
-                let mut c = setup.rt2(&dual.point(0, soc2, u_c0));
-                let run =
-                    simulate_dual(dual, &mut c, soc2, u_c0, history, name).map_err(failed())?;
-                let s_end = c.law.battery.estimate(run.soc_end);
-                StrategyResult {
-                    lambda: Some(-s_end * c.law.scale1),
-                    s: Some(s_end),
-                    ..two(run)
-                }
-            }
-        })
+        Ok(Study { results, failures })
+    })
+}
+
+/// A strategy's error as the study reports it: a refusal names the scenario, any other
+/// failure the scenario and the strategy.
+fn failed(setup: &Setup, strategy: Strategy, e: emsopt_core::Error) -> Error {
+    match e {
+        emsopt_core::Error::Refused { .. } => Error::Scenario {
+            path: setup.label.clone(),
+            problem: e.to_string(),
+        },
+        e => Error::model(format!("{}: strategy {}", setup.label, strategy.name()))(e),
     }
 }

@@ -272,7 +272,7 @@ fn runs_are_deterministic() {
     let b = emsopt_io::study::run(&setup()).unwrap();
     for (x, y) in a.results.iter().zip(&b.results) {
         assert_eq!(x.run, y.run);
-        assert_eq!(x.lambda, y.lambda);
+        assert_eq!(x.lambda(), y.lambda());
     }
 }
 

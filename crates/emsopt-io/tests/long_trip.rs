@@ -37,7 +37,7 @@ fn a_three_hour_trip_runs_every_case1_strategy() {
     let names: Vec<&str> = run.results.iter().map(|r| r.name()).collect();
     assert_eq!(names, ["BL1", "OPTI1", "RT1"]);
     let opti = &run.results[1];
-    assert_eq!(opti.converged, Some(true));
+    assert_eq!(opti.converged(), Some(true));
     let dsoc = |r: &study::StrategyResult| match &r.run {
         Run::Single(x) => x.delta_soc(),
         Run::Dual(x) => x.delta_soc(),

@@ -84,7 +84,7 @@ fn every_strategy_respects_the_rate_limit_and_it_costs_fuel() {
     let lhv = setup.drive.lhv_j_per_kg;
     let (a, b) = (&run.results[1], &free.results[1]);
     assert_eq!(a.strategy, Strategy::OPTI1);
-    let s = b.s.unwrap();
+    let s = b.s().unwrap();
     let (ta, tb) = match (&a.run, &b.run) {
         (Run::Single(x), Run::Single(y)) => (x.totals, y.totals),
         _ => unreachable!("OPTI1 is case 1"),
@@ -105,7 +105,7 @@ fn dp1_over_soc_and_current_is_the_reference_under_the_limit() {
     let dt = setup.drive.steps[0].dt_s;
     let run = study::run(&setup).unwrap();
     let lhv = setup.drive.lhv_j_per_kg;
-    let price = run.results[0].s.unwrap();
+    let price = run.results[0].s().unwrap();
     let fuel = |r: &study::StrategyResult| match &r.run {
         Run::Single(x) => x.totals.corrected_fuel_kg(price, lhv),
         Run::Dual(_) => unreachable!("case 1"),

@@ -359,3 +359,128 @@ impl SingleController for DpPolicy<'_, '_> {
         Ok(mode)
     }
 }
+
+/// DP1 as a strategy of a study, with the grids of each of its forms: over SOC
+/// ([`solve_dp1`]), over SOC × the previous current under the alternator's rate limit
+/// ([`crate::case1::dp_rate`]), over SOC × the polarisation on a polarising battery
+/// ([`crate::case1::dp_polarised`]). The model decides which runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dp1Strategy {
+    /// DP1 over SOC.
+    pub dp: DpSettings,
+    /// DP1 over SOC × the previous current.
+    pub dp_rate: crate::case1::dp_rate::DpRateSettings,
+    /// DP1 over SOC × the polarisation.
+    pub dp_polarised: crate::case1::dp_polarised::DpPolarisedSettings,
+}
+
+/// Which DP1 a model needs.
+enum Form {
+    Soc,
+    Rate,
+    Polarised,
+}
+
+impl Dp1Strategy {
+    /// Which form `model` needs, or why DP1 cannot run on it.
+    fn form(model: &crate::study::Model<'_>) -> crate::Result<Form> {
+        let refused = |why: &str| {
+            Err(crate::Error::Refused {
+                strategy: crate::strategy::Strategy::DP1,
+                why: why.into(),
+            })
+        };
+        let rate_limited = model.rate_limited();
+        if model.drive.start_stop.is_some() && rate_limited {
+            return refused("start-stop's engine state and the alternator's rate limit would both be states of DP1's grid; DP1 carries one of them, not both: leave alternator.rate_limit_a_per_s out, start_stop.enabled = false, or DP1 out of the run");
+        }
+        let polarised = model.battery.polarisation.is_some();
+        match (rate_limited, polarised) {
+            (true, true) => refused("DP1 carries the battery's polarisation or the alternator's rate limit as extra states, not both; leave one of them out, or DP1 out of the run"),
+            (true, false) => Ok(Form::Rate),
+            (false, true) => Ok(Form::Polarised),
+            (false, false) => Ok(Form::Soc),
+        }
+    }
+
+    /// Checks the grids of the form `model` needs against its drive, before anything is
+    /// allocated; an error names the field (`dp_rate.soc_points`). A model DP1 refuses
+    /// passes: its run says why.
+    pub fn validate_for(&self, model: &crate::study::Model<'_>) -> crate::Result<()> {
+        let steps = model.drive.len();
+        match Self::form(model) {
+            Ok(Form::Rate) => self
+                .dp_rate
+                .validate_for(steps)
+                .map_err(|e| e.in_section("dp_rate")),
+            Ok(Form::Polarised) => self
+                .dp_polarised
+                .validate_for_engines(
+                    steps,
+                    crate::case1::dp_polarised::active_branch_count(model.battery),
+                    crate::dp_stop::engine_states(model.drive.start_stop.is_some()),
+                )
+                .map_err(|e| e.in_section("dp_polarised")),
+            Ok(Form::Soc) | Err(_) => Ok(()),
+        }
+    }
+}
+
+impl crate::study::Solve for Dp1Strategy {
+    fn strategy(&self) -> crate::strategy::Strategy {
+        crate::strategy::Strategy::DP1
+    }
+
+    fn run(&self, ctx: &crate::study::Context<'_>) -> crate::Result<crate::study::Outcome> {
+        use crate::case1::simulate::simulate_single;
+        let m = &ctx.model;
+        let (soc0, history) = (m.start.soc_case1, ctx.history);
+        let form = Self::form(m)?;
+        self.validate_for(m)?;
+        let plain = Single::new(m.drive, m.battery);
+        let run = match form {
+            Form::Rate => {
+                let dp =
+                    crate::case1::dp_rate::solve_dp_rate(plain, soc0, &self.dp_rate, ctx.progress)?;
+                simulate_single(
+                    plain,
+                    &mut dp.policy(),
+                    soc0,
+                    history,
+                    self.strategy().name(),
+                )?
+            }
+            Form::Polarised => {
+                let dp = crate::case1::dp_polarised::solve_dp_polarised(
+                    plain,
+                    soc0,
+                    &self.dp_polarised,
+                    ctx.progress,
+                )?;
+                simulate_single(
+                    plain,
+                    &mut dp.policy(),
+                    soc0,
+                    history,
+                    self.strategy().name(),
+                )?
+            }
+            Form::Soc => {
+                let n = self.dp.control_points;
+                let own;
+                let net = if ctx.single().has_factors(n) {
+                    ctx.single()
+                } else {
+                    own = crate::case1::single::TorqueFactorCache::within_budget(m.drive, n);
+                    Single::searching(m.drive, m.battery, own.as_ref(), n)
+                };
+                let dp = solve_dp1_with(net, soc0, &self.dp, ctx.progress)?;
+                simulate_single(net, &mut dp.policy(), soc0, history, self.strategy().name())?
+            }
+        };
+        Ok(crate::study::Outcome {
+            run: crate::study::Run::Single(run),
+            detail: crate::study::Detail::None,
+        })
+    }
+}

@@ -70,6 +70,47 @@ pub struct Opti1 {
     pub other_side: Option<(f64, f64, f64)>,
 }
 
+/// What OPTI1 reports beyond its run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Opti1Detail {
+    /// λ1, J.
+    pub lambda1_j: f64,
+    /// s1, –.
+    pub s1: f64,
+    /// Full passes of the cycle used.
+    pub iterations: usize,
+    /// When ΔSOC(s1) jumped over zero: the other side's (s1, ΔSOC, corrected fuel kg).
+    pub other_side: Option<(f64, f64, f64)>,
+}
+
+/// OPTI1 as a strategy of a study, with its settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Opti1Strategy(pub Opti1Settings);
+
+impl crate::study::Solve for Opti1Strategy {
+    fn strategy(&self) -> crate::strategy::Strategy {
+        crate::strategy::Strategy::OPTI1
+    }
+
+    fn run(&self, ctx: &crate::study::Context<'_>) -> Result<crate::study::Outcome> {
+        let o = solve_opti1_with(
+            ctx.single(),
+            ctx.model.start.soc_case1,
+            &self.0,
+            ctx.progress,
+        )?;
+        Ok(crate::study::Outcome {
+            run: crate::study::Run::Single(o.run),
+            detail: crate::study::Detail::Opti1(Opti1Detail {
+                lambda1_j: o.lambda1,
+                s1: o.s1,
+                iterations: o.iterations,
+                other_side: o.other_side,
+            }),
+        })
+    }
+}
+
 /// The PMP controller for a given `s1`.
 pub fn single_pmp_for(net: &Single, soc0: f64, s1: f64, grid: SearchGrid) -> SinglePmp {
     let u_oc = net.battery.at(soc0).u_oc;

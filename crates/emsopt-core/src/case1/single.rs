@@ -41,7 +41,23 @@ pub struct TorqueFactorCache {
     a: Vec<f64>,
 }
 
+/// Largest search cache [`TorqueFactorCache::within_budget`] builds, bytes: beyond (a trip
+/// of more than about 83 000 steps at 101 candidates, 23 h at 1 s), the torque factors are
+/// computed as each search goes: the same bits, for more time per search.
+pub const SEARCH_CACHE_BUDGET_BYTES: usize = 64 << 20;
+
 impl TorqueFactorCache {
+    /// The cache of a `points` search over `drive` when it fits
+    /// [`SEARCH_CACHE_BUDGET_BYTES`], else `None` ([`Single::searching`] then computes the
+    /// factors as it goes).
+    pub fn within_budget(drive: &Drive, points: usize) -> Option<Self> {
+        drive
+            .len()
+            .checked_mul(points.max(2) * std::mem::size_of::<f64>())
+            .is_some_and(|b| b <= SEARCH_CACHE_BUDGET_BYTES)
+            .then(|| TorqueFactorCache::new(drive, points))
+    }
+
     /// Builds the cache of `points` candidates per step.
     pub fn new(drive: &Drive, points: usize) -> Self {
         let n = points.max(2);
@@ -81,6 +97,21 @@ impl<'a> Single<'a> {
             drive,
             battery,
             factors: FactorSource::Map,
+        }
+    }
+
+    /// The plant with the torque factors of a `points` search: from `cache` (built by
+    /// [`TorqueFactorCache::within_budget`]), else computed as each search goes.
+    pub fn searching(
+        drive: &'a Drive,
+        battery: &'a Battery,
+        cache: Option<&'a TorqueFactorCache>,
+        points: usize,
+    ) -> Self {
+        let plain = Single::new(drive, battery);
+        match cache {
+            Some(c) => plain.with_cache(c),
+            None => plain.with_computed_factors(points),
         }
     }
 

@@ -531,3 +531,43 @@ mod tests {
         }
     }
 }
+
+/// DP2 as a strategy of a study, with its grids.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dp2Strategy(pub Dp2Settings);
+
+impl crate::study::Solve for Dp2Strategy {
+    fn strategy(&self) -> crate::strategy::Strategy {
+        crate::strategy::Strategy::DP2
+    }
+
+    fn run(&self, ctx: &crate::study::Context<'_>) -> crate::Result<crate::study::Outcome> {
+        let m = &ctx.model;
+        let refused = |why: &str| {
+            Err(crate::Error::Refused {
+                strategy: crate::strategy::Strategy::DP2,
+                why: why.into(),
+            })
+        };
+        if m.battery.polarisation.is_some() {
+            return refused("DP2 does not carry the battery's polarisation (SOC × U_c × two branches would be a 4-D grid), so it is no reference on this plant; docs/model.md measures DP over the polarisation. Leave battery.polarisation.enabled off for DP2, or DP2 out of the run");
+        }
+        if m.rate_limited() {
+            return refused("DP2 does not model the alternator's rate limit (its current would be a third state; DP1 does, over SOC × current); leave alternator.current_rate_limit_a_per_s out, or DP2 out of the run");
+        }
+        let (net, soc0, u_c0) = (ctx.dual(), m.start.soc_case2, m.start.u_c_v);
+        let dp = solve_dp2_with(net, soc0, u_c0, &self.0, ctx.progress)?;
+        let run = crate::case2::simulate::simulate_dual(
+            net,
+            &mut dp.policy(),
+            soc0,
+            u_c0,
+            ctx.history,
+            self.strategy().name(),
+        )?;
+        Ok(crate::study::Outcome {
+            run: crate::study::Run::Dual(run),
+            detail: crate::study::Detail::None,
+        })
+    }
+}

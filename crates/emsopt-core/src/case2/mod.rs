@@ -8,11 +8,16 @@
 //! - [`dual`]: the structure over a drive (`Dual`);
 //! - [`simulate`]: the closed loop of a `DualController` over it, its record and books;
 //! - [`opti`]: OPTI2, the PMP optimum (s1 for ΔSOC, s2 piecewise for U_c);
-//! - [`dp`]: DP2 over SOC × U_c, the global reference.
+//! - [`dp`]: DP2 over SOC × U_c, the global reference;
+//! - the strategies of a study ([`crate::study::Solve`]), one file each: [`bl2`]
+//!   (`Bl2Strategy`), [`opti`] (`Opti2Strategy`), [`rt2`] (`Rt2Strategy`), [`dp`]
+//!   (`Dp2Strategy`).
 
 pub use emsopt_controller::case2::*;
 
+pub mod bl2;
 pub mod dp;
 pub mod dual;
 pub mod opti;
+pub mod rt2;
 pub mod simulate;

@@ -74,6 +74,52 @@ pub struct Opti2 {
     pub segments: Vec<usize>,
 }
 
+/// What OPTI2 reports beyond its run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Opti2Detail {
+    /// λ1, J.
+    pub lambda1_j: f64,
+    /// s1, –.
+    pub s1: f64,
+    /// Full passes of the cycle used.
+    pub iterations: usize,
+    /// Whether both tolerances were met.
+    pub converged: bool,
+    /// [`Opti2::s2_end`].
+    pub s2_end: f64,
+}
+
+/// OPTI2 as a strategy of a study, with its settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Opti2Strategy(pub Opti2Settings);
+
+impl crate::study::Solve for Opti2Strategy {
+    fn strategy(&self) -> crate::strategy::Strategy {
+        crate::strategy::Strategy::OPTI2
+    }
+
+    fn run(&self, ctx: &crate::study::Context<'_>) -> Result<crate::study::Outcome> {
+        let start = ctx.model.start;
+        let o = solve_opti2_with(
+            ctx.dual(),
+            start.soc_case2,
+            start.u_c_v,
+            &self.0,
+            ctx.progress,
+        )?;
+        Ok(crate::study::Outcome {
+            run: crate::study::Run::Dual(o.run),
+            detail: crate::study::Detail::Opti2(Opti2Detail {
+                lambda1_j: o.lambda1,
+                s1: o.s.0,
+                iterations: o.iterations,
+                converged: o.converged,
+                s2_end: o.s2_end,
+            }),
+        })
+    }
+}
+
 /// The PMP2 controller for `(s1, s2(0))`.
 pub fn dual_pmp_for(
     net: &crate::case2::dual::Dual,
