@@ -255,3 +255,24 @@ pub struct BusFlows {
     /// Load power, W.
     pub p_loads: f64,
 }
+
+/// A case's flows with a `bus: BusFlows` field read as their bus flows: `Deref<Target =
+/// BusFlows>` (so `flows.t_ice` reads through) and `bus()`, written once for both cases.
+macro_rules! bus_flows {
+    ($flows:ty) => {
+        impl core::ops::Deref for $flows {
+            type Target = $crate::flows::BusFlows;
+            fn deref(&self) -> &$crate::flows::BusFlows {
+                &self.bus
+            }
+        }
+
+        impl $flows {
+            /// The bus flows, the part both cases share.
+            pub fn bus(&self) -> $crate::flows::BusFlows {
+                self.bus
+            }
+        }
+    };
+}
+pub(crate) use bus_flows;

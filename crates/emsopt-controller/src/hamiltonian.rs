@@ -6,9 +6,9 @@
 //! with `I_stored` the current that moves the charge (`I_bat` discharging, `η_coul·I_bat`
 //! charging), so `λ1·dSOC/dt = −(λ1/Q_bat)·I_stored`.
 //! - the equivalence factor `s1 = −λ1/(U_oc·Q_bat)` (45).
-
-use crate::case1::SingleFlows;
-use crate::case2::DualFlows;
+//!
+//! Each case's Hamiltonian of its flows is the case's (`case1::hamiltonian_single`,
+//! `case2::hamiltonian_dual`); this module imports neither.
 
 /// `H = Q_lhv·ṁ − (λ1/Q)·I_stored`, W, from the fuel rate (kg/s), the current that moves
 /// the stored charge (A, positive discharging: `I_bat`, or `η_coul·I_bat` charging) and
@@ -16,12 +16,6 @@ use crate::case2::DualFlows;
 #[inline(always)]
 pub fn h_single(fuel_rate: f64, i_bat: f64, lambda_per_q: f64, lhv: f64) -> f64 {
     lhv * fuel_rate - lambda_per_q * i_bat
-}
-
-/// Case 1's `H = Q_lhv·ṁ_fuel − λ1·I_stored/Q_bat` of a step's flows, W.
-#[inline]
-pub fn hamiltonian_single(flows: &SingleFlows, lambda1: f64, lhv: f64, capacity_as: f64) -> f64 {
-    h_single(flows.cost_rate, flows.i_stored, lambda1 / capacity_as, lhv)
 }
 
 /// `H_a` of case 2, W: `l1q = λ1/Q_bat` (V), `l2c = λ2/C_sc` (V), `pen = λd·Θ(U_c)` (W).
@@ -39,28 +33,6 @@ pub struct Costates {
     pub lambda2: f64,
     /// λd, weight of the penalty Θ, W/V².
     pub lambda_d: f64,
-}
-
-/// The augmented Hamiltonian (34) of a step's flows, W:
-/// `H_a = P_fuel − λ1·I_stored/Q_bat − λ2·I_sc/C_sc + λd·Θ(U_c)`.
-#[inline]
-pub fn hamiltonian_dual(
-    f: &DualFlows,
-    c: &Costates,
-    lhv: f64,
-    capacity_as: f64,
-    capacitance_f: f64,
-    theta: f64,
-) -> f64 {
-    h_dual(
-        f.cost_rate,
-        f.i_stored,
-        f.i_sc,
-        c.lambda1 / capacity_as,
-        c.lambda2 / capacitance_f,
-        c.lambda_d * theta,
-        lhv,
-    )
 }
 
 /// `λ1 = −s1·U_oc·Q`, J, for an equivalence factor `s1` at open-circuit voltage `u_oc`.

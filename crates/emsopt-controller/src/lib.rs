@@ -50,6 +50,17 @@ pub mod step;
 pub mod supercap;
 pub mod table;
 
+/// The speed machinery behind one door: the chunked kernel of the step-wise search and its
+/// minimisation, the search nets with their per-step parts hoisted, the torque factors, the
+/// 2-D search's alternator scan and the one lane width. Each is held to the plain code's
+/// bits by a property test; none of it is documented API, and it may change in any release.
+#[doc(hidden)]
+pub mod kernel {
+    pub use crate::case1::{scan, scan_first_min, SingleSearchNet, TorqueFactors};
+    pub use crate::case2::{AltAxis, AltScan, DualSearchNet};
+    pub use crate::minimiser::CHUNK;
+}
+
 /// A figure or measurement out of its range: which, its value, what it must be.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BadFigure {

@@ -5,6 +5,7 @@
 #[cfg(feature = "serde")]
 use serde::{Deserialize, Serialize};
 
+#[doc(hidden)]
 /// The lane width of every chunked kernel: the points a pass handles at once, whose
 /// scratch lives on the stack ([`first_min_of`], the searches' `scan`, the tables'
 /// `EvenCut::at_each`, the steps' chunked evaluation, DP's cost-to-go look-ups). One

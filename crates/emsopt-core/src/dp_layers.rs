@@ -5,8 +5,8 @@
 //! inputs, so it gives the same bits; memory grows with `√N` instead of `N`, for the time of
 //! one more backward pass.
 
+use crate::kernel::CHUNK;
 use emsopt_controller::minimiser::Linspace;
-use emsopt_controller::minimiser::CHUNK;
 use emsopt_controller::table::LastSegment;
 use rayon::prelude::*;
 

@@ -54,6 +54,15 @@ pub mod vehicle;
 pub mod case1;
 pub mod case2;
 
+/// The speed machinery behind one door: the controller crate's kernel (the chunked search,
+/// the search nets, the lane width) and the search cache a drive's passes share. Not
+/// documented API.
+#[doc(hidden)]
+pub mod kernel {
+    pub use crate::case1::single::{TorqueFactorCache, SEARCH_CACHE_BUDGET_BYTES};
+    pub use emsopt_controller::kernel::*;
+}
+
 pub use emsopt_controller::{
     case, flows, hamiltonian, lambda_control, law, minimiser, powertrain, start_stop, step,
 };

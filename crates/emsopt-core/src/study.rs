@@ -7,10 +7,11 @@
 
 use crate::battery::Battery;
 use crate::case1::simulate::SingleRun;
-use crate::case1::single::{Single, TorqueFactorCache};
+use crate::case1::single::Single;
 use crate::case2::dual::Dual;
 use crate::case2::simulate::DualRun;
 use crate::drive::{Drive, Powertrain};
+use crate::kernel::TorqueFactorCache;
 use crate::progress::Progress;
 use crate::simulate::Totals;
 use crate::strategy::Strategy;

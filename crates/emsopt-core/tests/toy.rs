@@ -315,8 +315,8 @@ fn opti1_reports_the_plants_infeasibility_not_a_bracket() {
 
 #[test]
 fn hamiltonian_minimum_is_below_every_candidate() {
+    use emsopt_core::case1::hamiltonian_single;
     use emsopt_core::case1::minimise_single;
-    use emsopt_core::hamiltonian::hamiltonian_single;
     let d = drive(&[0.0, 10.0, 25.0, 40.0, 50.0, 50.0, 35.0, 20.0, 5.0, 0.0, 0.0]);
     let b = battery(60.0);
     let net = Single::new(&d, &b);
@@ -471,8 +471,9 @@ fn tiny_dual_drive() -> Drive {
 #[test]
 fn dual_minimum_is_the_first_lowest_candidate_in_alternator_outermost_order() {
     use emsopt_core::case2::dual::Dual;
+    use emsopt_core::case2::hamiltonian_dual;
     use emsopt_core::case2::minimise_dual;
-    use emsopt_core::hamiltonian::{hamiltonian_dual, Costates};
+    use emsopt_core::hamiltonian::Costates;
     use emsopt_core::minimiser::DualSearchGrid;
     use emsopt_core::supercap::{Dcdc, Supercap};
     let d = tiny_dual_drive();

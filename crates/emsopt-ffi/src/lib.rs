@@ -19,9 +19,10 @@
 )]
 
 use emsopt_controller::case::Case;
-use emsopt_controller::case1::{start_stop_step, Rt1, SingleFlows, SingleNet, TorqueFactors};
+use emsopt_controller::case1::{start_stop_step, Rt1, SingleFlows, SingleNet};
 use emsopt_controller::case2::{start_stop_step as dual_start_stop_step, DualFlows, DualNet, Rt2};
 use emsopt_controller::flows::Infeasible;
+use emsopt_controller::kernel::TorqueFactors;
 use emsopt_controller::start_stop::{may_stop, EngineMode, Standstill};
 use emsopt_controller::step::{Clutch, DriveStep, Measured, StepView};
 use emsopt_io::scenario::{Scenario, Setup};

@@ -280,7 +280,7 @@ fn runs_are_deterministic() {
 fn the_search_cache_changes_nothing() {
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::case1::single::TorqueFactorCache::new(&s.drive, grid.points);
+    let cache = emsopt_core::kernel::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let cached = plain.with_cache(&cache);
     assert!(cached.has_cache(grid.points) && !plain.has_cache(grid.points));
@@ -344,7 +344,7 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
 fn computed_torque_factors_are_the_cached_ones_bit_for_bit() {
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::case1::single::TorqueFactorCache::new(&s.drive, grid.points);
+    let cache = emsopt_core::kernel::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let run = |net: Single| {
         let mut c = single_pmp_for(&net, 0.8, 3.34, grid);
@@ -411,7 +411,7 @@ fn past_the_cache_budget_opti1_rt1_and_dp1_give_the_cached_bits() {
     use emsopt_core::case1::dp::{solve_dp1, DpSettings};
     let s = setup();
     let grid = s.scenario.strategies.grid;
-    let cache = emsopt_core::case1::single::TorqueFactorCache::new(&s.drive, grid.points);
+    let cache = emsopt_core::kernel::TorqueFactorCache::new(&s.drive, grid.points);
     let plain = Single::new(&s.drive, &s.battery);
     let cached = plain.with_cache(&cache);
     let computed = plain.with_computed_factors(grid.points);

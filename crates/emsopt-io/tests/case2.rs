@@ -2,9 +2,10 @@
 //! the co-state dynamics match a finite difference, RT2 is causal.
 
 use emsopt_core::case2::dual::Dual;
+use emsopt_core::case2::hamiltonian_dual;
 use emsopt_core::case2::simulate::{simulate_dual, DualRun};
 use emsopt_core::case2::{Bl2, Rt2};
-use emsopt_core::hamiltonian::{hamiltonian_dual, Costates};
+use emsopt_core::hamiltonian::Costates;
 use emsopt_io::scenario::{Scenario, Setup};
 use std::path::Path;
 

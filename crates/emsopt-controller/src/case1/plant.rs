@@ -32,20 +32,9 @@ pub struct SingleFlows {
     pub u_p_next: crate::battery::PolarisationState,
 }
 
-impl core::ops::Deref for SingleFlows {
-    type Target = BusFlows;
-    fn deref(&self) -> &BusFlows {
-        &self.bus
-    }
-}
+crate::flows::bus_flows!(SingleFlows);
 
-impl SingleFlows {
-    /// The shared part.
-    pub fn bus(&self) -> BusFlows {
-        self.bus
-    }
-}
-
+#[doc(hidden)]
 /// Where the search takes each candidate's torque factor ([`crate::step::torque_factor`])
 /// from, for a grid of candidates `I_j = j·I_alt,max/(n−1)` over the whole
 /// `[0, I_alt,max]`: a speed-up only (every source gives the bits of
@@ -505,6 +494,7 @@ impl SingleNet<'_> {
     }
 }
 
+#[doc(hidden)]
 /// A step's plant reduced to what the search's inner loop needs, every per-step quantity
 /// computed once: the same arithmetic as [`SingleNet::evaluate`] in the same order (a test
 /// holds them to the same bits), laid out so the loop keeps it in registers.
@@ -534,6 +524,7 @@ pub struct SingleSearchNet<C> {
 }
 
 impl<'a> SingleNet<'a> {
+    #[doc(hidden)]
     /// The lean form of this step for the search, on the cost map ([`StepView::cost`]).
     #[inline(always)]
     pub fn lean(&self) -> SingleSearchNet<SearchCut<'a>> {
@@ -705,6 +696,12 @@ impl<C: Curve> SingleSearchNet<C> {
         let (t, i_bat) = self.torque(i_alt, self.efficiency(i_alt));
         self.fuel(t).map(|m| (m, i_bat))
     }
+}
+
+/// Case 1's `H = Q_lhv·ṁ_fuel − λ1·I_stored/Q_bat` of a step's flows, W.
+#[inline]
+pub fn hamiltonian_single(flows: &SingleFlows, lambda1: f64, lhv: f64, capacity_as: f64) -> f64 {
+    crate::hamiltonian::h_single(flows.cost_rate, flows.i_stored, lambda1 / capacity_as, lhv)
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@ use crate::table::Curve;
 /// this many reach each call of its `visit`: the one lane width.
 pub use crate::minimiser::CHUNK;
 
+#[doc(hidden)]
 /// Every candidate of `set` through the step, in index order and in chunks:
 /// `visit(start, t_ice, i_bat)` with the engine torques (N·m, for
 /// [`SingleSearchNet::fuel`]) and battery currents (A) of candidates `start..start + n`.
@@ -60,6 +61,7 @@ pub fn scan<C: Curve>(
     }
 }
 
+#[doc(hidden)]
 /// The candidate of `set` with the lowest value and that value, ties keeping the lowest
 /// index (so the result does not depend on floating-point noise in the order of
 /// evaluation); `usize::MAX` and +∞ when every value is +∞ or NaN. [`scan`]'s chunks with

@@ -5,10 +5,10 @@
 //! - [`SinglePmp`], PMP with a constant co-state λ1 (OPTI1 once λ1 comes from shooting).
 //! - [`Rt1`], the causal λ-control: PMP with λ̃1 estimated online by a PI law.
 
+use super::plant::hamiltonian_single;
 use super::plant::{SingleFlows, SingleNet};
 use super::search::minimise_single;
 use crate::flows::Infeasible;
-use crate::hamiltonian::hamiltonian_single;
 use crate::lambda_control::PiGains;
 use crate::law::Rt1Law;
 use crate::minimiser::SearchGrid;

@@ -60,19 +60,7 @@ pub struct DualFlows {
     pub u_p_next: crate::battery::PolarisationState,
 }
 
-impl core::ops::Deref for DualFlows {
-    type Target = BusFlows;
-    fn deref(&self) -> &BusFlows {
-        &self.bus
-    }
-}
-
-impl DualFlows {
-    /// The part shared with case study 1.
-    pub fn bus(&self) -> BusFlows {
-        self.bus
-    }
-}
+crate::flows::bus_flows!(DualFlows);
 
 /// One step prepared at measured SOC and U_c.
 #[derive(Clone, Copy, Debug)]
@@ -409,6 +397,7 @@ impl<'a> DualNet<'a> {
         Some((self.view.cost_rate(bs.t_ice), i_stored))
     }
 
+    #[doc(hidden)]
     /// The lean form of this step for the search ([`DualSearchNet`]), on the cost map
     /// ([`StepView::cost`]).
     #[inline(always)]
@@ -734,6 +723,7 @@ impl<'a> DualNet<'a> {
     }
 }
 
+#[doc(hidden)]
 /// A step of the dual net reduced to what the search's inner loop needs, every per-step
 /// quantity computed once: [`DualNet::fuel_and_charge`]'s arithmetic in the same order, so
 /// the same bits (a test holds them so), with its limit checks as comparisons against
@@ -849,6 +839,7 @@ impl<C: Curve> DualSearchNet<C> {
     }
 }
 
+#[doc(hidden)]
 /// What [`DualSearchNet::scan`] gives for each alternator candidate: fuel rate (kg/s, +∞
 /// where a limit breaks) and stored-charge current (A). Made once per search, reused for
 /// every DC/DC current.
@@ -872,6 +863,7 @@ impl Default for AltScan {
     }
 }
 
+#[doc(hidden)]
 /// A step's alternator candidates, with what depends on the current alone computed once:
 /// the current `I` (A) and the map term `U_map·I/η(I)` (W; η = 1 at 0 A).
 #[derive(Clone, Debug)]
@@ -900,6 +892,28 @@ impl AltAxis {
         }
         ax
     }
+}
+
+/// The augmented Hamiltonian (34) of a step's flows, W:
+/// `H_a = P_fuel − λ1·I_stored/Q_bat − λ2·I_sc/C_sc + λd·Θ(U_c)`.
+#[inline]
+pub fn hamiltonian_dual(
+    f: &DualFlows,
+    c: &crate::hamiltonian::Costates,
+    lhv: f64,
+    capacity_as: f64,
+    capacitance_f: f64,
+    theta: f64,
+) -> f64 {
+    crate::hamiltonian::h_dual(
+        f.cost_rate,
+        f.i_stored,
+        f.i_sc,
+        c.lambda1 / capacity_as,
+        c.lambda2 / capacitance_f,
+        c.lambda_d * theta,
+        lhv,
+    )
 }
 
 #[cfg(test)]

@@ -6,10 +6,11 @@
 //!   (OPTI2 once λ1(0), λ2(0) come from shooting).
 //! - [`Rt2`], two λ-control loops, on the battery SOC and on the supercapacitor state.
 
+use super::plant::hamiltonian_dual;
 use super::plant::{DualFlows, DualNet};
 use super::search::minimise_dual;
 use crate::flows::Infeasible;
-use crate::hamiltonian::{hamiltonian_dual, Costates};
+use crate::hamiltonian::Costates;
 use crate::lambda_control::{LambdaControl, PiGains};
 use crate::law::{CeilingTerm, ReserveTerm, Rt2Law};
 use crate::minimiser::DualSearchGrid;

@@ -19,7 +19,7 @@
 //! number of threads.
 
 use crate::case1::single::Single;
-use crate::case1::{scan_first_min, SingleNet};
+use crate::case1::SingleNet;
 use crate::case1::{SingleController, SingleDecision, SingleFlows};
 use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::dp_stop::{
@@ -27,6 +27,7 @@ use crate::dp_stop::{
 };
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
+use crate::kernel::scan_first_min;
 use crate::minimiser::Linspace;
 use emsopt_controller::start_stop::{EngineMode, StopChoice};
 use serde::{Deserialize, Serialize};

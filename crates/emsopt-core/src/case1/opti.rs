@@ -3,7 +3,7 @@
 //! the root of the previous pass's [`Envelope`], then, if need be, by shooting.
 
 use crate::case1::simulate::{simulate_single, SingleRun};
-use crate::case1::single::{Single, TorqueFactorCache};
+use crate::case1::single::Single;
 use crate::case1::{
     minimise_single_recording, SingleController, SingleDecision, SingleNet, SinglePmp,
 };
@@ -11,6 +11,7 @@ use crate::envelope::Envelope;
 use crate::error::Result;
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
+use crate::kernel::TorqueFactorCache;
 use crate::minimiser::SearchGrid;
 use crate::shooting::{shoot, Outcome, ShootingSettings};
 use serde::{Deserialize, Serialize};

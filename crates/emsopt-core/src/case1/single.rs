@@ -7,8 +7,9 @@
 //! car evaluate the same code.
 
 use crate::battery::Battery;
-use crate::case1::{SingleNet, TorqueFactors};
+use crate::case1::SingleNet;
 use crate::drive::Drive;
+use crate::kernel::TorqueFactors;
 use emsopt_controller::step::torque_factor;
 
 /// The single-storage plant over a drive, optionally with the search's torque factors
@@ -29,6 +30,7 @@ enum FactorSource<'a> {
     Computed(usize),
 }
 
+#[doc(hidden)]
 /// What the step-wise search can know before the run: for every step and every candidate
 /// `I_j` of an `n`-point grid over `[0, I_alt,max]`, the factor
 /// `a_j = ρ·I_j / (η(ω_alt, I_j)·ω_alt)` that turns the bus voltage into engine torque,
@@ -41,12 +43,14 @@ pub struct TorqueFactorCache {
     a: Vec<f64>,
 }
 
+#[doc(hidden)]
 /// Largest search cache [`TorqueFactorCache::within_budget`] builds, bytes: beyond (a trip
 /// of more than about 83 000 steps at 101 candidates, 23 h at 1 s), the torque factors are
 /// computed as each search goes: the same bits, for more time per search.
 pub const SEARCH_CACHE_BUDGET_BYTES: usize = 64 << 20;
 
 impl TorqueFactorCache {
+    #[doc(hidden)]
     /// The cache of a `points` search over `drive` when it fits
     /// [`SEARCH_CACHE_BUDGET_BYTES`], else `None` ([`Single::searching`] then computes the
     /// factors as it goes).
@@ -100,6 +104,7 @@ impl<'a> Single<'a> {
         }
     }
 
+    #[doc(hidden)]
     /// The plant with the torque factors of a `points` search: from `cache` (built by
     /// [`TorqueFactorCache::within_budget`]), else computed as each search goes.
     pub fn searching(
@@ -115,6 +120,7 @@ impl<'a> Single<'a> {
         }
     }
 
+    #[doc(hidden)]
     /// The same plant using `cache` (built for this drive) in the step-wise search.
     pub fn with_cache(self, cache: &'a TorqueFactorCache) -> Self {
         let fits = cache.a.len() == cache.points * self.drive.len();
@@ -128,6 +134,7 @@ impl<'a> Single<'a> {
         }
     }
 
+    #[doc(hidden)]
     /// The same plant with the torque factors of a `points`-candidate search computed as
     /// it goes: the bits of [`Single::with_cache`] without the cache, for drives searched
     /// once per step (a measured drive).
@@ -138,11 +145,13 @@ impl<'a> Single<'a> {
         }
     }
 
+    #[doc(hidden)]
     /// Whether the plant carries a search cache of `points` candidates.
     pub fn has_cache(&self, points: usize) -> bool {
         matches!(self.factors, FactorSource::Cache(c) if c.points == points.max(2))
     }
 
+    #[doc(hidden)]
     /// Whether the plant gives the torque factors of a `points`-candidate search, from a
     /// cache or computed (the same bits either way).
     pub fn has_factors(&self, points: usize) -> bool {

@@ -2,14 +2,14 @@
 //! alternator and DC/DC currents as controls; the cost-to-go is read bilinearly. The
 //! terminal cost, the infeasible cost and the forward pass are DP1's ([`crate::case1::dp`]).
 
-use crate::case1::CHUNK;
-use crate::case2::{AltAxis, AltScan};
 use crate::dp_layers::{sweep_with, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::dp_stop::{
     backward_value, choose, engine_states, sub_layer, Engine, Restarted, ENGINES, UNREACHABLE_KG,
 };
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
+use crate::kernel::CHUNK;
+use crate::kernel::{AltAxis, AltScan};
 use crate::minimiser::{first_min_of, Linspace, MAX_AXIS_POINTS};
 use emsopt_controller::start_stop::{EngineMode, StopChoice};
 use emsopt_controller::table::LastSegment;
