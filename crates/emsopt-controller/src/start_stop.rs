@@ -42,6 +42,88 @@ pub struct StartStop {
     pub decision: StopDecision,
 }
 
+impl StartStop {
+    /// The starter's mean current over a step of `dt_s` seconds that cranks, A:
+    /// `I_crank·t_crank/Δt` (0 when the step does not crank).
+    #[inline]
+    pub fn mean_crank_current(&self, crank: bool, dt_s: f64) -> f64 {
+        if crank {
+            self.crank_current_a * self.crank_duration_s / dt_s
+        } else {
+            0.0
+        }
+    }
+
+    /// Checks a crank's bus voltage `u_crank` (V; `None`: the battery cannot deliver the
+    /// starter current, `no_power` says by how much) against `min_cranking_voltage_v`.
+    #[inline]
+    pub fn check_cranking(
+        &self,
+        u_crank: Option<f64>,
+        no_power: impl FnOnce() -> crate::flows::Infeasible,
+    ) -> Result<(), crate::flows::Infeasible> {
+        let u = u_crank.ok_or_else(no_power)?;
+        if u < self.min_cranking_voltage_v {
+            return Err(crate::flows::Infeasible::CrankingVoltage {
+                u_v: u,
+                min_v: self.min_cranking_voltage_v,
+            });
+        }
+        Ok(())
+    }
+
+    /// The bus flows of a step the engine spends stopped (restarting at its end when
+    /// `crank`), the same for both cases: no alternator and no engine torque, the battery
+    /// at `i_bat` (A; its source resistance `r`, Ω, and stored current `i_stored`, A, the
+    /// case's battery checks gave), the fuel and emissions of `restart_idle_s` seconds of
+    /// idle when it cranks; `p_loads` gives the loads' power (W) at the bus voltage.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn stopped_bus(
+        &self,
+        view: &crate::step::StepView<'_>,
+        bat: &crate::battery::BatteryAt,
+        i_bat: f64,
+        r: f64,
+        i_stored: f64,
+        crank: bool,
+        p_loads: impl FnOnce(f64) -> f64,
+    ) -> crate::flows::BusFlows {
+        let restart = if crank {
+            self.restart_idle_s / view.step.dt_s
+        } else {
+            0.0
+        };
+        let idle = 0.0;
+        let (fuel, cost) = view.fuel_and_cost_rates(idle);
+        let u_bat = bat.u_src - r * i_bat;
+        let u_p = bat.pol.mean(i_bat);
+        crate::flows::BusFlows {
+            i_alt: 0.0,
+            i_bat,
+            i_stored,
+            charge_limit_a: bat.charge_limit_a,
+            u_oc: bat.u_oc,
+            u_bat,
+            eta_alt: 0.0,
+            p_alt_e: 0.0,
+            p_alt_m: 0.0,
+            t_alt: 0.0,
+            t_ice: 0.0,
+            fuel_rate: restart * fuel,
+            cost_rate: restart * cost,
+            emissions: view.emission_rates(idle).map(|m| restart * m),
+            p_brake: 0.0,
+            p_gb_loss: 0.0,
+            p_clutch_loss: 0.0,
+            p_bat_loss: bat.ohmic(i_bat) * i_bat * i_bat,
+            u_p,
+            p_pol: u_p * i_bat,
+            p_loads: p_loads(u_bat),
+        }
+    }
+}
+
 /// How an optimising strategy decides whether to stop.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

@@ -212,6 +212,65 @@ impl StopBooks {
     }
 }
 
+/// The engine's state along a simulation under start-stop, what both cases' loops carry from
+/// step to step: whether the engine was stopped at the step's start, whether it has been
+/// restarted in this standstill, and the books of what start-stop did.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct EngineTrack {
+    /// The engine stopped at the step's start.
+    pub(crate) stopped: bool,
+    /// The engine restarted in this standstill.
+    pub(crate) cranked: bool,
+    /// The books, with start-stop on.
+    pub(crate) books: Option<StopBooks>,
+}
+
+impl EngineTrack {
+    /// The state a run starts from on `drive`.
+    pub(crate) fn new(drive: &crate::drive::Drive, stopped: bool, cranked: bool) -> Self {
+        EngineTrack {
+            stopped,
+            cranked,
+            books: drive.start_stop.map(|_| StopBooks::default()),
+        }
+    }
+
+    /// Before step `k`: a standstill ended forgets its restart; what the step may do with
+    /// the engine (`None`: it runs).
+    #[inline]
+    pub(crate) fn may_stop(
+        &mut self,
+        drive: &crate::drive::Drive,
+        k: usize,
+    ) -> Option<(StartStop, crate::drive::Standstill)> {
+        if drive.standstill(k).is_none() {
+            self.cranked = false;
+        }
+        drive.may_stop(k, self.cranked)
+    }
+
+    /// After step `s` ran the engine as `engine` at bus voltage `u_bat`: the books (with the
+    /// cranking voltage, computed only for a crank) and the state the next step starts from.
+    #[inline]
+    pub(crate) fn ran(
+        &mut self,
+        drive: &crate::drive::Drive,
+        s: &DriveStep,
+        u_bat: f64,
+        engine: EngineMode,
+        cranking_voltage: impl FnOnce(&StartStop) -> Option<f64>,
+    ) {
+        if let (Some(b), Some(ss)) = (self.books.as_mut(), drive.start_stop.as_ref()) {
+            let u_crank = (engine == EngineMode::Crank)
+                .then(|| cranking_voltage(ss))
+                .flatten();
+            b.add(ss, s, u_bat, engine, self.stopped, u_crank);
+        }
+        self.stopped = engine == EngineMode::Off;
+        self.cranked |= engine == EngineMode::Crank;
+    }
+}
+
 /// A step's drive as the engine ran it: stopped, the engine and alternator do not turn.
 pub fn as_run(s: &DriveStep, engine: EngineMode) -> DriveStep {
     match engine {

@@ -381,61 +381,22 @@ impl SingleNet<'_> {
     /// `I_crank·t_crank/Δt` and the restart fuel `restart_idle_s·ṁ_idle/Δt`, and the
     /// cranking voltage checked against its floor ([`crate::start_stop`]).
     pub fn evaluate_off(&self, ss: &StartStop, crank: bool) -> Result<SingleFlows, Infeasible> {
-        let s = self.view.step;
-        let i_crank = if crank {
-            ss.crank_current_a * ss.crank_duration_s / s.dt_s
-        } else {
-            0.0
-        };
+        let i_crank = ss.mean_crank_current(crank, self.view.step.dt_s);
         let (i_bat, r) = self
             .bat
             .bus_current(self.i_loads + i_crank, self.p_loads)
             .ok_or_else(|| self.storage_power(-i_crank))?;
         let (i_stored, soc_next) = self.battery_limits(i_bat)?;
         if crank {
-            let u = self
-                .cranking_voltage(ss)
-                .ok_or_else(|| self.storage_power(-ss.crank_current_a))?;
-            if u < ss.min_cranking_voltage_v {
-                return Err(Infeasible::CrankingVoltage {
-                    u_v: u,
-                    min_v: ss.min_cranking_voltage_v,
-                });
-            }
+            ss.check_cranking(self.cranking_voltage(ss), || {
+                self.storage_power(-ss.crank_current_a)
+            })?;
         }
-        let restart = if crank {
-            ss.restart_idle_s / s.dt_s
-        } else {
-            0.0
-        };
-        let idle = 0.0;
-        let (fuel, cost) = self.view.fuel_and_cost_rates(idle);
-        let u_bat = self.bat.u_src - r * i_bat;
-        let u_p = self.bat.pol.mean(i_bat);
+        let bus = ss.stopped_bus(&self.view, &self.bat, i_bat, r, i_stored, crank, |u_bat| {
+            u_bat * (self.i_loads + i_crank) + self.p_loads
+        });
         Ok(SingleFlows {
-            bus: BusFlows {
-                i_alt: 0.0,
-                i_bat,
-                i_stored,
-                charge_limit_a: self.bat.charge_limit_a,
-                u_oc: self.bat.u_oc,
-                u_bat,
-                eta_alt: 0.0,
-                p_alt_e: 0.0,
-                p_alt_m: 0.0,
-                t_alt: 0.0,
-                t_ice: 0.0,
-                fuel_rate: restart * fuel,
-                cost_rate: restart * cost,
-                emissions: self.view.emission_rates(idle).map(|m| restart * m),
-                p_brake: 0.0,
-                p_gb_loss: 0.0,
-                p_clutch_loss: 0.0,
-                p_bat_loss: self.bat.ohmic(i_bat) * i_bat * i_bat,
-                u_p,
-                p_pol: u_p * i_bat,
-                p_loads: u_bat * (self.i_loads + i_crank) + self.p_loads,
-            },
+            bus,
             soc_next,
             u_p_next: self.bat.pol.end(i_bat),
         })

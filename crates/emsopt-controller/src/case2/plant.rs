@@ -585,11 +585,7 @@ impl<'a> DualNet<'a> {
                 }
             });
         }
-        let i_crank = if crank {
-            ss.crank_current_a * ss.crank_duration_s / s.dt_s
-        } else {
-            0.0
-        };
+        let i_crank = ss.mean_crank_current(crank, s.dt_s);
         let b = self.bat;
         let (i_bat, r) =
             b.bus_current(s.i_aux + i_crank, s.p_aux_w)
@@ -609,50 +605,16 @@ impl<'a> DualNet<'a> {
             });
         }
         if crank {
-            let u = self.cranking_voltage(ss).ok_or(Infeasible::StoragePower {
+            ss.check_cranking(self.cranking_voltage(ss), || Infeasible::StoragePower {
                 p_w: s.p_aux_w,
                 max_w: max_power(b.u_src, b.r0_dis, s.i_aux + ss.crank_current_a),
             })?;
-            if u < ss.min_cranking_voltage_v {
-                return Err(Infeasible::CrankingVoltage {
-                    u_v: u,
-                    min_v: ss.min_cranking_voltage_v,
-                });
-            }
         }
-        let restart = if crank {
-            ss.restart_idle_s / s.dt_s
-        } else {
-            0.0
-        };
-        let idle = 0.0;
-        let (fuel, cost) = self.view.fuel_and_cost_rates(idle);
-        let u_bat = b.u_src - r * i_bat;
-        let u_p = b.pol.mean(i_bat);
+        let bus = ss.stopped_bus(&self.view, &b, i_bat, r, i_stored, crank, |u_bat| {
+            u_bat * (s.i_aux + i_crank) + s.p_aux_w + side.u_sc * s.i_esc + s.p_esc_w
+        });
         Ok(DualFlows {
-            bus: BusFlows {
-                i_alt: 0.0,
-                i_bat,
-                i_stored,
-                charge_limit_a: b.charge_limit_a,
-                u_oc: b.u_oc,
-                u_bat,
-                eta_alt: 0.0,
-                p_alt_e: 0.0,
-                p_alt_m: 0.0,
-                t_alt: 0.0,
-                t_ice: 0.0,
-                fuel_rate: restart * fuel,
-                cost_rate: restart * cost,
-                emissions: self.view.emission_rates(idle).map(|m| restart * m),
-                p_brake: 0.0,
-                p_gb_loss: 0.0,
-                p_clutch_loss: 0.0,
-                p_bat_loss: b.ohmic(i_bat) * i_bat * i_bat,
-                u_p,
-                p_pol: u_p * i_bat,
-                p_loads: u_bat * (s.i_aux + i_crank) + s.p_aux_w + side.u_sc * s.i_esc + s.p_esc_w,
-            },
+            bus,
             i_dc_out: 0.0,
             i_dc_in: 0.0,
             p_dc_in: side.p_dc_in,

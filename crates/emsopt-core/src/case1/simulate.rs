@@ -7,7 +7,7 @@ use crate::case1::SingleFlows;
 use crate::case1::{start_stop_step, SingleController, SingleDecision};
 use crate::drive::DriveStep;
 use crate::error::{Error, Result};
-use crate::simulate::{as_run, StopBooks, Totals};
+use crate::simulate::{as_run, EngineTrack, StopBooks, Totals};
 use emsopt_controller::start_stop::EngineMode;
 
 impl Totals {
@@ -67,9 +67,7 @@ pub fn simulate_single<C: SingleController + ?Sized>(
     let mut u_p = [0.0; crate::battery::BRANCHES];
     // The previous step's alternator current, for the rate limit (free at the first step).
     let mut i_prev: Option<f64> = None;
-    // Start-stop: the engine stopped at the step's start; restarted in this standstill.
-    let (mut stopped, mut cranked) = (false, false);
-    let mut books = net.drive.start_stop.map(|_| StopBooks::default());
+    let mut engine_track = EngineTrack::new(net.drive, false, false);
     for k in 0..net.len() {
         let p = net.point_at(k, soc, u_p);
         let p = i_prev.map_or(p, |i| p.after(i));
@@ -86,11 +84,8 @@ pub fn simulate_single<C: SingleController + ?Sized>(
                 s.i_alt_max
             ),
         };
-        if net.drive.standstill(k).is_none() {
-            cranked = false;
-        }
-        let (d, f, engine) = match net.drive.may_stop(k, cranked) {
-            Some((ss, st)) => start_stop_step(ctrl, &p, &ss, st, stopped, |f| {
+        let (d, f, engine) = match engine_track.may_stop(net.drive, k) {
+            Some((ss, st)) => start_stop_step(ctrl, &p, &ss, st, engine_track.stopped, |f| {
                 net.point_at(k, f.soc_next, f.u_p_next)
             })
             .map_err(fail)?,
@@ -99,14 +94,7 @@ pub fn simulate_single<C: SingleController + ?Sized>(
                 (d, f, EngineMode::Running)
             }
         };
-        if let (Some(b), Some(ss)) = (books.as_mut(), net.drive.start_stop.as_ref()) {
-            let u_crank = (engine == EngineMode::Crank)
-                .then(|| p.cranking_voltage(ss))
-                .flatten();
-            b.add(ss, s, f.u_bat, engine, stopped, u_crank);
-        }
-        stopped = engine == EngineMode::Off;
-        cranked |= engine == EngineMode::Crank;
+        engine_track.ran(net.drive, s, f.u_bat, engine, |ss| p.cranking_voltage(ss));
         totals.add1(&as_run(s, engine), &f, lhv);
         if let Some(h) = history.as_mut() {
             h.push(SingleRecord {
@@ -125,6 +113,6 @@ pub fn simulate_single<C: SingleController + ?Sized>(
         soc_start: soc0,
         soc_end: soc,
         history,
-        start_stop: books,
+        start_stop: engine_track.books,
     })
 }

@@ -7,7 +7,7 @@ use crate::case2::DualFlows;
 use crate::case2::{start_stop_step, DualController, DualDecision};
 use crate::drive::DriveStep;
 use crate::error::{Error, Result};
-use crate::simulate::{as_run, StopBooks, Totals};
+use crate::simulate::{as_run, EngineTrack, StopBooks, Totals};
 use emsopt_controller::start_stop::EngineMode;
 
 impl Totals {
@@ -141,8 +141,8 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
         u_c: u_c0,
         i_alt_prev,
         mut u_p,
-        mut stopped,
-        mut cranked,
+        stopped,
+        cranked,
     } = start;
     let lhv = net.drive.lhv_j_per_kg;
     let mut history = keep_history.then(|| Vec::with_capacity(range.len()));
@@ -152,7 +152,7 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
     let sc = net.supercap;
     // The previous step's alternator current, for the rate limit.
     let mut i_prev = i_alt_prev;
-    let mut books = net.drive.start_stop.map(|_| StopBooks::default());
+    let mut engine_track = EngineTrack::new(net.drive, stopped, cranked);
     for k in range.start..range.end.min(net.len()) {
         let p = net.point_at(k, soc, u_c, u_p);
         let p = i_prev.map_or(p, |i| p.after(i));
@@ -174,11 +174,8 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
             ),
         }
         };
-        if net.drive.standstill(k).is_none() {
-            cranked = false;
-        }
-        let (d, f, engine) = match net.drive.may_stop(k, cranked) {
-            Some((ss, st)) => start_stop_step(ctrl, &p, &ss, st, stopped, |f| {
+        let (d, f, engine) = match engine_track.may_stop(net.drive, k) {
+            Some((ss, st)) => start_stop_step(ctrl, &p, &ss, st, engine_track.stopped, |f| {
                 net.point_at(k, f.soc_next, f.u_c_next, f.u_p_next)
             })
             .map_err(fail)?,
@@ -187,14 +184,7 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
                 (d, f, EngineMode::Running)
             }
         };
-        if let (Some(b), Some(ss)) = (books.as_mut(), net.drive.start_stop.as_ref()) {
-            let u_crank = (engine == EngineMode::Crank)
-                .then(|| p.cranking_voltage(ss))
-                .flatten();
-            b.add(ss, s, f.u_bat, engine, stopped, u_crank);
-        }
-        stopped = engine == EngineMode::Off;
-        cranked |= engine == EngineMode::Crank;
+        engine_track.ran(net.drive, s, f.u_bat, engine, |ss| p.cranking_voltage(ss));
         totals.add2(&as_run(s, engine), &f, lhv);
         if u_c <= sc.voltage_min_v + 1e-3 || u_c >= sc.voltage_max_v - 1e-3 {
             at_limits += s.dt_s;
@@ -224,11 +214,11 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
             u_c,
             i_alt_prev: i_prev,
             u_p,
-            stopped,
-            cranked,
+            stopped: engine_track.stopped,
+            cranked: engine_track.cranked,
         },
         time_at_limits_s: at_limits,
         history,
-        start_stop: books,
+        start_stop: engine_track.books,
     })
 }
