@@ -1451,3 +1451,81 @@ fn dp_over_the_polarisation_with_start_stop_equals_brute_force_on_a_tiny_problem
     );
     assert_eq!(r.start_stop.unwrap().stops, best.1);
 }
+
+/// A case-2 run split at any step and continued from the first part's end state
+/// (`DualRun::end`, what OPTI2 chains its pieces with) is the whole run: the same steps bit
+/// for bit and the same start-stop books, also where the split falls inside a stop or after
+/// the restart, so the end state carries whether the engine is stopped and has cranked.
+#[test]
+fn a_dual_run_continued_from_its_end_state_is_the_whole_run() {
+    use emsopt_core::case2::dual::Dual;
+    use emsopt_core::case2::simulate::{simulate_dual, simulate_dual_range, DualState};
+    use emsopt_core::supercap::{Dcdc, Supercap};
+    let speeds = [20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0];
+    let t: Vec<f64> = (0..speeds.len()).map(|i| i as f64).collect();
+    let v: Vec<f64> = speeds.iter().map(|s| s / 3.6).collect();
+    let c = Cycle::new("toy", t, v, None, None, MAX_GEAR).unwrap();
+    let mut d = Drive::new(
+        &powertrain(),
+        &c,
+        &LoadProfile::Constant(40.0),
+        &LoadProfile::Constant(10.0),
+    )
+    .unwrap();
+    d.start_stop = Some(toy_start_stop());
+    let n = d.len();
+    let b = roomy_battery(0.5);
+    let sc = Supercap {
+        capacitance_f: 200.0,
+        ..Supercap::default()
+    };
+    let dc = Dcdc::default();
+    let net = Dual {
+        drive: &d,
+        battery: &b,
+        supercap: &sc,
+        dcdc: &dc,
+    };
+    let (soc0, u0) = (0.5, 14.8);
+    // Off at steps 2 and 3, a restart at 4: one stop.
+    let mut modes = vec![EngineMode::Running; n];
+    modes[2] = EngineMode::Off;
+    modes[3] = EngineMode::Off;
+    modes[4] = EngineMode::Crank;
+    let idx = vec![(1, 0); n];
+    let ctl = || ReplayModes2 {
+        idx: &idx,
+        modes: &modes,
+        points: (2, 2),
+    };
+    let whole = simulate_dual(net, &mut ctl(), soc0, u0, true, "replay").unwrap();
+    let books = whole.start_stop.unwrap();
+    assert_eq!(books.stops, 1);
+    let steps = whole.history.as_ref().unwrap();
+    for m in 1..n {
+        let a =
+            simulate_dual_range(net, &mut ctl(), 0..m, DualState::at(soc0, u0), true, "a").unwrap();
+        let z = simulate_dual_range(net, &mut ctl(), m..n, a.end, true, "z").unwrap();
+        let joined: Vec<_> = a
+            .history
+            .iter()
+            .chain(z.history.iter())
+            .flatten()
+            .copied()
+            .collect();
+        assert_eq!(&joined, steps, "split at step {m}");
+        assert_eq!(z.end, whole.end, "split at step {m}");
+        let (x, y) = (a.start_stop.unwrap(), z.start_stop.unwrap());
+        assert_eq!(x.stops + y.stops, books.stops, "split at step {m}: stops");
+        assert_eq!(
+            x.engine_off_s + y.engine_off_s,
+            books.engine_off_s,
+            "split at step {m}"
+        );
+        assert_eq!(
+            x.cranking_j + y.cranking_j,
+            books.cranking_j,
+            "split at step {m}"
+        );
+    }
+}
