@@ -2,8 +2,8 @@
 //! strategy of a study shares ([`Context`]) and returns its run with what only it reports
 //! ([`Outcome`], [`Detail`]). The strategies are each case's: [`crate::case1::bl1`],
 //! [`crate::case1::opti`], [`crate::case1::rt1`], [`crate::case1::dp`] and the same four
-//! under [`crate::case2`]. This is the one module outside the case folders that names both
-//! cases: a run is either case's.
+//! under [`crate::case2`]. With [`crate::cpu`] it is one of the two shared modules that name
+//! both cases: a run is either case's.
 
 use crate::battery::Battery;
 use crate::case1::simulate::SingleRun;
