@@ -142,3 +142,15 @@ impl Restarted {
         self.0 |= mode == EngineMode::Crank;
     }
 }
+
+/// The other engine states of a layer whose step can only run the engine, from its running
+/// values `run`: stopped unreachable, restarted the same as running (`rest` holds the
+/// stopped then the restarted sub-layer; empty without start-stop).
+pub(crate) fn fill_running_only(run: &[f64], rest: &mut [f64]) {
+    if rest.is_empty() {
+        return;
+    }
+    let (stopped, cranked) = rest.split_at_mut(run.len());
+    stopped.fill(UNREACHABLE_KG);
+    cranked.copy_from_slice(run);
+}

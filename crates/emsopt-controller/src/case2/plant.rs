@@ -370,14 +370,7 @@ impl<'a> DualNet<'a> {
         let at_limit = at_alternator_limit(i_alt, i_sat, bs.t_ice, s.t_ice_max);
         check_regulator_window(&self.bat, i_alt, bs.u_bat, at_limit)?;
         let i_stored = b.stored_current(bs.i_bat);
-        let soc_next = self.soc - i_stored * s.dt_s / b.capacity_as;
-        if soc_next < b.soc_min - tol || soc_next > b.soc_max + tol {
-            return Err(Infeasible::Soc {
-                soc: soc_next,
-                min: b.soc_min,
-                max: b.soc_max,
-            });
-        }
+        let soc_next = self.soc_after(i_stored)?;
         if bs.t_ice > s.t_ice_max * (1.0 + tol) + tol {
             return Err(Infeasible::EngineTorque {
                 t_nm: bs.t_ice,
@@ -548,6 +541,22 @@ impl<'a> DualNet<'a> {
         Some(u0 - r0 * i)
     }
 
+    /// The SOC after the step at stored-charge current `i_stored` (A), or the SOC limit it
+    /// breaks: what a running and a stopped engine's steps both check.
+    #[inline(always)]
+    fn soc_after(&self, i_stored: f64) -> Result<f64, Infeasible> {
+        let (l, tol) = (&self.limits, 1e-9);
+        let soc_next = self.soc - i_stored * self.view.step.dt_s / l.capacity_as;
+        if soc_next < l.soc_min - tol || soc_next > l.soc_max + tol {
+            return Err(Infeasible::Soc {
+                soc: soc_next,
+                min: l.soc_min,
+                max: l.soc_max,
+            });
+        }
+        Ok(soc_next)
+    }
+
     /// All flows of the step with the engine stopped: no fuel and no alternator; the DC/DC
     /// idle (ASSUMED, docs/model.md "Start-stop": with no alternator, charge moved into the
     /// supercapacitor comes from the battery at both stores' and the converter's losses),
@@ -596,14 +605,7 @@ impl<'a> DualNet<'a> {
         let l = &self.limits;
         check_battery_current(l, &b, self.soc, i_bat)?;
         let i_stored = l.stored_current(i_bat);
-        let soc_next = self.soc - i_stored * s.dt_s / l.capacity_as;
-        if soc_next < l.soc_min - tol || soc_next > l.soc_max + tol {
-            return Err(Infeasible::Soc {
-                soc: soc_next,
-                min: l.soc_min,
-                max: l.soc_max,
-            });
-        }
+        let soc_next = self.soc_after(i_stored)?;
         if crank {
             ss.check_cranking(self.cranking_voltage(ss), || Infeasible::StoragePower {
                 p_w: s.p_aux_w,

@@ -23,7 +23,7 @@ use crate::case1::SingleNet;
 use crate::case1::{SingleController, SingleDecision, SingleFlows};
 use crate::dp_layers::{sweep, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::dp_stop::{
-    backward_value, choose, engine_states, sub_layer, Engine, Restarted, ENGINES, UNREACHABLE_KG,
+    backward_value, choose, engine_states, fill_running_only, sub_layer, Engine, Restarted, ENGINES,
 };
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
@@ -122,11 +122,7 @@ impl Backward for Back1<'_> {
                 best_control_fast(&p, &self.grid, into, self.controls)
                     .map_or(INFEASIBLE_KG, |(_, v)| v)
             });
-            if self.engines > 1 {
-                let (stopped, cranked) = rest.split_at_mut(n);
-                stopped.fill(UNREACHABLE_KG);
-                cranked.copy_from_slice(run);
-            }
+            fill_running_only(run, rest);
             return;
         }
         sweep(out, |j| {

@@ -4,7 +4,7 @@
 
 use crate::dp_layers::{sweep_with, Backward, Layers, Segment, WHOLE_TABLE_BYTES};
 use crate::dp_stop::{
-    backward_value, choose, engine_states, sub_layer, Engine, Restarted, ENGINES, UNREACHABLE_KG,
+    backward_value, choose, engine_states, fill_running_only, sub_layer, Engine, Restarted, ENGINES,
 };
 use crate::flows::Infeasible;
 use crate::hamiltonian::lambda_from_s;
@@ -126,11 +126,7 @@ impl Backward for Back2<'_> {
                 best_control2_fast(&p, &axis, gs, gu, into, st, scan)
                     .map_or(INFEASIBLE_KG, |(_, v)| v)
             });
-            if self.engines > 1 {
-                let (stopped, cranked) = rest.split_at_mut(n);
-                stopped.fill(UNREACHABLE_KG);
-                cranked.copy_from_slice(run);
-            }
+            fill_running_only(run, rest);
             return;
         }
         sweep_with(out, AltScan::default, |scan, j| {
