@@ -417,11 +417,12 @@ pub struct BatteryRef<'a> {
     pub r_dis: Table1Ref<'a>,
     /// `R_chg(SOC)`, Ω.
     pub r_chg: Table1Ref<'a>,
-    /// Static charge acceptance `k_acc(SOC)`, A per Ah of capacity (`None`: no static cap,
-    /// the charge bounded by the current limit and, on a regulated bus, the regulator).
+    /// Static charge acceptance `k_acc(SOC)`, A per Ah of capacity, that is per hour
+    /// (`None`: no static cap, the charge bounded by the current limit and, on a regulated
+    /// bus, the regulator).
     pub acceptance: Option<Table1Ref<'a>>,
-    /// Capacity Q_nom the acceptance is per, Ah.
-    pub capacity_ah: f64,
+    /// Capacity Q_nom the acceptance is per, A·s (as [`BatteryLimits::capacity_as`]).
+    pub capacity_as: f64,
 }
 
 impl BatteryRef<'_> {
@@ -433,7 +434,7 @@ impl BatteryRef<'_> {
             self.r_dis.eval(soc),
             self.r_chg.eval(soc),
             self.acceptance
-                .map_or(f64::INFINITY, |a| a.eval(soc) * self.capacity_ah),
+                .map_or(f64::INFINITY, |a| a.eval(soc) * (self.capacity_as / 3600.0)),
         )
     }
 }

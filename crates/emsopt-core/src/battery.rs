@@ -208,7 +208,7 @@ impl Battery {
             r_dis: self.r_dis.as_ref(),
             r_chg: self.r_chg.as_ref(),
             acceptance: self.charge_acceptance.as_ref().map(Table1::as_ref),
-            capacity_ah: self.capacity_as / 3600.0,
+            capacity_as: self.capacity_as,
         }
     }
 

@@ -375,14 +375,13 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
     let soc0 = 0.5;
     let st = DpSettings {
         soc_points: 8001,
-        band_pct: 45.0,
+        band: 0.45,
         control_points: points,
         s_max: 3.0,
-        end_tolerance_pct: 2.0,
+        end_tolerance: 0.02,
     };
     // The same terminal cost DP uses: κ·ΔSOC², κ = s_max·U_oc·Q/(Q_lhv·2·δ).
-    let kappa =
-        st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+    let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance);
     let n = d.len();
     let mut best = f64::INFINITY;
     let mut idx = vec![0usize; n];
@@ -576,16 +575,16 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
     // per state left a 2e-5 gap to the enumeration, 601 close it below 1e-5.
     let st = Dp2Settings {
         soc_points: 601,
-        band_pct: 45.0,
+        band: 0.45,
         u_c_points: 601,
         alt_points: 3,
         dc_points: 3,
         s_max: 3.0,
-        end_tolerance_pct: 2.0,
+        end_tolerance: 0.02,
         end_tolerance_v: 0.5,
     };
     let lhv = d.lhv_j_per_kg;
-    let k1 = st.s_max * 12.6 * b.capacity_as / lhv / (2.0 * st.end_tolerance_pct / 100.0);
+    let k1 = st.s_max * 12.6 * b.capacity_as / lhv / (2.0 * st.end_tolerance);
     let k2 = st.s_max * sc.capacitance_f * u0 / lhv / (2.0 * st.end_tolerance_v);
     let n = d.len();
     let all = dual_outcomes(net, soc0, u0);
@@ -629,8 +628,8 @@ mod dp_property {
             let d = drive(&[30.0, 40.0, 48.0, 50.0, 44.0, 32.0, 20.0, 12.0]);
             let b = roomy_battery(0.5);
             let net = Single::new(&d, &b);
-            let st = DpSettings { soc_points: 4001, band_pct: 45.0, control_points: 4, s_max: 3.0, end_tolerance_pct: 2.0 };
-            let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+            let st = DpSettings { soc_points: 4001, band: 0.45, control_points: 4, s_max: 3.0, end_tolerance: 0.02 };
+            let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance);
             let dp = solve_dp1(net, 0.5, &st).unwrap();
             let r = simulate_single(net, &mut dp.policy(), 0.5, false, "DP1").unwrap();
             let dp_total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
@@ -854,14 +853,13 @@ fn dp_over_the_polarisation_equals_brute_force_on_a_tiny_problem() {
     let points = 4;
     let st = DpPolarisedSettings {
         soc_points: 601,
-        band_pct: 30.0,
+        band: 0.3,
         polarisation_points: 17,
         control_points: points,
         s_max: 3.0,
-        end_tolerance_pct: 2.0,
+        end_tolerance: 0.02,
     };
-    let kappa =
-        st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+    let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance);
     let n = d.len();
     let mut best = (f64::INFINITY, Vec::new());
     let mut idx = vec![0usize; n];
@@ -1248,16 +1246,16 @@ fn pmp2_with_start_stop_is_pareto_optimal_on_a_tiny_problem_with_one_stop() {
     use emsopt_core::case2::dp::{solve_dp2, Dp2Settings};
     let dst = Dp2Settings {
         soc_points: 601,
-        band_pct: 45.0,
+        band: 0.45,
         u_c_points: 601,
         alt_points: 2,
         dc_points: 2,
         s_max: 3.0,
-        end_tolerance_pct: 2.0,
+        end_tolerance: 0.02,
         end_tolerance_v: 0.5,
     };
     let lhv = d.lhv_j_per_kg;
-    let k1 = dst.s_max * 12.6 * b.capacity_as / lhv / (2.0 * dst.end_tolerance_pct / 100.0);
+    let k1 = dst.s_max * 12.6 * b.capacity_as / lhv / (2.0 * dst.end_tolerance);
     let k2 = dst.s_max * sc.capacitance_f * u0 / lhv / (2.0 * dst.end_tolerance_v);
     let cost = |(f, ds, du): (f64, f64, f64)| f + k1 * ds * ds + k2 * du * du;
     let (best, best_stops) = all
@@ -1339,13 +1337,12 @@ fn dp1_with_start_stop_equals_brute_force_on_a_tiny_problem_with_one_stop() {
         let net = Single::new(&d, &b);
         let st = DpSettings {
             soc_points: 8001,
-            band_pct: 45.0,
+            band: 0.45,
             control_points: points,
             s_max: 3.0,
-            end_tolerance_pct: 2.0,
+            end_tolerance: 0.02,
         };
-        let kappa =
-            st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+        let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance);
         let all = start_stop_totals(net, soc0, points, kappa);
         let best = all
             .iter()
@@ -1424,14 +1421,13 @@ fn dp_over_the_polarisation_with_start_stop_equals_brute_force_on_a_tiny_problem
     let points = 2;
     let st = DpPolarisedSettings {
         soc_points: 601,
-        band_pct: 30.0,
+        band: 0.3,
         polarisation_points: 17,
         control_points: points,
         s_max: 3.0,
-        end_tolerance_pct: 2.0,
+        end_tolerance: 0.02,
     };
-    let kappa =
-        st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance_pct / 100.0);
+    let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance);
     let all = start_stop_totals(net, soc0, points, kappa);
     let best = all
         .iter()

@@ -129,7 +129,7 @@ fn benches(c: &mut Criterion) {
             simulate_single(plain, &mut ctl, soc0, false, "RT1")
         })
     });
-    let dp = sc.strategies.dp;
+    let dp = sc.strategies.dp.settings();
     let mut group = c.benchmark_group("DP1");
     group.sample_size(10);
     group.bench_function(

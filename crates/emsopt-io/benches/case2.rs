@@ -61,7 +61,7 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
-    let dp = sc.strategies.dp2;
+    let dp = sc.strategies.dp2.settings();
     let mut group = c.benchmark_group("DP2");
     group.sample_size(10);
     group.bench_function(

@@ -40,7 +40,8 @@ fn main() {
         opti.run.delta_soc() * 100.0
     );
     let t = std::time::Instant::now();
-    let dp1 = emsopt_core::case1::dp::solve_dp1(net, soc0, &sc.strategies.dp).expect("DP1");
+    let dp1 =
+        emsopt_core::case1::dp::solve_dp1(net, soc0, &sc.strategies.dp.settings()).expect("DP1");
     let run = simulate_single(net, &mut dp1.policy(), soc0, false, "DP1").expect("DP1 runs");
     println!(
         "| DP1 over SOC alone, {} × {} (U_p relaxed in its backward pass) | {:.3} | {:+.3} | {:.1} s |",
@@ -50,7 +51,7 @@ fn main() {
         run.delta_soc() * 100.0,
         t.elapsed().as_secs_f64()
     );
-    let d = DpPolarisedSettings::default();
+    let d = sc.strategies.dp_polarised.settings();
     for (soc_points, polarisation_points, control_points) in [
         (41, 7, 31),
         (61, 9, 41),
@@ -133,9 +134,9 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
     );
     let st2 = emsopt_core::case2::dp::Dp2Settings {
         soc_points: 41,
-        band_pct: 1.0,
+        band: 0.01,
         u_c_points: 41,
-        ..sc.strategies.dp2
+        ..sc.strategies.dp2.settings()
     };
     let t = std::time::Instant::now();
     let dp2 = emsopt_core::case2::dp::solve_dp2(net, soc0, u0, &st2).expect("DP2");

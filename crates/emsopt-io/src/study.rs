@@ -151,7 +151,7 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
         });
     }
     let sc = &setup.scenario;
-    let st = sc.strategies.dp;
+    let st = sc.strategies.dp.settings();
     // The largest grid of the study (four times the control grid) within DP's bounds.
     let mut largest = sc.strategies.clone();
     largest.run = vec![Strategy::DP1];

@@ -323,7 +323,7 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
     let opti = o.run.totals.corrected_fuel_kg(price, lhv);
     let st = DpSettings {
         soc_points: 201,
-        ..Default::default()
+        ..s.scenario.strategies.dp.settings()
     };
     let coarse = solve_dp1(net, soc0, &st).unwrap();
     let r = simulate_single(net, &mut coarse.policy(), soc0, true, "DP1").unwrap();
@@ -437,7 +437,7 @@ fn past_the_cache_budget_opti1_rt1_and_dp1_give_the_cached_bits() {
     let dp = DpSettings {
         soc_points: 101,
         control_points: grid.points,
-        ..Default::default()
+        ..s.scenario.strategies.dp.settings()
     };
     let (x, y) = (
         solve_dp1(cached, 0.8, &dp).unwrap(),

@@ -310,7 +310,7 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
         u_c_points: 15,
         alt_points: 11,
         dc_points: 6,
-        ..Default::default()
+        ..sc.strategies.dp2.settings()
     };
     let dp = solve_dp2(n, soc0, u0, &st).unwrap();
     let r = simulate_dual(n, &mut dp.policy(), soc0, u0, true, "DP2").unwrap();

@@ -69,7 +69,7 @@ fn checkpointed_dp_is_the_whole_table_dp_bit_for_bit() {
     let st = DpSettings {
         soc_points: 101,
         control_points: 21,
-        ..Default::default()
+        ..s.scenario.strategies.dp.settings()
     };
     let whole = solve_dp1_within(net, 0.8, &st, &Silent, usize::MAX).unwrap();
     let check = solve_dp1_within(net, 0.8, &st, &Silent, 0).unwrap();
@@ -96,7 +96,7 @@ fn checkpointed_dp_is_the_whole_table_dp_bit_for_bit() {
         u_c_points: 11,
         alt_points: 7,
         dc_points: 5,
-        ..Default::default()
+        ..s.scenario.strategies.dp2.settings()
     };
     let u0 = sc.initial.supercap_voltage_v;
     let whole = solve_dp2_within(dual, 0.8, u0, &st2, &Silent, usize::MAX).unwrap();

@@ -218,9 +218,9 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     let soc0 = s.initial.soc_case1_pct / 100.0;
     let st = DpRateSettings {
         soc_points: 4001,
-        band_pct: 0.05,
+        band: 0.0005,
         current_points: 6,
-        ..Default::default()
+        ..s.strategies.dp_rate.settings()
     };
     let dp = solve_dp_rate(net, soc0, &st, &emsopt_core::progress::Silent).unwrap();
     let i_top = setup
@@ -233,7 +233,7 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     let b = &setup.battery;
     let u_oc = b.at(soc0).u_oc;
     let price = st.s_max * u_oc * b.capacity_as / setup.drive.lhv_j_per_kg;
-    let kappa = price / (2.0 * st.end_tolerance_pct / 100.0);
+    let kappa = price / (2.0 * st.end_tolerance);
     let terminal = |x: f64| kappa * (x - soc0) * (x - soc0);
     let exact = brute_force(net, 0, soc0, None, &grid, &terminal);
     assert!(exact.is_finite());

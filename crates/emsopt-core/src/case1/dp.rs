@@ -30,44 +30,31 @@ use crate::hamiltonian::lambda_from_s;
 use crate::kernel::scan_first_min;
 use crate::minimiser::Linspace;
 use emsopt_controller::start_stop::{EngineMode, StopChoice};
-use serde::{Deserialize, Serialize};
 
 use crate::dp_layers::{interp, interp_each, positive, INFEASIBLE_KG};
 
 /// Settings of DP1.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DpSettings {
     /// SOC grid points (≥ 3).
     pub soc_points: usize,
-    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
-    pub band_pct: f64,
+    /// Half-width of the SOC band around SOC(0), fraction of SOC (clipped to the battery
+    /// limits).
+    pub band: f64,
     /// Candidate alternator currents per step, both bounds included.
     pub control_points: usize,
     /// Largest equivalence factor the terminal cost is stiff against.
     pub s_max: f64,
-    /// Largest end-point shift that factor may cause, % SOC.
-    pub end_tolerance_pct: f64,
-}
-
-impl Default for DpSettings {
-    fn default() -> Self {
-        DpSettings {
-            soc_points: 1001,
-            band_pct: 4.0,
-            control_points: 101,
-            s_max: 5.0,
-            end_tolerance_pct: 0.005,
-        }
-    }
+    /// Largest end-point shift that factor may cause, fraction of SOC.
+    pub end_tolerance: f64,
 }
 
 impl DpSettings {
     /// Checks the settings.
     pub fn validate(&self) -> crate::Result<()> {
-        positive("band_pct", self.band_pct)?;
+        positive("band", self.band)?;
         positive("s_max", self.s_max)?;
-        positive("end_tolerance_pct", self.end_tolerance_pct)
+        positive("end_tolerance", self.end_tolerance)
     }
 }
 
@@ -184,9 +171,9 @@ pub fn solve_dp1_within<'a>(
 ) -> crate::Result<Dp1<'a>> {
     let back = Back1 {
         net,
-        grid: soc_grid(&net, soc0, st.band_pct, st.soc_points),
+        grid: soc_grid(&net, soc0, st.band, st.soc_points),
         controls: st.control_points,
-        kappa: terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct),
+        kappa: terminal_kappa(&net, soc0, st.s_max, st.end_tolerance),
         soc0,
         engines: engine_states(net.drive.start_stop.is_some()),
     };
@@ -194,12 +181,12 @@ pub fn solve_dp1_within<'a>(
     Ok(Dp1 { back, layers })
 }
 
-/// A DP's SOC grid: `points` even nodes over SOC(0) ± `band_pct` %, clipped to the
-/// battery's limits. Settings are validated at the edge; the floors only keep a bad value
-/// from dividing by 0.
-pub(crate) fn soc_grid(net: &Single, soc0: f64, band_pct: f64, points: usize) -> Linspace {
+/// A DP's SOC grid: `points` even nodes over SOC(0) ± `band` (fraction of SOC), clipped to
+/// the battery's limits. Settings are validated at the edge; the floors only keep a bad
+/// value from dividing by 0.
+pub(crate) fn soc_grid(net: &Single, soc0: f64, band: f64, points: usize) -> Linspace {
     let b = net.battery;
-    let band = (band_pct / 100.0).max(1e-6);
+    let band = band.max(1e-6);
     Linspace::new(
         (soc0 - band).max(b.soc_min),
         (soc0 + band).min(b.soc_max),
@@ -209,12 +196,12 @@ pub(crate) fn soc_grid(net: &Single, soc0: f64, band_pct: f64, points: usize) ->
 
 /// κ of the terminal cost `κ·(x − x0)²`, kg per unit SOC squared: stiff enough that stored
 /// charge priced at the equivalence factor `s_max` moves the end point by at most
-/// `end_tolerance_pct` % SOC.
-pub(crate) fn terminal_kappa(net: &Single, soc0: f64, s_max: f64, end_tolerance_pct: f64) -> f64 {
+/// `end_tolerance` (fraction of SOC).
+pub(crate) fn terminal_kappa(net: &Single, soc0: f64, s_max: f64, end_tolerance: f64) -> f64 {
     let b = net.battery;
     let u_oc = b.at(soc0).u_oc;
     let price = -lambda_from_s(s_max, u_oc, b.capacity_as) / net.drive.lhv_j_per_kg; // kg per unit SOC
-    price / (2.0 * (end_tolerance_pct / 100.0).max(1e-12))
+    price / (2.0 * end_tolerance.max(1e-12))
 }
 
 crate::cpu::multiversion! {

@@ -38,41 +38,27 @@ use crate::flows::Infeasible;
 use crate::minimiser::Linspace;
 use emsopt_controller::start_stop::{EngineMode, StopChoice};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// Most evaluations of the plant a DP over the polarisation may take (about 150 ns each on
 /// one core: 1e10 is about 25 min).
 pub const MAX_EVALUATIONS: f64 = 1e10;
 
 /// Settings of DP1 over SOC × the polarisation (`[strategies.dp_polarised]`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DpPolarisedSettings {
     /// SOC grid points (≥ 3).
     pub soc_points: usize,
-    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
-    pub band_pct: f64,
+    /// Half-width of the SOC band around SOC(0), fraction of SOC (clipped to the battery
+    /// limits).
+    pub band: f64,
     /// Grid points per active polarisation branch (≥ 3).
     pub polarisation_points: usize,
     /// Candidate alternator currents per state, both bounds included (≥ 2).
     pub control_points: usize,
     /// Largest equivalence factor the terminal cost is stiff against.
     pub s_max: f64,
-    /// Largest end-point shift that factor may cause, % SOC.
-    pub end_tolerance_pct: f64,
-}
-
-impl Default for DpPolarisedSettings {
-    fn default() -> Self {
-        DpPolarisedSettings {
-            soc_points: 81,
-            band_pct: 1.0,
-            polarisation_points: 11,
-            control_points: 51,
-            s_max: 5.0,
-            end_tolerance_pct: 0.005,
-        }
-    }
+    /// Largest end-point shift that factor may cause, fraction of SOC.
+    pub end_tolerance: f64,
 }
 
 impl DpPolarisedSettings {
@@ -91,9 +77,9 @@ impl DpPolarisedSettings {
         engines: usize,
     ) -> crate::Result<()> {
         for (name, v) in [
-            ("band_pct", self.band_pct),
+            ("band", self.band),
             ("s_max", self.s_max),
-            ("end_tolerance_pct", self.end_tolerance_pct),
+            ("end_tolerance", self.end_tolerance),
         ] {
             crate::dp_layers::positive(name, v)?;
         }
@@ -378,10 +364,10 @@ pub fn solve_dp_polarised(
     st: &DpPolarisedSettings,
     progress: &dyn crate::progress::Progress,
 ) -> crate::Result<DpPolarised> {
-    let soc = crate::case1::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
+    let soc = crate::case1::dp::soc_grid(&net, soc0, st.band, st.soc_points);
     let pol = polarisation_axes(&net, soc0, &soc, st.polarisation_points);
     let steps = net.len();
-    let kappa = crate::case1::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
+    let kappa = crate::case1::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance);
     let engines = engine_states(net.drive.start_stop.is_some());
     let mut dp = DpPolarised {
         soc,

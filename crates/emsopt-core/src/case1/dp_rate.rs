@@ -27,46 +27,33 @@ use crate::dp_layers::INFEASIBLE_KG;
 use crate::flows::Infeasible;
 use crate::minimiser::Linspace;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// Largest cost-to-go table, bytes (4 GiB): above it the run is refused with what it costs.
 pub const MAX_TABLE_BYTES: u64 = 4 << 30;
 
 /// Settings of the rate-limited DP1 (`[strategies.dp_rate]`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DpRateSettings {
     /// SOC grid points (≥ 3).
     pub soc_points: usize,
-    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
-    pub band_pct: f64,
+    /// Half-width of the SOC band around SOC(0), fraction of SOC (clipped to the battery
+    /// limits).
+    pub band: f64,
     /// Points of the previous-current grid over `0..I_top` (≥ 3); also the grid controls.
     pub current_points: usize,
     /// Largest equivalence factor the terminal cost is stiff against.
     pub s_max: f64,
-    /// Largest end-point shift that factor may cause, % SOC.
-    pub end_tolerance_pct: f64,
-}
-
-impl Default for DpRateSettings {
-    fn default() -> Self {
-        DpRateSettings {
-            soc_points: 251,
-            band_pct: 4.0,
-            current_points: 76,
-            s_max: 5.0,
-            end_tolerance_pct: 0.005,
-        }
-    }
+    /// Largest end-point shift that factor may cause, fraction of SOC.
+    pub end_tolerance: f64,
 }
 
 impl DpRateSettings {
     /// Checks the settings for a drive of `steps` steps, before anything is allocated.
     pub fn validate_for(&self, steps: usize) -> crate::Result<()> {
         for (name, v) in [
-            ("band_pct", self.band_pct),
+            ("band", self.band),
             ("s_max", self.s_max),
-            ("end_tolerance_pct", self.end_tolerance_pct),
+            ("end_tolerance", self.end_tolerance),
         ] {
             crate::dp_layers::positive(name, v)?;
         }
@@ -119,7 +106,7 @@ pub fn solve_dp_rate(
     st: &DpRateSettings,
     progress: &dyn crate::progress::Progress,
 ) -> crate::Result<DpRate> {
-    let soc = crate::case1::dp::soc_grid(&net, soc0, st.band_pct, st.soc_points);
+    let soc = crate::case1::dp::soc_grid(&net, soc0, st.band, st.soc_points);
     let steps = net.len();
     let i_top = (0..steps)
         .map(|k| net.point(k, soc0).view.step.i_alt_max)
@@ -127,7 +114,7 @@ pub fn solve_dp_rate(
         .max(1e-6);
     let current = Linspace::new(0.0, i_top, st.current_points);
     let (n, m) = (soc.len(), current.len());
-    let kappa = crate::case1::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance_pct);
+    let kappa = crate::case1::dp::terminal_kappa(&net, soc0, st.s_max, st.end_tolerance);
     let layer = n * m;
     let mut cost = vec![0.0; (steps + 1) * layer];
     for (i, row) in cost[steps * layer..].chunks_mut(m).enumerate() {

@@ -13,18 +13,16 @@ use crate::kernel::{AltAxis, AltScan};
 use crate::minimiser::{first_min_of, Linspace, MAX_AXIS_POINTS};
 use emsopt_controller::start_stop::{EngineMode, StopChoice};
 use emsopt_controller::table::LastSegment;
-use serde::{Deserialize, Serialize};
 
 use crate::dp_layers::{positive, INFEASIBLE_KG};
 
 /// Settings of DP2 (case study 2: states SOC × U_c, controls I_alt × I_DC,o).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dp2Settings {
     /// SOC grid points (≥ 3).
     pub soc_points: usize,
-    /// Half-width of the SOC band around SOC(0), % SOC.
-    pub band_pct: f64,
+    /// Half-width of the SOC band around SOC(0), fraction of SOC.
+    pub band: f64,
     /// U_c grid points over the supercapacitor's hard limits (≥ 3).
     pub u_c_points: usize,
     /// Alternator currents per step.
@@ -33,33 +31,18 @@ pub struct Dp2Settings {
     pub dc_points: usize,
     /// Largest equivalence factor the terminal cost is stiff against.
     pub s_max: f64,
-    /// Largest end-point shift of SOC that factor may cause, % SOC.
-    pub end_tolerance_pct: f64,
+    /// Largest end-point shift of SOC that factor may cause, fraction of SOC.
+    pub end_tolerance: f64,
     /// Largest end-point shift of U_c it may cause, V.
     pub end_tolerance_v: f64,
-}
-
-impl Default for Dp2Settings {
-    fn default() -> Self {
-        Dp2Settings {
-            soc_points: 41,
-            band_pct: 1.5,
-            u_c_points: 41,
-            alt_points: 21,
-            dc_points: 11,
-            s_max: 5.0,
-            end_tolerance_pct: 0.005,
-            end_tolerance_v: 0.01,
-        }
-    }
 }
 
 impl Dp2Settings {
     /// Checks the settings.
     pub fn validate(&self) -> crate::Result<()> {
-        positive("band_pct", self.band_pct)?;
+        positive("band", self.band)?;
         positive("s_max", self.s_max)?;
-        positive("end_tolerance_pct", self.end_tolerance_pct)?;
+        positive("end_tolerance", self.end_tolerance)?;
         positive("end_tolerance_v", self.end_tolerance_v)
     }
 }
@@ -380,7 +363,7 @@ pub fn solve_dp2_within<'a>(
 ) -> crate::Result<Dp2<'a>> {
     let b = net.battery;
     let sc = net.supercap;
-    let band = (st.band_pct / 100.0).max(1e-6);
+    let band = st.band.max(1e-6);
     let gs = Linspace::new(
         (soc0 - band).max(b.soc_min),
         (soc0 + band).min(b.soc_max),
@@ -395,7 +378,7 @@ pub fn solve_dp2_within<'a>(
         soc: gs,
         u_c: gu,
         settings: *st,
-        k1: price_soc / (2.0 * (st.end_tolerance_pct / 100.0).max(1e-12)),
+        k1: price_soc / (2.0 * st.end_tolerance.max(1e-12)),
         k2: price_u / (2.0 * st.end_tolerance_v.max(1e-12)),
         soc0,
         u_c0,

@@ -513,9 +513,9 @@ impl Scenario {
                     (Method::LambdaControl, Case::Single) => Arc::new(st.rt1_strategy()),
                     (Method::DynamicProgramming, Case::Single) => {
                         let dp1 = Dp1Strategy {
-                            dp: st.dp,
-                            dp_rate: st.dp_rate,
-                            dp_polarised: st.dp_polarised,
+                            dp: st.dp.settings(),
+                            dp_rate: st.dp_rate.settings(),
+                            dp_polarised: st.dp_polarised.settings(),
                         };
                         dp1.validate_for(model)
                             .map_err(Error::model_in(label, "strategies"))?;
@@ -524,7 +524,9 @@ impl Scenario {
                     (Method::Baseline, Case::Dual) => Arc::new(Bl2Strategy(st.bl2)),
                     (Method::Optimal, Case::Dual) => Arc::new(Opti2Strategy(self.opti2_settings())),
                     (Method::LambdaControl, Case::Dual) => Arc::new(st.rt2_strategy()),
-                    (Method::DynamicProgramming, Case::Dual) => Arc::new(Dp2Strategy(st.dp2)),
+                    (Method::DynamicProgramming, Case::Dual) => {
+                        Arc::new(Dp2Strategy(st.dp2.settings()))
+                    }
                 })
             })
             .collect()
@@ -565,13 +567,32 @@ impl Scenario {
         let polarised = self.battery.polarisation.enabled;
         let branches = emsopt_core::case1::dp_polarised::active_branch_count(battery);
         let dp1_polarised = polarised && !rate_limited && self.strategies.runs(Strategy::DP1);
+        // Checked in the scenario's units first: the settings check their SI fields again.
+        let st = &self.strategies;
+        for (section, keys) in [
+            ("dp", st.dp.in_pct()),
+            ("dp2", st.dp2.in_pct()),
+            ("dp_rate", st.dp_rate.in_pct()),
+            ("dp_polarised", st.dp_polarised.in_pct()),
+        ] {
+            for (key, v) in keys {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::Scenario {
+                        path: label.into(),
+                        problem: format!(
+                            "strategies.{section}.{key} = {v}: must be a positive number, % SOC"
+                        ),
+                    });
+                }
+            }
+        }
         for (section, check) in [
-            ("strategies.dp", self.strategies.dp.validate()),
-            ("strategies.dp2", self.strategies.dp2.validate()),
+            ("strategies.dp", st.dp.settings().validate()),
+            ("strategies.dp2", st.dp2.settings().validate()),
             (
                 "strategies.dp_rate",
                 if dp1_rate {
-                    self.strategies.dp_rate.validate_for(steps)
+                    st.dp_rate.settings().validate_for(steps)
                 } else {
                     Ok(())
                 },
@@ -581,8 +602,8 @@ impl Scenario {
                 if dp1_polarised {
                     // With start-stop the table holds the engine's states.
                     let engines = emsopt_core::dp_stop::engine_states(self.start_stop.enabled);
-                    self.strategies
-                        .dp_polarised
+                    st.dp_polarised
+                        .settings()
                         .validate_for_engines(steps, branches, engines)
                 } else {
                     Ok(())
@@ -752,7 +773,7 @@ mod tests {
     #[test]
     fn a_bad_figure_is_named_by_its_full_key() {
         type Spoil = fn(&mut Scenario);
-        let cases: [(&str, Spoil); 10] = [
+        let cases: [(&str, Spoil); 9] = [
             ("alternator.pulley_ratio", |s| {
                 s.alternator.pulley_ratio = -1.0
             }),
@@ -774,15 +795,33 @@ mod tests {
                 s.supercap.capacitance_f = -1.0
             }),
             ("dcdc.efficiency", |s| s.dcdc.efficiency = 2.0),
-            ("strategies.dp.band_pct", |s| {
-                s.strategies.dp.band_pct = -1.0
-            }),
         ];
         for (key, spoil) in cases {
             let mut s = Scenario::default();
             spoil(&mut s);
             let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
             assert!(e.contains(&format!("'{key}'")), "{key}: {e}");
+        }
+        // The keys in % SOC: named so, with the value as given, before the settings in SI.
+        for (key, spoil) in [
+            (
+                "strategies.dp.band_pct = -1",
+                (|s| s.strategies.dp.band_pct = -1.0) as Spoil,
+            ),
+            ("strategies.dp2.end_tolerance_pct = 0", |s| {
+                s.strategies.dp2.end_tolerance_pct = 0.0
+            }),
+            ("strategies.dp_rate.band_pct = NaN", |s| {
+                s.strategies.dp_rate.band_pct = f64::NAN
+            }),
+            ("strategies.dp_polarised.end_tolerance_pct = -0.5", |s| {
+                s.strategies.dp_polarised.end_tolerance_pct = -0.5
+            }),
+        ] {
+            let mut s = Scenario::default();
+            spoil(&mut s);
+            let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
+            assert!(e.contains(key), "{key}: {e}");
         }
         // The engine's keys are in rpm, MJ/kg and kg/L: named so, with the value as given.
         let mut s = Scenario::default();

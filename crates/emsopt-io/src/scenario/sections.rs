@@ -2,7 +2,11 @@
 //! their units, its defaults (the paper's setting); [`super::Scenario`] holds them.
 
 use emsopt_core::alternator::ClawPoleModel;
+use emsopt_core::case1::dp::DpSettings;
+use emsopt_core::case1::dp_polarised::DpPolarisedSettings;
+use emsopt_core::case1::dp_rate::DpRateSettings;
 use emsopt_core::case1::opti::Opti1Settings;
+use emsopt_core::case2::dp::Dp2Settings;
 use emsopt_core::case2::{Bl2Settings, Rt2Gains};
 use emsopt_core::engine::{FuelCutRule, ZeroFuelTorque};
 use emsopt_core::gearbox::{Gearbox, ShiftRule};
@@ -511,13 +515,13 @@ pub struct StrategiesSection {
     /// OPTI2 shooting (about 2.6 s on the default scenario).
     pub opti2: Opti2Section,
     /// DP1 grids (`DP1` in `run`, or `emsopt run --with-dp`).
-    pub dp: emsopt_core::case1::dp::DpSettings,
+    pub dp: DpSection,
     /// DP2 grids (`DP2` in `run`, or `--with-dp` when a case-2 strategy runs).
-    pub dp2: emsopt_core::case2::dp::Dp2Settings,
+    pub dp2: Dp2Section,
     /// DP1's grids when the alternator has a rate limit (SOC × previous current).
-    pub dp_rate: emsopt_core::case1::dp_rate::DpRateSettings,
+    pub dp_rate: DpRateSection,
     /// DP1's grids on a polarising battery (SOC × each branch's voltage).
-    pub dp_polarised: emsopt_core::case1::dp_polarised::DpPolarisedSettings,
+    pub dp_polarised: DpPolarisedSection,
 }
 
 /// `[strategies.bl1]`.
@@ -658,11 +662,225 @@ impl Default for StrategiesSection {
             grid2: DualSearchGrid::default(),
             rt2: Rt2Gains::default(),
             opti2: Opti2Section::default(),
-            dp: emsopt_core::case1::dp::DpSettings::default(),
-            dp2: emsopt_core::case2::dp::Dp2Settings::default(),
-            dp_rate: emsopt_core::case1::dp_rate::DpRateSettings::default(),
-            dp_polarised: emsopt_core::case1::dp_polarised::DpPolarisedSettings::default(),
+            dp: DpSection::default(),
+            dp2: Dp2Section::default(),
+            dp_rate: DpRateSection::default(),
+            dp_polarised: DpPolarisedSection::default(),
         }
+    }
+}
+
+/// `[strategies.dp]`: DP1 over SOC, in the scenario's units ([`DpSettings`] in SI).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DpSection {
+    /// SOC grid points (≥ 3).
+    pub soc_points: usize,
+    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
+    pub band_pct: f64,
+    /// Candidate alternator currents per step, both bounds included.
+    pub control_points: usize,
+    /// Largest equivalence factor the terminal cost is stiff against.
+    pub s_max: f64,
+    /// Largest end-point shift that factor may cause, % SOC.
+    pub end_tolerance_pct: f64,
+}
+
+impl Default for DpSection {
+    fn default() -> Self {
+        DpSection {
+            soc_points: 1001,
+            band_pct: 4.0,
+            control_points: 101,
+            s_max: 5.0,
+            end_tolerance_pct: 0.005,
+        }
+    }
+}
+
+impl DpSection {
+    /// The settings in SI (SOC as a fraction).
+    pub fn settings(&self) -> DpSettings {
+        DpSettings {
+            soc_points: self.soc_points,
+            band: self.band_pct / 100.0,
+            control_points: self.control_points,
+            s_max: self.s_max,
+            end_tolerance: self.end_tolerance_pct / 100.0,
+        }
+    }
+
+    /// The keys given in % SOC, as the scenario gives them.
+    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
+        [
+            ("band_pct", self.band_pct),
+            ("end_tolerance_pct", self.end_tolerance_pct),
+        ]
+    }
+}
+
+/// `[strategies.dp2]`: DP2 over SOC × U_c, in the scenario's units ([`Dp2Settings`] in SI).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Dp2Section {
+    /// SOC grid points (≥ 3).
+    pub soc_points: usize,
+    /// Half-width of the SOC band around SOC(0), % SOC.
+    pub band_pct: f64,
+    /// U_c grid points over the supercapacitor's hard limits (≥ 3).
+    pub u_c_points: usize,
+    /// Alternator currents per step.
+    pub alt_points: usize,
+    /// DC/DC output currents per step.
+    pub dc_points: usize,
+    /// Largest equivalence factor the terminal cost is stiff against.
+    pub s_max: f64,
+    /// Largest end-point shift of SOC that factor may cause, % SOC.
+    pub end_tolerance_pct: f64,
+    /// Largest end-point shift of U_c it may cause, V.
+    pub end_tolerance_v: f64,
+}
+
+impl Default for Dp2Section {
+    fn default() -> Self {
+        Dp2Section {
+            soc_points: 41,
+            band_pct: 1.5,
+            u_c_points: 41,
+            alt_points: 21,
+            dc_points: 11,
+            s_max: 5.0,
+            end_tolerance_pct: 0.005,
+            end_tolerance_v: 0.01,
+        }
+    }
+}
+
+impl Dp2Section {
+    /// The settings in SI (SOC as a fraction).
+    pub fn settings(&self) -> Dp2Settings {
+        Dp2Settings {
+            soc_points: self.soc_points,
+            band: self.band_pct / 100.0,
+            u_c_points: self.u_c_points,
+            alt_points: self.alt_points,
+            dc_points: self.dc_points,
+            s_max: self.s_max,
+            end_tolerance: self.end_tolerance_pct / 100.0,
+            end_tolerance_v: self.end_tolerance_v,
+        }
+    }
+
+    /// The keys given in % SOC, as the scenario gives them.
+    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
+        [
+            ("band_pct", self.band_pct),
+            ("end_tolerance_pct", self.end_tolerance_pct),
+        ]
+    }
+}
+
+/// `[strategies.dp_rate]`: the rate-limited DP1 over SOC × the previous current, in the
+/// scenario's units ([`DpRateSettings`] in SI).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DpRateSection {
+    /// SOC grid points (≥ 3).
+    pub soc_points: usize,
+    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
+    pub band_pct: f64,
+    /// Points of the previous-current grid over `0..I_top` (≥ 3); also the grid controls.
+    pub current_points: usize,
+    /// Largest equivalence factor the terminal cost is stiff against.
+    pub s_max: f64,
+    /// Largest end-point shift that factor may cause, % SOC.
+    pub end_tolerance_pct: f64,
+}
+
+impl Default for DpRateSection {
+    fn default() -> Self {
+        DpRateSection {
+            soc_points: 251,
+            band_pct: 4.0,
+            current_points: 76,
+            s_max: 5.0,
+            end_tolerance_pct: 0.005,
+        }
+    }
+}
+
+impl DpRateSection {
+    /// The settings in SI (SOC as a fraction).
+    pub fn settings(&self) -> DpRateSettings {
+        DpRateSettings {
+            soc_points: self.soc_points,
+            band: self.band_pct / 100.0,
+            current_points: self.current_points,
+            s_max: self.s_max,
+            end_tolerance: self.end_tolerance_pct / 100.0,
+        }
+    }
+
+    /// The keys given in % SOC, as the scenario gives them.
+    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
+        [
+            ("band_pct", self.band_pct),
+            ("end_tolerance_pct", self.end_tolerance_pct),
+        ]
+    }
+}
+
+/// `[strategies.dp_polarised]`: DP1 over SOC × the polarisation, in the scenario's units
+/// ([`DpPolarisedSettings`] in SI).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DpPolarisedSection {
+    /// SOC grid points (≥ 3).
+    pub soc_points: usize,
+    /// Half-width of the SOC band around SOC(0), % SOC (clipped to the battery limits).
+    pub band_pct: f64,
+    /// Grid points per active polarisation branch (≥ 3).
+    pub polarisation_points: usize,
+    /// Candidate alternator currents per state, both bounds included (≥ 2).
+    pub control_points: usize,
+    /// Largest equivalence factor the terminal cost is stiff against.
+    pub s_max: f64,
+    /// Largest end-point shift that factor may cause, % SOC.
+    pub end_tolerance_pct: f64,
+}
+
+impl Default for DpPolarisedSection {
+    fn default() -> Self {
+        DpPolarisedSection {
+            soc_points: 81,
+            band_pct: 1.0,
+            polarisation_points: 11,
+            control_points: 51,
+            s_max: 5.0,
+            end_tolerance_pct: 0.005,
+        }
+    }
+}
+
+impl DpPolarisedSection {
+    /// The settings in SI (SOC as a fraction).
+    pub fn settings(&self) -> DpPolarisedSettings {
+        DpPolarisedSettings {
+            soc_points: self.soc_points,
+            band: self.band_pct / 100.0,
+            polarisation_points: self.polarisation_points,
+            control_points: self.control_points,
+            s_max: self.s_max,
+            end_tolerance: self.end_tolerance_pct / 100.0,
+        }
+    }
+
+    /// The keys given in % SOC, as the scenario gives them.
+    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
+        [
+            ("band_pct", self.band_pct),
+            ("end_tolerance_pct", self.end_tolerance_pct),
+        ]
     }
 }
 
