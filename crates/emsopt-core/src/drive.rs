@@ -178,7 +178,7 @@ impl Drive {
         let wheel = wheel_steps(&pt.vehicle, cycle);
         let r_w = pt.vehicle.wheel_radius_m;
         let eta = pt.gearbox.efficiency;
-        let floor = (pt.shift.min_engine_speed_rpm * RPM).max(e.idle_speed);
+        let floor = pt.shift.min_engine_speed_radps.max(e.idle_speed);
         let demand = |g: u8, tw: f64| {
             let r = pt.gearbox.overall(g);
             if tw >= 0.0 {
@@ -203,7 +203,7 @@ impl Drive {
                 Some(g) => g,
                 None if !moving => 0,
                 None => {
-                    let mut g = pt.shift.by_speed(prev_gear, ws.speed_mps * 3.6);
+                    let mut g = pt.shift.by_speed(prev_gear, ws.speed_mps);
                     let w = |g: u8| pt.gearbox.overall(g) * omega_w;
                     while g < gears && w(g) > e.max_speed {
                         g += 1;
@@ -283,7 +283,7 @@ impl Drive {
                 let draws = g.draws(
                     steps
                         .iter()
-                        .map(|s| (s.time_s, s.dt_s, s.t_ps / s.t_ice_max, s.omega_ice / RPM)),
+                        .map(|s| (s.time_s, s.dt_s, s.t_ps / s.t_ice_max, s.omega_ice)),
                 );
                 for (s, (i, p)) in steps.iter_mut().zip(draws) {
                     (s.i_esc, s.p_esc_w) = (i, p);

@@ -31,8 +31,7 @@ impl Drawn {
 }
 
 /// Parameters of the assumed eSC generator.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct EscGenerator {
     /// Electrical power of the eSC while it runs, W.
     pub power_w: f64,
@@ -45,8 +44,8 @@ pub struct EscGenerator {
     pub duration_s: f64,
     /// Fires when the demanded engine torque exceeds this fraction of full load, –.
     pub load_threshold: f64,
-    /// … and the engine runs below this speed, rpm.
-    pub max_engine_speed_rpm: f64,
+    /// … and the engine runs below this speed, rad/s.
+    pub max_engine_speed_radps: f64,
     /// Shortest time from the end of one burst to the start of the next, s.
     pub recovery_s: f64,
 }
@@ -59,7 +58,7 @@ impl Default for EscGenerator {
             nominal_voltage_v: 13.5,
             duration_s: 3.0,
             load_threshold: 0.6,
-            max_engine_speed_rpm: 3000.0,
+            max_engine_speed_radps: 3000.0 * crate::alternator::RPM,
             recovery_s: 10.0,
         }
     }
@@ -73,7 +72,7 @@ impl EscGenerator {
             ("nominal_voltage_v", self.nominal_voltage_v, true),
             ("duration_s", self.duration_s, false),
             ("load_threshold", self.load_threshold, false),
-            ("max_engine_speed_rpm", self.max_engine_speed_rpm, false),
+            ("max_engine_speed_radps", self.max_engine_speed_radps, false),
             ("recovery_s", self.recovery_s, false),
         ];
         for (name, v, strictly) in f {
@@ -89,7 +88,7 @@ impl EscGenerator {
     }
 
     /// The eSC's draw per step, its current part (A) and power part (W), from the start
-    /// time, length, demanded-load fraction and engine speed (rpm) of every step. A tip-in is
+    /// time, length, demanded-load fraction and engine speed (rad/s) of every step. A tip-in is
     /// a step whose load fraction crosses the threshold from below; a step partly covered
     /// by a burst draws that share of it.
     pub fn draws(&self, steps: impl Iterator<Item = (f64, f64, f64, f64)>) -> Vec<(f64, f64)> {
@@ -108,9 +107,9 @@ impl EscGenerator {
         let mut on_until = f64::NEG_INFINITY;
         let mut ready_at = f64::NEG_INFINITY;
         let mut prev_load = f64::INFINITY;
-        for (t, dt, load, rpm) in steps {
+        for (t, dt, load, omega) in steps {
             let tip_in = load > self.load_threshold && prev_load <= self.load_threshold;
-            if t >= on_until && tip_in && t >= ready_at && rpm < self.max_engine_speed_rpm {
+            if t >= on_until && tip_in && t >= ready_at && omega < self.max_engine_speed_radps {
                 on_until = t + self.duration_s;
                 ready_at = on_until + self.recovery_s;
             }
@@ -136,7 +135,7 @@ mod tests {
         let steps = |rpm: f64| {
             load.iter()
                 .enumerate()
-                .map(move |(k, &l)| (k as f64, 1.0, l, rpm))
+                .map(move |(k, &l)| (k as f64, 1.0, l, rpm * crate::alternator::RPM))
         };
         let d = g.draws(steps(2000.0));
         let want = [0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0];

@@ -97,7 +97,7 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
     s.cycle.speed_mps.truncate(STEPS2 + 1);
     let loads = &sc.loads;
     let aux = emsopt_core::drive::LoadProfile::ConstantPower(loads.aux.power_w.unwrap());
-    let esc = emsopt_core::drive::LoadProfile::Generator(loads.esc.generator.clone());
+    let esc = emsopt_core::drive::LoadProfile::Generator(loads.esc.generator.generator());
     s.drive = emsopt_core::drive::Drive::new(&s.powertrain, &s.cycle, &aux, &esc).unwrap();
     let bursts = s.drive.steps.iter().filter(|x| x.p_esc_w > 0.0).count();
     let net = Dual {

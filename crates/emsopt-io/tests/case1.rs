@@ -255,7 +255,7 @@ fn rt1_is_causal() {
         *v *= 0.7;
     }
     let sc = &s.scenario;
-    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.generator());
     let aux = emsopt_core::drive::LoadProfile::ConstantPower(sc.loads.aux.power_w.unwrap());
     let changed = Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
     let other = run(&changed);

@@ -283,7 +283,7 @@ fn rt2_is_causal() {
     for v in cycle.speed_mps[m..].iter_mut() {
         *v *= 0.8;
     }
-    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.generator());
     let aux = emsopt_core::drive::LoadProfile::ConstantPower(sc.loads.aux.power_w.unwrap());
     let changed = emsopt_core::drive::Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
     let other = run(&changed);
@@ -340,7 +340,7 @@ fn opti2_converges_on_a_short_cycle_and_beats_the_baseline() {
     cycle.time_s.truncate(241);
     cycle.speed_mps.truncate(241);
     let aux = emsopt_core::drive::LoadProfile::ConstantPower(sc.loads.aux.power_w.unwrap());
-    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.generator());
     let drive = emsopt_core::drive::Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
     assert!(drive.steps.iter().any(|st| st.p_esc_w > 0.0));
     let n = Dual {
@@ -382,7 +382,7 @@ fn opti2_aimed_and_bracketed_reach_the_same_optimum() {
     cycle.time_s.truncate(481);
     cycle.speed_mps.truncate(481);
     let aux = emsopt_core::drive::LoadProfile::ConstantPower(sc.loads.aux.power_w.unwrap());
-    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.clone());
+    let esc = emsopt_core::drive::LoadProfile::Generator(sc.loads.esc.generator.generator());
     let drive = emsopt_core::drive::Drive::new(&s.powertrain, &cycle, &aux, &esc).unwrap();
     let n = Dual {
         drive: &drive,

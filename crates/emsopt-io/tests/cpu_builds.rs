@@ -60,7 +60,7 @@ fn short(sc: Scenario) -> Setup {
     s.cycle.speed_mps.truncate(301);
     let loads = &s.scenario.loads;
     let aux = emsopt_core::drive::LoadProfile::ConstantPower(loads.aux.power_w.unwrap());
-    let esc = emsopt_core::drive::LoadProfile::Generator(loads.esc.generator.clone());
+    let esc = emsopt_core::drive::LoadProfile::Generator(loads.esc.generator.generator());
     s.drive = emsopt_core::drive::Drive::new(&s.powertrain, &s.cycle, &aux, &esc).unwrap();
     assert!(s.drive.steps.iter().any(|st| st.p_esc_w > 0.0));
     s

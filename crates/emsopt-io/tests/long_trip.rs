@@ -29,7 +29,7 @@ fn a_three_hour_trip_runs_every_case1_strategy() {
     let cycle = Cycle::new("artemis_rural_road_x10", t, v, None, None, u8::MAX).unwrap();
     assert!(cycle.duration_s() > 3.0 * 3600.0);
     let aux = LoadProfile::ConstantPower(s.loads.aux.power_w.unwrap());
-    let esc = LoadProfile::Generator(s.loads.esc.generator.clone());
+    let esc = LoadProfile::Generator(s.loads.esc.generator.generator());
     setup.drive = Drive::new(&setup.powertrain, &cycle, &aux, &esc).unwrap();
     setup.cycle = cycle;
     let run = study::run(&setup).unwrap();

@@ -47,7 +47,7 @@ proptest! {
         let s = sc.build("prop", Path::new(".")).unwrap();
         let t: Vec<f64> = (0..speeds.len()).map(|i| i as f64).collect();
         let cycle = Cycle::new("trip", t, speeds, None, None, MAX_GEAR).unwrap();
-        let drive = match Drive::new(&s.powertrain, &cycle, &aux_load, &LoadProfile::Generator(sc.loads.esc.generator.clone())) {
+        let drive = match Drive::new(&s.powertrain, &cycle, &aux_load, &LoadProfile::Generator(sc.loads.esc.generator.generator())) {
             Ok(d) => d,
             Err(_) => return Ok(()), // a trip the engine cannot follow is not a feasible scenario
         };

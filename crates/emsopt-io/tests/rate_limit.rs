@@ -37,7 +37,7 @@ fn short(s: Scenario, label: &str) -> Setup {
     cycle.time_s.truncate(401);
     cycle.speed_mps.truncate(401);
     let aux = LoadProfile::ConstantPower(s.loads.aux.power_w.unwrap());
-    let esc = LoadProfile::Generator(s.loads.esc.generator.clone());
+    let esc = LoadProfile::Generator(s.loads.esc.generator.generator());
     setup.drive = Drive::new(&setup.powertrain, &cycle, &aux, &esc).unwrap();
     setup.cycle = cycle;
     setup
@@ -212,7 +212,7 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     cycle.time_s.truncate(6);
     cycle.speed_mps.truncate(6);
     let aux = LoadProfile::ConstantPower(s.loads.aux.power_w.unwrap());
-    let esc = LoadProfile::Generator(s.loads.esc.generator.clone());
+    let esc = LoadProfile::Generator(s.loads.esc.generator.generator());
     setup.drive = Drive::new(&setup.powertrain, &cycle, &aux, &esc).unwrap();
     let net = Single::new(&setup.drive, &setup.battery);
     let soc0 = s.initial.soc_case1_pct / 100.0;

@@ -379,7 +379,7 @@ impl Scenario {
                 final_drive: gb.final_drive,
                 efficiency: gb.efficiency,
             },
-            shift: gb.shift.clone(),
+            shift: gb.shift.rule(),
             engine,
             alternator,
         };
@@ -389,8 +389,7 @@ impl Scenario {
             .validate()
             .map_err(Error::model_in(label, "gearbox"))?;
         if cycle.gear.is_none() {
-            powertrain
-                .shift
+            gb.shift
                 .validate(powertrain.gearbox.gears())
                 .map_err(Error::model_in(label, "gearbox.shift"))?;
         }
@@ -831,6 +830,18 @@ mod tests {
         s.engine.idle_speed_rpm = 90_000.0;
         let e = s.build("s.toml", Path::new(".")).unwrap_err().to_string();
         assert!(e.contains("'engine.idle_speed_radps'"), "{e}");
+    }
+
+    /// The sections in the scenario's units convert to core's SI defaults exactly.
+    #[test]
+    fn sections_in_edge_units_are_core_defaults_in_si() {
+        use emsopt_core::gearbox::ShiftRule;
+        use emsopt_core::loads::EscGenerator;
+        assert_eq!(ShiftSection::default().rule(), ShiftRule::eu_65_2012());
+        assert_eq!(
+            EscGeneratorSection::default().generator(),
+            EscGenerator::default()
+        );
     }
 
     #[test]

@@ -677,7 +677,7 @@ impl Resolver<'_> {
                 ));
                 g.validate()
                     .map_err(Error::model_in(label, "loads.esc.generator"))?;
-                LoadProfile::Generator(g.clone())
+                LoadProfile::Generator(g.generator())
             }
             "off" => {
                 provenance.push("eSC load: off".into());

@@ -2,6 +2,7 @@
 //! their units, its defaults (the paper's setting); [`super::Scenario`] holds them.
 
 use emsopt_core::alternator::ClawPoleModel;
+use emsopt_core::alternator::RPM;
 use emsopt_core::case1::dp::DpSettings;
 use emsopt_core::case1::dp_polarised::DpPolarisedSettings;
 use emsopt_core::case1::dp_rate::DpRateSettings;
@@ -9,9 +10,12 @@ use emsopt_core::case1::opti::Opti1Settings;
 use emsopt_core::case2::dp::Dp2Settings;
 use emsopt_core::case2::{Bl2Settings, Rt2Gains};
 use emsopt_core::engine::{FuelCutRule, ZeroFuelTorque};
-use emsopt_core::gearbox::{Gearbox, ShiftRule};
+use emsopt_core::gearbox::{
+    Gearbox, ShiftRule, ASSUMED_HYSTERESIS_KMH, ASSUMED_MIN_ENGINE_SPEED_RPM,
+    EU_65_2012_UPSHIFT_KMH,
+};
 use emsopt_core::lambda_control::PiGains;
-use emsopt_core::loads::EscGenerator;
+use emsopt_core::loads::{Drawn, EscGenerator};
 use emsopt_core::minimiser::DualSearchGrid;
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::strategy::{Case, Method, Strategy};
@@ -73,7 +77,7 @@ pub struct GearboxSection {
     /// Efficiency, –.
     pub efficiency: f64,
     /// Shift rule for cycles without a gear column.
-    pub shift: ShiftRule,
+    pub shift: ShiftSection,
 }
 
 impl Default for GearboxSection {
@@ -83,8 +87,82 @@ impl Default for GearboxSection {
             ratios: g.ratios,
             final_drive: g.final_drive,
             efficiency: g.efficiency,
-            shift: ShiftRule::default(),
+            shift: ShiftSection::default(),
         }
+    }
+}
+
+/// `[gearbox.shift]`: the shift rule in the units shift tables use (km/h, rpm);
+/// [`ShiftRule`] in SI.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShiftSection {
+    /// Upshift speed from gear k to k+1, km/h (one per gear but the top one).
+    pub upshift_kmh: Vec<f64>,
+    /// Downshift happens this far below the upshift speed, km/h.
+    pub hysteresis_kmh: f64,
+    /// Lowest engine speed with the clutch closed in gears ≥ 2, rpm.
+    pub min_engine_speed_rpm: f64,
+}
+
+impl Default for ShiftSection {
+    fn default() -> Self {
+        ShiftSection {
+            upshift_kmh: EU_65_2012_UPSHIFT_KMH.to_vec(),
+            hysteresis_kmh: ASSUMED_HYSTERESIS_KMH,
+            min_engine_speed_rpm: ASSUMED_MIN_ENGINE_SPEED_RPM,
+        }
+    }
+}
+
+impl ShiftSection {
+    /// The rule in SI.
+    pub fn rule(&self) -> ShiftRule {
+        ShiftRule::from_edge_units(
+            &self.upshift_kmh,
+            self.hysteresis_kmh,
+            self.min_engine_speed_rpm,
+        )
+    }
+
+    /// Checks the section, in its own units, against a gearbox of `gears` gears.
+    pub fn validate(&self, gears: u8) -> emsopt_core::Result<()> {
+        let bad = |name: String, value: f64, problem: &str| emsopt_core::Error::Parameter {
+            name,
+            value,
+            problem: problem.into(),
+        };
+        if self.upshift_kmh.len() + 1 != gears as usize {
+            return Err(bad(
+                "upshift_kmh".into(),
+                self.upshift_kmh.len() as f64,
+                &format!("a {gears}-speed gearbox needs {} upshift speeds", gears - 1),
+            ));
+        }
+        for (i, &v) in self.upshift_kmh.iter().enumerate() {
+            if !(v.is_finite() && v > 0.0) || (i > 0 && v <= self.upshift_kmh[i - 1]) {
+                return Err(bad(
+                    format!("upshift_kmh[{i}]"),
+                    v,
+                    "upshift speeds must be positive and increasing",
+                ));
+            }
+        }
+        if !(self.hysteresis_kmh.is_finite() && self.hysteresis_kmh >= 0.0) {
+            return Err(bad(
+                "hysteresis_kmh".into(),
+                self.hysteresis_kmh,
+                "must be ≥ 0",
+            ));
+        }
+        if !(self.min_engine_speed_rpm.is_finite() && self.min_engine_speed_rpm >= 0.0) {
+            return Err(bad(
+                "min_engine_speed_rpm".into(),
+                self.min_engine_speed_rpm,
+                "must be ≥ 0",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -407,15 +485,79 @@ pub struct EscSection {
     /// `current_a`).
     pub source: String,
     /// Settings of the generator.
-    pub generator: EscGenerator,
+    pub generator: EscGeneratorSection,
 }
 
 impl Default for EscSection {
     fn default() -> Self {
         EscSection {
             source: "generator".into(),
-            generator: EscGenerator::default(),
+            generator: EscGeneratorSection::default(),
         }
+    }
+}
+
+/// `[loads.esc.generator]`: the assumed eSC generator with its speed in rpm;
+/// [`EscGenerator`] in SI.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EscGeneratorSection {
+    /// Electrical power of the eSC while it runs, W.
+    pub power_w: f64,
+    /// `"power"`: the eSC draws `power_w` at its bus voltage; `"current"`: it draws the
+    /// current `power_w/nominal_voltage_v` at any voltage (the first revision's load).
+    pub drawn_as: Drawn,
+    /// Voltage that turns the power into a current with `drawn_as = "current"`, V.
+    pub nominal_voltage_v: f64,
+    /// Burst length, s.
+    pub duration_s: f64,
+    /// Fires when the demanded engine torque exceeds this fraction of full load, –.
+    pub load_threshold: f64,
+    /// … and the engine runs below this speed, rpm.
+    pub max_engine_speed_rpm: f64,
+    /// Shortest time from the end of one burst to the start of the next, s.
+    pub recovery_s: f64,
+}
+
+impl Default for EscGeneratorSection {
+    fn default() -> Self {
+        EscGeneratorSection {
+            power_w: 2000.0,
+            drawn_as: Drawn::Power,
+            nominal_voltage_v: 13.5,
+            duration_s: 3.0,
+            load_threshold: 0.6,
+            max_engine_speed_rpm: 3000.0,
+            recovery_s: 10.0,
+        }
+    }
+}
+
+impl EscGeneratorSection {
+    /// The generator in SI.
+    pub fn generator(&self) -> EscGenerator {
+        EscGenerator {
+            power_w: self.power_w,
+            drawn_as: self.drawn_as,
+            nominal_voltage_v: self.nominal_voltage_v,
+            duration_s: self.duration_s,
+            load_threshold: self.load_threshold,
+            max_engine_speed_radps: self.max_engine_speed_rpm * RPM,
+            recovery_s: self.recovery_s,
+        }
+    }
+
+    /// Checks the section: its speed in rpm, then the generator's SI figures.
+    pub fn validate(&self) -> emsopt_core::Result<()> {
+        let n = self.max_engine_speed_rpm;
+        if !(n.is_finite() && n >= 0.0) {
+            return Err(emsopt_core::Error::Parameter {
+                name: "max_engine_speed_rpm".into(),
+                value: n,
+                problem: "must be a finite, non-negative number".into(),
+            });
+        }
+        self.generator().validate()
     }
 }
 
