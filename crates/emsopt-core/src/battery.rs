@@ -70,16 +70,16 @@ impl Battery {
             })
         };
         if !(self.capacity_as.is_finite() && self.capacity_as > 0.0) {
-            return p("capacity_ah", self.capacity_as / 3600.0, "must be positive");
+            return p("capacity_as", self.capacity_as, "must be positive");
         }
         let soc_ok = (0.0..1.0).contains(&self.soc_min)
             && self.soc_min < self.soc_max
             && self.soc_max <= 1.0;
         if !soc_ok {
             return p(
-                "soc_min_pct / soc_max_pct",
-                self.soc_min * 100.0,
-                "need 0 ≤ soc_min < soc_max ≤ 100 %",
+                "soc_min / soc_max",
+                self.soc_min,
+                "need 0 ≤ soc_min < soc_max ≤ 1",
             );
         }
         let current_ok = self.current_min_a.is_finite()
@@ -182,11 +182,6 @@ impl Battery {
             .regulated(bus_min_v, bus_max_v)
     }
 
-    /// Capacity Q_nom, Ah.
-    pub fn capacity_ah(&self) -> f64 {
-        self.capacity_as / 3600.0
-    }
-
     /// Capacity and limits.
     #[inline]
     pub fn limits(&self) -> BatteryLimits {
@@ -212,14 +207,14 @@ impl Battery {
         }
     }
 
-    /// A copy resized to `capacity_ah`, resistances scaled by old/new capacity (parallel
-    /// strings of the same cells); the charge acceptance, per Ah, scales with it.
-    pub fn with_capacity_ah(&self, capacity_ah: f64) -> Battery {
-        let f = self.capacity_as / (capacity_ah * 3600.0);
+    /// A copy resized to `capacity_as`, A·s, resistances scaled by old/new capacity
+    /// (parallel strings of the same cells); the charge acceptance, per Ah, scales with it.
+    pub fn with_capacity(&self, capacity_as: f64) -> Battery {
+        let f = self.capacity_as / capacity_as;
         Battery {
             r_dis: self.r_dis.scaled(f),
             r_chg: self.r_chg.scaled(f),
-            capacity_as: capacity_ah * 3600.0,
+            capacity_as,
             polarisation: self.polarisation.map(|p| Polarisation {
                 branches: p.branches.map(|b| RcBranch {
                     r_charge_ohm: b.r_charge_ohm * f,
@@ -289,7 +284,7 @@ pub(crate) mod tests {
     #[test]
     fn resize_scales_resistance() {
         let b = toy_battery();
-        let big = b.with_capacity_ah(140.0);
+        let big = b.with_capacity(140.0 * 3600.0);
         assert!((big.at(0.5).r_dis - 0.005).abs() < 1e-15);
         assert_eq!(big.at(0.5).u_oc, b.at(0.5).u_oc);
         // 0.6 A/Ah at 50 % SOC: 42 A for 70 Ah, 84 A for 140 Ah.

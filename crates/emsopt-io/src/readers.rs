@@ -465,8 +465,18 @@ pub fn battery(csv: &CsvFile, b: BatteryEdge) -> Result<Battery> {
             },
         ));
     }
+    let (lo, hi) = (b.soc_min_pct, b.soc_max_pct);
+    if !((0.0..100.0).contains(&lo) && lo < hi && hi <= 100.0) {
+        return Err(Error::model(b.label.clone())(
+            emsopt_core::Error::Parameter {
+                name: "soc_min_pct / soc_max_pct".into(),
+                value: lo,
+                problem: "need 0 ≤ soc_min_pct < soc_max_pct ≤ 100".into(),
+            },
+        ));
+    }
     let bat = match b.capacity_ah {
-        Some(q) => bat.with_capacity_ah(q),
+        Some(q) => bat.with_capacity(q * 3600.0),
         None => bat,
     };
     // The scalars are the scenario's keys ([battery], whose name the caller adds); the

@@ -118,7 +118,11 @@ fn check_limits(s: &Setup, r: &SingleRun) {
             -f.i_bat
         );
         if rec.soc >= 0.75 && b.charge_acceptance.is_some() {
-            assert!(-f.i_bat <= 0.5 * b.capacity_ah() + 1e-9, "t {}", st.time_s);
+            assert!(
+                -f.i_bat <= 0.5 * b.capacity_as / 3600.0 + 1e-9,
+                "t {}",
+                st.time_s
+            );
         }
         assert!(rec.soc >= b.soc_min && rec.soc <= b.soc_max);
         assert!(f.fuel_rate >= 0.0 && f.fuel_rate.is_finite());

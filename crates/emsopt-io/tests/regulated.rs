@@ -180,7 +180,7 @@ fn a_constant_voltage_charge_decays_as_the_battery_polarises() {
     );
     let setup = sc.build("regulated.toml", Path::new(".")).unwrap();
     let b = &setup.battery;
-    let q_ah = b.capacity_ah();
+    let q_ah = b.capacity_as / 3600.0;
     let (mut soc, mut u_p) = (0.8, [0.0; 2]);
     // 30 s of a 0.5 A/Ah discharge.
     for _ in 0..30 {
