@@ -13,7 +13,6 @@
 
 use crate::error::{Error, Result};
 use crate::table::{OutOfRange, Table1, Table2};
-use serde::{Deserialize, Serialize};
 
 /// rpm → rad/s.
 pub const RPM: f64 = std::f64::consts::PI / 30.0;
@@ -212,7 +211,9 @@ impl Alternator {
 
 /// Loss model of a 14 V claw-pole (Lundell) alternator with diode rectifier.
 ///
-/// With `n` the shaft speed in rpm, `I` the output current, `x = min(I / I_max(n), 1)` the
+/// The curve is written in rpm, the unit of its reference speed (6000 rpm) and of the
+/// ISO 8854 test points: the model holds its speeds in rad/s and evaluates the curve at
+/// `n = ω/RPM`. With `n` the shaft speed in rpm, `I` the output current, `x = min(I / I_max(n), 1)` the
 /// load fraction and `k` the calibration factor:
 ///
 /// `P_loss = 2·U_d·I + k·[ R_s·I² + (P_f + P_fe·(n/6000)^1.5)·(0.2 + 0.8·x)
@@ -227,15 +228,14 @@ impl Alternator {
 /// chosen so that `I_max(6000 rpm)` is the rated current. `k` is solved so that the
 /// weighted efficiency at half the rated current over the ISO 8854 points of EU 2017/785
 /// (1800/3000/6000/10000 rpm, weights 0.25/0.40/0.25/0.10) equals `target_efficiency`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ClawPoleModel {
     /// Rated current at 6000 rpm, A (assumed).
     pub rated_current_a: f64,
-    /// Cut-in speed, rpm (ADVISOR GC_14VCP_CUSTOM: 1300).
-    pub cut_in_speed_rpm: f64,
-    /// Highest shaft speed, rpm (assumed).
-    pub max_speed_rpm: f64,
+    /// Cut-in speed, rad/s (ADVISOR GC_14VCP_CUSTOM: 1300 rpm).
+    pub cut_in_speed_radps: f64,
+    /// Highest shaft speed, rad/s (assumed: 18 000 rpm).
+    pub max_speed_radps: f64,
     /// Exponent p of the maximum-current curve (assumed).
     pub shape_exponent: f64,
     /// Forward drop of one rectifier diode, V; two conduct at a time (assumed).
@@ -260,8 +260,8 @@ impl Default for ClawPoleModel {
     fn default() -> Self {
         ClawPoleModel {
             rated_current_a: 150.0,
-            cut_in_speed_rpm: 1300.0,
-            max_speed_rpm: 18000.0,
+            cut_in_speed_radps: 1300.0 * RPM,
+            max_speed_radps: 18000.0 * RPM,
             shape_exponent: 2.5,
             diode_drop_v: 0.85,
             stator_resistance_ohm: 0.010,
@@ -287,8 +287,12 @@ impl ClawPoleModel {
     fn validate(&self) -> Result<()> {
         let fields = [
             ("claw_pole.rated_current_a", self.rated_current_a, true),
-            ("claw_pole.cut_in_speed_rpm", self.cut_in_speed_rpm, true),
-            ("claw_pole.max_speed_rpm", self.max_speed_rpm, true),
+            (
+                "claw_pole.cut_in_speed_radps",
+                self.cut_in_speed_radps,
+                true,
+            ),
+            ("claw_pole.max_speed_radps", self.max_speed_radps, true),
             ("claw_pole.shape_exponent", self.shape_exponent, true),
             ("claw_pole.diode_drop_v", self.diode_drop_v, false),
             (
@@ -324,34 +328,44 @@ impl ClawPoleModel {
                 problem: "must be below 1".into(),
             });
         }
-        if self.cut_in_speed_rpm >= 1800.0 || self.max_speed_rpm <= 10000.0 {
+        if self.cut_in_rpm() >= 1800.0 || self.max_speed_radps / RPM <= 10000.0 {
             return Err(Error::Parameter {
-                name: "claw_pole.cut_in_speed_rpm / max_speed_rpm".into(),
-                value: self.cut_in_speed_rpm,
+                name: "claw_pole.cut_in_speed_radps / max_speed_radps".into(),
+                value: self.cut_in_speed_radps,
                 problem: "the ISO 8854 points 1800..10000 rpm must lie between cut-in and the highest speed".into(),
             });
         }
         Ok(())
     }
 
+    /// The cut-in speed in the curve's rpm.
+    fn cut_in_rpm(&self) -> f64 {
+        self.cut_in_speed_radps / RPM
+    }
+
     /// Saturation current `I_sat`, A.
     fn saturation_current(&self) -> f64 {
-        self.rated_current_a / (1.0 - (self.cut_in_speed_rpm / 6000.0).powf(self.shape_exponent))
+        self.rated_current_a / (1.0 - (self.cut_in_rpm() / 6000.0).powf(self.shape_exponent))
+    }
+
+    /// `I_max`, A, at the shaft speed `omega`, rad/s.
+    pub fn max_current(&self, omega: f64) -> f64 {
+        self.max_current_rpm(omega / RPM)
     }
 
     /// `I_max(n)`, A, at `n` rpm.
-    pub fn max_current(&self, n_rpm: f64) -> f64 {
-        if n_rpm <= self.cut_in_speed_rpm {
+    fn max_current_rpm(&self, n_rpm: f64) -> f64 {
+        let n0 = self.cut_in_rpm();
+        if n_rpm <= n0 {
             0.0
         } else {
-            self.saturation_current()
-                * (1.0 - (self.cut_in_speed_rpm / n_rpm).powf(self.shape_exponent))
+            self.saturation_current() * (1.0 - (n0 / n_rpm).powf(self.shape_exponent))
         }
     }
 
     /// Loss power, W, at `n` rpm and `i` A with calibration factor `k`.
-    pub fn loss_w(&self, n_rpm: f64, i: f64, k: f64) -> f64 {
-        let imax = self.max_current(n_rpm);
+    fn loss_w(&self, n_rpm: f64, i: f64, k: f64) -> f64 {
+        let imax = self.max_current_rpm(n_rpm);
         let x = if imax > 0.0 { (i / imax).min(1.0) } else { 1.0 };
         let r = n_rpm / 6000.0;
         let flux = 0.2 + 0.8 * x;
@@ -363,13 +377,13 @@ impl ClawPoleModel {
     }
 
     /// No-load drag (friction and windage), W, at `n` rpm with factor `k`.
-    pub fn drag_w(&self, n_rpm: f64, k: f64) -> f64 {
+    fn drag_w(&self, n_rpm: f64, k: f64) -> f64 {
         let r = n_rpm / 6000.0;
         k * (self.friction_loss_w * r + self.windage_loss_w * r * r * r)
     }
 
     /// Efficiency at `n` rpm and `i` A (> 0) with factor `k`, all losses included.
-    pub fn efficiency(&self, n_rpm: f64, i: f64, k: f64) -> f64 {
+    fn efficiency(&self, n_rpm: f64, i: f64, k: f64) -> f64 {
         let p = self.nominal_voltage_v * i;
         p / (p + self.loss_w(n_rpm, i, k))
     }
@@ -386,13 +400,13 @@ impl ClawPoleModel {
     /// The calibration factor `k` that meets the target weighted efficiency.
     pub fn calibration_factor(&self) -> Result<f64> {
         self.validate()?;
-        if self.max_current(1800.0) < 0.5 * self.rated_current_a {
+        if self.max_current_rpm(1800.0) < 0.5 * self.rated_current_a {
             return Err(Error::Parameter {
                 name: "claw_pole.shape_exponent".into(),
                 value: self.shape_exponent,
                 problem: format!(
                     "the maximum current at 1800 rpm ({:.1} A) is below half the rated current, so the ISO 8854 point cannot be run; raise the exponent or lower the cut-in speed",
-                    self.max_current(1800.0)
+                    self.max_current_rpm(1800.0)
                 ),
             });
         }
@@ -438,7 +452,7 @@ impl ClawPoleModel {
     /// on I_sat/40 current nodes, `I_max` every 50 rpm, all over rad/s.
     pub fn build(&self, pulley_ratio: f64) -> Result<Alternator> {
         let k = self.calibration_factor()?;
-        let n_max = self.max_speed_rpm;
+        let n_max = self.max_speed_radps / RPM;
         let speeds_rpm: Vec<f64> = {
             let n = (n_max / 500.0).ceil() as usize;
             (0..=n).map(|i| i as f64 * n_max / n as f64).collect()
@@ -469,7 +483,7 @@ impl ClawPoleModel {
         let max_current = Table1::new(
             "alternator maximum current (assumed claw-pole model)",
             fine.iter().map(|n| n * RPM).collect(),
-            fine.iter().map(|&n| self.max_current(n)).collect(),
+            fine.iter().map(|&n| self.max_current_rpm(n)).collect(),
             OutOfRange::Clamp,
         )?;
         let drag = Table1::new(
@@ -512,16 +526,16 @@ mod tests {
     #[test]
     fn max_current_curve() {
         let m = ClawPoleModel::default();
-        assert_eq!(m.max_current(1300.0), 0.0);
-        assert_eq!(m.max_current(1000.0), 0.0);
-        assert!((m.max_current(6000.0) - 150.0).abs() < 1e-9);
+        assert_eq!(m.max_current(1300.0 * RPM), 0.0);
+        assert_eq!(m.max_current(1000.0 * RPM), 0.0);
+        assert!((m.max_current(6000.0 * RPM) - 150.0).abs() < 1e-9);
         let mut last = 0.0;
         for n in (1300..18000).step_by(100) {
-            let c = m.max_current(n as f64);
+            let c = m.max_current(n as f64 * RPM);
             assert!(c >= last);
             last = c;
         }
-        assert!(m.max_current(1800.0) >= 75.0);
+        assert!(m.max_current(1800.0 * RPM) >= 75.0);
     }
 
     #[test]

@@ -7,38 +7,19 @@
 
 use crate::cycle::Cycle;
 use crate::error::{Error, Result};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-/// Vehicle body and wheels.
+/// Vehicle body and wheels, in SI.
 ///
-/// The road load is given one of two ways: by the body's figures (`drag_coefficient`,
-/// `frontal_area_m2`, `rolling_resistance`) or by coast-down coefficients (`f0_n`,
-/// `f1_n_per_kmh`, `f2_n_per_kmh2`, as WLTP type approval states them); one family complete,
-/// the other absent ([`Vehicle::validate`]). In a scenario, a missing key takes the value
-/// of [`Vehicle::advisor_small_car`], unless the other family is given.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+/// The road load is given one of two ways ([`Resistance`]): by the body's figures or by
+/// coast-down coefficients. A scenario's `[vehicle]` gives the coefficients as WLTP type
+/// approval states them, per km/h; `emsopt_io` converts them once.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Vehicle {
     /// Test mass, kg.
     pub mass_kg: f64,
-    /// Aerodynamic drag coefficient C_d, –.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub drag_coefficient: Option<f64>,
-    /// Frontal area A_f, m².
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub frontal_area_m2: Option<f64>,
-    /// Rolling resistance coefficient C_rr, –.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rolling_resistance: Option<f64>,
-    /// Coast-down road load `F = f0 + f1·v + f2·v²` (v in km/h, flat road): f0, N.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub f0_n: Option<f64>,
-    /// Coast-down f1, N/(km/h).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub f1_n_per_kmh: Option<f64>,
-    /// Coast-down f2, N/(km/h)².
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub f2_n_per_kmh2: Option<f64>,
+    /// How the road load is given.
+    pub resistance: Resistance,
     /// Wheel rolling radius r_w, m.
     pub wheel_radius_m: f64,
     /// Rotating inertia J_rot referred to the wheels, kg·m².
@@ -48,12 +29,6 @@ pub struct Vehicle {
     /// Gravitational acceleration g, m/s².
     pub gravity_mps2: f64,
 }
-
-/// The keys of the two ways to give the road load ([`Vehicle`]).
-pub const ROAD_LOAD_FAMILIES: [[&str; 3]; 2] = [
-    ["drag_coefficient", "frontal_area_m2", "rolling_resistance"],
-    ["f0_n", "f1_n_per_kmh", "f2_n_per_kmh2"],
-];
 
 /// How a vehicle's road load is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,15 +42,41 @@ pub enum Resistance {
         /// C_rr, –.
         rolling_resistance: f64,
     },
-    /// By coast-down coefficients: N, N/(km/h), N/(km/h)².
+    /// By coast-down coefficients `F = f0 + f1·v + f2·v²` (v in m/s, flat road).
     CoastDown {
         /// f0, N.
         f0_n: f64,
-        /// f1, N/(km/h).
-        f1_n_per_kmh: f64,
-        /// f2, N/(km/h)².
-        f2_n_per_kmh2: f64,
+        /// f1, N/(m/s).
+        f1_n_per_mps: f64,
+        /// f2, N/(m/s)².
+        f2_n_per_mps2: f64,
     },
+}
+
+impl Resistance {
+    /// The figures with their names, in SI.
+    fn named(&self) -> [(&'static str, f64); 3] {
+        match *self {
+            Resistance::Body {
+                drag_coefficient,
+                frontal_area_m2,
+                rolling_resistance,
+            } => [
+                ("drag_coefficient", drag_coefficient),
+                ("frontal_area_m2", frontal_area_m2),
+                ("rolling_resistance", rolling_resistance),
+            ],
+            Resistance::CoastDown {
+                f0_n,
+                f1_n_per_mps,
+                f2_n_per_mps2,
+            } => [
+                ("f0_n", f0_n),
+                ("f1_n_per_mps", f1_n_per_mps),
+                ("f2_n_per_mps2", f2_n_per_mps2),
+            ],
+        }
+    }
 }
 
 impl Default for Vehicle {
@@ -90,12 +91,11 @@ impl Vehicle {
     pub fn advisor_small_car() -> Self {
         Vehicle {
             mass_kg: 1191.0,
-            drag_coefficient: Some(0.335),
-            frontal_area_m2: Some(2.0),
-            rolling_resistance: Some(0.009),
-            f0_n: None,
-            f1_n_per_kmh: None,
-            f2_n_per_kmh2: None,
+            resistance: Resistance::Body {
+                drag_coefficient: 0.335,
+                frontal_area_m2: 2.0,
+                rolling_resistance: 0.009,
+            },
             wheel_radius_m: 0.282,
             rotating_inertia_kgm2: 3.2639,
             air_density_kgm3: 1.2,
@@ -103,60 +103,7 @@ impl Vehicle {
         }
     }
 
-    fn families(&self) -> [[Option<f64>; 3]; 2] {
-        [
-            [
-                self.drag_coefficient,
-                self.frontal_area_m2,
-                self.rolling_resistance,
-            ],
-            [self.f0_n, self.f1_n_per_kmh, self.f2_n_per_kmh2],
-        ]
-    }
-
-    /// The road load as given, or the error that [`Vehicle::validate`] reports: one family
-    /// of [`ROAD_LOAD_FAMILIES`] complete, the other absent.
-    pub fn resistance(&self) -> Result<Resistance> {
-        let fam = self.families();
-        let given = |f: usize| fam[f].iter().any(Option::is_some);
-        let name = |f: usize, j: usize| ROAD_LOAD_FAMILIES[f][j];
-        let choose = "the road load is given either by drag_coefficient, frontal_area_m2 and rolling_resistance or by the coast-down coefficients f0_n, f1_n_per_kmh and f2_n_per_kmh2 (f1 may be 0)";
-        if given(0) && given(1) {
-            let a = fam[0].iter().position(Option::is_some).unwrap_or(0);
-            let b = fam[1].iter().position(Option::is_some).unwrap_or(0);
-            return Err(Error::Setting {
-                name: name(1, b).into(),
-                problem: format!(
-                    "given together with {}: {choose}; keep one family",
-                    name(0, a)
-                ),
-            });
-        }
-        let f = usize::from(given(1));
-        if let Some(j) = fam[f].iter().position(Option::is_none) {
-            return Err(Error::Setting {
-                name: name(f, j).into(),
-                problem: format!("missing: {choose}"),
-            });
-        }
-        let [a, b, c] = fam[f].map(|v| v.unwrap_or(0.0));
-        Ok(if f == 0 {
-            Resistance::Body {
-                drag_coefficient: a,
-                frontal_area_m2: b,
-                rolling_resistance: c,
-            }
-        } else {
-            Resistance::CoastDown {
-                f0_n: a,
-                f1_n_per_kmh: b,
-                f2_n_per_kmh2: c,
-            }
-        })
-    }
-
-    /// Checks every figure is finite and in its physical range, and that the road load is
-    /// given one way ([`Vehicle::resistance`]).
+    /// Checks every figure is finite and in its physical range.
     pub fn validate(&self) -> Result<()> {
         let positive = [
             ("mass_kg", self.mass_kg),
@@ -173,15 +120,8 @@ impl Vehicle {
                 });
             }
         }
-        self.resistance()?;
         let mut non_negative = vec![("rotating_inertia_kgm2", self.rotating_inertia_kgm2)];
-        for (f, fam) in self.families().iter().enumerate() {
-            for (j, v) in fam.iter().enumerate() {
-                if let Some(v) = v {
-                    non_negative.push((ROAD_LOAD_FAMILIES[f][j], *v));
-                }
-            }
-        }
+        non_negative.extend(self.resistance.named());
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::Parameter {
@@ -201,34 +141,29 @@ impl Vehicle {
 
     /// Tractive force at the wheels and its parts, N, θ = atan(grade):
     /// `F_w = m_eff·a + F_drag + F_roll + m·g·sin θ`, with, by the body's figures,
-    /// `F_drag = ½·ρ·C_d·A_f·v²` and `F_roll = m·g·C_rr·cos θ`; by coast-down coefficients
-    /// (v in km/h), `F_drag = f2·v²` and `F_roll = (f0 + f1·v)·cos θ` (the speed-linear part
-    /// booked as rolling: coast-down does not separate it). No rolling force at standstill.
-    /// A vehicle that failed [`Vehicle::validate`] has zero drag and rolling force.
+    /// `F_drag = ½·ρ·C_d·A_f·v²` and `F_roll = m·g·C_rr·cos θ`; by coast-down coefficients,
+    /// `F_drag = f2·v²` and `F_roll = (f0 + f1·v)·cos θ` (the speed-linear part booked as
+    /// rolling: coast-down does not separate it). No rolling force at standstill.
     pub fn road_load(&self, v: f64, a: f64, grade: f64) -> RoadLoad {
         let theta = grade.atan();
         let inertia = self.effective_mass_kg() * a;
-        let (drag, rolling) = match self.resistance() {
-            Ok(Resistance::Body {
+        let (drag, rolling) = match self.resistance {
+            Resistance::Body {
                 drag_coefficient,
                 frontal_area_m2,
                 rolling_resistance,
-            }) => (
+            } => (
                 0.5 * self.air_density_kgm3 * drag_coefficient * frontal_area_m2 * v * v,
                 self.mass_kg * self.gravity_mps2 * rolling_resistance * theta.cos(),
             ),
-            Ok(Resistance::CoastDown {
+            Resistance::CoastDown {
                 f0_n,
-                f1_n_per_kmh,
-                f2_n_per_kmh2,
-            }) => {
-                let v_kmh = v * 3.6;
-                (
-                    f2_n_per_kmh2 * v_kmh * v_kmh,
-                    (f0_n + f1_n_per_kmh * v_kmh) * theta.cos(),
-                )
-            }
-            Err(_) => (0.0, 0.0),
+                f1_n_per_mps,
+                f2_n_per_mps2,
+            } => (
+                f2_n_per_mps2 * v * v,
+                (f0_n + f1_n_per_mps * v) * theta.cos(),
+            ),
         };
         let climbing = self.mass_kg * self.gravity_mps2 * theta.sin();
         RoadLoad {
@@ -369,6 +304,40 @@ mod tests {
         let rhs = e.kinetic_change_j + e.drag_j + e.rolling_j + e.climbing_j;
         assert!((lhs - rhs).abs() < 1e-6 * e.traction_j, "{lhs} vs {rhs}");
         assert!(e.braking_j > 0.0 && e.traction_j > e.braking_j);
+    }
+
+    /// Coast-down coefficients that state the body's road load (f0 = m·g·C_rr, f1 = 0,
+    /// f2 = ½·ρ·C_d·A_f) give its forces, on a slope too.
+    #[test]
+    fn coast_down_of_the_body_is_the_body() {
+        let body = Vehicle::advisor_small_car();
+        let coast = Vehicle {
+            resistance: Resistance::CoastDown {
+                f0_n: 1191.0 * 9.81 * 0.009,
+                f1_n_per_mps: 0.0,
+                f2_n_per_mps2: 0.5 * 1.2 * 0.335 * 2.0,
+            },
+            ..body.clone()
+        };
+        assert!(coast.validate().is_ok());
+        for (v, a, grade) in [(0.0, 1.0, 0.0), (13.9, 0.3, 0.0), (25.0, -0.5, 0.06)] {
+            let (x, y) = (body.road_load(v, a, grade), coast.road_load(v, a, grade));
+            assert!((x.total_n() - y.total_n()).abs() <= 1e-12 * x.total_n().abs().max(1.0));
+            assert!((x.drag_n - y.drag_n).abs() <= 1e-12 * x.drag_n.max(1.0));
+        }
+        let bad = Vehicle {
+            resistance: Resistance::CoastDown {
+                f0_n: 100.0,
+                f1_n_per_mps: -1.0,
+                f2_n_per_mps2: 0.4,
+            },
+            ..body
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("f1_n_per_mps"));
     }
 
     #[test]

@@ -15,8 +15,8 @@
 //! Air density and gravity keep emsopt's 1.2 kg/m³ and 9.81 m/s², FASTSim 3's own values
 //! for a run at its default conditions.
 
+use crate::scenario::VehicleSection;
 use crate::{Error, Result};
-use emsopt_core::vehicle::Vehicle;
 use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
 use yaml_rust2::scanner::Marker;
 use yaml_rust2::{Yaml, YamlLoader};
@@ -54,7 +54,7 @@ pub fn is_yaml(path: &std::path::Path) -> bool {
 
 /// A FASTSim 3 vehicle read from `text` (`path` names it in errors), and the note naming
 /// what was read and what emsopt does not use.
-pub fn vehicle(path: &str, text: &str) -> Result<(Vehicle, String)> {
+pub fn vehicle(path: &str, text: &str) -> Result<(VehicleSection, String)> {
     let bad = |problem: String| Error::Scenario {
         path: path.to_string(),
         problem,
@@ -104,7 +104,7 @@ pub fn vehicle(path: &str, text: &str) -> Result<(Vehicle, String)> {
             ))
         }
     };
-    let v = Vehicle {
+    let v = VehicleSection {
         mass_kg: mass,
         drag_coefficient: Some(field("drag_coef")?),
         frontal_area_m2: Some(field("frontal_area_square_meters")?),
@@ -115,9 +115,9 @@ pub fn vehicle(path: &str, text: &str) -> Result<(Vehicle, String)> {
         wheel_radius_m: field("wheel_radius_meters")?,
         rotating_inertia_kgm2: field("wheel_inertia_kilogram_square_meters")?
             * field("num_wheels")?,
-        ..Vehicle::default()
+        ..VehicleSection::default()
     };
-    v.validate().map_err(Error::model(path))?;
+    v.vehicle().map_err(Error::model(path))?;
     let keys = |node: &Yaml| -> Vec<String> {
         node.as_hash()
             .map(|h| {

@@ -80,9 +80,14 @@ fn a_fastsim3_vehicle_gives_fastsims_rolling_resistance_and_the_exact_drag() {
     let (v, note) = emsopt_io::scenario::read_vehicle_file(&path).unwrap();
     let note = note.expect("a peer's file has a note");
     assert_eq!(v.mass_kg, 1644.2724500334996);
-    assert_eq!(v.drag_coefficient, Some(0.393));
-    assert_eq!(v.frontal_area_m2, Some(2.12));
-    assert_eq!(v.rolling_resistance, Some(0.007));
+    assert_eq!(
+        v.resistance,
+        emsopt_core::vehicle::Resistance::Body {
+            drag_coefficient: 0.393,
+            frontal_area_m2: 2.12,
+            rolling_resistance: 0.007
+        }
+    );
     assert_eq!(v.wheel_radius_m, 0.326);
     assert_eq!(
         v.rotating_inertia_kgm2,
@@ -183,8 +188,11 @@ fn coast_down_coefficients_give_the_road_load_they_state() {
     .unwrap();
     let (v, note) = emsopt_io::scenario::read_vehicle_file(&p).unwrap();
     assert_eq!(note, None);
-    assert_eq!(
-        v.drag_coefficient, None,
+    assert!(
+        matches!(
+            v.resistance,
+            emsopt_core::vehicle::Resistance::CoastDown { .. }
+        ),
         "the body's figures are not taken from the default"
     );
     // 50 km/h for 100 s.

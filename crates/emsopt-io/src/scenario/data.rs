@@ -1,7 +1,7 @@
 //! Data a scenario names: [`DataRef`] (a bundled name or a path), the cycle and vehicle
 //! readers behind `cycle.source` and `vehicle_file`.
 
-use super::{lookup, merge_onto};
+use super::{lookup, merge_onto, VehicleSection};
 use crate::bundled::{self};
 use crate::csvio::CsvFile;
 use crate::error::{Error, Result};
@@ -122,7 +122,7 @@ impl VehicleFormat {
 /// with the keys of `[vehicle]` (completed from the default vehicle as a scenario's
 /// section is), or a FASTSim 3 vehicle YAML (`.yaml`, `.yml`: [`crate::fastsim`]). `action`
 /// says what could not be read when it cannot (and names the option that gave it).
-pub fn read_vehicle(path: &Path, action: &'static str) -> Result<(Vehicle, Option<String>)> {
+pub fn read_vehicle(path: &Path, action: &'static str) -> Result<(VehicleSection, Option<String>)> {
     let label = path.display().to_string();
     let format = VehicleFormat::of(path).ok_or_else(|| Error::Scenario {
         path: label.clone(),
@@ -147,7 +147,7 @@ pub fn read_vehicle(path: &Path, action: &'static str) -> Result<(Vehicle, Optio
     let user: toml::Table = toml::from_str(&text).map_err(bad)?;
     vehicle_merged(&user).map(|v| (v, None)).map_err(|e| {
         // The direct parse's error names the line of an unknown key or a wrong type.
-        match toml::from_str::<Vehicle>(&text) {
+        match toml::from_str::<VehicleSection>(&text) {
             Err(direct) => bad(direct),
             Ok(_) => bad(e),
         }
@@ -156,8 +156,10 @@ pub fn read_vehicle(path: &Path, action: &'static str) -> Result<(Vehicle, Optio
 
 /// The keys of `[vehicle]` in `user` completed from the default vehicle, with
 /// [`ALTERNATIVE_KEYS`]' rule (coast-down coefficients replace the body's figures).
-pub(super) fn vehicle_merged(user: &toml::Table) -> std::result::Result<Vehicle, toml::de::Error> {
-    let mut base = toml::Table::try_from(Vehicle::default())
+pub(super) fn vehicle_merged(
+    user: &toml::Table,
+) -> std::result::Result<VehicleSection, toml::de::Error> {
+    let mut base = toml::Table::try_from(VehicleSection::default())
         .map_err(|e| <toml::de::Error as serde::de::Error>::custom(e.to_string()))?;
     merge_onto(&mut base, user, "vehicle");
     toml::Value::Table(base).try_into()
@@ -167,7 +169,8 @@ pub(super) fn vehicle_merged(user: &toml::Table) -> std::result::Result<Vehicle,
 /// With the note of [`read_vehicle`] for a peer's format.
 pub fn read_vehicle_file(path: &Path) -> Result<(Vehicle, Option<String>)> {
     let (v, note) = read_vehicle(path, "cannot read the vehicle file (--vehicle)")?;
-    v.validate()
+    let v = v
+        .vehicle()
         .map_err(Error::model(path.display().to_string()))?;
     Ok((v, note))
 }
@@ -180,6 +183,5 @@ pub fn vehicle_from_table(label: &str, t: toml::Table) -> Result<Vehicle> {
         path: label.to_string(),
         problem: crate::bounded::clip_message(&e.to_string()),
     })?;
-    v.validate().map_err(Error::model(label))?;
-    Ok(v)
+    v.vehicle().map_err(Error::model(label))
 }

@@ -22,7 +22,6 @@ use emsopt_core::shooting::ShootingSettings;
 use emsopt_core::strategy::{Case, Method, Strategy};
 use emsopt_core::study::{Model, Solve, Start};
 use emsopt_core::supercap::{Dcdc, Supercap, Validate};
-use emsopt_core::vehicle::Vehicle;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
@@ -55,7 +54,7 @@ pub struct Scenario {
     /// The drive cycle.
     pub cycle: CycleSection,
     /// Body and wheels.
-    pub vehicle: Vehicle,
+    pub vehicle: VehicleSection,
     /// A vehicle file read in place of the `[vehicle]` table (path relative to the
     /// scenario): a TOML file with the keys of `[vehicle]` or a FASTSim 3 vehicle YAML
     /// ([`read_vehicle`]); `emsopt scenario show` prints its values inline.
@@ -93,7 +92,7 @@ impl Default for Scenario {
                 .into(),
             time_step_s: 1.0,
             cycle: CycleSection::default(),
-            vehicle: Vehicle::default(),
+            vehicle: VehicleSection::default(),
             vehicle_file: None,
             gearbox: GearboxSection::default(),
             engine: EngineSection::default(),
@@ -353,9 +352,9 @@ impl Scenario {
     pub fn build(&self, label: &str, base: &Path) -> Result<Setup> {
         let mut this = self.clone();
         let vehicle_note = this.resolve_vehicle(base)?;
-        let vehicle = this.vehicle.clone();
-        vehicle
-            .validate()
+        let vehicle = this
+            .vehicle
+            .vehicle()
             .map_err(Error::model_in(format!("{label}: vehicle"), "vehicle"))?;
         let r = Resolver { label, base };
         let mut provenance = Vec::new();
@@ -772,12 +771,15 @@ mod tests {
     #[test]
     fn a_bad_figure_is_named_by_its_full_key() {
         type Spoil = fn(&mut Scenario);
-        let cases: [(&str, Spoil); 9] = [
+        let cases: [(&str, Spoil); 10] = [
             ("alternator.pulley_ratio", |s| {
                 s.alternator.pulley_ratio = -1.0
             }),
             ("alternator.claw_pole.diode_drop_v", |s| {
                 s.alternator.claw_pole.diode_drop_v = -1.0
+            }),
+            ("alternator.claw_pole.cut_in_speed_rpm", |s| {
+                s.alternator.claw_pole.cut_in_speed_rpm = -1.0
             }),
             ("vehicle.mass_kg", |s| s.vehicle.mass_kg = -1.0),
             ("gearbox.final_drive", |s| s.gearbox.final_drive = 0.0),
@@ -803,6 +805,13 @@ mod tests {
         }
         // The keys in % SOC: named so, with the value as given, before the settings in SI.
         for (key, spoil) in [
+            (
+                "'battery.soc_min_pct / soc_max_pct' = 96",
+                (|s| s.battery.soc_min_pct = 96.0) as Spoil,
+            ),
+            ("'battery.soc_min_pct / soc_max_pct' = 40", |s| {
+                s.battery.soc_max_pct = 100.5
+            }),
             (
                 "strategies.dp.band_pct = -1",
                 (|s| s.strategies.dp.band_pct = -1.0) as Spoil,
@@ -838,6 +847,41 @@ mod tests {
         use emsopt_core::gearbox::ShiftRule;
         use emsopt_core::loads::EscGenerator;
         assert_eq!(ShiftSection::default().rule(), ShiftRule::eu_65_2012());
+        assert_eq!(
+            VehicleSection::default().vehicle().unwrap(),
+            emsopt_core::vehicle::Vehicle::advisor_small_car()
+        );
+        // Coast-down coefficients per km/h become per m/s: f1·3.6, f2·3.6².
+        let coast = VehicleSection {
+            drag_coefficient: None,
+            frontal_area_m2: None,
+            rolling_resistance: None,
+            f0_n: Some(120.0),
+            f1_n_per_kmh: Some(0.5),
+            f2_n_per_kmh2: Some(0.03),
+            ..VehicleSection::default()
+        };
+        let v = coast.vehicle().unwrap();
+        assert_eq!(
+            v.resistance,
+            emsopt_core::vehicle::Resistance::CoastDown {
+                f0_n: 120.0,
+                f1_n_per_mps: 0.5 * 3.6,
+                f2_n_per_mps2: 0.03 * (3.6 * 3.6),
+            }
+        );
+        let back = VehicleSection::from(&v);
+        for (a, b) in [
+            (back.f1_n_per_kmh, coast.f1_n_per_kmh),
+            (back.f2_n_per_kmh2, coast.f2_n_per_kmh2),
+        ] {
+            let (a, b) = (a.unwrap(), b.unwrap());
+            assert!((a - b).abs() <= 4.0 * f64::EPSILON * b, "{a} vs {b}");
+        }
+        assert_eq!(
+            ClawPoleSection::default().model(),
+            emsopt_core::alternator::ClawPoleModel::default()
+        );
         assert_eq!(
             EscGeneratorSection::default().generator(),
             EscGenerator::default()

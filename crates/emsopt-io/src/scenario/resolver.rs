@@ -371,7 +371,8 @@ impl Resolver<'_> {
                     a.claw_pole.rated_current_a, a.claw_pole.target_efficiency
                 ));
                 a.claw_pole
-                    .build(a.pulley_ratio)
+                    .validate()
+                    .and_then(|()| a.claw_pole.model().build(a.pulley_ratio))
                     .map_err(Error::model(format!("{label}: alternator")))?
             }
             _ => {

@@ -19,7 +19,7 @@ use emsopt_core::loads::{Drawn, EscGenerator};
 use emsopt_core::minimiser::DualSearchGrid;
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::strategy::{Case, Method, Strategy};
-use emsopt_core::vehicle::ROAD_LOAD_FAMILIES;
+use emsopt_core::vehicle::{Resistance, Vehicle};
 use serde::{Deserialize, Serialize};
 
 /// `[cycle]`.
@@ -274,7 +274,7 @@ pub struct AlternatorSection {
     /// `nominal_voltage_v`.
     pub map_voltage_v: f64,
     /// The assumed loss model, used when no map is given.
-    pub claw_pole: ClawPoleModel,
+    pub claw_pole: ClawPoleSection,
 }
 
 impl Default for AlternatorSection {
@@ -288,8 +288,103 @@ impl Default for AlternatorSection {
             regulator_max_v: 15.0,
             regulator_min_v: 12.8,
             map_voltage_v: 14.3,
-            claw_pole: ClawPoleModel::default(),
+            claw_pole: ClawPoleSection::default(),
         }
+    }
+}
+
+/// `[alternator.claw_pole]`: the assumed claw-pole loss model with its speeds in rpm, as a
+/// datasheet gives them; [`ClawPoleModel`] in SI.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClawPoleSection {
+    /// Rated current at 6000 rpm, A (assumed).
+    pub rated_current_a: f64,
+    /// Cut-in speed, rpm (ADVISOR GC_14VCP_CUSTOM: 1300).
+    pub cut_in_speed_rpm: f64,
+    /// Highest shaft speed, rpm (assumed).
+    pub max_speed_rpm: f64,
+    /// Exponent p of the maximum-current curve (assumed).
+    pub shape_exponent: f64,
+    /// Forward drop of one rectifier diode, V; two conduct at a time (assumed).
+    pub diode_drop_v: f64,
+    /// Equivalent stator resistance seen from the DC side, Ω, before calibration (assumed).
+    pub stator_resistance_ohm: f64,
+    /// Field power at full excitation, W, before calibration (assumed).
+    pub field_power_w: f64,
+    /// Iron loss at 6000 rpm and full flux, W, before calibration (assumed).
+    pub iron_loss_w: f64,
+    /// Bearing friction at 6000 rpm, W, before calibration (assumed).
+    pub friction_loss_w: f64,
+    /// Windage at 6000 rpm, W, before calibration (assumed).
+    pub windage_loss_w: f64,
+    /// Voltage at which the map is defined, V (ISO 8854 test voltage 14.3 V).
+    pub nominal_voltage_v: f64,
+    /// Weighted efficiency the model is calibrated to (EU 2017/785 baseline 0.67).
+    pub target_efficiency: f64,
+}
+
+impl Default for ClawPoleSection {
+    fn default() -> Self {
+        ClawPoleSection {
+            rated_current_a: 150.0,
+            cut_in_speed_rpm: 1300.0,
+            max_speed_rpm: 18000.0,
+            shape_exponent: 2.5,
+            diode_drop_v: 0.85,
+            stator_resistance_ohm: 0.010,
+            field_power_w: 50.0,
+            iron_loss_w: 120.0,
+            friction_loss_w: 25.0,
+            windage_loss_w: 50.0,
+            nominal_voltage_v: 14.3,
+            target_efficiency: 0.67,
+        }
+    }
+}
+
+impl ClawPoleSection {
+    /// The model in SI.
+    pub fn model(&self) -> ClawPoleModel {
+        ClawPoleModel {
+            rated_current_a: self.rated_current_a,
+            cut_in_speed_radps: self.cut_in_speed_rpm * RPM,
+            max_speed_radps: self.max_speed_rpm * RPM,
+            shape_exponent: self.shape_exponent,
+            diode_drop_v: self.diode_drop_v,
+            stator_resistance_ohm: self.stator_resistance_ohm,
+            field_power_w: self.field_power_w,
+            iron_loss_w: self.iron_loss_w,
+            friction_loss_w: self.friction_loss_w,
+            windage_loss_w: self.windage_loss_w,
+            nominal_voltage_v: self.nominal_voltage_v,
+            target_efficiency: self.target_efficiency,
+        }
+    }
+
+    /// Checks the speeds in rpm (the model checks the rest, and its SI speeds again).
+    pub fn validate(&self) -> emsopt_core::Result<()> {
+        let bad = |name: &str, value: f64, problem: &str| emsopt_core::Error::Parameter {
+            name: name.into(),
+            value,
+            problem: problem.into(),
+        };
+        for (name, v) in [
+            ("claw_pole.cut_in_speed_rpm", self.cut_in_speed_rpm),
+            ("claw_pole.max_speed_rpm", self.max_speed_rpm),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(name, v, "must be positive"));
+            }
+        }
+        if self.cut_in_speed_rpm >= 1800.0 || self.max_speed_rpm <= 10000.0 {
+            return Err(bad(
+                "claw_pole.cut_in_speed_rpm / max_speed_rpm",
+                self.cut_in_speed_rpm,
+                "the ISO 8854 points 1800..10000 rpm must lie between cut-in and the highest speed",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -445,9 +540,177 @@ pub struct AuxSection {
     pub file: Option<String>,
 }
 
+/// `[vehicle]`: the body and wheels in the units a scenario gives them (coast-down
+/// coefficients per km/h, as WLTP type approval states them); [`Vehicle`] in SI.
+///
+/// The road load is given one of two ways: by the body's figures (`drag_coefficient`,
+/// `frontal_area_m2`, `rolling_resistance`) or by coast-down coefficients (`f0_n`,
+/// `f1_n_per_kmh`, `f2_n_per_kmh2`); one family complete, the other absent
+/// ([`VehicleSection::resistance`]). A missing key takes the value of the ADVISOR small car
+/// ([`Vehicle::advisor_small_car`]), unless the other family is given.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleSection {
+    /// Test mass, kg.
+    pub mass_kg: f64,
+    /// Aerodynamic drag coefficient C_d, –.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_coefficient: Option<f64>,
+    /// Frontal area A_f, m².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frontal_area_m2: Option<f64>,
+    /// Rolling resistance coefficient C_rr, –.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling_resistance: Option<f64>,
+    /// Coast-down road load `F = f0 + f1·v + f2·v²` (v in km/h, flat road): f0, N.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f0_n: Option<f64>,
+    /// Coast-down f1, N/(km/h).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f1_n_per_kmh: Option<f64>,
+    /// Coast-down f2, N/(km/h)².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f2_n_per_kmh2: Option<f64>,
+    /// Wheel rolling radius r_w, m.
+    pub wheel_radius_m: f64,
+    /// Rotating inertia J_rot referred to the wheels, kg·m².
+    pub rotating_inertia_kgm2: f64,
+    /// Air density ρ_air, kg/m³.
+    pub air_density_kgm3: f64,
+    /// Gravitational acceleration g, m/s².
+    pub gravity_mps2: f64,
+}
+
+/// The keys of the two ways to give the road load ([`VehicleSection`]).
+pub const ROAD_LOAD_FAMILIES: [[&str; 3]; 2] = [
+    ["drag_coefficient", "frontal_area_m2", "rolling_resistance"],
+    ["f0_n", "f1_n_per_kmh", "f2_n_per_kmh2"],
+];
+
+impl Default for VehicleSection {
+    fn default() -> Self {
+        VehicleSection::from(&Vehicle::advisor_small_car())
+    }
+}
+
+impl From<&Vehicle> for VehicleSection {
+    /// The section of a vehicle in SI (coast-down coefficients back per km/h).
+    fn from(v: &Vehicle) -> Self {
+        let (body, coast) = match v.resistance {
+            Resistance::Body {
+                drag_coefficient,
+                frontal_area_m2,
+                rolling_resistance,
+            } => (
+                [drag_coefficient, frontal_area_m2, rolling_resistance].map(Some),
+                [None; 3],
+            ),
+            Resistance::CoastDown {
+                f0_n,
+                f1_n_per_mps,
+                f2_n_per_mps2,
+            } => (
+                [None; 3],
+                [f0_n, f1_n_per_mps / 3.6, f2_n_per_mps2 / (3.6 * 3.6)].map(Some),
+            ),
+        };
+        VehicleSection {
+            mass_kg: v.mass_kg,
+            drag_coefficient: body[0],
+            frontal_area_m2: body[1],
+            rolling_resistance: body[2],
+            f0_n: coast[0],
+            f1_n_per_kmh: coast[1],
+            f2_n_per_kmh2: coast[2],
+            wheel_radius_m: v.wheel_radius_m,
+            rotating_inertia_kgm2: v.rotating_inertia_kgm2,
+            air_density_kgm3: v.air_density_kgm3,
+            gravity_mps2: v.gravity_mps2,
+        }
+    }
+}
+
+impl VehicleSection {
+    fn families(&self) -> [[Option<f64>; 3]; 2] {
+        [
+            [
+                self.drag_coefficient,
+                self.frontal_area_m2,
+                self.rolling_resistance,
+            ],
+            [self.f0_n, self.f1_n_per_kmh, self.f2_n_per_kmh2],
+        ]
+    }
+
+    /// The road load in SI, or the error that names the family's key: one family of
+    /// [`ROAD_LOAD_FAMILIES`] complete, the other absent, every figure finite and ≥ 0.
+    pub fn resistance(&self) -> emsopt_core::Result<Resistance> {
+        use emsopt_core::Error;
+        let fam = self.families();
+        let given = |f: usize| fam[f].iter().any(Option::is_some);
+        let name = |f: usize, j: usize| ROAD_LOAD_FAMILIES[f][j];
+        let choose = "the road load is given either by drag_coefficient, frontal_area_m2 and rolling_resistance or by the coast-down coefficients f0_n, f1_n_per_kmh and f2_n_per_kmh2 (f1 may be 0)";
+        if given(0) && given(1) {
+            let a = fam[0].iter().position(Option::is_some).unwrap_or(0);
+            let b = fam[1].iter().position(Option::is_some).unwrap_or(0);
+            return Err(Error::Setting {
+                name: name(1, b).into(),
+                problem: format!(
+                    "given together with {}: {choose}; keep one family",
+                    name(0, a)
+                ),
+            });
+        }
+        let f = usize::from(given(1));
+        if let Some(j) = fam[f].iter().position(Option::is_none) {
+            return Err(Error::Setting {
+                name: name(f, j).into(),
+                problem: format!("missing: {choose}"),
+            });
+        }
+        let [a, b, c] = fam[f].map(|v| v.unwrap_or(0.0));
+        for (j, v) in [a, b, c].into_iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::Parameter {
+                    name: name(f, j).into(),
+                    value: v,
+                    problem: "must be a non-negative number".into(),
+                });
+            }
+        }
+        Ok(if f == 0 {
+            Resistance::Body {
+                drag_coefficient: a,
+                frontal_area_m2: b,
+                rolling_resistance: c,
+            }
+        } else {
+            Resistance::CoastDown {
+                f0_n: a,
+                f1_n_per_mps: b * 3.6,
+                f2_n_per_mps2: c * (3.6 * 3.6),
+            }
+        })
+    }
+
+    /// The vehicle in SI, checked.
+    pub fn vehicle(&self) -> emsopt_core::Result<Vehicle> {
+        let v = Vehicle {
+            mass_kg: self.mass_kg,
+            resistance: self.resistance()?,
+            wheel_radius_m: self.wheel_radius_m,
+            rotating_inertia_kgm2: self.rotating_inertia_kgm2,
+            air_density_kgm3: self.air_density_kgm3,
+            gravity_mps2: self.gravity_mps2,
+        };
+        v.validate()?;
+        Ok(v)
+    }
+}
+
 /// Sections whose keys come in alternative families, of which a scenario gives one: a value
 /// for a key of one family (in the user's file or a sweep's) removes the other families'
-/// keys from the base it completes. The vehicle's are the core's [`ROAD_LOAD_FAMILIES`].
+/// keys from the base it completes. The vehicle's are [`ROAD_LOAD_FAMILIES`].
 pub const ALTERNATIVE_KEYS: &[(&str, &[&[&str]])] = &[
     ("loads.aux", &[&["power_w"], &["current_a"], &["file"]]),
     ("vehicle", &[&ROAD_LOAD_FAMILIES[0], &ROAD_LOAD_FAMILIES[1]]),
