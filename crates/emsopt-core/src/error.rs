@@ -42,10 +42,12 @@ pub enum Error {
     CycleInfeasible { time_s: f64, problem: String },
 
     /// A strategy found no admissible control at some time.
-    #[error("at t = {time_s} s strategy {strategy} found no admissible control: {problem}")]
+    #[error("at t = {time_s} s {} found no admissible control: {problem}", who(.strategy))]
     NoAdmissibleControl {
         time_s: f64,
-        strategy: String,
+        /// The strategy, once the study has named it ([`Error::by`]); `None` for a
+        /// controller run on its own.
+        strategy: Option<crate::strategy::Strategy>,
         problem: String,
         /// Battery SOC at the start of that step, fraction.
         soc: f64,
@@ -106,7 +108,63 @@ impl Error {
             e => e,
         }
     }
+
+    /// The error with the strategy that met it named, where it names none yet (a
+    /// simulation knows its controller, not which strategy it serves). Other errors are
+    /// returned as they are.
+    pub fn by(self, strategy: crate::strategy::Strategy) -> Error {
+        match self {
+            Error::NoAdmissibleControl {
+                time_s,
+                strategy: None,
+                problem,
+                soc,
+            } => Error::NoAdmissibleControl {
+                time_s,
+                strategy: Some(strategy),
+                problem,
+                soc,
+            },
+            e => e,
+        }
+    }
+}
+
+/// Who found no admissible control, for [`Error::NoAdmissibleControl`]'s message.
+fn who(strategy: &Option<crate::strategy::Strategy>) -> String {
+    match strategy {
+        Some(s) => format!("strategy {}", s.name()),
+        None => "the controller".into(),
+    }
 }
 
 /// Result with the core error.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::strategy::Strategy;
+
+    /// A simulation's error names no strategy; the study names the one it ran, once.
+    #[test]
+    fn the_study_names_the_strategy_that_found_no_control() {
+        let e = Error::NoAdmissibleControl {
+            time_s: 33.0,
+            strategy: None,
+            problem: "the battery is empty".into(),
+            soc: 0.4,
+        };
+        assert_eq!(
+            e.to_string(),
+            "at t = 33 s the controller found no admissible control: the battery is empty"
+        );
+        let named = e.by(Strategy::RT2).by(Strategy::BL1);
+        assert_eq!(
+            named.to_string(),
+            "at t = 33 s strategy RT2 found no admissible control: the battery is empty"
+        );
+        let other = Error::Shooting("no bracket".into()).by(Strategy::OPTI1);
+        assert_eq!(other.to_string(), "shooting: no bracket");
+    }
+}

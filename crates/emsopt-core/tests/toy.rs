@@ -149,7 +149,7 @@ fn pmp_equals_brute_force_on_a_tiny_problem() {
     let mut idx = vec![0usize; n];
     loop {
         let mut c = Replay { idx: &idx, points };
-        if let Ok(r) = simulate_single(net, &mut c, soc0, false, "replay") {
+        if let Ok(r) = simulate_single(net, &mut c, soc0, false) {
             fuel_soc.push((r.totals.fuel_kg, r.delta_soc()));
         }
         let mut k = 0;
@@ -180,7 +180,7 @@ fn pmp_equals_brute_force_on_a_tiny_problem() {
     let mut last = f64::NAN;
     for s in (0..16).map(|j| j as f64 * 0.125) {
         let mut c = single_pmp_for(&net, soc0, s, grid);
-        let r = simulate_single(net, &mut c, soc0, false, "PMP").unwrap();
+        let r = simulate_single(net, &mut c, soc0, false).unwrap();
         let best = cheapest_charging(&fuel_soc, r.delta_soc());
         assert!(
             (r.totals.fuel_kg - best).abs() <= 1e-12 * best,
@@ -234,7 +234,7 @@ fn opti1_is_charge_sustaining_and_beats_the_baseline() {
     for envelope_passes in [8, 0] {
         let st = opti1_settings(envelope_passes);
         let o = solve_opti1(net, 0.6, &st).unwrap();
-        let bl = simulate_single(net, &mut Bl1, 0.6, false, "BL1").unwrap();
+        let bl = simulate_single(net, &mut Bl1, 0.6, false).unwrap();
         assert!(o.run.delta_soc().abs() <= 1e-5 || o.other_side.is_some());
         let lhv = d.lhv_j_per_kg;
         let price = o.s1;
@@ -295,7 +295,7 @@ fn opti1_reports_the_plants_infeasibility_not_a_bracket() {
     .unwrap();
     let b = battery(2.0);
     let net = Single::new(&d, &b);
-    let bl = simulate_single(net, &mut Bl1, 0.6, false, "BL1").unwrap_err();
+    let bl = simulate_single(net, &mut Bl1, 0.6, false).unwrap_err();
     assert!(
         matches!(bl, emsopt_core::Error::NoAdmissibleControl { time_s, .. } if time_s == 33.0),
         "{bl}"
@@ -387,7 +387,7 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
     let mut idx = vec![0usize; n];
     loop {
         let mut c = Replay { idx: &idx, points };
-        let r = simulate_single(net, &mut c, soc0, false, "replay").unwrap();
+        let r = simulate_single(net, &mut c, soc0, false).unwrap();
         best = best.min(r.totals.fuel_kg + kappa * r.delta_soc().powi(2));
         let mut k = 0;
         while k < n {
@@ -403,7 +403,7 @@ fn dp_equals_brute_force_on_a_tiny_problem_with_any_thread_count() {
         }
     }
     let dp = solve_dp1(net, soc0, &st).unwrap();
-    let r = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
+    let r = simulate_single(net, &mut dp.policy(), soc0, false).unwrap();
     let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
     assert!(
         total >= best - 1e-12 * best,
@@ -595,7 +595,7 @@ fn dp2_equals_brute_force_on_a_tiny_problem() {
         .fold(f64::INFINITY, f64::min);
     assert_eq!(count, 9usize.pow(n as u32));
     let dp = solve_dp2(net, soc0, u0, &st).unwrap();
-    let r = simulate_dual(net, &mut dp.policy(), soc0, u0, false, "DP2").unwrap();
+    let r = simulate_dual(net, &mut dp.policy(), soc0, u0, false).unwrap();
     let total = r.totals.fuel_kg + k1 * r.delta_soc().powi(2) + k2 * r.delta_u_c().powi(2);
     assert!(
         total >= best * (1.0 - 1e-12),
@@ -631,10 +631,10 @@ mod dp_property {
             let st = DpSettings { soc_points: 4001, band: 0.45, control_points: 4, s_max: 3.0, end_tolerance: 0.02 };
             let kappa = st.s_max * 12.6 * b.capacity_as / d.lhv_j_per_kg / (2.0 * st.end_tolerance);
             let dp = solve_dp1(net, 0.5, &st).unwrap();
-            let r = simulate_single(net, &mut dp.policy(), 0.5, false, "DP1").unwrap();
+            let r = simulate_single(net, &mut dp.policy(), 0.5, false).unwrap();
             let dp_total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
             let mut c = Replay { idx: &idx, points: 4 };
-            let q = simulate_single(net, &mut c, 0.5, false, "random").unwrap();
+            let q = simulate_single(net, &mut c, 0.5, false).unwrap();
             let total = q.totals.fuel_kg + kappa * q.delta_soc().powi(2);
             prop_assert!(dp_total <= total * (1.0 + 1e-9), "DP {dp_total} vs policy {total}");
         }
@@ -666,7 +666,7 @@ mod monotone_property {
             let grid = SearchGrid::default();
             let run = |s: f64| {
                 let mut c = single_pmp_for(&net, 0.6, s, grid);
-                simulate_single(net, &mut c, 0.6, false, "PMP").unwrap().delta_soc()
+                simulate_single(net, &mut c, 0.6, false).unwrap().delta_soc()
             };
             prop_assert!(run(lo) <= run(hi) + 1e-12, "ΔSOC({lo}) > ΔSOC({hi})");
         }
@@ -684,7 +684,7 @@ fn dual_outcomes(net: emsopt_core::case2::dual::Dual, soc0: f64, u0: f64) -> Vec
             idx: &idx,
             points: (3, 3),
         };
-        if let Ok(r) = simulate_dual(net, &mut ctl, soc0, u0, false, "replay") {
+        if let Ok(r) = simulate_dual(net, &mut ctl, soc0, u0, false) {
             out.push((r.totals.fuel_kg, r.delta_soc(), r.delta_u_c()));
         }
         let mut k = 0;
@@ -774,7 +774,7 @@ fn opti2_is_pareto_optimal_on_a_tiny_problem() {
     for s1 in [0.0, 1.0, 2.0, 3.0, 4.0, 6.0] {
         for s2 in [0.0, 2.0, 3.0, 4.0, 6.0] {
             let mut ctl = dual_pmp_for(&net, soc0, u0, (s1, s2), &st);
-            let r = simulate_dual(net, &mut ctl, soc0, u0, false, "PMP2").unwrap();
+            let r = simulate_dual(net, &mut ctl, soc0, u0, false).unwrap();
             let best = cheapest_dominating(&all, r.delta_soc(), r.delta_u_c());
             assert_eq!(
                 r.time_at_limits_s, 0.0,
@@ -865,7 +865,7 @@ fn dp_over_the_polarisation_equals_brute_force_on_a_tiny_problem() {
     let mut idx = vec![0usize; n];
     loop {
         let mut c = Replay { idx: &idx, points };
-        if let Ok(r) = simulate_single(net, &mut c, soc0, true, "replay") {
+        if let Ok(r) = simulate_single(net, &mut c, soc0, true) {
             let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
             if total < best.0 {
                 best = (
@@ -892,7 +892,7 @@ fn dp_over_the_polarisation_equals_brute_force_on_a_tiny_problem() {
         }
     }
     let dp = solve_dp_polarised(net, soc0, &st, &emsopt_core::progress::Silent).unwrap();
-    let r = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
+    let r = simulate_single(net, &mut dp.policy(), soc0, false).unwrap();
     let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
     eprintln!("DP {total} kg, brute force {} kg", best.0);
     assert!(
@@ -1003,7 +1003,7 @@ fn pmp_with_start_stop_equals_brute_force_on_a_tiny_problem_with_one_stop() {
                 modes: &modes,
                 points,
             };
-            if let Ok(r) = simulate_single(net, &mut ctrl, soc0, false, "replay") {
+            if let Ok(r) = simulate_single(net, &mut ctrl, soc0, false) {
                 let books = r.start_stop.unwrap();
                 stopping += usize::from(books.stops > 0);
                 // The books close with the engine stopped and cranked.
@@ -1020,7 +1020,7 @@ fn pmp_with_start_stop_equals_brute_force_on_a_tiny_problem_with_one_stop() {
     let (mut stopped, mut idled) = (0, 0);
     for s in (0..24).map(|j| j as f64 * 0.5) {
         let mut c = single_pmp_for(&net, soc0, s, grid);
-        let r = simulate_single(net, &mut c, soc0, false, "PMP").unwrap();
+        let r = simulate_single(net, &mut c, soc0, false).unwrap();
         let best = cheapest_charging(&outcomes, r.delta_soc());
         assert!(
             (r.totals.fuel_kg - best).abs() <= 1e-12 * best,
@@ -1045,7 +1045,7 @@ fn a_stop_runs_the_net_from_the_battery_and_the_crank_dips_the_bus() {
     let b = roomy_battery(0.5);
     let net = Single::new(&d, &b);
     let soc0 = 0.5;
-    let r = simulate_single(net, &mut Bl1, soc0, true, "BL1").unwrap();
+    let r = simulate_single(net, &mut Bl1, soc0, true).unwrap();
     let h = r.history.as_ref().unwrap();
     let modes: Vec<EngineMode> = h.iter().map(|x| x.engine).collect();
     use EngineMode::{Crank, Off, Running};
@@ -1083,12 +1083,12 @@ fn a_stop_runs_the_net_from_the_battery_and_the_crank_dips_the_bus() {
         ..ss
     });
     let net = Single::new(&d, &b);
-    let r = simulate_single(net, &mut Bl1, soc0, true, "BL1").unwrap();
+    let r = simulate_single(net, &mut Bl1, soc0, true).unwrap();
     assert_eq!(r.start_stop.unwrap().stops, 0);
     // Below the rule's SOC floor, BL1 does not stop either.
     d.start_stop = Some(emsopt_core::drive::StartStop { min_soc: 0.6, ..ss });
     let net = Single::new(&d, &b);
-    let r = simulate_single(net, &mut Bl1, soc0, true, "BL1").unwrap();
+    let r = simulate_single(net, &mut Bl1, soc0, true).unwrap();
     assert_eq!(r.start_stop.unwrap().stops, 0);
 }
 
@@ -1179,7 +1179,7 @@ fn pmp2_with_start_stop_is_pareto_optimal_on_a_tiny_problem_with_one_stop() {
                 modes: &modes,
                 points,
             };
-            if let Ok(r) = simulate_dual(net, &mut ctl, soc0, u0, true, "replay") {
+            if let Ok(r) = simulate_dual(net, &mut ctl, soc0, u0, true) {
                 let books = r.start_stop.unwrap();
                 stopping += usize::from(books.stops > 0);
                 let t = r.totals;
@@ -1226,7 +1226,7 @@ fn pmp2_with_start_stop_is_pareto_optimal_on_a_tiny_problem_with_one_stop() {
     for s1 in [0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0] {
         for s2 in [0.0, 3.0, 6.0] {
             let mut ctl = dual_pmp_for(&net, soc0, u0, (s1, s2), &st);
-            let r = simulate_dual(net, &mut ctl, soc0, u0, false, "PMP2").unwrap();
+            let r = simulate_dual(net, &mut ctl, soc0, u0, false).unwrap();
             let best = cheapest_dominating(&all, r.delta_soc(), r.delta_u_c());
             assert!(
                 r.totals.fuel_kg <= best * (1.0 + 1e-12),
@@ -1265,7 +1265,7 @@ fn pmp2_with_start_stop_is_pareto_optimal_on_a_tiny_problem_with_one_stop() {
         .fold((f64::INFINITY, 0), |a, o| if o.0 < a.0 { o } else { a });
     assert!(best_stops > 0, "the premise: the best sequence stops");
     let dp = solve_dp2(net, soc0, u0, &dst).unwrap();
-    let r = simulate_dual(net, &mut dp.policy(), soc0, u0, false, "DP2").unwrap();
+    let r = simulate_dual(net, &mut dp.policy(), soc0, u0, false).unwrap();
     let total = cost((r.totals.fuel_kg, r.delta_soc(), r.delta_u_c()));
     assert!(
         total >= best * (1.0 - 1e-12),
@@ -1308,7 +1308,7 @@ fn start_stop_totals(net: Single, soc0: f64, points: usize, kappa: f64) -> Vec<(
                 modes: &modes,
                 points,
             };
-            if let Ok(r) = simulate_single(net, &mut ctrl, soc0, false, "replay") {
+            if let Ok(r) = simulate_single(net, &mut ctrl, soc0, false) {
                 let t = r.totals;
                 assert!(t.balance_residual_j().abs() < 1e-9 * t.fuel_j, "{t:?}");
                 out.push((
@@ -1350,7 +1350,7 @@ fn dp1_with_start_stop_equals_brute_force_on_a_tiny_problem_with_one_stop() {
             .fold((f64::INFINITY, 0), |a, o| if o.0 < a.0 { o } else { a });
         assert_eq!(best.1 > 0, stops, "the brute force's best {best:?}");
         let dp = solve_dp1(net, soc0, &st).unwrap();
-        let r = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
+        let r = simulate_single(net, &mut dp.policy(), soc0, false).unwrap();
         let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
         assert!(
             total >= best.0 - 1e-12 * best.0,
@@ -1435,7 +1435,7 @@ fn dp_over_the_polarisation_with_start_stop_equals_brute_force_on_a_tiny_problem
         .fold((f64::INFINITY, 0), |a, o| if o.0 < a.0 { o } else { a });
     assert!(best.1 > 0, "the premise: the best run stops {best:?}");
     let dp = solve_dp_polarised(net, soc0, &st, &emsopt_core::progress::Silent).unwrap();
-    let r = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").unwrap();
+    let r = simulate_single(net, &mut dp.policy(), soc0, false).unwrap();
     let total = r.totals.fuel_kg + kappa * r.delta_soc().powi(2);
     assert!(
         total >= best.0 - 1e-12 * best.0,
@@ -1494,14 +1494,13 @@ fn a_dual_run_continued_from_its_end_state_is_the_whole_run() {
         modes: &modes,
         points: (2, 2),
     };
-    let whole = simulate_dual(net, &mut ctl(), soc0, u0, true, "replay").unwrap();
+    let whole = simulate_dual(net, &mut ctl(), soc0, u0, true).unwrap();
     let books = whole.start_stop.unwrap();
     assert_eq!(books.stops, 1);
     let steps = whole.history.as_ref().unwrap();
     for m in 1..n {
-        let a =
-            simulate_dual_range(net, &mut ctl(), 0..m, DualState::at(soc0, u0), true, "a").unwrap();
-        let z = simulate_dual_range(net, &mut ctl(), m..n, a.end, true, "z").unwrap();
+        let a = simulate_dual_range(net, &mut ctl(), 0..m, DualState::at(soc0, u0), true).unwrap();
+        let z = simulate_dual_range(net, &mut ctl(), m..n, a.end, true).unwrap();
         let joined: Vec<_> = a
             .history
             .iter()

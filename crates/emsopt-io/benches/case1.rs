@@ -62,12 +62,12 @@ fn benches(c: &mut Criterion) {
         })
     });
     c.bench_function("BL1 run (1081 steps)", |b| {
-        b.iter(|| simulate_single(net, &mut Bl1, soc0, false, "BL1"))
+        b.iter(|| simulate_single(net, &mut Bl1, soc0, false))
     });
     c.bench_function("PMP pass (1081 steps, 101 candidates)", |b| {
         b.iter(|| {
             let mut ctl = single_pmp_for(&net, soc0, black_box(3.34), sc.strategies.grid);
-            simulate_single(net, &mut ctl, soc0, false, "PMP")
+            simulate_single(net, &mut ctl, soc0, false)
         })
     });
     let mut envelope = emsopt_core::envelope::Envelope::with_capacity(64 * net.len());
@@ -100,7 +100,7 @@ fn benches(c: &mut Criterion) {
                 setup.battery.capacity_as,
                 sc.strategies.grid,
             );
-            simulate_single(net, &mut ctl, soc0, false, "RT1")
+            simulate_single(net, &mut ctl, soc0, false)
         })
     });
     c.bench_function("RT1 run, cold: search cache built in", |b| {
@@ -114,7 +114,7 @@ fn benches(c: &mut Criterion) {
                 setup.battery.capacity_as,
                 sc.strategies.grid,
             );
-            simulate_single(net, &mut ctl, soc0, false, "RT1")
+            simulate_single(net, &mut ctl, soc0, false)
         })
     });
     c.bench_function("RT1 run, no search cache", |b| {
@@ -126,7 +126,7 @@ fn benches(c: &mut Criterion) {
                 setup.battery.capacity_as,
                 sc.strategies.grid,
             );
-            simulate_single(plain, &mut ctl, soc0, false, "RT1")
+            simulate_single(plain, &mut ctl, soc0, false)
         })
     });
     let dp = sc.strategies.dp.settings();

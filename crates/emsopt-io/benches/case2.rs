@@ -50,16 +50,7 @@ fn benches(c: &mut Criterion) {
         },
     );
     c.bench_function("BL2 run (1081 steps)", |b| {
-        b.iter(|| {
-            simulate_dual(
-                net,
-                &mut Bl2::new(sc.strategies.bl2),
-                soc0,
-                u0,
-                false,
-                "BL2",
-            )
-        })
+        b.iter(|| simulate_dual(net, &mut Bl2::new(sc.strategies.bl2), soc0, u0, false))
     });
     let dp = sc.strategies.dp2.settings();
     let mut group = c.benchmark_group("DP2");
@@ -82,7 +73,7 @@ fn benches(c: &mut Criterion) {
     c.bench_function("RT2 run (1081 steps)", |b| {
         b.iter(|| {
             let mut ctl = Rt2::new(sc.strategies.rt2, &net.point(0, soc0, u0), 0.0, g);
-            simulate_dual(net, &mut ctl, soc0, u0, false, "RT2")
+            simulate_dual(net, &mut ctl, soc0, u0, false)
         })
     });
 }

@@ -42,7 +42,7 @@ fn main() {
     let t = std::time::Instant::now();
     let dp1 =
         emsopt_core::case1::dp::solve_dp1(net, soc0, &sc.strategies.dp.settings()).expect("DP1");
-    let run = simulate_single(net, &mut dp1.policy(), soc0, false, "DP1").expect("DP1 runs");
+    let run = simulate_single(net, &mut dp1.policy(), soc0, false).expect("DP1 runs");
     println!(
         "| DP1 over SOC alone, {} × {} (U_p relaxed in its backward pass) | {:.3} | {:+.3} | {:.1} s |",
         sc.strategies.dp.soc_points,
@@ -67,7 +67,7 @@ fn main() {
         };
         let t = std::time::Instant::now();
         let dp = solve_dp_polarised(net, soc0, &st, &Silent).expect("DP1 over the polarisation");
-        let run = simulate_single(net, &mut dp.policy(), soc0, false, "DP1").expect("DP1 runs");
+        let run = simulate_single(net, &mut dp.policy(), soc0, false).expect("DP1 runs");
         let [a, b] = dp.polarisation_grids();
         println!(
             "| DP1 over SOC × U_fast × U_slow, {soc_points} × {polarisation_points} × {polarisation_points}, {control_points} currents (U_fast {:.2}..{:.2} V, U_slow {:.2}..{:.2} V){} | {:.3} | {:+.3} | {:.1} s |",
@@ -140,9 +140,8 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
     };
     let t = std::time::Instant::now();
     let dp2 = emsopt_core::case2::dp::solve_dp2(net, soc0, u0, &st2).expect("DP2");
-    let run =
-        emsopt_core::case2::simulate::simulate_dual(net, &mut dp2.policy(), soc0, u0, false, "DP2")
-            .expect("DP2 runs");
+    let run = emsopt_core::case2::simulate::simulate_dual(net, &mut dp2.policy(), soc0, u0, false)
+        .expect("DP2 runs");
     println!(
         "| DP2 over SOC × U_c alone, 41 × 41, {} × {} currents (U_p relaxed in its backward pass) | {:.3} | {:+.3} | {:+.3} | {:.1} s |",
         st2.alt_points,
@@ -184,7 +183,6 @@ fn case2(sc: &Scenario, full: &emsopt_io::scenario::Setup) {
             soc0,
             u0,
             false,
-            "DP2",
         )
         .expect("DP2 over the polarisation runs");
         println!(

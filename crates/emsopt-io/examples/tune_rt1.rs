@@ -61,7 +61,7 @@ fn main() {
                     let net = Single::new(&s.drive, &s.battery);
                     let u = s.battery.at(soc0).u_oc;
                     let mut c = Rt1::new(g, soc0, u, s.battery.capacity_as, base.strategies.grid);
-                    let r = simulate_single(net, &mut c, soc0, false, "RT1").expect("RT1 runs");
+                    let r = simulate_single(net, &mut c, soc0, false).expect("RT1 runs");
                     gap +=
                         (r.totals.corrected_fuel_kg(price, s.drive.lhv_j_per_kg) / o - 1.0) * 100.0;
                     dsoc += r.delta_soc().abs() * 100.0;

@@ -143,7 +143,7 @@ fn main() {
                 dcdc: &base.dcdc,
             };
             let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
-            simulate_dual(net, &mut c, soc2, u0, false, "RT2").is_ok()
+            simulate_dual(net, &mut c, soc2, u0, false).is_ok()
         })
     };
     let smaller = emsopt_core::supercap::Supercap {
@@ -173,7 +173,7 @@ fn main() {
                 dcdc: &base.dcdc,
             };
             let mut c = Rt2::new(gains, &net.point(0, soc2, u0), 0.0, base.strategies.grid2);
-            match simulate_dual(net, &mut c, soc2, u0, false, "RT2") {
+            match simulate_dual(net, &mut c, soc2, u0, false) {
                 Ok(r) => {
                     fuel += r
                         .totals

@@ -879,7 +879,7 @@ mod tests {
             .unwrap();
         let net = Single::new(&setup.drive, &setup.battery);
         let mut bl1 = Bl1Voltage { setpoint_v: 14.3 };
-        let run = simulate_single(net, &mut bl1, 0.8, false, "BL1").unwrap();
+        let run = simulate_single(net, &mut bl1, 0.8, false).unwrap();
         let r = |strategy: Strategy, s: Option<f64>, converged: Option<bool>| StrategyResult {
             strategy,
             run: Run::Single(run.clone()),

@@ -181,8 +181,8 @@ pub fn dp_convergence(setup: &Setup, price: f64) -> Result<DpConvergence> {
         )
         .map_err(Error::model(format!("{}: DP1 convergence", setup.label)))?;
         let solve_time_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let run = simulate_single(net, &mut dp.policy(), soc0, false, Strategy::DP1.name())
-            .map_err(Error::model(format!("{}: DP1", setup.label)))?;
+        let run = simulate_single(net, &mut dp.policy(), soc0, false)
+            .map_err(|e| Error::model(format!("{}: DP1", setup.label))(e.by(Strategy::DP1)))?;
         Ok(DpPoint {
             soc_points,
             control_points,
@@ -272,6 +272,6 @@ fn failed(setup: &Setup, strategy: Strategy, e: emsopt_core::Error) -> Error {
             path: setup.label.clone(),
             problem: e.to_string(),
         },
-        e => Error::model(format!("{}: strategy {}", setup.label, strategy.name()))(e),
+        e => Error::model(format!("{}: strategy {}", setup.label, strategy.name()))(e.by(strategy)),
     }
 }

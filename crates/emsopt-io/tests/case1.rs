@@ -135,7 +135,7 @@ fn bl1_books_close_and_limits_hold() {
     let s = setup();
     let net = Single::new(&s.drive, &s.battery);
     let setpoint_v = s.scenario.strategies.bl1.setpoint_v;
-    let r = simulate_single(net, &mut Bl1Voltage { setpoint_v }, 0.8, true, "BL1").unwrap();
+    let r = simulate_single(net, &mut Bl1Voltage { setpoint_v }, 0.8, true).unwrap();
     check_books(&s, &r);
     check_limits(&s, &r);
     // The paper's BL1 holds the bus at its set point (the step's mean) wherever its limits
@@ -159,7 +159,7 @@ fn bl1_following_the_loads_keeps_the_battery_idle() {
     sc.alternator.regulator_min_v = 10.6;
     let s = sc.build("loads", Path::new(".")).unwrap();
     let net = Single::new(&s.drive, &s.battery);
-    let r = simulate_single(net, &mut Bl1, 0.8, true, "BL1").unwrap();
+    let r = simulate_single(net, &mut Bl1, 0.8, true).unwrap();
     check_books(&s, &r);
     check_limits(&s, &r);
     // (The loads' powers drawn at the bus, which with the battery idle is the polarised
@@ -189,7 +189,7 @@ fn opti1_and_rt1_books_close_limits_hold_and_shape_matches() {
         o.run.delta_soc()
     );
     let setpoint_v = s.scenario.strategies.bl1.setpoint_v;
-    let bl = simulate_single(net, &mut Bl1Voltage { setpoint_v }, soc0, false, "BL1").unwrap();
+    let bl = simulate_single(net, &mut Bl1Voltage { setpoint_v }, soc0, false).unwrap();
     let lhv = s.drive.lhv_j_per_kg;
     let price = o.s1;
     assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));
@@ -209,7 +209,7 @@ fn opti1_and_rt1_books_close_limits_hold_and_shape_matches() {
         s.battery.capacity_as,
         s.scenario.strategies.grid,
     );
-    let rt = simulate_single(net, &mut c, soc0, true, "RT1").unwrap();
+    let rt = simulate_single(net, &mut c, soc0, true).unwrap();
     check_books(&s, &rt);
     check_limits(&s, &rt);
 }
@@ -222,7 +222,7 @@ fn delta_soc_increases_with_the_equivalence_factor() {
     for j in 0..=24 {
         let s1 = 1.0 + 0.25 * j as f64;
         let mut c = single_pmp_for(&net, 0.8, s1, s.scenario.strategies.grid);
-        let r = simulate_single(net, &mut c, 0.8, false, "PMP").unwrap();
+        let r = simulate_single(net, &mut c, 0.8, false).unwrap();
         assert!(
             r.delta_soc() >= last - 1e-12,
             "s1 {s1}: {} < {last}",
@@ -246,7 +246,7 @@ fn rt1_is_causal() {
             s.battery.capacity_as,
             s.scenario.strategies.grid,
         );
-        simulate_single(net, &mut c, soc0, true, "RT1")
+        simulate_single(net, &mut c, soc0, true)
             .unwrap()
             .history
             .unwrap()
@@ -291,7 +291,7 @@ fn the_search_cache_changes_nothing() {
     for s1 in [2.5, 3.34, 4.0] {
         let run = |net: Single| {
             let mut c = single_pmp_for(&net, 0.8, s1, grid);
-            simulate_single(net, &mut c, 0.8, true, "PMP").unwrap()
+            simulate_single(net, &mut c, 0.8, true).unwrap()
         };
         let (a, b) = (run(plain), run(cached));
         let (ha, hb) = (a.history.unwrap(), b.history.unwrap());
@@ -330,7 +330,7 @@ fn dp1_is_the_lower_bound_of_opti1_and_its_books_close() {
         ..s.scenario.strategies.dp.settings()
     };
     let coarse = solve_dp1(net, soc0, &st).unwrap();
-    let r = simulate_single(net, &mut coarse.policy(), soc0, true, "DP1").unwrap();
+    let r = simulate_single(net, &mut coarse.policy(), soc0, true).unwrap();
     check_books(&s, &r);
     check_limits(&s, &r);
     let dp = r.totals.corrected_fuel_kg(price, lhv);
@@ -352,7 +352,7 @@ fn computed_torque_factors_are_the_cached_ones_bit_for_bit() {
     let plain = Single::new(&s.drive, &s.battery);
     let run = |net: Single| {
         let mut c = single_pmp_for(&net, 0.8, 3.34, grid);
-        simulate_single(net, &mut c, 0.8, true, "PMP").unwrap()
+        simulate_single(net, &mut c, 0.8, true).unwrap()
     };
     let cached = run(plain.with_cache(&cache));
     let computed = run(plain.with_computed_factors(grid.points));
@@ -435,7 +435,7 @@ fn past_the_cache_budget_opti1_rt1_and_dp1_give_the_cached_bits() {
             s.battery.capacity_as,
             grid,
         );
-        simulate_single(net, &mut c, 0.8, true, "RT1").unwrap()
+        simulate_single(net, &mut c, 0.8, true).unwrap()
     };
     assert_eq!(rt(cached).history, rt(computed).history);
     let dp = DpSettings {
@@ -494,7 +494,7 @@ fn opti1_by_envelope_is_opti1_by_shooting_on_every_bundled_cycle() {
         // The result is the PMP pass at its s1 on the scenario's grid, bit for bit (not a
         // coarse guiding pass, nor an envelope's estimate).
         let mut pmp = single_pmp_for(&net, soc0, e.s1, st.grid);
-        let again = simulate_single(net, &mut pmp, soc0, false, "OPTI1").unwrap();
+        let again = simulate_single(net, &mut pmp, soc0, false).unwrap();
         assert_eq!(again.totals, e.run.totals, "{}", c.name);
         // Two runs inside the band differ by the grid's resolution of the optimum: on the
         // bundled cycles by at most 1.1e-5 on the polarising battery (Artemis Urban; 5.9e-7

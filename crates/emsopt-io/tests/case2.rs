@@ -102,7 +102,7 @@ fn bl2_and_rt2_books_close_and_limits_hold() {
         sc.initial.soc_case2_pct / 100.0,
         sc.initial.supercap_voltage_v,
     );
-    let bl = simulate_dual(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, true, "BL2").unwrap();
+    let bl = simulate_dual(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, true).unwrap();
     check(&s, &bl);
     let mut c = Rt2::new(
         sc.strategies.rt2,
@@ -110,7 +110,7 @@ fn bl2_and_rt2_books_close_and_limits_hold() {
         0.0,
         sc.strategies.grid2,
     );
-    let rt = simulate_dual(n, &mut c, soc0, u0, true, "RT2").unwrap();
+    let rt = simulate_dual(n, &mut c, soc0, u0, true).unwrap();
     check(&s, &rt);
     // The shape of the paper's Table 2: RT2 below BL2 and charge sustaining on both stores
     // (its PI loop on U_c holds the supercapacitor near its start).
@@ -148,7 +148,7 @@ fn rt2_reserve_keeps_a_half_size_module_alive() {
     );
     let run = |gains: emsopt_core::case2::Rt2Gains| {
         let mut c = Rt2::new(gains, &n.point(0, soc0, u0), 0.0, sc.strategies.grid2);
-        simulate_dual(n, &mut c, soc0, u0, false, "RT2")
+        simulate_dual(n, &mut c, soc0, u0, false)
     };
     let with = run(sc.strategies.rt2).expect("RT2 with its reserve runs 250 F");
     assert!(with.u_c_end > half.hard_min_v);
@@ -188,7 +188,7 @@ fn a_half_size_module_cannot_ride_the_bursts_above_the_regulated_floor() {
         0.0,
         sc.strategies.grid2,
     );
-    let e = simulate_dual(n, &mut c, soc0, u0, false, "RT2")
+    let e = simulate_dual(n, &mut c, soc0, u0, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("15.100 V") && e.contains("margin"), "{e}");
@@ -272,7 +272,7 @@ fn rt2_is_causal() {
             0.0,
             sc.strategies.grid2,
         );
-        simulate_dual(n, &mut c, soc0, u0, true, "RT2")
+        simulate_dual(n, &mut c, soc0, u0, true)
             .unwrap()
             .history
             .unwrap()
@@ -313,7 +313,7 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
         ..sc.strategies.dp2.settings()
     };
     let dp = solve_dp2(n, soc0, u0, &st).unwrap();
-    let r = simulate_dual(n, &mut dp.policy(), soc0, u0, true, "DP2").unwrap();
+    let r = simulate_dual(n, &mut dp.policy(), soc0, u0, true).unwrap();
     check(&s, &r);
     let mut c = Rt2::new(
         sc.strategies.rt2,
@@ -321,7 +321,7 @@ fn dp2_books_close_limits_hold_and_it_bounds_rt2() {
         0.0,
         sc.strategies.grid2,
     );
-    let rt = simulate_dual(n, &mut c, soc0, u0, false, "RT2").unwrap();
+    let rt = simulate_dual(n, &mut c, soc0, u0, false).unwrap();
     let lhv = s.drive.lhv_j_per_kg;
     let (a, b) = (
         r.totals.corrected_fuel_kg(3.34, lhv),
@@ -365,7 +365,7 @@ fn opti2_converges_on_a_short_cycle_and_beats_the_baseline() {
         o.run.delta_soc().abs() <= st.battery.tolerance
             && o.run.delta_u_c().abs() <= st.supercap.tolerance
     );
-    let bl = simulate_dual(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, false, "BL2").unwrap();
+    let bl = simulate_dual(n, &mut Bl2::new(sc.strategies.bl2), soc0, u0, false).unwrap();
     let lhv = drive.lhv_j_per_kg;
     let price = o.s.0;
     assert!(o.run.totals.corrected_fuel_kg(price, lhv) < bl.totals.corrected_fuel_kg(price, lhv));

@@ -75,8 +75,8 @@ fn checkpointed_dp_is_the_whole_table_dp_bit_for_bit() {
     let check = solve_dp1_within(net, 0.8, &st, &Silent, 0).unwrap();
     assert!(!whole.layers().checkpointed() && check.layers().checkpointed());
     assert!(check.layers().bytes() * 10 < whole.layers().bytes());
-    let a = simulate_single(net, &mut whole.policy(), 0.8, true, "DP1").unwrap();
-    let b = simulate_single(net, &mut check.policy(), 0.8, true, "DP1").unwrap();
+    let a = simulate_single(net, &mut whole.policy(), 0.8, true).unwrap();
+    let b = simulate_single(net, &mut check.policy(), 0.8, true).unwrap();
     assert_eq!(a.history, b.history);
     assert_eq!(a.totals, b.totals);
     assert_eq!(
@@ -102,8 +102,8 @@ fn checkpointed_dp_is_the_whole_table_dp_bit_for_bit() {
     let whole = solve_dp2_within(dual, 0.8, u0, &st2, &Silent, usize::MAX).unwrap();
     let check = solve_dp2_within(dual, 0.8, u0, &st2, &Silent, 0).unwrap();
     assert!(check.layers().checkpointed());
-    let a = simulate_dual(dual, &mut whole.policy(), 0.8, u0, true, "DP2").unwrap();
-    let b = simulate_dual(dual, &mut check.policy(), 0.8, u0, true, "DP2").unwrap();
+    let a = simulate_dual(dual, &mut whole.policy(), 0.8, u0, true).unwrap();
+    let b = simulate_dual(dual, &mut check.policy(), 0.8, u0, true).unwrap();
     assert_eq!(a.history, b.history);
     assert_eq!(a.totals, b.totals);
 }

@@ -55,7 +55,7 @@ proptest! {
         let u = s.battery.at(0.8).u_oc;
         let mut rt = Rt1::new(sc.strategies.rt1, 0.8, u, s.battery.capacity_as, sc.strategies.grid);
         let mut bl1 = Bl1Voltage { setpoint_v: sc.strategies.bl1.setpoint_v };
-        for r in [simulate_single(net, &mut bl1, 0.8, true, "BL1").unwrap(), simulate_single(net, &mut rt, 0.8, true, "RT1").unwrap()] {
+        for r in [simulate_single(net, &mut bl1, 0.8, true).unwrap(), simulate_single(net, &mut rt, 0.8, true).unwrap()] {
             let t = &r.totals;
             prop_assert!(t.balance_residual_j().abs() <= 1e-9 * t.fuel_j.max(1.0), "residual {}", t.balance_residual_j());
             for (st, rec) in drive.steps.iter().zip(r.history.as_ref().unwrap()) {
@@ -67,8 +67,8 @@ proptest! {
         let dual = Dual { drive: &drive, battery: &s.battery, supercap: &sc.supercap, dcdc: &sc.dcdc };
         let u0 = sc.initial.supercap_voltage_v;
         let mut rt2 = Rt2::new(sc.strategies.rt2, &dual.point(0, 0.9, u0), 0.0, sc.strategies.grid2);
-        let runs = [simulate_dual(dual, &mut Bl2::new(sc.strategies.bl2), 0.9, u0, false, "BL2"),
-                    simulate_dual(dual, &mut rt2, 0.9, u0, false, "RT2")];
+        let runs = [simulate_dual(dual, &mut Bl2::new(sc.strategies.bl2), 0.9, u0, false),
+                    simulate_dual(dual, &mut rt2, 0.9, u0, false)];
         for r in runs.into_iter().flatten() {
             let t = &r.totals;
             prop_assert!(t.balance_residual_j().abs() <= 1e-9 * t.fuel_j.max(1.0));

@@ -240,8 +240,7 @@ fn dp1_over_soc_and_current_matches_a_brute_force_on_a_tiny_problem() {
     // The forward pass picks one of the brute force's sequences: never below it, and equal
     // to it up to the cost-to-go's interpolation.
     let run =
-        emsopt_core::case1::simulate::simulate_single(net, &mut dp.policy(), soc0, true, "DP1")
-            .unwrap();
+        emsopt_core::case1::simulate::simulate_single(net, &mut dp.policy(), soc0, true).unwrap();
     let followed = run.totals.fuel_kg + terminal(run.soc_end);
     assert!(
         followed >= exact - 1e-12,

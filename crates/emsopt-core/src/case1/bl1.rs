@@ -20,15 +20,11 @@ impl Solve for Bl1Strategy {
     }
 
     fn run(&self, ctx: &Context<'_>) -> crate::Result<Outcome> {
-        let (net, soc0, name) = (
-            ctx.single(),
-            ctx.model.start.soc_case1,
-            self.strategy().name(),
-        );
+        let (net, soc0) = (ctx.single(), ctx.model.start.soc_case1);
         let run = match self.setpoint_v {
-            None => simulate_single(net, &mut Bl1, soc0, ctx.history, name)?,
+            None => simulate_single(net, &mut Bl1, soc0, ctx.history)?,
             Some(setpoint_v) => {
-                simulate_single(net, &mut Bl1Voltage { setpoint_v }, soc0, ctx.history, name)?
+                simulate_single(net, &mut Bl1Voltage { setpoint_v }, soc0, ctx.history)?
             }
         };
         Ok(Outcome {

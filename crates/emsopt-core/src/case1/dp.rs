@@ -422,12 +422,11 @@ impl crate::study::Solve for Dp1Strategy {
         let form = Self::form(m)?;
         self.validate_for(m)?;
         let plain = Single::new(m.drive, m.battery);
-        let name = self.strategy().name();
         let run = match form {
             Form::Rate => {
                 let dp =
                     crate::case1::dp_rate::solve_dp_rate(plain, soc0, &self.dp_rate, ctx.progress)?;
-                simulate_single(plain, &mut dp.policy(), soc0, history, name)?
+                simulate_single(plain, &mut dp.policy(), soc0, history)?
             }
             Form::Polarised => {
                 let dp = crate::case1::dp_polarised::solve_dp_polarised(
@@ -436,7 +435,7 @@ impl crate::study::Solve for Dp1Strategy {
                     &self.dp_polarised,
                     ctx.progress,
                 )?;
-                simulate_single(plain, &mut dp.policy(), soc0, history, name)?
+                simulate_single(plain, &mut dp.policy(), soc0, history)?
             }
             Form::Soc => {
                 let n = self.dp.control_points;
@@ -448,7 +447,7 @@ impl crate::study::Solve for Dp1Strategy {
                     Single::searching(m.drive, m.battery, own.as_ref(), n)
                 };
                 let dp = solve_dp1_with(net, soc0, &self.dp, ctx.progress)?;
-                simulate_single(net, &mut dp.policy(), soc0, history, name)?
+                simulate_single(net, &mut dp.policy(), soc0, history)?
             }
         };
         Ok(crate::study::Outcome {

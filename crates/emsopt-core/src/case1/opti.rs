@@ -235,7 +235,7 @@ pub fn envelope_pass(
         envelope,
         candidates: vec![(0.0, 0.0); grid.points.max(2)],
     };
-    simulate_single(net, &mut c, soc0, true, "OPTI1")
+    simulate_single(net, &mut c, soc0, true)
 }
 
 /// Up to `settings.envelope_passes` exact passes, each at the envelope root of the one
@@ -439,7 +439,7 @@ fn by_shooting(
     };
     let sh = shoot(&shooting, |s1| {
         let mut c = single_pmp_for(&net, soc0, s1, settings.grid);
-        let r = simulate_single(net, &mut c, soc0, true, "OPTI1");
+        let r = simulate_single(net, &mut c, soc0, true);
         progress.advance(1);
         crate::progress::check(progress)?;
         match r {

@@ -40,13 +40,7 @@ impl Solve for Rt1Strategy {
     fn run(&self, ctx: &Context<'_>) -> crate::Result<Outcome> {
         let (battery, soc0) = (ctx.model.battery, ctx.model.start.soc_case1);
         let mut c = self.controller(battery, soc0);
-        let run = simulate_single(
-            ctx.single(),
-            &mut c,
-            soc0,
-            ctx.history,
-            self.strategy().name(),
-        )?;
+        let run = simulate_single(ctx.single(), &mut c, soc0, ctx.history)?;
         let s1 = c.law.control.estimate(run.soc_end);
         Ok(Outcome {
             run: Run::Single(run),

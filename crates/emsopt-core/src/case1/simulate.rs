@@ -51,13 +51,12 @@ impl SingleRun {
     }
 }
 
-/// Runs `ctrl` over the drive from `soc0`. `name` only labels errors.
+/// Runs `ctrl` over the drive from `soc0`.
 pub fn simulate_single<C: SingleController + ?Sized>(
     net: Single,
     ctrl: &mut C,
     soc0: f64,
     keep_history: bool,
-    name: &str,
 ) -> Result<SingleRun> {
     let lhv = net.drive.lhv_j_per_kg;
     let mut history = keep_history.then(|| Vec::with_capacity(net.len()));
@@ -75,7 +74,7 @@ pub fn simulate_single<C: SingleController + ?Sized>(
         let fail = |e: crate::flows::Infeasible| Error::NoAdmissibleControl {
             time_s: s.time_s,
             soc,
-            strategy: name.to_string(),
+            strategy: None,
             problem: format!(
                 "{e} (SOC {:.3} %, loads {:.1} W + {:.1} A, alternator limit {:.1} A)",
                 soc * 100.0,

@@ -24,7 +24,6 @@ impl Solve for Bl2Strategy {
             start.soc_case2,
             start.u_c_v,
             ctx.history,
-            self.strategy().name(),
         )?;
         Ok(Outcome {
             run: Run::Dual(run),

@@ -536,14 +536,8 @@ impl crate::study::Solve for Dp2Strategy {
         }
         let (net, soc0, u_c0) = (ctx.dual(), m.start.soc_case2, m.start.u_c_v);
         let dp = solve_dp2_with(net, soc0, u_c0, &self.0, ctx.progress)?;
-        let run = crate::case2::simulate::simulate_dual(
-            net,
-            &mut dp.policy(),
-            soc0,
-            u_c0,
-            ctx.history,
-            self.strategy().name(),
-        )?;
+        let run =
+            crate::case2::simulate::simulate_dual(net, &mut dp.policy(), soc0, u_c0, ctx.history)?;
         Ok(crate::study::Outcome {
             run: crate::study::Run::Dual(run),
             detail: crate::study::Detail::None,

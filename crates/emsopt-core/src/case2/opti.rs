@@ -272,9 +272,7 @@ impl Segments<'_> {
     ) -> Result<Trial> {
         self.passes.set(self.passes.get() + 1);
         let mut c = self.controller(plan);
-        match crate::case2::simulate::simulate_dual_range(
-            self.net, &mut c, range, start, false, "OPTI2",
-        ) {
+        match crate::case2::simulate::simulate_dual_range(self.net, &mut c, range, start, false) {
             Ok(r) => Ok(Trial::Ran(r.end)),
             Err(crate::Error::NoAdmissibleControl { time_s, .. }) => {
                 let k = self
@@ -541,7 +539,7 @@ pub fn solve_opti2_with(
     let plan = shot.payload;
     let lambda1 = lambda_from_s(shot.x, u_oc, net.battery.capacity_as);
     let mut c = plan_controller(lambda1, shot.x, st, plan.clone());
-    let run = crate::case2::simulate::simulate_dual(net, &mut c, soc0, u_c0, true, "OPTI2")?;
+    let run = crate::case2::simulate::simulate_dual(net, &mut c, soc0, u_c0, true)?;
     passes.set(passes.get() + 1);
     debug_assert_eq!(run.delta_soc().to_bits(), shot.residual.to_bits());
     // Converged means what the user asked for: both end states within their tolerances.
@@ -633,8 +631,7 @@ fn search_s1(
             Some(end) => end.soc,
             None => {
                 let mut c = seg.controller(plan.starts.clone());
-                let run =
-                    crate::case2::simulate::simulate_dual(net, &mut c, soc0, u_c0, false, "OPTI2")?;
+                let run = crate::case2::simulate::simulate_dual(net, &mut c, soc0, u_c0, false)?;
                 passes.set(passes.get() + 1);
                 run.soc_end
             }

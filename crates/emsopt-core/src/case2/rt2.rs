@@ -32,14 +32,7 @@ impl Solve for Rt2Strategy {
     fn run(&self, ctx: &Context<'_>) -> crate::Result<Outcome> {
         let (net, start) = (ctx.dual(), ctx.model.start);
         let mut c = self.controller(&net.point(0, start.soc_case2, start.u_c_v));
-        let run = simulate_dual(
-            net,
-            &mut c,
-            start.soc_case2,
-            start.u_c_v,
-            ctx.history,
-            self.strategy().name(),
-        )?;
+        let run = simulate_dual(net, &mut c, start.soc_case2, start.u_c_v, ctx.history)?;
         let s1 = c.law.battery.estimate(run.soc_end);
         Ok(Outcome {
             run: Run::Dual(run),

@@ -108,14 +108,13 @@ impl DualRun {
     }
 }
 
-/// Runs a case-2 strategy from `soc0` and `u_c0`. `name` only labels errors.
+/// Runs a case-2 strategy from `soc0` and `u_c0`.
 pub fn simulate_dual<C: DualController + ?Sized>(
     net: Dual,
     ctrl: &mut C,
     soc0: f64,
     u_c0: f64,
     keep_history: bool,
-    name: &str,
 ) -> Result<DualRun> {
     simulate_dual_range(
         net,
@@ -123,7 +122,6 @@ pub fn simulate_dual<C: DualController + ?Sized>(
         0..net.len(),
         DualState::at(soc0, u_c0),
         keep_history,
-        name,
     )
 }
 
@@ -134,7 +132,6 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
     range: std::ops::Range<usize>,
     start: DualState,
     keep_history: bool,
-    name: &str,
 ) -> Result<DualRun> {
     let DualState {
         soc: soc0,
@@ -161,7 +158,7 @@ pub fn simulate_dual_range<C: DualController + ?Sized>(
             Error::NoAdmissibleControl {
             time_s: s.time_s,
             soc,
-            strategy: name.to_string(),
+            strategy: None,
             problem: format!(
                 "{e} (SOC {:.3} %, U_c {:.3} V, eSC {:.1} W + {:.1} A, aux {:.1} W + {:.1} A, alternator limit {:.1} A)",
                 soc * 100.0,
