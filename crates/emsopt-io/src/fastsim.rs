@@ -1,5 +1,5 @@
 //! FASTSim 3 vehicle files (YAML, as `Vehicle.to_yaml()` writes them and as FASTSim's
-//! resources hold them): the chassis and the mass become an emsopt [`Vehicle`]; what
+//! resources hold them): the chassis and the mass become an emsopt `[vehicle]` ([`VehicleSection`]); what
 //! emsopt does not use (the powertrain, the auxiliary load, the run state) is named in a
 //! note, never dropped in silence.
 //!

@@ -3,7 +3,7 @@
 //! - [`bounded`]: every user file read within its kind's byte and line bounds, echoes clipped;
 //! - [`bundled`]: the public data compiled into the program, with provenance;
 //! - [`csvio`], [`readers`]: CSV files to model objects, errors naming file and line;
-//! - [`fastsim`]: FASTSim 3 vehicle files (YAML) read as a [`emsopt_core::vehicle::Vehicle`];
+//! - [`fastsim`]: FASTSim 3 vehicle files (YAML) read as a [`scenario::VehicleSection`];
 //! - [`scenario`]: the scenario TOML and its resolution into a model ([`scenario::Setup`]);
 //! - [`study`]: runs the strategies a scenario names;
 //! - [`runner`]: the whole of `emsopt run` from scenario to summary, for every front end;
