@@ -567,13 +567,20 @@ impl Scenario {
         let dp1_polarised = polarised && !rate_limited && self.strategies.runs(Strategy::DP1);
         // Checked in the scenario's units first: the settings check their SI fields again.
         let st = &self.strategies;
-        for (section, keys) in [
-            ("dp", st.dp.in_pct()),
-            ("dp2", st.dp2.in_pct()),
-            ("dp_rate", st.dp_rate.in_pct()),
-            ("dp_polarised", st.dp_polarised.in_pct()),
+        for (section, band_pct, end_tolerance_pct) in [
+            ("dp", st.dp.band_pct, st.dp.end_tolerance_pct),
+            ("dp2", st.dp2.band_pct, st.dp2.end_tolerance_pct),
+            ("dp_rate", st.dp_rate.band_pct, st.dp_rate.end_tolerance_pct),
+            (
+                "dp_polarised",
+                st.dp_polarised.band_pct,
+                st.dp_polarised.end_tolerance_pct,
+            ),
         ] {
-            for (key, v) in keys {
+            for (key, v) in [
+                ("band_pct", band_pct),
+                ("end_tolerance_pct", end_tolerance_pct),
+            ] {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(Error::Scenario {
                         path: label.into(),

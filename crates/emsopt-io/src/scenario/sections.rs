@@ -1114,14 +1114,6 @@ impl DpSection {
             end_tolerance: self.end_tolerance_pct / 100.0,
         }
     }
-
-    /// The keys given in % SOC, as the scenario gives them.
-    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
-        [
-            ("band_pct", self.band_pct),
-            ("end_tolerance_pct", self.end_tolerance_pct),
-        ]
-    }
 }
 
 /// `[strategies.dp2]`: DP2 over SOC × U_c, in the scenario's units ([`Dp2Settings`] in SI).
@@ -1175,14 +1167,6 @@ impl Dp2Section {
             end_tolerance_v: self.end_tolerance_v,
         }
     }
-
-    /// The keys given in % SOC, as the scenario gives them.
-    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
-        [
-            ("band_pct", self.band_pct),
-            ("end_tolerance_pct", self.end_tolerance_pct),
-        ]
-    }
 }
 
 /// `[strategies.dp_rate]`: the rate-limited DP1 over SOC × the previous current, in the
@@ -1224,14 +1208,6 @@ impl DpRateSection {
             s_max: self.s_max,
             end_tolerance: self.end_tolerance_pct / 100.0,
         }
-    }
-
-    /// The keys given in % SOC, as the scenario gives them.
-    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
-        [
-            ("band_pct", self.band_pct),
-            ("end_tolerance_pct", self.end_tolerance_pct),
-        ]
     }
 }
 
@@ -1278,14 +1254,6 @@ impl DpPolarisedSection {
             s_max: self.s_max,
             end_tolerance: self.end_tolerance_pct / 100.0,
         }
-    }
-
-    /// The keys given in % SOC, as the scenario gives them.
-    pub fn in_pct(&self) -> [(&'static str, f64); 2] {
-        [
-            ("band_pct", self.band_pct),
-            ("end_tolerance_pct", self.end_tolerance_pct),
-        ]
     }
 }
 
