@@ -256,12 +256,17 @@ pub struct ClawPoleModel {
     pub target_efficiency: f64,
 }
 
+/// The claw-pole model's cut-in speed, rpm, as ADVISOR's GC_14VCP_CUSTOM gives it.
+pub const CLAW_POLE_CUT_IN_SPEED_RPM: f64 = 1300.0;
+/// The claw-pole model's highest shaft speed, rpm (assumed).
+pub const CLAW_POLE_MAX_SPEED_RPM: f64 = 18000.0;
+
 impl Default for ClawPoleModel {
     fn default() -> Self {
         ClawPoleModel {
             rated_current_a: 150.0,
-            cut_in_speed_radps: 1300.0 * RPM,
-            max_speed_radps: 18000.0 * RPM,
+            cut_in_speed_radps: CLAW_POLE_CUT_IN_SPEED_RPM * RPM,
+            max_speed_radps: CLAW_POLE_MAX_SPEED_RPM * RPM,
             shape_exponent: 2.5,
             diode_drop_v: 0.85,
             stator_resistance_ohm: 0.010,

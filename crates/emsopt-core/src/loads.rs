@@ -30,6 +30,9 @@ impl Drawn {
     }
 }
 
+/// The assumed eSC generator's highest engine speed for a burst, rpm.
+pub const ESC_MAX_ENGINE_SPEED_RPM: f64 = 3000.0;
+
 /// Parameters of the assumed eSC generator.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EscGenerator {
@@ -58,7 +61,7 @@ impl Default for EscGenerator {
             nominal_voltage_v: 13.5,
             duration_s: 3.0,
             load_threshold: 0.6,
-            max_engine_speed_radps: 3000.0 * crate::alternator::RPM,
+            max_engine_speed_radps: ESC_MAX_ENGINE_SPEED_RPM * crate::alternator::RPM,
             recovery_s: 10.0,
         }
     }

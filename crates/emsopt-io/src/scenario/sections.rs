@@ -1,8 +1,8 @@
 //! The scenario's sections as the file spells them: one struct per TOML table, its keys with
 //! their units, its defaults (the paper's setting); [`super::Scenario`] holds them.
 
-use emsopt_core::alternator::ClawPoleModel;
 use emsopt_core::alternator::RPM;
+use emsopt_core::alternator::{ClawPoleModel, CLAW_POLE_CUT_IN_SPEED_RPM, CLAW_POLE_MAX_SPEED_RPM};
 use emsopt_core::case1::dp::DpSettings;
 use emsopt_core::case1::dp_polarised::DpPolarisedSettings;
 use emsopt_core::case1::dp_rate::DpRateSettings;
@@ -15,7 +15,7 @@ use emsopt_core::gearbox::{
     EU_65_2012_UPSHIFT_KMH,
 };
 use emsopt_core::lambda_control::PiGains;
-use emsopt_core::loads::{Drawn, EscGenerator};
+use emsopt_core::loads::{Drawn, EscGenerator, ESC_MAX_ENGINE_SPEED_RPM};
 use emsopt_core::minimiser::DualSearchGrid;
 use emsopt_core::minimiser::SearchGrid;
 use emsopt_core::strategy::{Case, Method, Strategy};
@@ -325,20 +325,22 @@ pub struct ClawPoleSection {
 }
 
 impl Default for ClawPoleSection {
+    /// Core's [`ClawPoleModel::default`], its speeds in rpm as core states them.
     fn default() -> Self {
+        let m = ClawPoleModel::default();
         ClawPoleSection {
-            rated_current_a: 150.0,
-            cut_in_speed_rpm: 1300.0,
-            max_speed_rpm: 18000.0,
-            shape_exponent: 2.5,
-            diode_drop_v: 0.85,
-            stator_resistance_ohm: 0.010,
-            field_power_w: 50.0,
-            iron_loss_w: 120.0,
-            friction_loss_w: 25.0,
-            windage_loss_w: 50.0,
-            nominal_voltage_v: 14.3,
-            target_efficiency: 0.67,
+            rated_current_a: m.rated_current_a,
+            cut_in_speed_rpm: CLAW_POLE_CUT_IN_SPEED_RPM,
+            max_speed_rpm: CLAW_POLE_MAX_SPEED_RPM,
+            shape_exponent: m.shape_exponent,
+            diode_drop_v: m.diode_drop_v,
+            stator_resistance_ohm: m.stator_resistance_ohm,
+            field_power_w: m.field_power_w,
+            iron_loss_w: m.iron_loss_w,
+            friction_loss_w: m.friction_loss_w,
+            windage_loss_w: m.windage_loss_w,
+            nominal_voltage_v: m.nominal_voltage_v,
+            target_efficiency: m.target_efficiency,
         }
     }
 }
@@ -783,15 +785,17 @@ pub struct EscGeneratorSection {
 }
 
 impl Default for EscGeneratorSection {
+    /// Core's [`EscGenerator::default`], its speed in rpm as core states it.
     fn default() -> Self {
+        let g = EscGenerator::default();
         EscGeneratorSection {
-            power_w: 2000.0,
-            drawn_as: Drawn::Power,
-            nominal_voltage_v: 13.5,
-            duration_s: 3.0,
-            load_threshold: 0.6,
-            max_engine_speed_rpm: 3000.0,
-            recovery_s: 10.0,
+            power_w: g.power_w,
+            drawn_as: g.drawn_as,
+            nominal_voltage_v: g.nominal_voltage_v,
+            duration_s: g.duration_s,
+            load_threshold: g.load_threshold,
+            max_engine_speed_rpm: ESC_MAX_ENGINE_SPEED_RPM,
+            recovery_s: g.recovery_s,
         }
     }
 }
